@@ -107,6 +107,30 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from .sweep import run_sweep, write_plan
+    from .sweep_config import load_sweep
+
+    sweep = load_sweep(Path(args.sweep))
+    out = Path(args.out) if args.out else Path("results") / sweep.name
+    if args.workers is not None and args.workers < 1:
+        raise UserInputError(f"--workers {args.workers}; allowed: an integer >= 1")
+    if args.dry_run:
+        write_plan(sweep, out)
+        print(f"{args.sweep}: OK  {len(sweep.runs)} combinations, {len(sweep.unique_runs())} distinct runs; "
+              f"plan in {out}/plan.csv")
+        return EXIT_OK
+    res = run_sweep(sweep, out, scheduler=args.scheduler, workers=args.workers, resume=not args.no_resume,
+                    progress=not args.no_progress)
+    print(f"{res['runs']} runs: {res['ran']} ran, {res['reused']} reused, {res['failed']} failed "
+          f"({res['workers']} worker(s), {res['wall_time_s']:.1f} s); table {res['table']['csv']}"
+          + (f" and {res['table']['parquet']}" if str(res['table']['parquet']).endswith(".parquet") else
+             f"; Parquet {res['table']['parquet']}") + f"; plots in {out}/plots/")
+    for run_id, message in list(res["failures"].items())[:10]:
+        print(f"failed run {run_id}: {message}", file=sys.stderr)
+    return EXIT_SOLVER_FAILURE if res["failed"] else EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="ballscrew", description=(
         "Thermo-mechanical FMI co-simulation of ball-screw drives (thermal FEM + beam/Hertz mechanics)."))
@@ -148,6 +172,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="output folder")
     p.add_argument("--no-resume", action="store_true", help="ignore a checkpoint and start afresh")
     p.set_defaults(func=_cmd_calibrate)
+
+    p = sub.add_parser("sweep", help="run a design study (axes over scenario and rig keys) on Dask; one results table")
+    p.add_argument("sweep", metavar="SWEEP.yaml")
+    p.add_argument("--scheduler", help="address of a running Dask scheduler (default: a local cluster)")
+    p.add_argument("--workers", type=int, help="workers of the local cluster (default: one per core)")
+    p.add_argument("--out", help="output folder (default: results/<sweep name>)")
+    p.add_argument("--no-resume", action="store_true", help="run every combination again, even those with results")
+    p.add_argument("--dry-run", action="store_true", help="validate every combination and write the plan; run nothing")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_sweep)
     return parser
 
 
