@@ -1,0 +1,353 @@
+/* FMI 2.0 co-simulation loader for pythonfmu FMUs in hosts that are not Python.
+ *
+ * Built by `ballscrew build-fmus` as binaries/linux64/<modelIdentifier>.so. pythonfmu's own
+ * library (kept next to it as PYTHONFMU_LIBRARY) calls the Python C API but is not linked to
+ * libpython, so a plain C host cannot dlopen it. On the first fmi2Instantiate this loader
+ *   1. opens libpython RTLD_GLOBAL (its symbols must be global: pythonfmu and every Python
+ *      extension module resolve them from there), unless Python is already in the process;
+ *   2. initialises the interpreter itself, isolated from the host's environment variables, in
+ *      UTF-8 mode, with the home and module search path of the Python environment the FMU was
+ *      built in (resources/python_environment.txt, or the file named by BALLSCREW_FMU_PYTHON_ENV),
+ *      then releases the GIL so that pythonfmu's PyGILState_Ensure works from any thread. pythonfmu
+ *      then finds Python initialised and neither initialises nor finalises it;
+ *   3. opens pythonfmu's library and forwards every fmi2* function to it.
+ * Exit: pythonfmu 0.7.0 releases its global std::shared_ptr<PyState> twice at process exit (its
+ * __attribute__((destructor)) assigns nullptr to the shared_ptr after the C++ static destructor
+ * has already released it; the library is never unloaded before exit as it has STB_GNU_UNIQUE
+ * symbols), which decrements a counter in freed heap memory; glibc aborts later, typically in the
+ * exit-time destructor of numpy's or scipy's libgfortran ("corrupted double-linked list"). This
+ * loader registers pythonfmu's finalizePythonInterpreter() with atexit after loading it, so the
+ * state is released once, before the static destructor runs (or when this loader is dlclosed).
+ * Neither library is ever unloaded (RTLD_NODELETE: extension modules are bound to libpython, and
+ * that atexit function lives in pythonfmu) and Python is never finalised here: finalising at exit
+ * would run Python code while the numerical libraries tear down. The OS reclaims everything.
+ * Any failure makes fmi2Instantiate log the reason through the host's logger and return NULL.
+ */
+#define _GNU_SOURCE
+#include <Python.h> /* types only (PyConfig, PyStatus): the functions are looked up with dlsym */
+#include <dlfcn.h>
+#include <limits.h>
+#include <pthread.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#define PYTHONFMU_LIBRARY "libpythonfmu-export.so"
+#define ENVIRONMENT_FILE "python_environment.txt"
+#define ENVIRONMENT_VARIABLE "BALLSCREW_FMU_PYTHON_ENV"
+#define MAX_PATHS 64
+#define EXPORT __attribute__((visibility("default")))
+
+/* The FMI 2.0 types this file needs (fmi2TypesPlatform.h, fmi2FunctionTypes.h). */
+typedef void *fmi2Component;
+typedef void *fmi2ComponentEnvironment;
+typedef void *fmi2FMUstate;
+typedef unsigned int fmi2ValueReference;
+typedef double fmi2Real;
+typedef int fmi2Integer;
+typedef int fmi2Boolean;
+typedef char fmi2Char;
+typedef const fmi2Char *fmi2String;
+typedef char fmi2Byte;
+typedef enum { fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal, fmi2Pending } fmi2Status;
+typedef enum { fmi2ModelExchange, fmi2CoSimulation } fmi2Type;
+typedef enum { fmi2DoStepStatus, fmi2PendingStatus, fmi2LastSuccessfulTime, fmi2Terminated } fmi2StatusKind;
+typedef struct {
+    void (*logger)(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...);
+    void *(*allocateMemory)(size_t, size_t);
+    void (*freeMemory)(void *);
+    void (*stepFinished)(fmi2ComponentEnvironment, fmi2Status);
+    fmi2ComponentEnvironment componentEnvironment;
+} fmi2CallbackFunctions;
+
+/* Every fmi2* function of FMI 2.0 CS that takes an instance: (name, parameters, arguments). */
+#define FMI2_INSTANCE_FUNCTIONS(X)                                                                  \
+    X(fmi2SetDebugLogging, (fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cat[]),     \
+      (c, on, n, cat))                                                                              \
+    X(fmi2SetupExperiment, (fmi2Component c, fmi2Boolean tolDefined, fmi2Real tol, fmi2Real start, \
+                            fmi2Boolean stopDefined, fmi2Real stop),                                \
+      (c, tolDefined, tol, start, stopDefined, stop))                                               \
+    X(fmi2EnterInitializationMode, (fmi2Component c), (c))                                         \
+    X(fmi2ExitInitializationMode, (fmi2Component c), (c))                                          \
+    X(fmi2Terminate, (fmi2Component c), (c))                                                       \
+    X(fmi2Reset, (fmi2Component c), (c))                                                           \
+    X(fmi2GetReal, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]),      \
+      (c, vr, n, v))                                                                                \
+    X(fmi2GetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[]), \
+      (c, vr, n, v))                                                                                \
+    X(fmi2GetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[]), \
+      (c, vr, n, v))                                                                                \
+    X(fmi2GetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[]),   \
+      (c, vr, n, v))                                                                                \
+    X(fmi2SetReal, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real v[]), \
+      (c, vr, n, v))                                                                                \
+    X(fmi2SetInteger,                                                                               \
+      (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer v[]),            \
+      (c, vr, n, v))                                                                                \
+    X(fmi2SetBoolean,                                                                               \
+      (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean v[]),            \
+      (c, vr, n, v))                                                                                \
+    X(fmi2SetString,                                                                                \
+      (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String v[]),             \
+      (c, vr, n, v))                                                                                \
+    X(fmi2GetFMUstate, (fmi2Component c, fmi2FMUstate *s), (c, s))                                 \
+    X(fmi2SetFMUstate, (fmi2Component c, fmi2FMUstate s), (c, s))                                  \
+    X(fmi2FreeFMUstate, (fmi2Component c, fmi2FMUstate *s), (c, s))                                \
+    X(fmi2SerializedFMUstateSize, (fmi2Component c, fmi2FMUstate s, size_t *size), (c, s, size))   \
+    X(fmi2SerializeFMUstate, (fmi2Component c, fmi2FMUstate s, fmi2Byte b[], size_t size),          \
+      (c, s, b, size))                                                                              \
+    X(fmi2DeSerializeFMUstate, (fmi2Component c, const fmi2Byte b[], size_t size, fmi2FMUstate *s), \
+      (c, b, size, s))                                                                              \
+    X(fmi2GetDirectionalDerivative,                                                                 \
+      (fmi2Component c, const fmi2ValueReference u[], size_t nu, const fmi2ValueReference z[],      \
+       size_t nz, const fmi2Real du[], fmi2Real dz[]),                                              \
+      (c, u, nu, z, nz, du, dz))                                                                    \
+    X(fmi2SetRealInputDerivatives,                                                                  \
+      (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer order[],         \
+       const fmi2Real v[]),                                                                         \
+      (c, vr, n, order, v))                                                                         \
+    X(fmi2GetRealOutputDerivatives,                                                                 \
+      (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer order[],         \
+       fmi2Real v[]),                                                                               \
+      (c, vr, n, order, v))                                                                         \
+    X(fmi2DoStep, (fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior), (c, t, h, noSetPrior)) \
+    X(fmi2CancelStep, (fmi2Component c), (c))                                                      \
+    X(fmi2GetStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Status *v), (c, k, v))          \
+    X(fmi2GetRealStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Real *v), (c, k, v))        \
+    X(fmi2GetIntegerStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Integer *v), (c, k, v))  \
+    X(fmi2GetBooleanStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Boolean *v), (c, k, v))  \
+    X(fmi2GetStringStatus, (fmi2Component c, const fmi2StatusKind k, fmi2String *v), (c, k, v))
+
+/* pythonfmu's functions, resolved once by load_pythonfmu(). */
+#define DECLARE_POINTER(name, params, args) static fmi2Status (*p_##name) params;
+FMI2_INSTANCE_FUNCTIONS(DECLARE_POINTER)
+static fmi2Component (*p_fmi2Instantiate)(fmi2String, fmi2Type, fmi2String, fmi2String,
+                                          const fmi2CallbackFunctions *, fmi2Boolean, fmi2Boolean);
+static void (*p_fmi2FreeInstance)(fmi2Component);
+
+/* The Python environment file: libpython, home (sys.base_prefix), executable, module search path. */
+typedef struct {
+    char libpython[PATH_MAX], home[PATH_MAX], executable[PATH_MAX];
+    char path[MAX_PATHS][PATH_MAX];
+    int n_path;
+} python_environment;
+
+static pthread_mutex_t load_mutex = PTHREAD_MUTEX_INITIALIZER;
+static int load_state; /* 0: not tried, 1: loaded, -1: failed (error holds the reason) */
+static char error[2 * PATH_MAX + 512];
+
+/* Record why loading failed; returns -1. */
+static int fail(const char *format, ...) {
+    va_list ap;
+    va_start(ap, format);
+    vsnprintf(error, sizeof error, format, ap);
+    va_end(ap);
+    return -1;
+}
+
+/* The folder of this library (binaries/linux64 of the unpacked FMU), from dladdr; out: PATH_MAX. */
+static int own_folder(char *out) {
+    Dl_info info;
+    if (!dladdr((void *)own_folder, &info) || !info.dli_fname || !realpath(info.dli_fname, out))
+        return fail("cannot determine the location of this FMU's binary (dladdr)");
+    *strrchr(out, '/') = '\0';
+    return 0;
+}
+
+/* Copy a key=value entry into the environment; unknown keys are ignored (forward compatible). */
+static void set_entry(python_environment *env, const char *key, const char *value) {
+    if (!strcmp(key, "libpython")) snprintf(env->libpython, PATH_MAX, "%s", value);
+    else if (!strcmp(key, "home")) snprintf(env->home, PATH_MAX, "%s", value);
+    else if (!strcmp(key, "executable")) snprintf(env->executable, PATH_MAX, "%s", value);
+    else if (!strcmp(key, "path") && env->n_path < MAX_PATHS)
+        snprintf(env->path[env->n_path++], PATH_MAX, "%s", value);
+}
+
+/* Read a python_environment.txt file: lines key=value, '#' comments. */
+static int read_environment(const char *file, python_environment *env) {
+    FILE *f = fopen(file, "r");
+    if (!f) return fail("cannot read the Python environment file %s", file);
+    char line[PATH_MAX + 32];
+    while (fgets(line, sizeof line, f)) {
+        line[strcspn(line, "\r\n")] = '\0';
+        char *eq = strchr(line, '=');
+        if (line[0] == '#' || !eq) continue;
+        *eq = '\0';
+        set_entry(env, line, eq + 1);
+    }
+    fclose(f);
+    if (!env->libpython[0] || !env->home[0] || !env->executable[0] || !env->n_path)
+        return fail("the Python environment file %s lacks libpython=, home=, executable= or path= "
+                    "entries", file);
+    return 0;
+}
+
+/* Which environment file: $BALLSCREW_FMU_PYTHON_ENV, else resources/python_environment.txt. */
+static void environment_file(const char *folder, char *out, size_t size) {
+    const char *override = getenv(ENVIRONMENT_VARIABLE);
+    if (override && override[0]) snprintf(out, size, "%s", override);
+    else snprintf(out, size, "%s/../../resources/%s", folder, ENVIRONMENT_FILE);
+}
+
+/* The Python C API functions used here, looked up in libpython (names in resolve_python_api). */
+typedef struct {
+    const char *(*GetVersion)(void);
+    int (*IsInitialized)(void);
+    void (*PreConfigInit)(PyPreConfig *);
+    PyStatus (*PreInitialize)(const PyPreConfig *);
+    void (*ConfigInit)(PyConfig *);
+    PyStatus (*ConfigSetString)(PyConfig *, wchar_t **, const char *);
+    PyStatus (*ListAppend)(PyWideStringList *, const wchar_t *);
+    wchar_t *(*DecodeLocale)(const char *, size_t *);
+    void (*RawFree)(void *);
+    PyStatus (*InitializeFromConfig)(const PyConfig *);
+    int (*StatusException)(PyStatus);
+    void (*ConfigClear)(PyConfig *);
+    PyThreadState *(*SaveThread)(void);
+} python_api;
+
+/* Look up the functions of python_api in the library handle. */
+static int resolve_python_api(void *lib, const char *file, python_api *api) {
+    const char *names[] = {"Py_GetVersion", "Py_IsInitialized", "PyPreConfig_InitIsolatedConfig",
+                           "Py_PreInitialize", "PyConfig_InitIsolatedConfig",
+                           "PyConfig_SetBytesString", "PyWideStringList_Append", "Py_DecodeLocale",
+                           "PyMem_RawFree", "Py_InitializeFromConfig", "PyStatus_Exception",
+                           "PyConfig_Clear", "PyEval_SaveThread"};
+    void **slots = (void **)api; /* the fields, in the order of names */
+    for (size_t i = 0; i < sizeof names / sizeof names[0]; i++)
+        if (!(slots[i] = dlsym(lib, names[i])))
+            return fail("%s is not a Python library: no symbol %s", file, names[i]);
+    return 0;
+}
+
+/* Fill a PyConfig from the environment file: isolated from the host's environment variables, with
+ * the build environment's home, executable (so that site.py finds its pyvenv.cfg) and sys.path.
+ * UTF-8 mode as in a python started in the C locale: the host's locale must not change how files
+ * are decoded. */
+static int fill_config(const python_api *api, const python_environment *env, PyConfig *config) {
+    PyPreConfig preconfig;
+    api->PreConfigInit(&preconfig);
+    preconfig.utf8_mode = 1;
+    PyStatus status = api->PreInitialize(&preconfig);
+    api->ConfigInit(config);
+    if (api->StatusException(status))
+        return fail("pre-initialising Python failed: %s", status.err_msg ? status.err_msg : "unknown error");
+    status = api->ConfigSetString(config, &config->home, env->home);
+    if (!api->StatusException(status))
+        status = api->ConfigSetString(config, &config->executable, env->executable);
+    for (int i = 0; i < env->n_path && !api->StatusException(status); i++) {
+        wchar_t *entry = api->DecodeLocale(env->path[i], NULL);
+        if (!entry) return fail("cannot decode the path entry %s", env->path[i]);
+        status = api->ListAppend(&config->module_search_paths, entry);
+        api->RawFree(entry);
+    }
+    config->module_search_paths_set = 1;
+    if (api->StatusException(status))
+        return fail("configuring Python failed: %s", status.err_msg ? status.err_msg : "unknown error");
+    return 0;
+}
+
+/* Initialise the interpreter of libpython (if nobody did), then release the GIL for good. */
+static int initialise_python(const python_api *api, const python_environment *env, const char *file) {
+    if (api->IsInitialized()) return 0;
+    char landmark[PATH_MAX + 32];
+    snprintf(landmark, sizeof landmark, "%s/lib/python%d.%d/os.py", env->home, PY_MAJOR_VERSION,
+             PY_MINOR_VERSION);
+    if (access(landmark, R_OK))
+        return fail("Python's standard library is missing: no %s (home= in %s; set %s to the "
+                    "environment file of a Python %d.%d environment)", landmark, file,
+                    ENVIRONMENT_VARIABLE, PY_MAJOR_VERSION, PY_MINOR_VERSION);
+    PyConfig config;
+    if (fill_config(api, env, &config)) {
+        api->ConfigClear(&config);
+        return -1;
+    }
+    PyStatus status = api->InitializeFromConfig(&config);
+    api->ConfigClear(&config);
+    if (api->StatusException(status))
+        return fail("initialising Python from %s failed: %s", file,
+                    status.err_msg ? status.err_msg : "unknown error");
+    api->SaveThread(); /* the thread state is never restored: Python is never finalised */
+    return 0;
+}
+
+/* Make the Python C API available in the process: libpython global, interpreter initialised. */
+static int load_python(const char *folder) {
+    if (dlsym(RTLD_DEFAULT, "Py_IsInitialized")) return 0; /* a Python host, or loaded before */
+    char file[PATH_MAX];
+    python_environment env = {0};
+    environment_file(folder, file, sizeof file);
+    if (read_environment(file, &env)) return -1;
+    void *lib = dlopen(env.libpython, RTLD_NOW | RTLD_GLOBAL | RTLD_NODELETE);
+    if (!lib)
+        return fail("cannot load libpython %s (libpython= in %s; set %s to another environment "
+                    "file): %s", env.libpython, file, ENVIRONMENT_VARIABLE, dlerror());
+    python_api api;
+    if (resolve_python_api(lib, env.libpython, &api)) return -1;
+    char expected[16];
+    snprintf(expected, sizeof expected, "%d.%d.", PY_MAJOR_VERSION, PY_MINOR_VERSION);
+    if (strncmp(api.GetVersion(), expected, strlen(expected)))
+        return fail("%s is Python %.8s, this FMU needs Python %d.%d (set %s)", env.libpython,
+                    api.GetVersion(), PY_MAJOR_VERSION, PY_MINOR_VERSION, ENVIRONMENT_VARIABLE);
+    return initialise_python(&api, &env, file);
+}
+
+/* Open pythonfmu's library next to this one, resolve every forwarded function and have its
+ * interpreter state released at exit before its static destructor runs (see the top). */
+static int load_pythonfmu(const char *folder) {
+    char file[PATH_MAX + 32];
+    snprintf(file, sizeof file, "%s/%s", folder, PYTHONFMU_LIBRARY);
+    void *lib = dlopen(file, RTLD_NOW | RTLD_LOCAL | RTLD_NODELETE);
+    if (!lib) return fail("cannot load pythonfmu's library %s: %s", file, dlerror());
+#define RESOLVE(name, params, args) \
+    if (!(p_##name = (fmi2Status(*) params)dlsym(lib, #name))) return fail("%s lacks " #name, file);
+    FMI2_INSTANCE_FUNCTIONS(RESOLVE)
+    if (!(p_fmi2Instantiate = dlsym(lib, "fmi2Instantiate")) ||
+        !(p_fmi2FreeInstance = dlsym(lib, "fmi2FreeInstance")))
+        return fail("%s lacks fmi2Instantiate or fmi2FreeInstance", file);
+    void (*release_state)(void) = (void (*)(void))dlsym(lib, "finalizePythonInterpreter");
+    if (!release_state || atexit(release_state))
+        return fail("%s lacks finalizePythonInterpreter (not pythonfmu 0.7?)", file);
+    return 0;
+}
+
+/* Load once per process (thread safe); 0 when pythonfmu's functions are ready. */
+static int load(void) {
+    pthread_mutex_lock(&load_mutex);
+    if (!load_state) {
+        char folder[PATH_MAX];
+        int failed = own_folder(folder) || load_python(folder) || load_pythonfmu(folder);
+        load_state = failed ? -1 : 1;
+    }
+    pthread_mutex_unlock(&load_mutex);
+    return load_state == 1 ? 0 : -1;
+}
+
+EXPORT const char *fmi2GetTypesPlatform(void) { return "default"; }
+
+EXPORT const char *fmi2GetVersion(void) { return "2.0"; }
+
+EXPORT fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
+                                     fmi2String resources, const fmi2CallbackFunctions *functions,
+                                     fmi2Boolean visible, fmi2Boolean loggingOn) {
+    if (load()) {
+        if (functions && functions->logger)
+            functions->logger(functions->componentEnvironment, name, fmi2Error, "logStatusError",
+                              "%s", error);
+        else
+            fprintf(stderr, "fmi2Instantiate: %s\n", error);
+        return NULL;
+    }
+    return p_fmi2Instantiate(name, type, guid, resources, functions, visible, loggingOn);
+}
+
+EXPORT void fmi2FreeInstance(fmi2Component c) {
+    if (p_fmi2FreeInstance) p_fmi2FreeInstance(c);
+}
+
+/* The forwarders; fmi2Error if called before a successful fmi2Instantiate. */
+#define FORWARD(name, params, args) \
+    EXPORT fmi2Status name params { return p_##name ? p_##name args : fmi2Error; }
+FMI2_INSTANCE_FUNCTIONS(FORWARD)
