@@ -6,7 +6,7 @@
 # replace them with the rig's PT100 logs (time_s, T1..T18 in degC, 1 Hz).
 name: calibration_bearings
 description: thesis Table 6 - bearing factors, internal conduction, alpha bearings, alpha sink
-rig: rigs/wzl_test_rig.yaml
+rig: wzl_test_rig
 model: thermal
 base_parameters: literature
 start: literature

@@ -6,7 +6,7 @@
 # The logs below are TWIN-EXPERIMENT logs (model + 0.1 K noise + drift), not rig measurements.
 name: calibration_nuts
 description: thesis Table 7 - nut-screw factor, internal conduction, four contact coefficients
-rig: rigs/wzl_test_rig.yaml
+rig: wzl_test_rig
 model: thermal
 base_parameters: literature
 fixed_parameters:

@@ -1,7 +1,7 @@
 # Smoke test: 5 minutes of 500 rpm pendulum travel, coarse increment, two load cases.
 name: quick
 description: five minutes at 500 rpm, for smoke and regression tests
-rig: rigs/wzl_test_rig.yaml
+rig: wzl_test_rig
 duration_s: 300
 ambient_degC: 20.0
 operating_cycle:

@@ -2,7 +2,7 @@
 # minimum nodes, the measured Stribeck curve as nut friction, displacement test 1000..6000 N.
 name: wzl_1000rpm_nuh
 description: WZL rig, 1000 rpm pendulum travel for 3 h, NUH, weighted_mean_v2, stribeck_table
-rig: rigs/wzl_test_rig.yaml
+rig: wzl_test_rig
 duration_s: 10800
 ambient_degC: 20.0
 operating_cycle:

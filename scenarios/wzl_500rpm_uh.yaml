@@ -2,7 +2,7 @@
 # minimum nodes, the measured Stribeck curve as nut friction, displacement test 1000..6000 N.
 name: wzl_500rpm_uh
 description: WZL rig, 500 rpm pendulum travel for 3 h, UH with 36 exchange steps (5 min), weighted_mean_v2, stribeck_table
-rig: rigs/wzl_test_rig.yaml
+rig: wzl_test_rig
 duration_s: 10800
 ambient_degC: 20.0
 operating_cycle:

@@ -15,7 +15,9 @@ def project_root() -> Path:
 
 @pytest.fixture(scope="session")
 def rig_path() -> Path:
-    return ROOT / "scenarios" / "rigs" / "wzl_test_rig.yaml"
+    from ballscrew_rig import default_rig_path
+
+    return default_rig_path()
 
 
 @pytest.fixture(scope="session")

@@ -113,7 +113,7 @@ class CalibrationFile(InputFileWithRig):
 
     name: str = Field(min_length=1, max_length=200, pattern=r"^[A-Za-z0-9_.\-]+$")
     description: str = ""
-    rig: str = Field(min_length=1, description="rig file, relative to this file")
+    rig: str = Field(min_length=1, description="a shipped rig by name (wzl_test_rig) or a rig file, relative to this file")
     model: Literal["thermal", "lumped_test_model"] = Field(
         default="thermal", description="thermal: ballscrew_thermal.ThermalModel; lumped_test_model: test stand-in only")
     base_parameters: Literal["literature", "calibrated"] = Field(

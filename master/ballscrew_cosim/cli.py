@@ -49,7 +49,9 @@ def _cmd_schema(args: argparse.Namespace) -> int:
 
 
 def _cmd_rig_info(args: argparse.Namespace) -> int:
-    rig = load_rig(args.rig)
+    from ballscrew_rig.paths import resolve_rig_reference
+
+    rig = load_rig(resolve_rig_reference(args.rig, Path.cwd()))
     steel = rig.steel
     print(f"{rig.name}  ({args.rig})")
     print(f"balls: {rig.nuts.test_nut.balls} test nut + {rig.nuts.counter_nut.balls} counter nut = {rig.balls_total}")
@@ -71,9 +73,14 @@ def _cmd_rig_info(args: argparse.Namespace) -> int:
 
 
 def _cmd_build_fmus(args: argparse.Namespace) -> int:
+    from ballscrew_rig.paths import resolve_rig_reference
+
     from .fmu_build import build_fmus
 
-    built = build_fmus(Path(args.out), force=args.force)
+    rig_path = resolve_rig_reference(args.rig, Path.cwd()) if args.rig else None
+    if rig_path is not None:
+        load_rig(rig_path)  # a bad rig file is a user mistake (exit 2), not a build failure
+    built = build_fmus(Path(args.out), force=args.force, rig_path=rig_path)
     for name, path in built.items():
         print(f"{name}: {path}")
     return EXIT_OK
@@ -145,12 +152,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_schema)
 
     p = sub.add_parser("rig-info", help="print masses, heat capacities and surfaces of a rig file")
-    p.add_argument("rig", metavar="RIG.yaml")
+    p.add_argument("rig", metavar="RIG", help="a shipped rig by name (wzl_test_rig) or a rig YAML file")
     p.set_defaults(func=_cmd_rig_info)
 
     p = sub.add_parser("build-fmus", help="build fmus/BallScrewThermal.fmu and fmus/BallScrewMechanical.fmu")
     p.add_argument("--out", default="fmus", help="output folder (default: fmus)")
     p.add_argument("--force", action="store_true", help="rebuild even if nothing changed")
+    p.add_argument("--rig", help="rig the FMUs embed: a shipped rig by name or a rig YAML file (default: wzl_test_rig)")
     p.set_defaults(func=_cmd_build_fmus)
 
     p = sub.add_parser("run", help="run a scenario (NUH or UH) and write results")
@@ -196,11 +204,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
-    except Exception as exc:  # a solver failure carries its own message (residual, step)
-        if type(exc).__name__ in {"SolverFailure", "ConvergenceError"}:
+    except Exception as exc:  # noqa: BLE001 - the boundary: one line, never a traceback
+        from ballscrew_mechanical import ConvergenceError
+
+        from .protocol import SolverFailure
+
+        if isinstance(exc, (SolverFailure, ConvergenceError)):
             print(f"solver failure: {exc}", file=sys.stderr)
-            return EXIT_SOLVER_FAILURE
-        raise
+        else:
+            print(f"internal error: {type(exc).__name__}: {exc} (please report it; "
+                  f"BALLSCREW_TRACEBACK=1 shows where)", file=sys.stderr)
+            if os.environ.get("BALLSCREW_TRACEBACK"):
+                raise
+        return EXIT_SOLVER_FAILURE
 
 
 if __name__ == "__main__":

@@ -279,9 +279,11 @@ class FmuMechanical:
 
 
 def default_fmu_dir() -> Path:
-    from .fmu_build import PROJECT_ROOT
+    """Where ``ballscrew run`` builds and keeps the FMUs: ``<user cache>/fmus`` (see
+    :func:`ballscrew_rig.paths.user_cache_dir`); a wheel install has no checkout to write into."""
+    from ballscrew_rig.paths import user_cache_dir
 
-    return PROJECT_ROOT / "fmus"
+    return user_cache_dir() / "fmus"
 
 
 def thermal_parameters_fmi(scenario: Any) -> dict[str, Any]:

@@ -1,20 +1,32 @@
 """``ballscrew build-fmus``: the two pythonfmu FMUs, rebuilt only when a source or the rig changed.
 
-Each FMU embeds in ``resources/``: its slave script, its model package, ``ballscrew_rig``, the
-rig file (``rig.yaml``), the coupling-node table (``coupling_nodes.json``, computed here with
-``ballscrew_thermal.coupling_node_table`` so the mechanical FMU never imports thermal code) and
-``requirements.txt`` (its Python dependencies). pythonfmu's modelDescription.xml is then
-post-processed with lxml: unit definitions with display units (degC, rpm, mm, um, MPa, deg),
-units on every real variable, ``ModelStructure/InitialUnknowns``, a default experiment.
+Each FMU's ``resources/`` holds:
 
-The build runs in a child Python process, so pythonfmu's imports of the slave scripts never
-leave stale modules in the caller's interpreter (which may load the FMUs next, under FMPy).
+- the entry module ``<FMU>_<build>.py`` (pythonfmu's ``slavemodule.txt`` names it), which checks
+  the Python environment and imports the slave class;
+- the vendor package ``<FMU>_<build>_src/``: this build's copy of the modules the slave reaches
+  (:mod:`ballscrew_cosim.fmu_imports`), with their imports of ``ballscrew_rig``,
+  ``ballscrew_thermal`` and ``ballscrew_mechanical`` rewritten to ``<FMU>_<build>_src.…``. One build is
+  one set of module names, so two different builds in one process (FMPy shares the host's
+  interpreter) run their own code; its ``__init__`` is :mod:`ballscrew_cosim.fmu_runtime`
+  (requirements check) and ``requirements.json`` maps import names to pip requirements;
+- ``requirements.txt`` generated from those imports, ``rig.yaml`` (the rig), and
+  ``coupling_nodes.json`` (computed here with ``ballscrew_thermal.coupling_node_table`` so the
+  mechanical FMU never imports thermal code).
+
+pythonfmu's modelDescription.xml is then post-processed with lxml (unit definitions with display
+units, units on every real variable, ``ModelStructure/InitialUnknowns``, a default experiment), and
+the Linux binary gets the native loader (:mod:`ballscrew_cosim.native`) so hosts without Python
+can load it. The build runs in a child Python process, so pythonfmu's imports never leave modules
+in the caller's interpreter (which may load the FMUs next, under FMPy).
 """
 from __future__ import annotations
 
+import ast
 import hashlib
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -22,15 +34,18 @@ import tempfile
 import zipfile
 from pathlib import Path
 
-PROJECT_ROOT = Path(__file__).resolve().parents[2]
-FMU_NAMES = ("BallScrewThermal", "BallScrewMechanical")
-HASH_FILE = "fmu_sources.sha256.json"
+from .fmu_imports import OWN_PACKAGES, EmbeddingError, embedded_modules, requirements, third_party_imports
 
-REQUIREMENTS = {
-    "BallScrewThermal": ["numpy>=1.26", "scipy>=1.11", "pydantic>=2.6", "PyYAML>=6.0", "scikit-fem>=9.0",
-                         "ht>=1.0", "fluids>=1.0", "CoolProp>=6.6"],
-    "BallScrewMechanical": ["numpy>=1.26", "scipy>=1.11", "pydantic>=2.6", "PyYAML>=6.0"],
-}
+FMU_SLAVES = {"BallScrewThermal": "ballscrew_thermal.fmi2_slave",
+              "BallScrewMechanical": "ballscrew_mechanical.fmi2_slave"}
+"""Model identifier (= slave class name) -> the module that defines the slave class."""
+FMU_NAMES = tuple(FMU_SLAVES)
+HASH_FILE = "fmu_sources.sha256.json"
+BUILD_TAG_LENGTH = 12
+_HERE = Path(__file__).resolve().parent
+BUILDER_FILES = (_HERE / "fmu_build.py", _HERE / "fmu_imports.py", _HERE / "fmu_runtime.py",
+                 _HERE / "native" / "__init__.py", _HERE / "native" / "fmi2_loader.c")
+"""Files of the builder itself: a change in any of them changes every FMU."""
 
 # unit name -> (base-unit exponents, [(display unit, factor, offset)])
 UNIT_DEFINITIONS = {
@@ -53,24 +68,14 @@ DEFAULT_EXPERIMENT = {"BallScrewThermal": {"startTime": "0", "stopTime": "10800"
                       "BallScrewMechanical": {"startTime": "0", "stopTime": "10800", "stepSize": "300"}}
 
 
-def source_layout() -> dict[str, dict[str, Path]]:
-    """Slave script and packages of each FMU (paths in the project)."""
-    rig_pkg = PROJECT_ROOT / "rig_src" / "ballscrew_rig"
-    return {
-        "BallScrewThermal": {"script": PROJECT_ROOT / "thermal_fmu_src" / "BallScrewThermal.py",
-                             "package": PROJECT_ROOT / "thermal_fmu_src" / "ballscrew_thermal", "rig_package": rig_pkg},
-        "BallScrewMechanical": {"script": PROJECT_ROOT / "mechanical_fmu_src" / "BallScrewMechanical.py",
-                                "package": PROJECT_ROOT / "mechanical_fmu_src" / "ballscrew_mechanical",
-                                "rig_package": rig_pkg},
-    }
-
-
-def _python_files(folder: Path) -> list[Path]:
-    return sorted(p for p in folder.rglob("*.py") if "__pycache__" not in p.parts)
+def embedded_files() -> dict[str, dict[str, Path]]:
+    """Per FMU: module name -> source file of every own module its slave reaches."""
+    return {name: embedded_modules(module) for name, module in FMU_SLAVES.items()}
 
 
 def sources_hash(rig_path: Path | None = None) -> str:
-    """SHA-256 over every file that goes into either FMU, the rig and this builder.
+    """SHA-256 over everything that goes into either FMU: the embedded modules (by module name),
+    the rig, the builder, pythonfmu's version and the Python environment the FMUs will use.
 
     The coupling-node table depends on the thermal package, which is why one hash covers both FMUs.
     """
@@ -78,22 +83,18 @@ def sources_hash(rig_path: Path | None = None) -> str:
 
     import pythonfmu
 
-    rig_path = Path(rig_path or default_rig_path())
     h = hashlib.sha256()
-    files: list[Path] = [Path(__file__).resolve(), rig_path]
-    for layout in source_layout().values():
-        files.append(layout["script"])
-        files += _python_files(layout["package"]) + _python_files(layout["rig_package"])
-    for f in sorted(set(files)):
-        h.update(str(f.relative_to(PROJECT_ROOT) if f.is_relative_to(PROJECT_ROOT) else f.name).encode())
-        h.update(b"\0")
-        h.update(f.read_bytes())
-        h.update(b"\0")
-    h.update(f"pythonfmu {pythonfmu.__version__}".encode())
+    items = {f"builder/{p.name}": p for p in BUILDER_FILES}
+    items["rig.yaml"] = Path(rig_path or default_rig_path())
+    for modules in embedded_files().values():
+        items.update(modules)
+    for key in sorted(items):
+        h.update(key.encode() + b"\0" + items[key].read_bytes() + b"\0")
+    h.update(f"pythonfmu {pythonfmu.__version__}; python {sys.version}; prefix {sys.prefix}".encode())
     return h.hexdigest()
 
 
-def build_fmus(out_dir: Path, force: bool = False) -> dict[str, Path]:
+def build_fmus(out_dir: Path, force: bool = False, rig_path: Path | None = None) -> dict[str, Path]:
     """Write ``out_dir/BallScrewThermal.fmu`` and ``out_dir/BallScrewMechanical.fmu``.
 
     Parameters
@@ -102,6 +103,8 @@ def build_fmus(out_dir: Path, force: bool = False) -> dict[str, Path]:
         Target folder (created).
     force
         Rebuild even if the stored content hash matches.
+    rig_path
+        Rig file the FMUs embed; default: the shipped WZL rig.
 
     Returns
     -------
@@ -110,10 +113,11 @@ def build_fmus(out_dir: Path, force: bool = False) -> dict[str, Path]:
     """
     from ballscrew_rig import default_rig_path
 
+    rig_path = Path(rig_path or default_rig_path()).resolve()
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = {name: out_dir / f"{name}.fmu" for name in FMU_NAMES}
-    digest = sources_hash()
+    digest = sources_hash(rig_path)
     stamp = out_dir / HASH_FILE
     if not force and stamp.is_file() and all(p.is_file() for p in paths.values()):
         try:
@@ -123,10 +127,11 @@ def build_fmus(out_dir: Path, force: bool = False) -> dict[str, Path]:
             pass
     stamp.unlink(missing_ok=True)
     with tempfile.TemporaryDirectory(prefix="ballscrew_fmu_build_") as tmp:
-        cmd = [sys.executable, "-m", "ballscrew_cosim.fmu_build", str(tmp), str(default_rig_path())]
-        proc = subprocess.run(cmd, capture_output=True, text=True, env=_child_env())
+        cmd = [sys.executable, "-m", "ballscrew_cosim.fmu_build", str(tmp), str(rig_path), digest]
+        proc = subprocess.run(cmd, capture_output=True, text=True)
         if proc.returncode != 0:
-            raise RuntimeError(f"building the FMUs failed:\n{proc.stderr[-4000:]}")
+            raise RuntimeError(f"building the FMUs failed: {proc.stderr.strip().splitlines()[-1:]}\n"
+                               f"{proc.stderr[-4000:]}")
         for name, target in paths.items():
             built = Path(tmp) / "out" / f"{name}.fmu"
             shutil.copyfile(built, target.with_suffix(".fmu.part"))
@@ -145,14 +150,6 @@ def fmu_version_info(out_dir: Path) -> dict[str, str]:
     return {f"{name}.fmu": f"0.1.0+{digest[:12]}" for name in FMU_NAMES}
 
 
-def _child_env() -> dict[str, str]:
-    env = dict(os.environ)
-    extra = [str(PROJECT_ROOT / "rig_src"), str(PROJECT_ROOT / "thermal_fmu_src"),
-             str(PROJECT_ROOT / "mechanical_fmu_src"), str(PROJECT_ROOT / "master")]
-    env["PYTHONPATH"] = os.pathsep.join(extra + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
-    return env
-
-
 # -- the child process ---------------------------------------------------------------------------
 def coupling_table_json(rig_path: Path) -> str:
     """The coupling-node table of a rig as JSON (arrays of (z, r) [m]; floats round-trip exactly)."""
@@ -168,37 +165,93 @@ def coupling_table_json(rig_path: Path) -> str:
     return json.dumps(data)
 
 
-def _stage(name: str, layout: dict[str, Path], stage: Path, rig_path: Path, table_json: str) -> list[Path]:
-    stage.mkdir(parents=True)
-    ignore = shutil.ignore_patterns("__pycache__", "*.pyc")
-    shutil.copy2(layout["script"], stage / layout["script"].name)
-    project_files = []
-    for key in ("package", "rig_package"):
-        dest = stage / layout[key].name
-        shutil.copytree(layout[key], dest, ignore=ignore)
-        project_files.append(dest)
+def vendor_source(text: str, vendor: str, where: str) -> str:
+    """``text`` with every ``from <own package>…`` import rewritten to ``from <vendor>.<own package>…``.
+
+    Raises
+    ------
+    EmbeddingError
+        A plain ``import <own package>`` (it would bind another name once vendored).
+    """
+    lines = text.splitlines(keepends=True)
+    for node in ast.walk(ast.parse(text, filename=where)):
+        if isinstance(node, ast.Import) and any(a.name.split(".")[0] in OWN_PACKAGES for a in node.names):
+            raise EmbeddingError(f"{where}:{node.lineno}: write 'from <package> import ...' instead of "
+                                 "'import <package>' for the FMU's vendored packages")
+        if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module.split(".")[0] in OWN_PACKAGES:
+            i = node.lineno - 1
+            lines[i], n = re.subn(rf"\bfrom\s+{re.escape(node.module)}\b", f"from {vendor}.{node.module}",
+                                  lines[i], count=1)
+            if n != 1:
+                raise EmbeddingError(f"{where}:{node.lineno}: cannot vendor this import statement")
+    return "".join(lines)
+
+
+def build_tag(digest: str) -> str:
+    """The per-build part of the embedded module names."""
+    return digest[:BUILD_TAG_LENGTH]
+
+
+def vendor_package(name: str, digest: str) -> str:
+    """Name of one FMU's vendor package in one build (unique per FMU and build)."""
+    return f"{name}_{build_tag(digest)}_src"
+
+
+def _entry_module_text(name: str, slave_module: str, vendor: str) -> str:
+    return (f'''"""Entry module of {name}.fmu (written by ballscrew build-fmus; pythonfmu imports it)."""
+from {vendor} import check_requirements, hold_entry_namespace
+
+hold_entry_namespace(globals())  # pythonfmu's findClass releases one reference to it per instantiation
+check_requirements("{name}")
+
+from {vendor}.{slave_module} import {name}  # noqa: E402
+
+__all__ = ["{name}"]
+''')
+
+
+def _stage(name: str, modules: dict[str, Path], stage: Path, rig_path: Path, table_json: str,
+           digest: str) -> tuple[Path, list[Path]]:
+    """Write one FMU's resources into ``stage``; return the entry script and pythonfmu's project files."""
+    tag = build_tag(digest)
+    vendor = vendor_package(name, digest)
+    root = stage / vendor
+    root.mkdir(parents=True)
+    for module, src in modules.items():
+        parts = module.split(".")
+        target = root.joinpath(*parts[:-1], parts[-1] + ".py") if src.name != "__init__.py" \
+            else root.joinpath(*parts, "__init__.py")
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.write_text(vendor_source(src.read_text(encoding="utf-8"), vendor, module), encoding="utf-8")
+    shutil.copyfile(_HERE / "fmu_runtime.py", root / "__init__.py")
+    reqs = requirements(third_party_imports(list(modules.values())))
+    (root / "requirements.json").write_text(json.dumps(reqs, indent=1, sort_keys=True) + "\n", encoding="utf-8")
+    (stage / "requirements.txt").write_text(
+        f"# Python packages {name}.fmu imports (generated by ballscrew build-fmus from its code)\n"
+        + "".join(f"{req}\n" for req in sorted(set(reqs.values()), key=str.lower)), encoding="utf-8")
     (stage / "rig.yaml").write_bytes(rig_path.read_bytes())
     (stage / "coupling_nodes.json").write_text(table_json, encoding="utf-8")
-    (stage / "requirements.txt").write_text("\n".join(REQUIREMENTS[name]) + "\n", encoding="utf-8")
-    project_files += [stage / "rig.yaml", stage / "coupling_nodes.json", stage / "requirements.txt"]
-    return project_files
+    entry = stage / f"{name}_{tag}.py"
+    entry.write_text(_entry_module_text(name, FMU_SLAVES[name], vendor), encoding="utf-8")
+    return entry, [root, stage / "rig.yaml", stage / "coupling_nodes.json", stage / "requirements.txt"]
 
 
-def _build_one(name: str, layout: dict[str, Path], work: Path, rig_path: Path, table_json: str) -> Path:
-    import importlib.util
+def _build_one(name: str, work: Path, rig_path: Path, table_json: str, digest: str) -> Path:
+    import importlib
 
     from pythonfmu import FmuBuilder
 
-    stage = work / "stage" / name
-    project_files = _stage(name, layout, stage, rig_path, table_json)
+    from .native import install_native_loader
+
+    entry, project_files = _stage(name, embedded_modules(FMU_SLAVES[name]), work / "stage" / name, rig_path,
+                                  table_json, digest)
     out = work / "out"
     out.mkdir(exist_ok=True)
-    fmu = FmuBuilder.build_FMU(stage / layout["script"].name, dest=out / f"{name}.fmu",
-                               project_files=project_files, canGetAndSetFMUstate=True)
-    spec = importlib.util.spec_from_file_location(f"_units_{name}", stage / layout["script"].name)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    postprocess_model_description(Path(fmu), name, module.variable_unit)
+    fmu = FmuBuilder.build_FMU(entry, dest=out / f"{name}.fmu", project_files=project_files,
+                               canGetAndSetFMUstate=True)
+    unit_of = importlib.import_module(FMU_SLAVES[name]).variable_unit
+    postprocess_model_description(Path(fmu), name, unit_of)
+    install_native_loader(Path(fmu), name)
     return Path(fmu)
 
 
@@ -268,10 +321,10 @@ def postprocess_model_description(fmu: Path, name: str, unit_of) -> None:
 
 
 def _main(argv: list[str]) -> int:
-    work, rig_path = Path(argv[0]), Path(argv[1])
+    work, rig_path, digest = Path(argv[0]), Path(argv[1]), argv[2]
     table_json = coupling_table_json(rig_path)
-    for name, layout in source_layout().items():
-        _build_one(name, layout, work, rig_path, table_json)
+    for name in FMU_NAMES:
+        _build_one(name, work, rig_path, table_json, digest)
     return 0
 
 

@@ -14,6 +14,7 @@ from typing import Literal, TypeVar
 from pydantic import Field, PrivateAttr, model_validator
 
 from ballscrew_rig import PendulumCycle, Rig, UserInputError, load_rig, load_yaml_mapping
+from ballscrew_rig.paths import resolve_rig_reference, shipped_rigs
 from ballscrew_rig.rig import ThermalParameterSet
 from ballscrew_rig.validation import StrictModel, validate_or_raise
 
@@ -142,7 +143,7 @@ class InputFileWithRig(StrictModel):
 
     @property
     def rig_path(self) -> Path:
-        return (self._base_dir / self.rig).resolve()
+        return resolve_rig_reference(self.rig, self._base_dir)
 
     @property
     def rig_data(self) -> Rig:
@@ -156,7 +157,7 @@ class Scenario(InputFileWithRig):
 
     name: str = Field(min_length=1, max_length=200, pattern=r"^[A-Za-z0-9_.\-]+$")
     description: str = ""
-    rig: str = Field(min_length=1, description="rig file, relative to the scenario file")
+    rig: str = Field(min_length=1, description="a shipped rig by name (wzl_test_rig) or a rig file, relative to the scenario file")
     duration_s: float = Field(gt=0, le=30 * 86400, allow_inf_nan=False, description="simulated time [s]")
     ambient_degC: float = Field(default=20.0, ge=-50, le=100, allow_inf_nan=False)
     initial_temperature_degC: float | None = Field(
@@ -242,7 +243,8 @@ def read_input_file(model: type[InputFile], path: Path, what: str) -> InputFile:
     if not obj.rig_path.is_file():
         raise UserInputError(
             f"{what} '{path}': key 'rig' has value '{obj.rig}', but '{obj.rig_path}' does not exist; "
-            f"allowed: a rig YAML file path relative to the {what} file")
+            f"allowed: a shipped rig ({', '.join(shipped_rigs())}) or a rig YAML file path relative to the "
+            f"{what} file")
     return obj
 
 

@@ -525,8 +525,11 @@ DEFAULT_RIG_NAME = "wzl_test_rig"
 
 
 def default_rig_path() -> Path:
-    """The WZL rig file of the project, ``scenarios/rigs/wzl_test_rig.yaml`` (also embedded in the FMUs)."""
-    return Path(__file__).resolve().parents[2] / "scenarios" / "rigs" / f"{DEFAULT_RIG_NAME}.yaml"
+    """The WZL test rig shipped with the package (``ballscrew_rig/rigs/wzl_test_rig.yaml``; the rig
+    the FMUs embed by default). Scenarios name it as ``rig: wzl_test_rig``."""
+    from .paths import shipped_rigs
+
+    return shipped_rigs()[DEFAULT_RIG_NAME]
 
 
 class ThermalMesh(StrictModel):

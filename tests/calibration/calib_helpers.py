@@ -8,9 +8,10 @@ from pathlib import Path
 
 import numpy as np
 import yaml
+from ballscrew_rig import default_rig_path
 
 ROOT = Path(__file__).resolve().parents[2]
-RIG = ROOT / "scenarios" / "rigs" / "wzl_test_rig.yaml"
+RIG = default_rig_path()
 
 TRUTH = {"nut_screw_factor": 1.2298, "alpha_nut_screw_W_m2K": 40.0, "alpha_nut_socket_W_m2K": 400.0}
 """Thesis Table 7 values of the three parameters the small calibrations search."""

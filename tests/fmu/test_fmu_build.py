@@ -55,11 +55,13 @@ def test_embedded_files_and_requirements(built_fmus, rig_path):
             assert zf.read("resources/rig.yaml") == rig_path.read_bytes()
             table = json.loads(zf.read("resources/coupling_nodes.json"))
             assert set(table) >= {"spindle", "nut", "counternut", "balls", "rig_sha256"}
-            assert "resources/ballscrew_rig/rig.py" in names
-            assert f"resources/{name}.py" in names
+            entry = zf.read("resources/slavemodule.txt").decode().strip()
+            assert entry.startswith(f"{name}_") and f"resources/{entry}.py" in names
+            assert f"resources/{entry}_src/ballscrew_rig/rig.py" in names
     mech_names = set(zipfile.ZipFile(built_fmus["BallScrewMechanical"]).namelist())
     assert not any("ballscrew_thermal" in n for n in mech_names)  # never imports thermal code
-    assert "resources/ballscrew_mechanical/model.py" in mech_names
+    assert any(n.endswith("_src/ballscrew_mechanical/model.py") for n in mech_names)
+    assert not any(n.endswith("ballscrew_mechanical/plots.py") for n in mech_names)  # not reached by the slave
 
 
 def test_coupling_table_matches_the_thermal_model(built_fmus, rig):

@@ -13,7 +13,7 @@ between the calls. (A hand-written column-oriented substitution in numba was mea
 than OpenBLAS' ``dtbsv`` here: its inner loops are latency bound.)
 
 All functions are compiled on first use with ``cache=True`` (later processes load the machine code from
-``__pycache__``; the LAPACK symbol is registered with LLVM at import, before any cached code is
+the per-user cache of :mod:`ballscrew_thermal.compile_cache`; the LAPACK symbol is registered with LLVM at import, before any cached code is
 linked). Arguments must have fixed types (float64 arrays, int64 CSR indices, the factor in Fortran
 order) so that one specialisation serves every call.
 """
@@ -25,6 +25,8 @@ import llvmlite.binding as llvm
 import numpy as np
 from numba import njit, types
 from numba.extending import get_cython_function_address
+
+from . import compile_cache  # noqa: F401 - registers the per-user cache locator before the decorators run
 
 _DPBTRS_SYMBOL = "ballscrew_thermal_dpbtrs"
 llvm.add_symbol(_DPBTRS_SYMBOL, get_cython_function_address("scipy.linalg.cython_lapack", "dpbtrs"))

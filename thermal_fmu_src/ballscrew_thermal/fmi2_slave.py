@@ -4,10 +4,12 @@ The physics is ``ballscrew_thermal.ThermalModel`` (embedded next to this file in
 resources, with ``ballscrew_rig``, the rig file ``rig.yaml`` and the coupling-node table
 ``coupling_nodes.json``). Units: SI (declared in modelDescription.xml by ``ballscrew build-fmus``).
 
-Robustness: a non-finite input or parameter, a step <= 0 or a step before initialisation makes
-``fmi2DoStep`` return a non-OK status (pythonfmu maps a False return to fmi2Discard) with an error
-log message; the instance stays usable. Exceptions never leave this class (pythonfmu would turn
-them into fmi2Fatal).
+Robustness: a non-finite input, a step <= 0 or a step before initialisation makes ``fmi2DoStep``
+return a non-OK status (pythonfmu maps a False return to fmi2Discard) with an error log message;
+the instance stays usable. A parameter that cannot initialise the model (non-finite or <= 0,
+``internal_stribeck_friction`` without ``internal_cycle``) fails ``fmi2ExitInitializationMode``,
+and a fixed parameter set after initialisation fails its ``fmi2Set*``, each with one message
+(:class:`ballscrew_rig.fmi2_guard.GuardedSlave`: the call is refused with fmi2Error).
 
 Internal-cycle mode (parameter ``internal_cycle``): for tools that only connect FMUs (SSP, OSP
 libcosim), the slave follows the pendulum cycle itself, sub-stepping every ``do_step`` at the
@@ -20,20 +22,16 @@ import copy
 import hashlib
 import json
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
-from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Real, String
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Variability, Real, String
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
-_HERE = Path(__file__).resolve().parent
-if str(_HERE) not in sys.path:
-    sys.path.insert(0, str(_HERE))
-
-from ballscrew_rig.rig import load_rig_cached as load_rig  # noqa: E402
-from ballscrew_rig import PendulumCycle  # noqa: E402
-from ballscrew_rig.cycle import split_increments  # noqa: E402
+from ballscrew_rig import PendulumCycle
+from ballscrew_rig.cycle import split_increments
+from ballscrew_rig.fmi2_guard import GuardedSlave
+from ballscrew_rig.rig import load_rig_cached as load_rig
 
 COMPONENTS = ("spindle", "nut", "counternut")
 _MODEL_POOL: dict[tuple, list] = {}
@@ -82,7 +80,7 @@ def variable_unit(name: str) -> str | None:
     return units.get(name)
 
 
-class BallScrewThermal(Fmi2Slave):
+class BallScrewThermal(GuardedSlave):
     """Thermal FE model of the ball-screw test rig as an FMI 2.0 co-simulation slave."""
 
     author = "ballscrew-cosim"
@@ -92,7 +90,7 @@ class BallScrewThermal(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        resources = Path(self.resources) if self.resources else _HERE
+        resources = Path(self.resources)
         self._resources = resources
         self._rig = load_rig(resources / "rig.yaml")
         table = json.loads((resources / "coupling_nodes.json").read_text(encoding="utf-8"))
@@ -121,7 +119,6 @@ class BallScrewThermal(Fmi2Slave):
 
         self._model = None
         self._inputs_type = None
-        self._initialized = False
         self._outputs: dict[str, float] = {}
         self._coupling: dict[str, np.ndarray] = {k: np.full(n, 293.15) for k, n in self._node_counts.items()}
         self._dirty = True
@@ -171,22 +168,19 @@ class BallScrewThermal(Fmi2Slave):
                                        nested=False)
 
     # -- lifecycle ---------------------------------------------------------------------------
-    def exit_initialization_mode(self):
-        try:
-            self._build_model()
-            self._initialized = True
-        except Exception as exc:  # noqa: BLE001 - reported through the FMI log, never raised
-            self._initialized = False
-            self.log(f"initialisation failed: {type(exc).__name__}: {exc}", Fmi2Status.error)
+    def initialise(self):
+        """Build (or take from the pool) the model for the parameters; called by fmi2ExitInitializationMode."""
+        from .model import ThermalInputs, ThermalModel
 
-    def _build_model(self):
-        from ballscrew_thermal import ThermalInputs, ThermalModel
-
-        rig = self._rig if not self.rig else load_rig(self.rig)
         for name in [n for n, *_ in PARAMETER_FIELDS] + ["time_increment", "initial_temperature"]:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"parameter {name} = {value!r}; allowed: a finite number > 0")
+        if self.internal_stribeck_friction and not self.internal_cycle:
+            raise ValueError("parameter internal_stribeck_friction = true needs internal_cycle = true (the "
+                             "Stribeck curve is evaluated at the internal cycle's speed); allowed: set internal_cycle "
+                             "= true, or internal_stribeck_friction = false and connect nut_friction_torque")
+        rig = self._rig if not self.rig else load_rig(self.rig)
         params = rig.thermal_parameters.calibrated.model_copy(
             update={field: float(getattr(self, fmi)) for fmi, field, _, _ in PARAMETER_FIELDS})
         rig_file = Path(self.rig) if self.rig else self._resources / "rig.yaml"

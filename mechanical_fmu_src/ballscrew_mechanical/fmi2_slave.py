@@ -14,24 +14,23 @@ Robustness: non-finite inputs, a step <= 0 or a step before initialisation make 
 return a non-OK status (fmi2Discard, pythonfmu's mapping of a False return) with an error log
 message. A solve that fails (no equilibrium, a temperature <= 0 K, a nut outside its travel) logs
 an error, sets every output to NaN and ``solver_status`` to 1; the next valid inputs solve again.
+A parameter that cannot initialise the model fails ``fmi2ExitInitializationMode``, and a fixed
+parameter set after initialisation fails its ``fmi2Set*``, each with one message
+(:class:`ballscrew_rig.fmi2_guard.GuardedSlave`: the call is refused with fmi2Error).
 """
 from __future__ import annotations
 
 import copy
 import json
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
-from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
+from pythonfmu import Fmi2Causality, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
-_HERE = Path(__file__).resolve().parent
-if str(_HERE) not in sys.path:
-    sys.path.insert(0, str(_HERE))
-
-from ballscrew_rig.rig import load_rig_cached as load_rig  # noqa: E402
+from ballscrew_rig.fmi2_guard import GuardedSlave
+from ballscrew_rig.rig import load_rig_cached as load_rig
 
 COMPONENTS = ("spindle", "nut", "counternut")
 BALL_OUTPUTS = (
@@ -66,7 +65,7 @@ def variable_unit(name: str) -> str | None:
             "solver_residual": "N"}.get(name)
 
 
-class BallScrewMechanical(Fmi2Slave):
+class BallScrewMechanical(GuardedSlave):
     """Beam / Hertz-contact model of the ball-screw nut system as an FMI 2.0 co-simulation slave."""
 
     author = "ballscrew-cosim"
@@ -76,7 +75,7 @@ class BallScrewMechanical(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        resources = Path(self.resources) if self.resources else _HERE
+        resources = Path(self.resources)
         self._resources = resources
         self._rig = load_rig(resources / "rig.yaml")
         table = json.loads((resources / "coupling_nodes.json").read_text(encoding="utf-8"))
@@ -100,7 +99,6 @@ class BallScrewMechanical(Fmi2Slave):
         self.rig = ""
 
         self._model = None
-        self._initialized = False
         self._dirty = True
         self._failed_message = ""
         self._result = self._empty_result()
@@ -176,16 +174,10 @@ class BallScrewMechanical(Fmi2Slave):
         return ""
 
     # -- lifecycle ---------------------------------------------------------------------------
-    def exit_initialization_mode(self):
-        try:
-            self._build_model()
-            self._initialized = True
-        except Exception as exc:  # noqa: BLE001 - reported through the FMI log, never raised
-            self._initialized = False
-            self.log(f"initialisation failed: {type(exc).__name__}: {exc}", Fmi2Status.error)
-
-    def _build_model(self):
-        from ballscrew_mechanical import MechanicalModel, MechanicalOptions
+    def initialise(self):
+        """Build the model for the parameters; called by fmi2ExitInitializationMode."""
+        from .model import MechanicalModel
+        from .options import MechanicalOptions
 
         for name, choices in CHOICES.items():
             if getattr(self, name) not in choices:

@@ -1,0 +1,58 @@
+"""The first code an FMU runs: is its Python environment complete?
+
+``ballscrew build-fmus`` copies this file into every FMU as the ``__init__.py`` of the build's own
+vendor package (``resources/<FMU>_<build>_src/``), next to ``requirements.json`` (import name -> pip
+requirement, generated from the embedded code's imports). The FMU's entry module calls
+:func:`check_requirements` before it imports anything else, so a missing package is reported at
+``fmi2Instantiate`` by name, with the pip command that installs it, instead of as an ImportError
+somewhere in the model. Standard library only.
+"""
+from __future__ import annotations
+
+import importlib.util
+import json
+from pathlib import Path
+
+REQUIREMENTS_FILE = "requirements.json"
+_ENTRY_NAMESPACES: list[dict] = []
+"""One reference per execution of the FMU's entry module to that module's namespace (see
+:func:`hold_entry_namespace`)."""
+
+
+def hold_entry_namespace(namespace: dict) -> None:
+    """Give back the reference to the entry module's namespace that pythonfmu's loader takes away.
+
+    pythonfmu's ``findClass`` (its C++ wrapper, run by every ``fmi2Instantiate``) re-executes the
+    entry module in the module's namespace and then calls ``Py_DECREF`` on that namespace, which it
+    only borrowed (``PyModule_GetDict``): each instantiation drops one reference it never took. Once
+    the count reaches zero the namespace is freed while the module still uses it, and the next
+    instantiation (or the interpreter's exit) works on freed memory: "module has no attribute",
+    or ``corrupted double-linked list`` at exit. The entry module calls this once per execution,
+    so each execution holds exactly the reference its ``findClass`` will drop (4 bytes apiece; the
+    module import itself adds one execution, which keeps the namespace alive for good).
+    """
+    _ENTRY_NAMESPACES.append(namespace)
+
+
+def missing_requirements(folder: Path) -> list[str]:
+    """pip requirements (from ``folder/requirements.json``) whose import name is not importable."""
+    wanted = json.loads((folder / REQUIREMENTS_FILE).read_text(encoding="utf-8"))
+    return [req for name, req in sorted(wanted.items()) if importlib.util.find_spec(name) is None]
+
+
+def check_requirements(fmu_name: str) -> None:
+    """Raise ImportError naming every missing package and the command that installs it.
+
+    Parameters
+    ----------
+    fmu_name
+        Model identifier, for the message.
+    """
+    here = Path(__file__).resolve().parent
+    missing = missing_requirements(here)
+    if missing:
+        quoted = " ".join(f"'{req}'" for req in missing)
+        raise ImportError(
+            f"{fmu_name}.fmu cannot start: its Python environment lacks {', '.join(missing)}; install with "
+            f"`python -m pip install {quoted}` (all of the FMU's requirements: `python -m pip install -r "
+            f"{here.parent / 'requirements.txt'}`)")

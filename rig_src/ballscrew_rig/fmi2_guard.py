@@ -1,0 +1,91 @@
+"""What both FMU slaves share at the FMI boundary: refused calls with an honest status.
+
+pythonfmu (0.7) cannot report fmi2Error from Python, and an exception in a slave method is worse
+than no report: its C++ wrapper releases the slave object on the exception and again in
+``fmi2FreeInstance`` (a double ``Py_DECREF``), so any later call on that instance, or freeing it,
+works on freed memory and can crash the host. So a slave method never raises. It *refuses* a
+call instead: it logs one error message naming the variable, the value and what is allowed, leaves
+its state unchanged, and sets the variable ``fmi_call_refused`` (value reference 0, registered
+first by :class:`GuardedSlave`). The FMU's native loader (:mod:`ballscrew_cosim.native`) reads it
+after the calls that can be refused and returns fmi2Error from that call.
+
+Refused: ``fmi2ExitInitializationMode`` when the parameters cannot initialise the model, and an
+``fmi2Set*`` of a parameter of fixed variability after initialisation (none of that call's values
+is applied).
+"""
+from __future__ import annotations
+
+from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer
+from pythonfmu.enums import Fmi2Initial, Fmi2Status
+
+REFUSAL_VARIABLE = "fmi_call_refused"
+REFUSAL_VALUE_REFERENCE = 0
+"""The native loader reads this Integer after a call that can be refused (1: refused)."""
+
+
+class GuardedSlave(Fmi2Slave):
+    """Fmi2Slave with the initialisation and fixed-parameter rules of both ballscrew FMUs.
+
+    Subclasses call ``super().__init__`` before registering their own variables (so
+    ``fmi_call_refused`` gets value reference 0) and implement :meth:`initialise` (build the model
+    from the parameters; raise an exception whose message names the parameter, its value and what
+    is allowed).
+    """
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self._initialized = False
+        self._refused = 0
+        self.register_variable(Integer(
+            REFUSAL_VARIABLE, causality=Fmi2Causality.local, variability=Fmi2Variability.discrete,
+            initial=Fmi2Initial.calculated, getter=lambda: self._refused,
+            description="1 if the last fmi2ExitInitializationMode or fmi2Set* call was refused (the log says "
+                        "why; the native loader returns fmi2Error for it), else 0"))
+        assert self.vars[REFUSAL_VALUE_REFERENCE].name == REFUSAL_VARIABLE
+
+    def initialise(self) -> None:
+        raise NotImplementedError
+
+    def refuse(self, message: str) -> None:
+        """Mark the current call as refused, with one error message in the FMI log."""
+        self._refused = 1
+        self.log(message, Fmi2Status.error)
+
+    def exit_initialization_mode(self):
+        self._refused = 0
+        self._initialized = False
+        try:
+            self.initialise()
+        except Exception as exc:  # noqa: BLE001 - refused, never raised (see the module docstring)
+            self.refuse(f"initialisation failed: {exc}")
+            return
+        self._initialized = True
+
+    def _fixed_after_initialisation(self, vrs) -> str:
+        if self._initialized:
+            for vr in vrs:
+                var = self.vars.get(vr)
+                if var is not None and var.variability == Fmi2Variability.fixed:
+                    return (f"parameter {var.name} has fixed variability: it can be set only before "
+                            "fmi2ExitInitializationMode (or after fmi2Reset); no value of this call was applied")
+        return ""
+
+    def _guarded_set(self, setter, vrs, values) -> None:
+        self._refused = 0
+        message = self._fixed_after_initialisation(vrs)
+        if message:
+            self.refuse(message)
+            return
+        setter(vrs, values)
+
+    def set_real(self, vrs, values):
+        self._guarded_set(super().set_real, vrs, values)
+
+    def set_integer(self, vrs, values):
+        self._guarded_set(super().set_integer, vrs, values)
+
+    def set_boolean(self, vrs, values):
+        self._guarded_set(super().set_boolean, vrs, values)
+
+    def set_string(self, vrs, values):
+        self._guarded_set(super().set_string, vrs, values)

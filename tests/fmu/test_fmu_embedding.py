@@ -1,0 +1,220 @@
+"""What an FMU embeds and how it fails: generated requirements, one set of module names per build,
+honest FMI status for a bad environment, bad parameters and fixed parameters set too late."""
+from __future__ import annotations
+
+import ast
+import importlib.metadata as metadata
+import json
+import re
+import shutil
+import subprocess
+import sys
+import textwrap
+import zipfile
+from pathlib import Path
+
+import pytest
+
+FMI2_ERROR = 3
+"""fmi2Status value of fmi2Error (FMI 2.0.4 standard, section 2.1.3)."""
+
+
+def _third_party_imports(folder: Path) -> set[str]:
+    """Top-level names of absolute imports in every .py file under ``folder`` that are not stdlib
+    and not modules or packages shipped inside ``folder`` itself (an independent scan of the FMU,
+    not the builder's reachability walk)."""
+    local = {p.stem for p in folder.glob("*.py")} | {p.name for p in folder.iterdir() if p.is_dir()}
+    names = set()
+    for path in folder.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Import):
+                names |= {a.name.split(".")[0] for a in node.names}
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                names.add(node.module.split(".")[0])
+    return {n for n in names if n not in sys.stdlib_module_names and n not in local}
+
+
+def _distribution_names(requirements_txt: str) -> set[str]:
+    out = set()
+    for line in requirements_txt.splitlines():
+        line = line.split("#", 1)[0].strip()
+        if line:
+            out.add(re.sub(r"[-_.]+", "-", re.split(r"[<>=!~\[ ;]", line, maxsplit=1)[0]).lower())
+    return out
+
+
+def test_requirements_cover_every_import_of_the_embedded_code(built_fmus, tmp_path):
+    distributions = metadata.packages_distributions()
+    for name, fmu in built_fmus.items():
+        folder = tmp_path / name
+        zipfile.ZipFile(fmu).extractall(folder)
+        listed = _distribution_names((folder / "resources" / "requirements.txt").read_text())
+        imports = _third_party_imports(folder / "resources")
+        assert "numpy" in imports and "pydantic" in imports, name  # the scan sees the model code
+        for module in sorted(imports):
+            dists = {re.sub(r"[-_.]+", "-", d).lower() for d in distributions.get(module, [])}
+            assert dists & listed, f"{name}: import '{module}' ({dists or 'no distribution'}) not in requirements.txt"
+    thermal = _distribution_names(zipfile.ZipFile(built_fmus["BallScrewThermal"]).read(
+        "resources/requirements.txt").decode())
+    assert {"numba", "pandas"} <= thermal  # issue 9: the hand list missed both
+
+
+def _slave(fmu_dir: Path, name: str, log: list, instance: str = "probe"):
+    from fmpy import read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    md = read_model_description(str(fmu_dir))
+    slave = FMU2Slave(guid=md.guid, unzipDirectory=str(fmu_dir), modelIdentifier=name, instanceName=instance,
+                      fmiCallLogger=None)
+    refs = {v.name: v.valueReference for v in md.modelVariables}
+
+    def logger(env, inst, status, category, message):
+        log.append((status, message.decode(errors="replace")))
+
+    return slave, refs, logger
+
+
+def _extract(fmu: Path, folder: Path) -> Path:
+    zipfile.ZipFile(fmu).extractall(folder)
+    return folder
+
+
+def _instantiate(slave, logger) -> None:
+    """fmi2Instantiate with a logger that records (status, message); ``slave.component`` is None on failure."""
+    from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
+                           fmi2CallbackLoggerTYPE)
+    from fmpy.fmi2 import calloc, free
+
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(logger)
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    try:
+        slave.instantiate(callbacks=callbacks)
+    except Exception:  # noqa: BLE001 - FMPy raises when fmi2Instantiate returns NULL
+        slave.component = None
+
+
+def _run_in_child(code: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True, text=True, timeout=300)
+
+
+CHILD_HELPERS = f"""
+import sys
+sys.path.insert(0, {str(Path(__file__).parent)!r})
+from test_fmu_embedding import _slave, _instantiate
+from fmpy.fmi1 import FMICallException
+"""
+
+
+@pytest.mark.parametrize("name, parameter, value, expected", [
+    ("BallScrewThermal", "alpha_sink", -1.0, "parameter alpha_sink = -1.0; allowed: a finite number > 0"),
+    ("BallScrewThermal", "internal_stribeck_friction", True, "internal_stribeck_friction = true needs internal_cycle"),
+    ("BallScrewMechanical", "mapping", "nonsense", "parameter mapping = 'nonsense'; allowed: interpolation"),
+])
+def test_bad_parameter_fails_exit_initialization_with_its_message(built_fmus, tmp_path, name, parameter, value,
+                                                                   expected):
+    folder = _extract(built_fmus[name], tmp_path / name)
+    setter = {bool: "setBoolean", float: "setReal", str: "setString"}[type(value)]
+    proc = _run_in_child(CHILD_HELPERS + f"""
+log = []
+slave, refs, logger = _slave({str(folder)!r}, {name!r}, log)
+_instantiate(slave, logger)
+assert slave.component
+slave.setupExperiment(startTime=0.0)
+slave.{setter}([refs[{parameter!r}]], [{value!r}])
+slave.enterInitializationMode()
+try:
+    slave.exitInitializationMode()
+    print("STATUS 0")
+except FMICallException as exc:
+    print("STATUS", exc.status)
+print("LOG", [m for s, m in log if s >= 3])
+slave.freeInstance()
+""")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert f"STATUS {FMI2_ERROR}" in proc.stdout, proc.stdout  # the failing call reports fmi2Error
+    assert expected in proc.stdout, proc.stdout  # one message naming parameter, value and what is allowed
+
+
+def test_fixed_parameter_set_after_initialisation_is_refused(built_fmus, tmp_path):
+    folder = _extract(built_fmus["BallScrewThermal"], tmp_path / "thermal")
+    proc = _run_in_child(CHILD_HELPERS + f"""
+log = []
+slave, refs, logger = _slave({str(folder)!r}, "BallScrewThermal", log)
+_instantiate(slave, logger)
+slave.setupExperiment(startTime=0.0)
+slave.enterInitializationMode()
+slave.exitInitializationMode()
+try:
+    slave.setReal([refs["alpha_sink"]], [50.0])
+    print("STATUS 0")
+except FMICallException as exc:
+    print("STATUS", exc.status)
+print("LOG", [m for s, m in log if s >= 3])
+slave.terminate()
+slave.freeInstance()
+""")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert f"STATUS {FMI2_ERROR}" in proc.stdout, proc.stdout
+    assert "alpha_sink has fixed variability" in proc.stdout, proc.stdout
+
+
+def test_missing_package_fails_instantiate_naming_it_and_the_pip_command(built_fmus, tmp_path):
+    folder = _extract(built_fmus["BallScrewMechanical"], tmp_path / "mech")
+    resources = folder / "resources"
+    entry = (resources / "slavemodule.txt").read_text().strip()
+    req_file = resources / f"{entry}_src" / "requirements.json"
+    reqs = json.loads(req_file.read_text())
+    reqs["not_a_real_package_xyz"] = "not-a-real-package-xyz>=1.0"
+    req_file.write_text(json.dumps(reqs))
+    proc = _run_in_child(CHILD_HELPERS + f"""
+log = []
+slave, refs, logger = _slave({str(folder)!r}, "BallScrewMechanical", log)
+_instantiate(slave, logger)
+print("COMPONENT", bool(slave.component))
+print("LOG", [m for s, m in log])
+""")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "COMPONENT False" in proc.stdout  # fmi2Instantiate returns NULL
+    assert "lacks not-a-real-package-xyz>=1.0" in proc.stdout, proc.stdout
+    assert "python -m pip install 'not-a-real-package-xyz>=1.0'" in proc.stdout, proc.stdout
+
+
+def test_two_builds_in_one_process_run_their_own_code(tmp_path, rig_path):
+    """Build B differs from A (a rig comment changes its hash) and its vendored slave is patched to
+    add 1000 N to preload_force; both in one FMPy process: B must show the patch, A must not."""
+    from ballscrew_cosim.fmu_build import build_fmus
+
+    a = build_fmus(tmp_path / "a")["BallScrewMechanical"]
+    variant = tmp_path / "rig_variant.yaml"
+    variant.write_text(rig_path.read_text() + "\n# same rig, another build\n")
+    b = build_fmus(tmp_path / "b", rig_path=variant)["BallScrewMechanical"]
+    dirs = {}
+    for key, fmu in (("a", a), ("b", b)):
+        dirs[key] = _extract(fmu, tmp_path / f"x_{key}")
+    entry_a = (dirs["a"] / "resources" / "slavemodule.txt").read_text().strip()
+    entry_b = (dirs["b"] / "resources" / "slavemodule.txt").read_text().strip()
+    assert entry_a != entry_b
+    slave_b = dirs["b"] / "resources" / f"{entry_b}_src" / "ballscrew_mechanical" / "fmi2_slave.py"
+    text = slave_b.read_text()
+    assert "return float(self._result[name])" in text
+    slave_b.write_text(text.replace("return float(self._result[name])", "return float(self._result[name]) + 1000.0"))
+    proc = _run_in_child(CHILD_HELPERS + f"""
+values = {{}}
+for key, folder in (("a", {str(dirs["a"])!r}), ("b", {str(dirs["b"])!r})):
+    log = []
+    slave, refs, logger = _slave(folder, "BallScrewMechanical", log, instance=key)
+    _instantiate(slave, logger)
+    slave.setupExperiment(startTime=0.0)
+    slave.enterInitializationMode()
+    slave.exitInitializationMode()
+    slave.doStep(0.0, 1.0)
+    values[key] = slave.getReal([refs["preload_force"]])[0]
+    slave.terminate()
+    slave.freeInstance()
+print("DIFF", values["b"] - values["a"])
+""")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    diff = float(proc.stdout.split("DIFF")[1])
+    assert diff == pytest.approx(1000.0, abs=1e-6)  # the patched build ran its own code, A its own

@@ -1,0 +1,57 @@
+"""Where numba keeps the compiled kernels: a per-user folder keyed by the kernel source's content.
+
+numba's default (``__pycache__`` next to the source) is lost whenever the source sits in a
+temporary folder, which is where FMI tools unpack an FMU: every new process then paid 11-15 s of
+compilation before the first thermal step. :class:`ContentKeyedCacheLocator` puts the cache of
+this package's kernels in ``<user cache>/numba/<sha256 of the source file>/``
+(:func:`ballscrew_rig.paths.user_cache_dir`, overridable with ``BALLSCREW_CACHE_DIR``), so every
+copy of the same source (a checkout, a wheel install, each unpacked FMU) shares one cache and a
+changed source gets a fresh one. numba checks the source hash and the machine itself before it
+uses a cached entry. Only files of this package are located here; any other numba function in
+the process keeps numba's own locators.
+
+numba has no per-function locator option, so the class is registered in front of numba's
+locator list (``_CacheImpl._locator_classes``, the extension point numba's own
+``NUMBA_CACHE_LOCATOR_CLASSES`` setting feeds; ``CacheImpl``, ``_CacheImpl`` before numba 0.63)
+when this module is imported. The source stamp is the content hash itself (older numba used the
+file's modification time, which differs in every unpacked copy).
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+
+from numba.core import caching
+from numba.core.caching import _CacheLocator, _SourceFileBackedLocatorMixin
+
+from ballscrew_rig.paths import user_cache_dir
+
+_PACKAGE_DIR = Path(__file__).resolve().parent
+
+
+class ContentKeyedCacheLocator(_SourceFileBackedLocatorMixin, _CacheLocator):
+    """numba cache locator for this package's files: ``<user cache>/numba/<source sha256[:16]>``."""
+
+    def __init__(self, py_func, py_file):
+        self._py_file = py_file
+        self._lineno = py_func.__code__.co_firstlineno
+        self._digest = hashlib.sha256(Path(py_file).read_bytes()).hexdigest()
+        self._cache_path = os.fspath(user_cache_dir() / "numba" / f"{Path(py_file).stem}-{self._digest[:16]}")
+
+    def get_cache_path(self):
+        return self._cache_path
+
+    def get_source_stamp(self):
+        return self._digest
+
+    @classmethod
+    def from_function(cls, py_func, py_file):
+        if Path(py_file).resolve().parent != _PACKAGE_DIR:
+            return None
+        return super().from_function(py_func, py_file)
+
+
+_LOCATORS = (getattr(caching, "CacheImpl", None) or caching._CacheImpl)._locator_classes
+if ContentKeyedCacheLocator not in _LOCATORS:
+    _LOCATORS.insert(0, ContentKeyedCacheLocator)
