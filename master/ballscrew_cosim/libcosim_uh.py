@@ -1,7 +1,9 @@
 """The UH coupling of a scenario run in OSP libcosim (libcosimpy): the proof in another FMI tool.
 
-Plain one-to-one connections (:func:`ballscrew_cosim.ssp.connections`), the fixed-step algorithm
-with the scenario's exchange step, the thermal FMU in its internal-cycle mode (a connected system
+Two ways in: :func:`run_uh_libcosim` builds the system through the API (plain one-to-one
+connections, :func:`ballscrew_cosim.ssp.connections`, the fixed-step algorithm with the scenario's
+exchange step); :func:`run_ssp_libcosim` loads the package of ``ballscrew export-ssp``, step and
+parameters included. Either way the thermal FMU runs in its internal-cycle mode (a connected system
 has no signal source). libcosim steps both FMUs at once and then transfers the outputs (Jacobi),
 so the mechanical outputs after step k+1 are those of the temperatures after step k: the final
 warm state is read one step after the final thermal state. With the Stribeck-table friction the
@@ -14,13 +16,35 @@ import time
 from pathlib import Path
 
 from .scenario import Scenario
-from .ssp import MECHANICAL, THERMAL, connections, ssp_parameters
+from .ssp import MECHANICAL, SENSORS, THERMAL, connections, default_experiment, ssp_parameters
 
-SENSORS = [f"T{i}" for i in range(1, 19)]
+MECHANICAL_RESULTS = {"displacement": "displacement_m", "preload_force": "preload_force_N",
+                      "nut_friction_torque": "nut_friction_torque_Nm"}
+
+
+def _references(ex, index: int) -> dict[str, tuple[int, object]]:
+    """Variable name -> (value reference, type) of one slave."""
+    return {v.name.decode(): (v.reference, v.type) for v in ex.slave_variables(index)}
+
+
+def _final_results(ex, index: dict[str, int], steps: int) -> dict:
+    """Step ``steps`` times, read the sensors, step once more and read the (warm) mechanics."""
+    from libcosimpy.CosimObserver import CosimObserver
+
+    observer = CosimObserver.create_last_value()
+    ex.add_observer(observer)
+    if not ex.step(steps):
+        raise RuntimeError(f"libcosim failed during the {steps} exchange steps")
+    refs = {name: _references(ex, i) for name, i in index.items()}
+    sensors = observer.last_real_values(index[THERMAL], [refs[THERMAL][s][0] for s in SENSORS])
+    if not ex.step(1):  # the mechanics sees the final temperatures one (Jacobi) step later
+        raise RuntimeError("libcosim failed in the final mechanical step")
+    mech = observer.last_real_values(index[MECHANICAL], [refs[MECHANICAL][k][0] for k in MECHANICAL_RESULTS])
+    return {"sensors_K": dict(zip(SENSORS, sensors)), **dict(zip(MECHANICAL_RESULTS.values(), mech))}
 
 
 def run_uh_libcosim(scenario: Scenario, fmus: dict[str, Path], axial_load_N: float | None = None) -> dict:
-    """Run the scenario's UH coupling in libcosim.
+    """Run the scenario's UH coupling in libcosim, the system built through the API.
 
     Parameters
     ----------
@@ -39,7 +63,6 @@ def run_uh_libcosim(scenario: Scenario, fmus: dict[str, Path], axial_load_N: flo
     """
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
-    from libcosimpy.CosimObserver import CosimObserver
     from libcosimpy.CosimSlave import CosimLocalSlave
 
     log_output_level(CosimLogLevel.ERROR)
@@ -52,7 +75,7 @@ def run_uh_libcosim(scenario: Scenario, fmus: dict[str, Path], axial_load_N: flo
     index = {THERMAL: ex.add_local_slave(CosimLocalSlave(fmu_path=str(fmus["BallScrewThermal"]), instance_name=THERMAL)),
              MECHANICAL: ex.add_local_slave(CosimLocalSlave(fmu_path=str(fmus["BallScrewMechanical"]),
                                                             instance_name=MECHANICAL))}
-    refs = {name: {v.name.decode(): (v.reference, v.type) for v in ex.slave_variables(i)} for name, i in index.items()}
+    refs = {name: _references(ex, i) for name, i in index.items()}
     params = ssp_parameters(scenario)
     if axial_load_N is not None:
         params[MECHANICAL]["axial_load"] = float(axial_load_N)
@@ -78,14 +101,23 @@ def run_uh_libcosim(scenario: Scenario, fmus: dict[str, Path], axial_load_N: flo
             from libcosimpy._internal import get_last_error_message
 
             raise RuntimeError(f"libcosim refused the connection {a}.{ac} -> {b}.{bc}: {get_last_error_message()}")
-    observer = CosimObserver.create_last_value()
-    ex.add_observer(observer)
-    if not ex.step(n):
-        raise RuntimeError(f"libcosim failed during the {n} exchange steps")
-    sensors = observer.last_real_values(index[THERMAL], [refs[THERMAL][s][0] for s in SENSORS])
-    if not ex.step(1):  # the mechanics sees the final temperatures one (Jacobi) step later
-        raise RuntimeError("libcosim failed in the final mechanical step")
-    mech = observer.last_real_values(index[MECHANICAL], [refs[MECHANICAL][k][0] for k in
-                                                         ("displacement", "preload_force", "nut_friction_torque")])
-    return {"sensors_K": dict(zip(SENSORS, sensors)), "displacement_m": mech[0], "preload_force_N": mech[1],
-            "nut_friction_torque_Nm": mech[2], "wall_time_s": time.perf_counter() - start}
+    results = _final_results(ex, index, n)
+    return {**results, "wall_time_s": time.perf_counter() - start}
+
+
+def run_ssp_libcosim(ssp_path: Path) -> dict:
+    """Run an exported SSP package in libcosim: ``from_ssp_file`` with no explicit step.
+
+    libcosim takes the step from the package's OSP algorithm annotation and applies each
+    component's parameter set. Returns the dict of :func:`run_uh_libcosim`.
+    """
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+
+    log_output_level(CosimLogLevel.ERROR)
+    start = time.perf_counter()
+    stop_s, step_s = default_experiment(ssp_path)
+    ex = CosimExecution.from_ssp_file(str(ssp_path))
+    index = {name: ex.slave_index_from_instance_name(name) for name in (THERMAL, MECHANICAL)}
+    results = _final_results(ex, index, round(stop_s / step_s))
+    return {**results, "wall_time_s": time.perf_counter() - start}

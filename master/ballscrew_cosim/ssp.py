@@ -6,7 +6,20 @@ mechanical, nut friction torque mechanical -> thermal, and the cycle's nut posit
 thermal -> mechanical. A plain SSP has no signal source, so the thermal FMU runs in its
 internal-cycle mode (it follows the scenario's pendulum cycle itself, sub-stepping at the thermal
 increment) and, with the Stribeck-table friction source, takes the torque from the rig's table.
-Run it with a fixed step equal to the scenario's exchange step (DefaultExperiment stepSize).
+
+Where the tools look (read in their sources):
+
+- communication step: ``ssd:DefaultExperiment`` (start and stop time) carries the OSP annotation
+  ``osp:Algorithm/osp:FixedStepAlgorithm baseStepSize`` = the scenario's exchange step, which
+  libcosim's ``from_ssp_file`` reads (libcosim ``src/cosim/ssp/ssp_parser.cpp``). SSP 1.0 has no
+  standard step attribute; FMPy and ecos take the step as an argument (:func:`default_experiment`).
+- parameters: both SSV files hold one ParameterSet of the same name (:data:`PARAMETER_SET`) with
+  the FMU variable names. libcosim applies the first binding of each component; ecos merges the
+  sets of all components by name and applies them at ``init(parameter_set=PARAMETER_SET)``
+  (ecos ``src/ecos/ssp/ssp.cpp``); FMPy's ``simulate_ssp`` applies no binding (only its
+  ``parameter_set`` argument, names ``component.variable``).
+- observed outputs: the virtual sensors and the mechanical results are unconnected output
+  connectors, so tools that record connectors (FMPy) report them.
 """
 from __future__ import annotations
 
@@ -26,8 +39,13 @@ NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
     "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
     "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+    "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
 }
 THERMAL, MECHANICAL = "thermal", "mechanical"
+FMU_NAMES = {THERMAL: "BallScrewThermal", MECHANICAL: "BallScrewMechanical"}
+PARAMETER_SET = "scenario"
+SENSORS = [f"T{i}" for i in range(1, 19)]
+OBSERVED_OUTPUTS = {THERMAL: SENSORS, MECHANICAL: ["displacement", "preload_force"]}
 
 
 def _q(prefix: str, tag: str) -> str:
@@ -36,6 +54,8 @@ def _q(prefix: str, tag: str) -> str:
 
 def ssp_parameters(scenario: Scenario) -> dict[str, dict[str, object]]:
     """Parameter (and input start) values of both components for the scenario."""
+    from .master import friction_axial_load_N
+
     cycle = scenario.cycle()
     thermal = thermal_parameters_fmi(scenario)
     thermal.update({
@@ -47,8 +67,6 @@ def ssp_parameters(scenario: Scenario) -> dict[str, dict[str, object]]:
         "ambient_temperature": scenario.ambient_K,
     })
     mechanical = mechanical_parameters_fmi(scenario)
-    from .master import friction_axial_load_N
-
     mechanical["axial_load"] = friction_axial_load_N(scenario)
     return {THERMAL: thermal, MECHANICAL: mechanical}
 
@@ -63,71 +81,133 @@ def connections(node_counts: dict[str, int]) -> list[tuple[str, str, str, str]]:
     return out
 
 
-def _ssv(name: str, values: dict[str, object], skip_strings: dict[str, str]) -> bytes:
-    root = etree.Element(_q("ssv", "ParameterSet"), nsmap={"ssv": NS["ssv"]}, version="1.0", name=name)
+def connectors(node_counts: dict[str, int]) -> dict[str, list[tuple[str, str]]]:
+    """(name, kind) of every connector per component: the coupling ones, then the observed outputs."""
+    out: dict[str, list[tuple[str, str]]] = {THERMAL: [], MECHANICAL: []}
+    for a, ac, b, bc in connections(node_counts):
+        out[a].append((ac, "output"))
+        out[b].append((bc, "input"))
+    for name, outputs in OBSERVED_OUTPUTS.items():
+        out[name] += [(o, "output") for o in outputs]
+    return out
+
+
+def fmu_start_values(fmu_path: Path) -> dict[str, str]:
+    """Start value (as written in modelDescription.xml) of every FMU variable that has one."""
+    with zipfile.ZipFile(fmu_path) as zf:
+        root = etree.fromstring(zf.read("modelDescription.xml"))
+    return {v.get("name"): v[0].get("start") for v in root.iter("ScalarVariable") if v[0].get("start") is not None}
+
+
+def _ssv_literal(value: object) -> tuple[str, str]:
+    """(SSV type element, value attribute) of a Python parameter value."""
+    if isinstance(value, bool):
+        return "Boolean", "true" if value else "false"
+    if isinstance(value, int):
+        return "Integer", str(value)
+    if isinstance(value, float):
+        return "Real", repr(value)
+    return "String", str(value)
+
+
+def _ssv(values: dict[str, object], start_values: dict[str, str]) -> bytes:
+    """The SSV parameter set of one component.
+
+    String values equal to the FMU's start value are left out: FMPy's runner cannot set strings.
+    """
+    root = etree.Element(_q("ssv", "ParameterSet"), nsmap={"ssv": NS["ssv"]}, version="1.0", name=PARAMETER_SET)
     params = etree.SubElement(root, _q("ssv", "Parameters"))
     for key, value in values.items():
-        if isinstance(value, str) and skip_strings.get(key) == value:
-            continue  # equal to the FMU's start value: left out (FMPy's SSP runner cannot set strings)
+        kind, literal = _ssv_literal(value)
+        if kind == "String" and start_values.get(key) == literal:
+            continue
         p = etree.SubElement(params, _q("ssv", "Parameter"), name=key)
-        if isinstance(value, bool):
-            etree.SubElement(p, _q("ssv", "Boolean"), value="true" if value else "false")
-        elif isinstance(value, int):
-            etree.SubElement(p, _q("ssv", "Integer"), value=str(value))
-        elif isinstance(value, float):
-            etree.SubElement(p, _q("ssv", "Real"), value=repr(float(value)))
-        else:
-            etree.SubElement(p, _q("ssv", "String"), value=str(value))
+        etree.SubElement(p, _q("ssv", kind), value=literal)
     return etree.tostring(root, pretty_print=True, xml_declaration=True, encoding="UTF-8")
+
+
+def _component(elements: etree._Element, name: str, kinds: list[tuple[str, str]]) -> None:
+    """One FMU component: its connectors and the binding of its SSV file."""
+    comp = etree.SubElement(elements, _q("ssd", "Component"), name=name, type="application/x-fmu-sharedlibrary",
+                            source=f"resources/{FMU_NAMES[name]}.fmu")
+    conns = etree.SubElement(comp, _q("ssd", "Connectors"))
+    for cname, kind in kinds:
+        etree.SubElement(etree.SubElement(conns, _q("ssd", "Connector"), name=cname, kind=kind), _q("ssc", "Real"))
+    bindings = etree.SubElement(comp, _q("ssd", "ParameterBindings"))
+    etree.SubElement(bindings, _q("ssd", "ParameterBinding"), type="application/x-ssp-parameter-set",
+                     source=f"resources/{name}.ssv")
+
+
+def _default_experiment(root: etree._Element, duration_s: float, step_s: float) -> None:
+    """Start and stop time, and the fixed communication step as the OSP algorithm annotation."""
+    experiment = etree.SubElement(root, _q("ssd", "DefaultExperiment"), startTime="0.0", stopTime=repr(duration_s))
+    annotation = etree.SubElement(etree.SubElement(experiment, _q("ssd", "Annotations")), _q("ssc", "Annotation"),
+                                  type="com.opensimulationplatform")
+    algorithm = etree.SubElement(annotation, _q("osp", "Algorithm"))
+    etree.SubElement(algorithm, _q("osp", "FixedStepAlgorithm"), baseStepSize=repr(step_s))
 
 
 def _ssd(scenario: Scenario, node_counts: dict[str, int], step_s: float) -> bytes:
-    root = etree.Element(_q("ssd", "SystemStructureDescription"), nsmap={k: v for k, v in NS.items()},
-                         version="1.0", name=f"ballscrew_{scenario.name}")
+    root = etree.Element(_q("ssd", "SystemStructureDescription"), nsmap=dict(NS), version="1.0",
+                         name=f"ballscrew_{scenario.name}")
     system = etree.SubElement(root, _q("ssd", "System"), name="ballscrew_uh",
                               description=scenario.description or scenario.name)
     elements = etree.SubElement(system, _q("ssd", "Elements"))
-    conns = connections(node_counts)
-    kinds: dict[str, list[tuple[str, str]]] = {THERMAL: [], MECHANICAL: []}
-    for a, ac, b, bc in conns:
-        kinds[a].append((ac, "output"))
-        kinds[b].append((bc, "input"))
-    for name, fmu in ((THERMAL, "BallScrewThermal"), (MECHANICAL, "BallScrewMechanical")):
-        comp = etree.SubElement(elements, _q("ssd", "Component"), name=name,
-                                type="application/x-fmu-sharedlibrary", source=f"resources/{fmu}.fmu")
-        connectors = etree.SubElement(comp, _q("ssd", "Connectors"))
-        for cname, kind in kinds[name]:
-            c = etree.SubElement(connectors, _q("ssd", "Connector"), name=cname, kind=kind)
-            etree.SubElement(c, _q("ssc", "Real"))
-        bindings = etree.SubElement(comp, _q("ssd", "ParameterBindings"))
-        etree.SubElement(bindings, _q("ssd", "ParameterBinding"), type="application/x-ssp-parameter-set",
-                         source=f"resources/{name}.ssv")
+    for name, kinds in connectors(node_counts).items():
+        _component(elements, name, kinds)
     connections_el = etree.SubElement(system, _q("ssd", "Connections"))
-    for a, ac, b, bc in conns:
+    for a, ac, b, bc in connections(node_counts):
         etree.SubElement(connections_el, _q("ssd", "Connection"), startElement=a, startConnector=ac,
                          endElement=b, endConnector=bc)
-    etree.SubElement(root, _q("ssd", "DefaultExperiment"), startTime="0.0", stopTime=repr(float(scenario.duration_s)))
-    annotations = etree.SubElement(root, _q("ssd", "Annotations"))
-    ann = etree.SubElement(annotations, _q("ssc", "Annotation"), type="org.ballscrew-cosim.exchange")
-    etree.SubElement(ann, "exchange", stepSize=repr(step_s), exchangeSteps=str(scenario.exchange_steps))
+    _default_experiment(root, float(scenario.duration_s), step_s)
     return etree.tostring(root, pretty_print=True, xml_declaration=True, encoding="UTF-8")
 
 
-def export_ssp(scenario: Scenario, out_path: Path) -> Path:
+def default_experiment(ssp_path: Path) -> tuple[float, float]:
+    """(stop time, fixed communication step) of an exported package, for tools that take them as arguments."""
+    with zipfile.ZipFile(ssp_path) as zf:
+        root = etree.fromstring(zf.read("SystemStructure.ssd"))
+    experiment = root.find("ssd:DefaultExperiment", NS)
+    algorithm = experiment.find(".//osp:FixedStepAlgorithm", NS)
+    return float(experiment.get("stopTime")), float(algorithm.get("baseStepSize"))
+
+
+def fmpy_parameter_set(ssp_path: Path):
+    """The package's parameter sets as the one ``parameter_set`` FMPy's ``simulate_ssp`` takes.
+
+    FMPy's runner applies no ParameterBinding, only that argument, with names
+    ``component.variable``; its Boolean setter wants a Python bool (it turns any string into true).
+    """
+    from fmpy.ssp.ssd import Parameter, ParameterSet, read_ssd
+
+    params = ParameterSet(name=PARAMETER_SET)
+    for comp in read_ssd(str(ssp_path)).system.elements:
+        for binding in comp.parameterBindings:
+            for values in binding.parameterValues:
+                params.parameters += [Parameter(name=f"{comp.name}.{p.name}", type=p.type,
+                                                value=p.value == "true" if p.type == "Boolean" else p.value)
+                                      for p in values.parameters]
+    return params
+
+
+def export_ssp(scenario: Scenario, out_path: Path, fmus: dict[str, Path] | None = None) -> Path:
     """Write the SSP package of a scenario's UH coupling.
 
     Parameters
     ----------
     scenario
-        The scenario; its exchange step (duration / exchange_steps) is the step to run with.
+        The scenario; its exchange step (duration / exchange_steps) is the communication step.
     out_path
         Target ``.ssp`` file.
+    fmus
+        FMU name -> path to pack (default: the project's FMUs, built first if missing or stale).
 
     Returns
     -------
     Path
         ``out_path``.
     """
+    from .fmu_backend import check_embedded_rig
     from .fmu_build import build_fmus
 
     out_path = Path(out_path)
@@ -136,27 +216,23 @@ def export_ssp(scenario: Scenario, out_path: Path) -> Path:
     if scenario.thermal.constant_temperatures_degC is not None:
         raise UserInputError("thermal.constant_temperatures_degC replaces the thermal FMU; allowed in an SSP export: "
                              "no constant temperatures (remove the key)")
+    step = scenario.duration_s / scenario.exchange_steps
+    if not math.isfinite(step) or step <= 0:  # pragma: no cover - the scenario schema forbids it
+        raise UserInputError(f"exchange step {step}; allowed: > 0")
     try:
         out_path.parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise UserInputError(f"output folder '{out_path.parent}' cannot be created ({exc.strerror})") from None
-    fmus = build_fmus(default_fmu_dir())
-    from .fmu_backend import check_embedded_rig
-
-    check_embedded_rig(scenario, fmus["BallScrewMechanical"])
-    table = read_coupling_table(fmus["BallScrewMechanical"])
+    fmus = fmus or build_fmus(default_fmu_dir())
+    check_embedded_rig(scenario, fmus[FMU_NAMES[MECHANICAL]])
+    table = read_coupling_table(fmus[FMU_NAMES[MECHANICAL]])
     counts = {c: len(table[c]) for c in COUPLING_COMPONENTS}
-    step = scenario.duration_s / scenario.exchange_steps
     params = ssp_parameters(scenario)
-    defaults = {"mapping": "weighted_mean_v2", "friction_model": "stribeck_table",
-                "friction_parameters": "literature", "load_job": "static_implicit"}
     tmp = out_path.with_suffix(".ssp.part")
     with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as zf:
         zf.writestr("SystemStructure.ssd", _ssd(scenario, counts, step))
-        for name, fmu in ((THERMAL, "BallScrewThermal"), (MECHANICAL, "BallScrewMechanical")):
+        for name, fmu in FMU_NAMES.items():
             zf.write(fmus[fmu], f"resources/{fmu}.fmu")
-            zf.writestr(f"resources/{name}.ssv", _ssv(name, params[name], defaults))
+            zf.writestr(f"resources/{name}.ssv", _ssv(params[name], fmu_start_values(fmus[fmu])))
     tmp.replace(out_path)
-    if not math.isfinite(step) or step <= 0:  # pragma: no cover - the scenario schema forbids it
-        raise UserInputError(f"exchange step {step}; allowed: > 0")
     return out_path
