@@ -168,7 +168,9 @@ static void set_entry(python_environment *env, const char *key, const char *valu
 /* Read a python_environment.txt file: lines key=value, '#' comments. */
 static int read_environment(const char *file, python_environment *env) {
     FILE *f = fopen(file, "r");
-    if (!f) return fail("cannot read the Python environment file %s", file);
+    if (!f)
+        return fail("cannot read the Python environment file %s (set %s to the environment file of "
+                    "a Python environment with the FMU's dependencies)", file, ENVIRONMENT_VARIABLE);
     char line[PATH_MAX + 32];
     while (fgets(line, sizeof line, f)) {
         line[strcspn(line, "\r\n")] = '\0';
@@ -180,7 +182,7 @@ static int read_environment(const char *file, python_environment *env) {
     fclose(f);
     if (!env->libpython[0] || !env->home[0] || !env->executable[0] || !env->n_path)
         return fail("the Python environment file %s lacks libpython=, home=, executable= or path= "
-                    "entries", file);
+                    "entries (%s)", file, ENVIRONMENT_VARIABLE);
     return 0;
 }
 

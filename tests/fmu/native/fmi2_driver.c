@@ -90,7 +90,8 @@ static int run_fmu(int argc, char **argv) {
     free_t free_instance = (free_t)symbol(lib, "fmi2FreeInstance");
 
     fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
-    fmi2Component c = instantiate(argv[1], 1 /* fmi2CoSimulation */, argv[2], resources, &callbacks, 0, 0);
+    fmi2Component c = instantiate(argv[1], 1 /* fmi2CoSimulation */, argv[2], resources, &callbacks, 0,
+                                  1 /* loggingOn */);
     if (!c) {
         fprintf(stderr, "fmi2Instantiate returned NULL\n");
         dlclose(lib);
