@@ -18,6 +18,11 @@ Where the tools look (read in their sources):
   sets of all components by name and applies them at ``init(parameter_set=PARAMETER_SET)``
   (ecos ``src/ecos/ssp/ssp.cpp``); FMPy's ``simulate_ssp`` applies no binding (only its
   ``parameter_set`` argument, names ``component.variable``).
+- start: libcosim and ecos pass the FMUs' initial outputs (the initial temperature) to the inputs
+  before the first step. FMPy's ``simulate_ssp`` sets every connector to 0.0 and reads no start
+  value, so its first mechanical solve sees 0 K and reports NaN: harmless with the Stribeck-table
+  friction, where the thermal FMU does not read the torque (the other friction sources need a
+  ``friction_model`` string, which FMPy cannot set: :func:`fmpy_parameter_set`).
 - observed outputs: the virtual sensors and the mechanical results are unconnected output
   connectors, so tools that record connectors (FMPy) report them.
 """
@@ -176,7 +181,9 @@ def fmpy_parameter_set(ssp_path: Path):
     """The package's parameter sets as the one ``parameter_set`` FMPy's ``simulate_ssp`` takes.
 
     FMPy's runner applies no ParameterBinding, only that argument, with names
-    ``component.variable``; its Boolean setter wants a Python bool (it turns any string into true).
+    ``component.variable``; its Boolean setter wants a Python bool (it turns any string into true)
+    and it cannot set strings, so a scenario whose string parameters differ from the FMUs' start
+    values (another mapping, friction model or load job) does not run in it.
     """
     from fmpy.ssp.ssd import Parameter, ParameterSet, read_ssd
 
