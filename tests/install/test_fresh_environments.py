@@ -1,0 +1,113 @@
+"""From the outside: a wheel installed into a fresh venv runs a scenario from another folder, and
+a fresh venv made from only FMPy plus an FMU's generated requirements.txt runs that FMU.
+
+Both venvs install from the package index (pip's cache makes a second run quick); they take a
+minute or two each, which is why they share one module-scoped wheel and run once per session.
+"""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import venv
+import zipfile
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tests" / "cosim"))
+
+from test_golden import GOLDEN, _compare  # noqa: E402
+
+
+def _venv(folder: Path) -> Path:
+    venv.EnvBuilder(with_pip=True, clear=True).create(folder)
+    return folder / "bin" / "python"
+
+
+def _pip(python: Path, *args: str) -> None:
+    proc = subprocess.run([str(python), "-m", "pip", "install", "-q", "--disable-pip-version-check", *args],
+                          capture_output=True, text=True, timeout=1500)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+
+
+def _clean_env(tmp: Path) -> dict[str, str]:
+    """The user's environment without this checkout's venv (no PYTHONPATH, own cache folder)."""
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
+    env["BALLSCREW_CACHE_DIR"] = str(tmp / "user_cache")
+    env["PATH"] = os.pathsep.join(p for p in env.get("PATH", "").split(os.pathsep) if ".venv" not in p)
+    return env
+
+
+@pytest.fixture(scope="module")
+def wheel(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("wheel")
+    proc = subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps",
+                           "-w", str(out), str(ROOT)], capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    (path,) = out.glob("ballscrew_cosim-*.whl")
+    return path
+
+
+def test_wheel_contains_the_package_data(wheel):
+    names = set(zipfile.ZipFile(wheel).namelist())
+    assert "ballscrew_rig/rigs/wzl_test_rig.yaml" in names
+    assert "ballscrew_cosim/native/fmi2_loader.c" in names
+    assert "ballscrew_thermal/fmi2_slave.py" in names and "ballscrew_mechanical/fmi2_slave.py" in names
+
+
+def test_wheel_in_a_fresh_venv_runs_the_quick_scenario_from_another_folder(wheel, tmp_path):
+    python = _venv(tmp_path / "venv")
+    _pip(python, str(wheel))
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    env = _clean_env(tmp_path)
+    ballscrew = python.parent / "ballscrew"
+    proc = subprocess.run([str(ballscrew), "run", str(ROOT / "scenarios" / "quick.yaml"), "--out", "out",
+                           "--no-progress"], cwd=elsewhere, env=env, capture_output=True, text=True, timeout=1200)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert "Traceback" not in proc.stderr
+    assert (tmp_path / "user_cache" / "fmus" / "BallScrewThermal.fmu").is_file()  # built from package data
+    summary = json.loads((elsewhere / "out" / "summary.json").read_text())
+    golden = json.loads((GOLDEN / "quick_nuh.json").read_text())
+    # same numbers as the checkout's golden NUH run, tolerances of tests/cosim/test_golden.py
+    assert _compare({k: v for k, v in summary.items() if k in golden}, golden) == []
+    bad = subprocess.run([str(ballscrew), "run", "no_such_file.yaml"], cwd=elsewhere, env=env,
+                         capture_output=True, text=True, timeout=300)
+    assert bad.returncode == 2 and "Traceback" not in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
+
+
+CHILD_RUN = """
+import json, sys
+from fmpy import simulate_fmu
+fmu, start, outputs, stop, step = sys.argv[1], json.loads(sys.argv[2]), json.loads(sys.argv[3]), float(sys.argv[4]), float(sys.argv[5])
+res = simulate_fmu(fmu, stop_time=stop, output_interval=step, step_size=step, start_values=start, output=outputs)
+print(json.dumps([float(res[-1][name]) for name in outputs]))
+"""
+CASES = {
+    "BallScrewThermal": ({"spindle_speed": 52.36, "nut_friction_torque": 0.45}, ["T1", "T17", "nut.T[1]"], 20.0, 1.0),
+    "BallScrewMechanical": ({"axial_load": 3000.0, "nut.T[1]": 300.0}, ["displacement", "preload_force"], 2.0, 1.0),
+}
+
+
+def _run_fmu(python: Path, fmu: Path, name: str, env: dict) -> list[float]:
+    start, outputs, stop, step = CASES[name]
+    proc = subprocess.run([str(python), "-c", CHILD_RUN, str(fmu), json.dumps(start), json.dumps(outputs),
+                           str(stop), str(step)], env=env, capture_output=True, text=True, timeout=900)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_fresh_venv_from_fmpy_and_the_generated_requirements_runs_the_fmu(built_fmus, tmp_path, name):
+    fmu = built_fmus[name]
+    requirements = tmp_path / "requirements.txt"
+    requirements.write_bytes(zipfile.ZipFile(fmu).read("resources/requirements.txt"))
+    python = _venv(tmp_path / "venv")
+    _pip(python, "fmpy", "-r", str(requirements))
+    env = _clean_env(tmp_path)
+    fresh = _run_fmu(python, fmu, name, env)
+    ours = _run_fmu(Path(sys.executable), fmu, name, env)
+    assert fresh == pytest.approx(ours, rel=1e-12)  # same FMU code; only the package versions may differ
