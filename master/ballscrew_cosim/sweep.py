@@ -62,7 +62,6 @@ def execute_run(run_id: str, scenario_text: str, rig_text: str, backend: str) ->
 
     from .protocol import SolverFailure
     from .run import run_scenario
-    from .scenario import load_scenario
 
     t0 = time.perf_counter()
     out: dict[str, Any] = {"run_id": run_id, "status": STATUS_OK, "message": "", "summary": None, "files": {},
@@ -72,7 +71,7 @@ def execute_run(run_id: str, scenario_text: str, rig_text: str, backend: str) ->
         (folder / "scenario.yaml").write_text(scenario_text, encoding="utf-8")
         (folder / "rig.yaml").write_text(rig_text, encoding="utf-8")
         try:
-            scenario = load_scenario(folder / "scenario.yaml")
+            scenario = _load_run_scenario(folder / "scenario.yaml", rig_text)
             out["summary"] = run_scenario(scenario, folder / "out", backend=backend, progress=False)
         except (SolverFailure, ConvergenceError) as exc:
             out.update(status="solver_failure", message=str(exc))
@@ -84,8 +83,42 @@ def execute_run(run_id: str, scenario_text: str, rig_text: str, backend: str) ->
             for p in sorted((folder / "out").rglob("*")):
                 if p.is_file() and p.name != "summary.json":
                     out["files"][str(p.relative_to(folder / "out"))] = p.read_bytes()
+            resolved = out["files"].get("scenario.resolved.yaml")
+            if resolved is not None:   # this temporary folder's rig path -> the run folder's rig.yaml
+                doc = yaml.safe_load(resolved)
+                doc["rig"] = "rig.yaml"
+                out["files"]["scenario.resolved.yaml"] = yaml.safe_dump(doc, sort_keys=False).encode("utf-8")
     out["task_wall_s"] = time.perf_counter() - t0
     return out
+
+
+_RIG_MEMO: dict[str, Any] = {}
+_RIG_MEMO_SIZE = 4
+
+
+def _load_run_scenario(path: Path, rig_text: str) -> Any:
+    """:func:`ballscrew_cosim.scenario.load_scenario` with the rig parsed once per content.
+
+    Parsing the rig file is a tenth of a short run; a ``Rig`` is frozen, so runs with the same
+    rig content may read one parsed object. Bounded (the last few rigs): a worker's memory does not
+    grow with the sweep.
+    """
+    import hashlib
+
+    from ballscrew_rig import load_rig
+
+    from .scenario import Scenario, read_input_file
+    from .sweep_config import check_travel
+
+    scenario = read_input_file(Scenario, path, "scenario")
+    digest = hashlib.sha256(rig_text.encode("utf-8")).hexdigest()
+    rig = _RIG_MEMO.pop(digest, None) or load_rig(scenario.rig_path)
+    _RIG_MEMO[digest] = rig                       # most recent last
+    while len(_RIG_MEMO) > _RIG_MEMO_SIZE:
+        _RIG_MEMO.pop(next(iter(_RIG_MEMO)))
+    scenario._rig = rig
+    check_travel(scenario, rig, f"scenario '{path.name}'")
+    return scenario
 
 
 def run_sweep(sweep: Sweep, out_dir: Path | str, *, scheduler: str | None = None, workers: int | None = None,
@@ -273,10 +306,6 @@ def _store_result(folder: Path, result: dict[str, Any]) -> dict[str, Any]:
         for name, data in result.get("files", {}).items():
             target = folder / name
             target.parent.mkdir(parents=True, exist_ok=True)
-            if name == "scenario.resolved.yaml":      # the worker's temporary rig path -> this folder's rig.yaml
-                doc = yaml.safe_load(data)
-                doc["rig"] = "rig.yaml"
-                data = yaml.safe_dump(doc, sort_keys=False).encode("utf-8")
             target.write_bytes(data)
         summary = dict(result["summary"])
         summary["sweep_worker"] = result.get("worker", "")

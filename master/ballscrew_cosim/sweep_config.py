@@ -324,7 +324,7 @@ def _plan_run(spec: SweepFile, index: int, values: dict[str, Any], changes: dict
     except UserInputError as exc:
         raise UserInputError(f"{what}: {_strip_where(str(exc))}") from None
     scenario._rig = rig
-    _check_travel(scenario, rig, what)
+    check_travel(scenario, rig, what)
 
     run_id = run_hash(scenario, rig_digest, spec.backend)
     scn_raw["name"] = f"{spec.name}_{run_id[:10]}"
@@ -486,7 +486,7 @@ def _set_rig_value(rig: dict, parts: list[str | int], value: Any, source: str) -
         node[last] = copy.deepcopy(value)
 
 
-def _check_travel(scenario: Scenario, rig: Rig, what: str) -> None:
+def check_travel(scenario: Scenario, rig: Rig, what: str) -> None:
     """The cross-check :func:`ballscrew_cosim.scenario.load_scenario` makes: the nuts stay in the travel region."""
     lo, hi = rig.nut_center_range_m()
     oc = scenario.operating_cycle

@@ -49,7 +49,7 @@ def test_every_row_equals_a_plain_run_of_the_resolved_scenario(swept, tmp_path):
 
 
 def test_results_and_plots_written(swept):
-    sweep, out, res = swept
+    sweep, out, _ = swept
     summary = json.loads((out / "sweep_summary.json").read_text())
     assert summary["runs"] == 4 and summary["ok"] == 4
     names = sorted(p.name for p in (out / "plots").glob("*.png"))
