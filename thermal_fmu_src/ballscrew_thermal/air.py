@@ -3,13 +3,22 @@
 The thesis' *Data Air* table (§4) holds specific heat, kinematic viscosity, Prandtl number and
 conductivity against temperature. Here CoolProp (Lemmon et al. pseudo-pure air) is evaluated once on
 a 1 K grid from 230 K to 450 K and interpolated linearly, so the time loop never calls CoolProp.
+The table is kept in the per-user cache (keyed by CoolProp's version and the grid): importing
+CoolProp alone takes about 4 s, most of what a new process (an FMU in a fresh FMI tool) would
+otherwise wait for before its first step.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+import importlib.metadata
+import os
+import tempfile
+from dataclasses import dataclass, fields
 from functools import lru_cache
+from pathlib import Path
 
 import numpy as np
+
+from ballscrew_rig.paths import user_cache_dir
 
 ATMOSPHERIC_PRESSURE_PA = 101325.0
 GRAVITY_M_S2 = 9.80665
@@ -31,7 +40,30 @@ class AirTable:
 
 @lru_cache(maxsize=1)
 def air_table() -> AirTable:
-    """Air at 1 atm from CoolProp on a 1 K grid (cached per process)."""
+    """Air at 1 atm from CoolProp on a 1 K grid (cached per process and in the per-user cache)."""
+    cache = _table_cache_file()
+    try:
+        with np.load(cache) as data:
+            return AirTable(**{f.name: data[f.name] for f in fields(AirTable)})
+    except (OSError, KeyError, ValueError):
+        table = coolprop_air_table()
+    try:
+        cache.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=cache.parent, suffix=".npz", delete=False) as tmp:
+            np.savez(tmp, **{f.name: getattr(table, f.name) for f in fields(AirTable)})
+        os.replace(tmp.name, cache)
+    except OSError:  # a read-only cache only costs time
+        pass
+    return table
+
+
+def _table_cache_file() -> Path:
+    version = importlib.metadata.version("CoolProp")
+    return user_cache_dir() / "air" / f"coolprop-{version}-air-{TABLE_T_MIN_K:g}-{TABLE_T_MAX_K:g}K-1K.npz"
+
+
+def coolprop_air_table() -> AirTable:
+    """Air at 1 atm evaluated with CoolProp (HEOS, pseudo-pure air) on the 1 K grid."""
     import CoolProp
 
     state = CoolProp.AbstractState("HEOS", "Air")
