@@ -168,11 +168,13 @@ def run_sweep(sweep: Sweep, out_dir: Path | str, *, scheduler: str | None = None
         if summary is not None:
             records[run.run_id] = {"status": STATUS_OK, "message": "", "summary": summary, "reused": True}
         else:
-            _write_inputs(run, folder)
             todo.append(run)
+    planned = {run.run_id: run for run in todo}
 
     def store(result: dict[str, Any]) -> None:
-        rec = _store_result(out_dir / "runs" / result["run_id"], result)
+        folder = out_dir / "runs" / result["run_id"]
+        _write_inputs(planned[result["run_id"]], folder)     # as each run ends: no up-front cost per run
+        rec = _store_result(folder, result)
         records[result["run_id"]] = rec
         if on_result is not None:
             on_result({"run_id": result["run_id"], "status": rec["status"], "message": rec["message"]})
