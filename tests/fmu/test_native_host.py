@@ -13,9 +13,9 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
+from ballscrew_cosim.native import ENVIRONMENT_VARIABLE, libpython_path
 
 DRIVER_SOURCE = Path(__file__).parent / "native" / "fmi2_driver.c"
-ENVIRONMENT_VARIABLE = "BALLSCREW_FMU_PYTHON_ENV"
 
 FMPY_HOST = """
 import json, sys
@@ -116,9 +116,9 @@ def _parse_driver(stdout: str) -> list[dict[str, float]]:
 @pytest.mark.parametrize("name", ["BallScrewThermal", "BallScrewMechanical"])
 def test_c_host_gives_fmpys_numbers(driver, fmus, name):
     run = _run(fmus[name], steps=100)
-    native = subprocess.run(_driver_args(driver, [run]), env={}, capture_output=True, text=True)
+    native = subprocess.run(_driver_args(driver, [run]), env={}, capture_output=True, text=True, check=False)
     assert native.returncode == 0, native.stderr[-3000:]
-    fmpy = subprocess.run(_fmpy_args([run]), env={}, capture_output=True, text=True)
+    fmpy = subprocess.run(_fmpy_args([run]), env={}, capture_output=True, text=True, check=False)
     assert fmpy.returncode == 0, fmpy.stderr[-3000:]
     (got,), want = _parse_driver(native.stdout), json.loads(fmpy.stdout)
     assert got.keys() == want.keys() and got
@@ -134,16 +134,11 @@ def _broken_environment(tmp_path: Path, case: str) -> Path:
     real = Path(sys.base_prefix)
     lines = {"no file": None,
              "no libpython": ["libpython=/nonexistent/libpython3.so", f"home={real}", "executable=/x", "path=/x"],
-             "no stdlib": [f"libpython={_libpython()}", "home=/nonexistent/python", "executable=/x", "path=/x"]}[case]
+             "no stdlib": [f"libpython={libpython_path()}", "home=/nonexistent/python", "executable=/x",
+                           "path=/x"]}[case]
     if lines is not None:
         target.write_text("\n".join(lines) + "\n")
     return target
-
-
-def _libpython() -> str:
-    from ballscrew_cosim.native import libpython_path
-
-    return str(libpython_path())
 
 
 @pytest.mark.parametrize("case", ["no file", "no libpython", "no stdlib"])
@@ -151,7 +146,7 @@ def test_broken_python_environment_fails_instantiate_cleanly(driver, fmus, tmp_p
     env_file = _broken_environment(tmp_path, case)
     run = _run(fmus["BallScrewMechanical"], steps=1)
     proc = subprocess.run(_driver_args(driver, [run]), env={ENVIRONMENT_VARIABLE: str(env_file)},
-                          capture_output=True, text=True)
+                          capture_output=True, text=True, check=False)
     assert proc.returncode == 3, proc.stderr  # 3: fmi2Instantiate returned NULL, driver exited normally
     logged = proc.stderr.splitlines()[0]
     assert "status 3" in logged and ENVIRONMENT_VARIABLE in logged, logged
@@ -164,10 +159,14 @@ def test_processes_loading_both_fmus_exit_cleanly(driver, fmus):
     """30 C-driver and 30 FMPy processes, each loading, stepping and freeing both FMUs, exit with 0.
 
     Regression test of pythonfmu's double release of its interpreter state at exit (heap corruption,
-    abort in libgfortran's exit-time destructor); before the loader's fix every C-driver run aborted."""
-    runs = [_run(fmus["BallScrewThermal"], steps=2), _run(fmus["BallScrewMechanical"], steps=2)]
+    abort in libgfortran's exit-time destructor); without the loader's atexit fix about 6 in 10
+    C-driver runs aborted. Two processes at a time, one step each: the runtime is the start-up."""
+    runs = [_run(fmus["BallScrewThermal"], steps=1), _run(fmus["BallScrewMechanical"], steps=1)]
     commands = [_driver_args(driver, runs)] * 30 + [_fmpy_args(runs)] * 30
+    def run(cmd):
+        return subprocess.run(cmd, env={}, capture_output=True, text=True, check=False)
+
     with ThreadPoolExecutor(max_workers=2) as pool:
-        procs = list(pool.map(lambda cmd: subprocess.run(cmd, env={}, capture_output=True, text=True), commands))
+        procs = list(pool.map(run, commands))
     failed = [(i, p.returncode, p.stderr[-500:]) for i, p in enumerate(procs) if p.returncode != 0]
     assert not failed, failed

@@ -6,7 +6,9 @@ host process that is not Python cannot load it. :func:`install_native_loader` co
 pythonfmu's library next to it as ``libpythonfmu-export.so``. On the first ``fmi2Instantiate`` the
 shim opens libpython (RTLD_GLOBAL), initialises Python with the environment described by
 ``resources/python_environment.txt`` (written here, from the build interpreter) and forwards every
-FMI function to pythonfmu. In a Python host it only forwards. ``binaries/win64`` is not touched.
+FMI function to pythonfmu (in a Python host it only forwards). It also releases pythonfmu's
+interpreter state at exit before pythonfmu's own static destructor does: pythonfmu 0.7.0 releases it
+twice at exit, which corrupts the heap (see fmi2_loader.c). ``binaries/win64`` is not touched.
 
 The environment file can be replaced at run time: environment variable ``BALLSCREW_FMU_PYTHON_ENV``
 names another file of the same format, made with ``python -m ballscrew_cosim.native`` by the Python
@@ -46,7 +48,8 @@ def environment_text() -> str:
     ``libpython`` is loaded by the shim, ``home`` (``sys.base_prefix``) holds the standard library,
     ``executable`` lets site.py find the virtual environment's ``pyvenv.cfg``, and the ``path``
     lines are ``sys.path``: standard library and site-packages (with what their .pth files add),
-    without the script's folder or working directory and ``$PYTHONPATH`` (the FMU embeds its own packages). ``version`` is for the reader: the shim checks libpython's own version.
+    without the script's folder or working directory and ``$PYTHONPATH`` (the FMU embeds its own
+    packages). ``version`` is for the reader: the shim checks libpython's own version.
     """
     lines = ["# Python environment of the ballscrew FMUs in a native FMI host (ballscrew_cosim.native)",
              f"version={sys.version_info.major}.{sys.version_info.minor}",
@@ -60,18 +63,18 @@ def environment_text() -> str:
 
 
 def compile_loader(target: Path) -> None:
-    """Compile ``fmi2_loader.c`` into the shared library ``target`` with ``cc`` (or ``$CC``)."""
-    compiler = os.environ.get("CC") or shutil.which("cc")
+    """Compile ``fmi2_loader.c`` into the shared library ``target`` with the system C compiler ``cc``."""
+    compiler = shutil.which("cc")
     if not compiler:
-        raise RuntimeError("building the FMUs' native loader needs a C compiler: none found as `cc` "
-                           "(install gcc or clang, or set CC)")
+        raise RuntimeError("building the FMUs' native loader needs a C compiler: no `cc` on PATH "
+                           "(install gcc or clang)")
     include = Path(sysconfig.get_paths()["include"])
     if not (include / "Python.h").is_file():
         raise RuntimeError(f"building the FMUs' native loader needs the Python headers: no {include / 'Python.h'} "
                            "(install the Python development package)")
     cmd = [compiler, "-shared", "-fPIC", "-O2", "-fvisibility=hidden", f"-I{include}", "-o", str(target),
            str(SOURCE), "-ldl", "-lpthread"]
-    proc = subprocess.run(cmd, capture_output=True, text=True)
+    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
     if proc.returncode != 0:
         raise RuntimeError(f"compiling the FMUs' native loader failed ({' '.join(cmd)}):\n{proc.stderr}")
 

@@ -157,12 +157,14 @@ static int own_folder(char *out) {
 }
 
 /* Copy a key=value entry into the environment; unknown keys are ignored (forward compatible). */
-static void set_entry(python_environment *env, const char *key, const char *value) {
+static int set_entry(python_environment *env, const char *key, const char *value) {
     if (!strcmp(key, "libpython")) snprintf(env->libpython, PATH_MAX, "%s", value);
     else if (!strcmp(key, "home")) snprintf(env->home, PATH_MAX, "%s", value);
     else if (!strcmp(key, "executable")) snprintf(env->executable, PATH_MAX, "%s", value);
-    else if (!strcmp(key, "path") && env->n_path < MAX_PATHS)
-        snprintf(env->path[env->n_path++], PATH_MAX, "%s", value);
+    else if (!strcmp(key, "path") && env->n_path == MAX_PATHS)
+        return fail("more than %d path= entries", MAX_PATHS);
+    else if (!strcmp(key, "path")) snprintf(env->path[env->n_path++], PATH_MAX, "%s", value);
+    return 0;
 }
 
 /* Read a python_environment.txt file: lines key=value, '#' comments. */
@@ -172,14 +174,16 @@ static int read_environment(const char *file, python_environment *env) {
         return fail("cannot read the Python environment file %s (set %s to the environment file of "
                     "a Python environment with the FMU's dependencies)", file, ENVIRONMENT_VARIABLE);
     char line[PATH_MAX + 32];
-    while (fgets(line, sizeof line, f)) {
+    int failed = 0;
+    while (!failed && fgets(line, sizeof line, f)) {
         line[strcspn(line, "\r\n")] = '\0';
         char *eq = strchr(line, '=');
         if (line[0] == '#' || !eq) continue;
         *eq = '\0';
-        set_entry(env, line, eq + 1);
+        failed = set_entry(env, line, eq + 1);
     }
     fclose(f);
+    if (failed) return -1;
     if (!env->libpython[0] || !env->home[0] || !env->executable[0] || !env->n_path)
         return fail("the Python environment file %s lacks libpython=, home=, executable= or path= "
                     "entries (%s)", file, ENVIRONMENT_VARIABLE);
@@ -278,8 +282,8 @@ static int initialise_python(const python_api *api, const python_environment *en
 /* Make the Python C API available in the process: libpython global, interpreter initialised. */
 static int load_python(const char *folder) {
     if (dlsym(RTLD_DEFAULT, "Py_IsInitialized")) return 0; /* a Python host, or loaded before */
-    char file[PATH_MAX];
-    python_environment env = {0};
+    char file[PATH_MAX + 64];
+    static python_environment env; /* large: not on a host thread's stack; load() runs once */
     environment_file(folder, file, sizeof file);
     if (read_environment(file, &env)) return -1;
     void *lib = dlopen(env.libpython, RTLD_NOW | RTLD_GLOBAL | RTLD_NODELETE);
