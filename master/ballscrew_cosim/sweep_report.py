@@ -183,8 +183,9 @@ def _axis_panel(ax: Any, rows: pd.DataFrame, key: str, others: list[str], col: s
     else:
         ax.plot(x, y, "o", ms=3, alpha=0.5, label="runs")
         frame = pd.DataFrame({"x": x, "y": y}).groupby("x")["y"].mean()
-        if len(frame) < len(x):
-            ax.plot(frame.index.to_numpy(), frame.to_numpy(), "-", color="k", label="mean over the other axes")
+        if len(frame) < len(x):      # a line between numbers; a marker per category
+            ax.plot(frame.index.to_numpy(), frame.to_numpy(), "-" if ticks is None else "D", color="k",
+                    label="mean over the other axes")
         ax.legend(fontsize=7)
     if ticks is not None:
         ax.set_xticks(range(len(ticks)), [_fmt(t) for t in ticks], rotation=20, fontsize=8)
