@@ -47,18 +47,19 @@ def environment_text() -> str:
 
     ``libpython`` is loaded by the shim, ``home`` (``sys.base_prefix``) holds the standard library,
     ``executable`` lets site.py find the virtual environment's ``pyvenv.cfg``, and the ``path``
-    lines are ``sys.path``: standard library and site-packages (with what their .pth files add),
-    without the script's folder or working directory and ``$PYTHONPATH`` (the FMU embeds its own
-    packages). ``version`` is for the reader: the shim checks libpython's own version.
+    lines are the module search path of this interpreter started isolated (``-I``, as the shim
+    starts it): standard library and site-packages with what their .pth files add; no working
+    directory, ``$PYTHONPATH`` or user site-packages, nor what the running program added (the FMU
+    embeds its own packages). ``version`` is for the reader: the shim checks libpython's own.
     """
+    proc = subprocess.run([sys.executable, "-I", "-c", "import sys; print(*sys.path, sep='\\n')"],
+                          capture_output=True, text=True, check=True)
     lines = ["# Python environment of the ballscrew FMUs in a native FMI host (ballscrew_cosim.native)",
              f"version={sys.version_info.major}.{sys.version_info.minor}",
              f"libpython={libpython_path()}",
              f"home={sys.base_prefix}",
              f"executable={sys.executable}"]
-    extra = set(filter(None, os.environ.get("PYTHONPATH", "").split(os.pathsep)))
-    entries = sys.path if sys.flags.safe_path else sys.path[1:]  # [0]: the script's folder or the cwd
-    lines += [f"path={p}" for p in entries if Path(p).is_absolute() and p not in extra]
+    lines += [f"path={p}" for p in proc.stdout.splitlines() if p]
     return "\n".join(lines) + "\n"
 
 
