@@ -129,7 +129,7 @@ try:
     print("STATUS 0")
 except FMICallException as exc:
     print("STATUS", exc.status)
-print("LOG", [m for s, m in log if s >= 3])
+print("LOG", *[m for s, m in log if s >= 3], sep=chr(10))
 slave.freeInstance()
 """)
     assert proc.returncode == 0, proc.stderr[-2000:]
@@ -151,7 +151,7 @@ try:
     print("STATUS 0")
 except FMICallException as exc:
     print("STATUS", exc.status)
-print("LOG", [m for s, m in log if s >= 3])
+print("LOG", *[m for s, m in log if s >= 3], sep=chr(10))
 slave.terminate()
 slave.freeInstance()
 """)
@@ -173,7 +173,7 @@ log = []
 slave, refs, logger = _slave({str(folder)!r}, "BallScrewMechanical", log)
 _instantiate(slave, logger)
 print("COMPONENT", bool(slave.component))
-print("LOG", [m for s, m in log])
+print("LOG", *[m for s, m in log], sep=chr(10))
 """)
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert "COMPONENT False" in proc.stdout  # fmi2Instantiate returns NULL
@@ -218,3 +218,33 @@ print("DIFF", values["b"] - values["a"])
     assert proc.returncode == 0, proc.stderr[-2000:]
     diff = float(proc.stdout.split("DIFF")[1])
     assert diff == pytest.approx(1000.0, abs=1e-6)  # the patched build ran its own code, A its own
+
+
+def test_a_python_exception_gives_fmi2error_and_later_calls_are_refused_not_crashed(built_fmus, tmp_path):
+    """pythonfmu turns the KeyError of an unknown value reference into fmi2Fatal and has then
+    released the slave object it would use again (issue 13: the next call segfaulted the host)."""
+    folder = _extract(built_fmus["BallScrewMechanical"], tmp_path / "mech")
+    proc = _run_in_child(CHILD_HELPERS + f"""
+log = []
+slave, refs, logger = _slave({str(folder)!r}, "BallScrewMechanical", log)
+_instantiate(slave, logger)
+slave.setupExperiment(startTime=0.0)
+slave.enterInitializationMode()
+slave.exitInitializationMode()
+for attempt in range(3):
+    try:
+        slave.getReal([10 ** 6])
+        print("STATUS 0")
+    except FMICallException as exc:
+        print("STATUS", exc.status)
+try:
+    slave.doStep(0.0, 1.0)
+except FMICallException as exc:
+    print("STEP", exc.status)
+slave.freeInstance()
+print("LOG", *[m for s, m in log if s >= 3], sep=chr(10))
+print("EXIT")
+""")
+    assert proc.returncode == 0, proc.stderr[-2000:]  # the host survives and exits normally
+    assert proc.stdout.count(f"STATUS {FMI2_ERROR}") == 3 and f"STEP {FMI2_ERROR}" in proc.stdout, proc.stdout
+    assert "cannot be used any more" in proc.stdout and "EXIT" in proc.stdout

@@ -73,8 +73,10 @@ def compile_loader(target: Path) -> None:
     if not (include / "Python.h").is_file():
         raise RuntimeError(f"building the FMUs' native loader needs the Python headers: no {include / 'Python.h'} "
                            "(install the Python development package)")
-    cmd = [compiler, "-shared", "-fPIC", "-O2", "-fvisibility=hidden", f"-I{include}", "-o", str(target),
-           str(SOURCE), "-ldl", "-lpthread"]
+    from ballscrew_rig.fmi2_guard import REFUSAL_VALUE_REFERENCE
+
+    cmd = [compiler, "-shared", "-fPIC", "-O2", "-fvisibility=hidden", f"-I{include}",
+           f"-DREFUSAL_VALUE_REFERENCE={REFUSAL_VALUE_REFERENCE}", "-o", str(target), str(SOURCE), "-ldl", "-lpthread"]
     proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
     if proc.returncode != 0:
         raise RuntimeError(f"compiling the FMUs' native loader failed ({' '.join(cmd)}):\n{proc.stderr}")

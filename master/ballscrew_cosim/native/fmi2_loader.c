@@ -22,6 +22,20 @@
  * that atexit function lives in pythonfmu) and Python is never finalised here: finalising at exit
  * would run Python code while the numerical libraries tear down. The OS reclaims everything.
  * Any failure makes fmi2Instantiate log the reason through the host's logger and return NULL.
+ *
+ * Status and log, per instance (struct instance wraps pythonfmu's instance):
+ *   - pythonfmu drops every log message, errors included, unless loggingOn: the loader always turns
+ *     pythonfmu's logging on and forwards warnings and errors whatever the host asked; informational
+ *     messages only with loggingOn / fmi2SetDebugLogging(on). pythonfmu passes each message as the
+ *     format string, so a '%' in it broke printf-style loggers: the loader doubles every '%'.
+ *   - A refused call (the slave sets the Integer REFUSAL_VALUE_REFERENCE, see
+ *     ballscrew_rig/fmi2_guard.py) returns fmi2Error: read after fmi2ExitInitializationMode and
+ *     fmi2Set*, the calls a slave can refuse.
+ *   - pythonfmu answers a Python exception with fmi2Fatal, but it has then already released the
+ *     slave object it will release again in fmi2FreeInstance / fmi2Reset and call into on the next
+ *     call (a crash of the host). Such an instance is reported as fmi2Error (other instances are
+ *     fine) and marked unusable: every later call returns fmi2Error with a message, and
+ *     fmi2FreeInstance frees only this wrapper (pythonfmu's remains are leaked, not double-freed).
  */
 #define _GNU_SOURCE
 #include <Python.h> /* types only (PyConfig, PyStatus): the functions are looked up with dlsym */
@@ -62,25 +76,13 @@ typedef struct {
     fmi2ComponentEnvironment componentEnvironment;
 } fmi2CallbackFunctions;
 
-/* Every fmi2* function of FMI 2.0 CS that takes an instance: (name, parameters, arguments). */
-#define FMI2_INSTANCE_FUNCTIONS(X)                                                                  \
-    X(fmi2SetDebugLogging, (fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cat[]),     \
-      (c, on, n, cat))                                                                              \
-    X(fmi2SetupExperiment, (fmi2Component c, fmi2Boolean tolDefined, fmi2Real tol, fmi2Real start, \
-                            fmi2Boolean stopDefined, fmi2Real stop),                                \
-      (c, tolDefined, tol, start, stopDefined, stop))                                               \
-    X(fmi2EnterInitializationMode, (fmi2Component c), (c))                                         \
+#ifndef REFUSAL_VALUE_REFERENCE
+#error "compile with -DREFUSAL_VALUE_REFERENCE=<vr> (ballscrew_rig.fmi2_guard.REFUSAL_VALUE_REFERENCE)"
+#endif
+
+/* The fmi2* functions of FMI 2.0 CS a slave can refuse: (name, parameters, arguments). */
+#define FMI2_REFUSABLE_FUNCTIONS(X)                                                                 \
     X(fmi2ExitInitializationMode, (fmi2Component c), (c))                                          \
-    X(fmi2Terminate, (fmi2Component c), (c))                                                       \
-    X(fmi2Reset, (fmi2Component c), (c))                                                           \
-    X(fmi2GetReal, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]),      \
-      (c, vr, n, v))                                                                                \
-    X(fmi2GetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[]), \
-      (c, vr, n, v))                                                                                \
-    X(fmi2GetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[]), \
-      (c, vr, n, v))                                                                                \
-    X(fmi2GetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[]),   \
-      (c, vr, n, v))                                                                                \
     X(fmi2SetReal, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real v[]), \
       (c, vr, n, v))                                                                                \
     X(fmi2SetInteger,                                                                               \
@@ -91,6 +93,23 @@ typedef struct {
       (c, vr, n, v))                                                                                \
     X(fmi2SetString,                                                                                \
       (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String v[]),             \
+      (c, vr, n, v))
+
+/* The other fmi2* functions that take an instance (fmi2SetDebugLogging is handled on its own). */
+#define FMI2_PLAIN_FUNCTIONS(X)                                                                     \
+    X(fmi2SetupExperiment, (fmi2Component c, fmi2Boolean tolDefined, fmi2Real tol, fmi2Real start, \
+                            fmi2Boolean stopDefined, fmi2Real stop),                                \
+      (c, tolDefined, tol, start, stopDefined, stop))                                               \
+    X(fmi2EnterInitializationMode, (fmi2Component c), (c))                                         \
+    X(fmi2Terminate, (fmi2Component c), (c))                                                       \
+    X(fmi2Reset, (fmi2Component c), (c))                                                           \
+    X(fmi2GetReal, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]),      \
+      (c, vr, n, v))                                                                                \
+    X(fmi2GetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[]), \
+      (c, vr, n, v))                                                                                \
+    X(fmi2GetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[]), \
+      (c, vr, n, v))                                                                                \
+    X(fmi2GetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[]),   \
       (c, vr, n, v))                                                                                \
     X(fmi2GetFMUstate, (fmi2Component c, fmi2FMUstate *s), (c, s))                                 \
     X(fmi2SetFMUstate, (fmi2Component c, fmi2FMUstate s), (c, s))                                  \
@@ -122,7 +141,8 @@ typedef struct {
 
 /* pythonfmu's functions, resolved once by load_pythonfmu(). */
 #define DECLARE_POINTER(name, params, args) static fmi2Status (*p_##name) params;
-FMI2_INSTANCE_FUNCTIONS(DECLARE_POINTER)
+FMI2_REFUSABLE_FUNCTIONS(DECLARE_POINTER)
+FMI2_PLAIN_FUNCTIONS(DECLARE_POINTER)
 static fmi2Component (*p_fmi2Instantiate)(fmi2String, fmi2Type, fmi2String, fmi2String,
                                           const fmi2CallbackFunctions *, fmi2Boolean, fmi2Boolean);
 static void (*p_fmi2FreeInstance)(fmi2Component);
@@ -309,7 +329,8 @@ static int load_pythonfmu(const char *folder) {
     if (!lib) return fail("cannot load pythonfmu's library %s: %s", file, dlerror());
 #define RESOLVE(name, params, args) \
     if (!(p_##name = (fmi2Status(*) params)dlsym(lib, #name))) return fail("%s lacks " #name, file);
-    FMI2_INSTANCE_FUNCTIONS(RESOLVE)
+    FMI2_REFUSABLE_FUNCTIONS(RESOLVE)
+    FMI2_PLAIN_FUNCTIONS(RESOLVE)
     if (!(p_fmi2Instantiate = dlsym(lib, "fmi2Instantiate")) ||
         !(p_fmi2FreeInstance = dlsym(lib, "fmi2FreeInstance")))
         return fail("%s lacks fmi2Instantiate or fmi2FreeInstance", file);
@@ -335,25 +356,126 @@ EXPORT const char *fmi2GetTypesPlatform(void) { return "default"; }
 
 EXPORT const char *fmi2GetVersion(void) { return "2.0"; }
 
+/* One instance as the host sees it: pythonfmu's instance, the host's callbacks, the log switch. */
+typedef struct {
+    fmi2Component inner;         /* pythonfmu's instance */
+    fmi2CallbackFunctions host;  /* the host's callbacks */
+    fmi2CallbackFunctions ours;  /* given to pythonfmu: our logger, componentEnvironment = this */
+    int logging_on;              /* the host's loggingOn / last fmi2SetDebugLogging */
+    int unusable;                /* pythonfmu reported fmi2Fatal: its instance must not be called */
+    char name[256];
+} instance;
+
+/* Send text to the host's logger as the format string with every '%' doubled and no arguments:
+ * exact in hosts that format it (the standard), and safe in hosts that print it as it is (FMPy's
+ * Python loggers without its C proxy), where a '%' shows doubled. */
+static void emit(const fmi2CallbackFunctions *host, fmi2String name, fmi2Status status,
+                 fmi2String category, const char *text) {
+    char *escaped = malloc(2 * strlen(text) + 1);
+    if (!escaped) return;
+    char *out = escaped;
+    for (const char *in = text; *in; in++) {
+        if (*in == '%') *out++ = '%';
+        *out++ = *in;
+    }
+    *out = '\0';
+    host->logger(host->componentEnvironment, name, status, category, escaped);
+    free(escaped);
+}
+
+/* pythonfmu's log messages: warnings and errors always, the rest only with logging on. */
+static void filter_logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status,
+                          fmi2String category, fmi2String message, ...) {
+    instance *w = (instance *)env;
+    if (!w->host.logger || (status < fmi2Warning && !w->logging_on)) return;
+    if (status == fmi2Fatal) status = fmi2Error; /* see the top: one instance failed, not the FMU */
+    emit(&w->host, name, status, category ? category : "", message ? message : "");
+}
+
+/* Log an error of the loader itself for instance w. */
+static void log_error(const instance *w, const char *message) {
+    if (w->host.logger) emit(&w->host, w->name, fmi2Error, "logStatusError", message);
+}
+
+/* The status the host gets for pythonfmu's status s of a call on w. */
+static fmi2Status checked(instance *w, fmi2Status s) {
+    if (s != fmi2Fatal) return s;
+    w->unusable = 1;
+    return fmi2Error;
+}
+
+/* After a refusable call returned OK: fmi2Error if the slave refused it (it logged why). */
+static fmi2Status refusal(instance *w, fmi2Status s) {
+    s = checked(w, s);
+    if (s != fmi2OK) return s;
+    const fmi2ValueReference vr = REFUSAL_VALUE_REFERENCE;
+    fmi2Integer refused = 0;
+    fmi2Status read = checked(w, p_fmi2GetInteger(w->inner, &vr, 1, &refused));
+    return read != fmi2OK ? read : refused ? fmi2Error : fmi2OK;
+}
+
+/* fmi2Error for a call on an instance that cannot take it. */
+static fmi2Status refuse_unusable(const instance *w, const char *function) {
+    char message[512];
+    snprintf(message, sizeof message, "%s refused: an earlier call of this instance failed with a "
+             "Python exception (see the log), so it cannot be used any more; free it and instantiate "
+             "a new one", function);
+    log_error(w, message);
+    return fmi2Error;
+}
+
 EXPORT fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
                                      fmi2String resources, const fmi2CallbackFunctions *functions,
                                      fmi2Boolean visible, fmi2Boolean loggingOn) {
     if (load()) {
         if (functions && functions->logger)
-            functions->logger(functions->componentEnvironment, name, fmi2Error, "logStatusError",
-                              "%s", error);
+            emit(functions, name, fmi2Error, "logStatusError", error);
         else
             fprintf(stderr, "fmi2Instantiate: %s\n", error);
         return NULL;
     }
-    return p_fmi2Instantiate(name, type, guid, resources, functions, visible, loggingOn);
+    instance *w = calloc(1, sizeof *w);
+    if (!w) return NULL;
+    if (functions) w->host = *functions;
+    w->ours = w->host;
+    w->ours.logger = filter_logger;
+    w->ours.componentEnvironment = w;
+    w->logging_on = loggingOn;
+    snprintf(w->name, sizeof w->name, "%s", name ? name : "");
+    w->inner = p_fmi2Instantiate(name, type, guid, resources, &w->ours, visible, 1);
+    if (!w->inner) {
+        free(w);
+        return NULL;
+    }
+    return w;
 }
 
 EXPORT void fmi2FreeInstance(fmi2Component c) {
-    if (p_fmi2FreeInstance) p_fmi2FreeInstance(c);
+    instance *w = (instance *)c;
+    if (!w) return;
+    if (!w->unusable) p_fmi2FreeInstance(w->inner);
+    free(w);
 }
 
-/* The forwarders; fmi2Error if called before a successful fmi2Instantiate. */
-#define FORWARD(name, params, args) \
-    EXPORT fmi2Status name params { return p_##name ? p_##name args : fmi2Error; }
-FMI2_INSTANCE_FUNCTIONS(FORWARD)
+EXPORT fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cat[]) {
+    instance *w = (instance *)c;
+    (void)n;
+    (void)cat;
+    if (!w) return fmi2Error;
+    w->logging_on = on; /* pythonfmu's own logging stays on: it would drop errors too */
+    return fmi2OK;
+}
+
+/* The forwarders: unwrap the instance (parameter c is rebound to pythonfmu's instance). */
+#define FORWARD(name, params, args, after)              \
+    EXPORT fmi2Status name params {                     \
+        instance *w = (instance *)c;                    \
+        if (!w) return fmi2Error;                       \
+        if (w->unusable) return refuse_unusable(w, #name); \
+        c = w->inner;                                   \
+        return after(w, p_##name args);                 \
+    }
+#define FORWARD_REFUSABLE(name, params, args) FORWARD(name, params, args, refusal)
+#define FORWARD_PLAIN(name, params, args) FORWARD(name, params, args, checked)
+FMI2_REFUSABLE_FUNCTIONS(FORWARD_REFUSABLE)
+FMI2_PLAIN_FUNCTIONS(FORWARD_PLAIN)
