@@ -1,7 +1,8 @@
 """Shared description of the WZL ball-screw test rig and its operation.
 
 Both model packages (``ballscrew_thermal``, ``ballscrew_mechanical``) and the master read the
-rig through this package, so they agree on every number. It depends on pydantic and PyYAML only.
+rig through this package, so they agree on every number. It depends on pydantic and PyYAML only
+(``fmi2_guard``, the FMI boundary both FMU slaves share, also on pythonfmu).
 """
 from .cycle import PendulumCycle
 from .rig import Rig, ThermalParameterSet, default_rig_path, load_rig
