@@ -73,9 +73,11 @@ def one(way: str, path: Path, steps: int, duration_s: float | None = None) -> fl
     fmus = build_fmus(ROOT / "fmus")
     warm = uh_scenario(path, 2, duration_s=120.0)
     _run(way, warm, fmus)
-    for module, pool in (("BallScrewThermal", "_MODEL_POOL"), ("BallScrewMechanical", "_PRISTINE_MODELS")):
-        if module in sys.modules:
-            getattr(sys.modules[module], pool).clear()
+    pools = {".ballscrew_thermal.fmi2_slave": "_MODEL_POOL", ".ballscrew_mechanical.fmi2_slave": "_PRISTINE_MODELS"}
+    for name, module in list(sys.modules.items()):  # the FMUs' vendored slave modules (unique per build)
+        for suffix, pool in pools.items():
+            if name.endswith(suffix) and "_src." in name:
+                getattr(module, pool).clear()
     scenario = uh_scenario(path, steps, duration_s)
     scenario._rig = warm.rig_data  # the same rig object, as the FMUs reuse theirs (per-rig caches alike)
     start = time.perf_counter()

@@ -14,6 +14,10 @@ import json
 from pathlib import Path
 
 REQUIREMENTS_FILE = "requirements.json"
+_REQUIREMENTS_MET = False
+"""Set once the check passed: the modules are imported for good then, and a later instance of this
+build may come from another unpacked copy after the first copy's folder was deleted (libcosim
+unpacks every run anew), so the check must not read files of the first copy again."""
 _ENTRY_NAMESPACES: list[dict] = []
 """One reference per execution of the FMU's entry module to that module's namespace (see
 :func:`hold_entry_namespace`)."""
@@ -48,8 +52,12 @@ def check_requirements(fmu_name: str) -> None:
     fmu_name
         Model identifier, for the message.
     """
+    global _REQUIREMENTS_MET
+    if _REQUIREMENTS_MET:
+        return
     here = Path(__file__).resolve().parent
     missing = missing_requirements(here)
+    _REQUIREMENTS_MET = not missing
     if missing:
         quoted = " ".join(f"'{req}'" for req in missing)
         raise ImportError(

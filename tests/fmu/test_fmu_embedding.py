@@ -248,3 +248,32 @@ print("EXIT")
     assert proc.returncode == 0, proc.stderr[-2000:]  # the host survives and exits normally
     assert proc.stdout.count(f"STATUS {FMI2_ERROR}") == 3 and f"STEP {FMI2_ERROR}" in proc.stdout, proc.stdout
     assert "cannot be used any more" in proc.stdout and "EXIT" in proc.stdout
+
+
+def test_second_instance_from_a_new_unpack_after_the_first_folder_was_deleted(built_fmus, tmp_path):
+    """libcosim unpacks an FMU anew for every run and deletes the old folder; the build's modules stay
+    imported in the process, so the second instance must not need files of the first copy."""
+    first = _extract(built_fmus["BallScrewThermal"], tmp_path / "first")
+    second = tmp_path / "second"
+    proc = _run_in_child(CHILD_HELPERS + f"""
+import shutil, zipfile
+for folder in ({str(first)!r}, {str(second)!r}):
+    if folder == {str(second)!r}:
+        shutil.rmtree({str(first)!r})
+        zipfile.ZipFile({str(built_fmus["BallScrewThermal"])!r}).extractall(folder)
+    log = []
+    slave, refs, logger = _slave(folder, "BallScrewThermal", log)
+    _instantiate(slave, logger)
+    print("COMPONENT", bool(slave.component), *[m for s, m in log], sep=chr(10))
+    slave.setupExperiment(startTime=0.0)
+    slave.enterInitializationMode()
+    slave.exitInitializationMode()
+    slave.doStep(0.0, 1.0)
+    print("T1", slave.getReal([refs["T1"]])[0])
+    slave.terminate()
+    slave.freeInstance()
+""")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert proc.stdout.count("COMPONENT True") == 2, proc.stdout
+    t1 = [float(line.split()[1]) for line in proc.stdout.splitlines() if line.startswith("T1")]
+    assert len(t1) == 2 and t1[0] == t1[1]  # same FMU, same inputs: the same first step, bit for bit
