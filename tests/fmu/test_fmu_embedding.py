@@ -264,10 +264,12 @@ for folder in ({str(first)!r}, {str(second)!r}):
     log = []
     slave, refs, logger = _slave(folder, "BallScrewThermal", log)
     _instantiate(slave, logger)
-    print("COMPONENT", bool(slave.component), *[m for s, m in log], sep=chr(10))
+    print("COMPONENT", bool(slave.component))
+    print(*[m for s, m in log], sep=chr(10))
     slave.setupExperiment(startTime=0.0)
     slave.enterInitializationMode()
     slave.exitInitializationMode()
+    slave.setReal([refs["spindle_speed"], refs["nut_friction_torque"]], [104.7, 0.5])
     slave.doStep(0.0, 1.0)
     print("T1", slave.getReal([refs["T1"]])[0])
     slave.terminate()
@@ -276,4 +278,4 @@ for folder in ({str(first)!r}, {str(second)!r}):
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert proc.stdout.count("COMPONENT True") == 2, proc.stdout
     t1 = [float(line.split()[1]) for line in proc.stdout.splitlines() if line.startswith("T1")]
-    assert len(t1) == 2 and t1[0] == t1[1]  # same FMU, same inputs: the same first step, bit for bit
+    assert len(t1) == 2 and t1[0] == t1[1] > 293.15  # same FMU and inputs: the same first step, bit for bit
