@@ -5,7 +5,9 @@ One row per combination and load case. Columns: ``combination``, ``run_id``, ``s
 the axis key, its unit in the key), then per load case ``axial_load_N``, ``displacement_cold_um``,
 ``displacement_warm_um``, ``thermal_displacement_um`` (warm - cold), ``preload_cold_N``,
 ``preload_warm_N``, ``preload_loss_N`` (cold - warm; negative: the warm drive gained preload),
-``preload_loss_pct``, ``stiffness_cold_N_um`` and ``stiffness_warm_N_um`` (load / displacement),
+``preload_loss_pct``, ``stiffness_cold_N_um`` and ``stiffness_warm_N_um`` (load / displacement), ``nut_position_cold_mm``
+and ``nut_position_warm_mm`` (where the cold and the warm load cases are solved: the start and the
+end position of the pendulum), ``speed_final_rpm`` (the spindle speed at the end),
 the nut friction torque (``nut_friction_torque_Nm`` fed to the thermal model at the end, and the
 mechanical model's cold and warm values), the final sensors ``T1_degC`` .. ``T18_degC``, the heat
 flows of the last increment ``*_W``, ``energy_balance_error``, ``stored_energy_J``, ``coupling_method``,
@@ -30,7 +32,7 @@ from .protocol import SENSOR_NAMES
 from .sweep_config import Sweep
 
 RESULT_COLUMNS = (
-    "axial_load_N", "displacement_cold_um", "displacement_warm_um", "thermal_displacement_um",
+    "axial_load_N", "nut_position_cold_mm", "nut_position_warm_mm", "speed_final_rpm", "displacement_cold_um", "displacement_warm_um", "thermal_displacement_um",
     "preload_cold_N", "preload_warm_N", "preload_loss_N", "preload_loss_pct",
     "stiffness_cold_N_um", "stiffness_warm_N_um",
     "nut_friction_torque_Nm", "nut_friction_torque_cold_Nm", "nut_friction_torque_warm_Nm",
@@ -45,12 +47,13 @@ def build_table(sweep: Sweep, records: dict[str, dict[str, Any]]) -> pd.DataFram
         rec = records.get(run.run_id, {"status": "not_run", "message": "", "summary": None, "reused": False})
         head = {"combination": run.index, "run_id": run.run_id, "status": rec["status"],
                 "message": rec.get("message", ""), "reused": bool(rec.get("reused", False))}
+        where = _load_case_positions(run.scenario)
         summary = rec.get("summary")
         if summary is None:
             for load in run.scenario.load_cases.axial_loads_N:
-                rows.append({**head, **run.values, "axial_load_N": float(load)})
+                rows.append({**head, **run.values, "axial_load_N": float(load), **where})
             continue
-        rows.extend({**head, **run.values, **r} for r in summary_rows(summary))
+        rows.extend({**head, **run.values, **r, **where} for r in summary_rows(summary))
     df = pd.DataFrame(rows)
     front = list(head) + sweep.axes
     known = [c for c in RESULT_COLUMNS if c in df.columns]
@@ -60,6 +63,17 @@ def build_table(sweep: Sweep, records: dict[str, dict[str, Any]]) -> pd.DataFram
     for col in ("status", "message", "run_id"):
         df[col] = df[col].astype(str)
     return df
+
+
+def _load_case_positions(scenario: Any) -> dict[str, float]:
+    """Where the displacement test happens: the master solves the cold load cases with the nut at its
+    start position and the warm ones where the pendulum has it at the end of the run, so warm - cold
+    holds the change of position too (and runs of different durations end at different places)."""
+    cycle = scenario.cycle()
+    end = scenario.duration_s
+    return {"nut_position_cold_mm": 1000.0 * cycle.nut_position(0.0),
+            "nut_position_warm_mm": 1000.0 * cycle.nut_position(end),
+            "speed_final_rpm": abs(cycle.spindle_speed(end)) * 60.0 / (2.0 * math.pi)}
 
 
 def summary_rows(summary: dict[str, Any]) -> list[dict[str, Any]]:
@@ -140,12 +154,15 @@ def write_plots(sweep: Sweep, df: pd.DataFrame, plot_dir: Path) -> list[Path]:
     paths = []
     axes = [k for k in sweep.axes if rows[k].nunique() > 1]
     for key in axes:
-        fig, panels = plt.subplots(1, 2, figsize=(11, 4.2), layout="constrained")
+        fig, panels = plt.subplots(1, 2, figsize=(12, 4.2), layout="constrained")
         for ax, (col, label) in zip(panels, QUANTITIES):
-            _axis_panel(ax, rows, key, [k for k in axes if k != key], col)
+            title = _axis_panel(ax, rows, key, [k for k in axes if k != key], col)
             ax.set_xlabel(key)
             ax.set_ylabel(label)
             ax.grid(True, alpha=0.3)
+        if title:                      # one legend for both panels, beside them
+            handles, labels = panels[0].get_legend_handles_labels()
+            fig.legend(handles, labels, title=title, loc="outside right upper", fontsize=8, title_fontsize=8)
         fig.suptitle(f"sweep {sweep.name}: load case {load:g} N, {len(rows)} runs")
         path = plot_dir / f"axis_{_safe(key)}.png"
         fig.savefig(path, dpi=110)
@@ -166,7 +183,9 @@ def write_plots(sweep: Sweep, df: pd.DataFrame, plot_dir: Path) -> list[Path]:
     return paths
 
 
-def _axis_panel(ax: Any, rows: pd.DataFrame, key: str, others: list[str], col: str) -> None:
+def _axis_panel(ax: Any, rows: pd.DataFrame, key: str, others: list[str], col: str) -> str:
+    """Draw one quantity against ``key``; returns the other axis' key when there is one line per its value."""
+    title = ""
     x, ticks = _positions(rows[key])
     y = rows[col].to_numpy(float)
     if not others:
@@ -178,8 +197,8 @@ def _axis_panel(ax: Any, rows: pd.DataFrame, key: str, others: list[str], col: s
             gx, _ = _positions(group[key], ticks)
             gy = group[col].to_numpy(float)
             order = np.argsort(gx, kind="stable")
-            ax.plot(gx[order], gy[order], "o-", ms=4, label=f"{other} = {_fmt(value)}")
-        ax.legend(fontsize=7, ncols=2 if rows[other].nunique() > 5 else 1)
+            ax.plot(gx[order], gy[order], "o-", ms=4, label=_fmt(value))
+        title = other
     else:
         ax.plot(x, y, "o", ms=3, alpha=0.5, label="runs")
         frame = pd.DataFrame({"x": x, "y": y}).groupby("x")["y"].mean()
@@ -189,6 +208,7 @@ def _axis_panel(ax: Any, rows: pd.DataFrame, key: str, others: list[str], col: s
         ax.legend(fontsize=7)
     if ticks is not None:
         ax.set_xticks(range(len(ticks)), [_fmt(t) for t in ticks], rotation=20, fontsize=8)
+    return title
 
 
 def _map_panel(fig: Any, ax: Any, rows: pd.DataFrame, a: str, b: str, col: str, label: str) -> None:
