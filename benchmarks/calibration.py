@@ -26,7 +26,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def timed_iterations(cal, workers: int, iterations: int, out: Path) -> float:
     """Seconds from the end of iteration 1 to the end of iteration ``iterations`` with ``workers``."""
-    from ballscrew_cosim.calibration import calibrate
+    from ballscrew_cosim.calibration.calibrate import calibrate
 
     stamps = {}
 
@@ -41,8 +41,8 @@ def timed_iterations(cal, workers: int, iterations: int, out: Path) -> float:
 
 
 def main() -> None:
-    from ballscrew_cosim.calibration_config import load_calibration
-    from ballscrew_cosim.calibration_twin import run_twin
+    from ballscrew_cosim.calibration.config import load_calibration
+    from ballscrew_cosim.calibration.twin import run_twin
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--file", default=str(ROOT / "scenarios" / "calibration_nuts.yaml"))

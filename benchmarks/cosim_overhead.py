@@ -45,12 +45,12 @@ def uh_scenario(path: Path, steps: int, duration_s: float | None = None):
 
 def _run(way: str, scenario, fmus) -> None:
     if way == "libcosim":
-        from ballscrew_cosim.libcosim_uh import run_uh_libcosim
+        from ballscrew_cosim.fmi.libcosim_uh import run_uh_libcosim
 
         run_uh_libcosim(scenario, fmus)
         return
-    from ballscrew_cosim.master import run_coupling
-    from ballscrew_cosim.sides import make_sides
+    from ballscrew_cosim.coupling.master import run_coupling
+    from ballscrew_cosim.coupling.sides import make_sides
 
     thermal, mechanical, _ = make_sides(scenario, way)
     try:
@@ -68,7 +68,7 @@ def one(way: str, path: Path, steps: int, duration_s: float | None = None) -> fl
     hits); then the FMUs' pools of built models are emptied, so the timed run builds its models
     like the in-process one does, all three from the same (already parsed) rig.
     """
-    from ballscrew_cosim.fmu_build import build_fmus
+    from ballscrew_cosim.fmi.build import build_fmus
 
     fmus = build_fmus(ROOT / "fmus")
     warm = uh_scenario(path, 2, duration_s=120.0)
@@ -95,7 +95,7 @@ def main() -> int:
     if args.one:
         print(json.dumps({"seconds": one(args.one, Path(args.scenario), args.steps, args.duration)}))
         return 0
-    from ballscrew_cosim.fmu_build import build_fmus
+    from ballscrew_cosim.fmi.build import build_fmus
 
     build_fmus(ROOT / "fmus")  # once, outside the timings
     times = {}

@@ -66,7 +66,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
-    from ballscrew_cosim.fmu_build import build_fmus
+    from ballscrew_cosim.fmi.build import build_fmus
 
     fmu = build_fmus(ROOT / "fmus")["BallScrewThermal"]
     with tempfile.TemporaryDirectory(prefix="ballscrew_cache_") as cache:

@@ -60,7 +60,7 @@ def warm_worker(scenario_text: str, rig_text: str) -> float:
 
 
 def measure(n_workers: int, folder: Path, repeats: int) -> dict:
-    from ballscrew_cosim.calibration_dask import dask_client
+    from ballscrew_cosim.calibration.executors import dask_client
     from ballscrew_cosim.sweep import run_sweep
     from ballscrew_cosim.sweep_config import load_sweep
 

@@ -30,7 +30,7 @@ def rig(rig_path):
 @pytest.fixture(scope="session")
 def built_fmus() -> dict[str, Path]:
     """The two FMUs, built once per test session into the project's fmus/ (rebuilt only when stale)."""
-    from ballscrew_cosim.fmu_build import build_fmus
+    from ballscrew_cosim.fmi.build import build_fmus
 
     return build_fmus(ROOT / "fmus")
 

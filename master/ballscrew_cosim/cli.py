@@ -75,7 +75,7 @@ def _cmd_rig_info(args: argparse.Namespace) -> int:
 def _cmd_build_fmus(args: argparse.Namespace) -> int:
     from ballscrew_rig.paths import resolve_rig_reference
 
-    from .fmu_build import build_fmus
+    from .fmi.build import build_fmus
 
     rig_path = resolve_rig_reference(args.rig, Path.cwd()) if args.rig else None
     if rig_path is not None:
@@ -99,7 +99,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def _cmd_export_ssp(args: argparse.Namespace) -> int:
     from .scenario import load_scenario
-    from .ssp import export_ssp
+    from .fmi.ssp import export_ssp
 
     path = export_ssp(load_scenario(args.scenario), Path(args.output))
     print(f"wrote {path}")
@@ -107,7 +107,7 @@ def _cmd_export_ssp(args: argparse.Namespace) -> int:
 
 
 def _cmd_calibrate(args: argparse.Namespace) -> int:
-    from .calibration import calibrate_from_file
+    from .calibration.calibrate import calibrate_from_file
 
     calibrate_from_file(Path(args.file), scheduler=args.scheduler,
                         out_dir=Path(args.out) if args.out else None, resume=not args.no_resume)
@@ -207,7 +207,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except Exception as exc:  # noqa: BLE001 - the boundary: one line, never a traceback
         from ballscrew_mechanical import ConvergenceError
 
-        from .protocol import SolverFailure
+        from .coupling.protocol import SolverFailure
 
         if isinstance(exc, (SolverFailure, ConvergenceError)):
             print(f"solver failure: {exc}", file=sys.stderr)

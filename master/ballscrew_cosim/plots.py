@@ -9,8 +9,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .master import CouplingResult  # noqa: E402
-from .protocol import MechanicalResult  # noqa: E402
+from .coupling.master import CouplingResult  # noqa: E402
+from .coupling.protocol import MechanicalResult  # noqa: E402
 from .scenario import Scenario  # noqa: E402
 
 KELVIN_OFFSET = 273.15

@@ -22,10 +22,10 @@ import yaml
 from ballscrew_rig import UserInputError
 
 from . import __version__
-from .master import CouplingResult, run_coupling
-from .protocol import HEAT_FLOW_NAMES, SENSOR_NAMES, SolverFailure
+from .coupling.master import CouplingResult, run_coupling
+from .coupling.protocol import HEAT_FLOW_NAMES, SENSOR_NAMES, SolverFailure
 from .scenario import Scenario
-from .sides import make_sides
+from .coupling.sides import make_sides
 
 __all__ = ["SolverFailure", "run_scenario", "summary_dict"]
 

@@ -60,7 +60,7 @@ def execute_run(run_id: str, scenario_text: str, rig_text: str, backend: str) ->
 
     from ballscrew_mechanical import ConvergenceError
 
-    from .protocol import SolverFailure
+    from .coupling.protocol import SolverFailure
     from .run import run_scenario
 
     t0 = time.perf_counter()
@@ -183,8 +183,8 @@ def run_sweep(sweep: Sweep, out_dir: Path | str, *, scheduler: str | None = None
     n_workers = 1
     try:
         if todo and sweep.spec.backend == "fmu":
-            from .fmu_backend import default_fmu_dir
-            from .fmu_build import build_fmus
+            from .fmi.backend import default_fmu_dir
+            from .fmi.build import build_fmus
 
             build_fmus(default_fmu_dir())        # once, before the workers look for the FMUs
         if executor == "serial":
@@ -195,7 +195,7 @@ def run_sweep(sweep: Sweep, out_dir: Path | str, *, scheduler: str | None = None
             if client is not None:
                 n_workers = _run_on_dask(client, sweep, todo, store, bar)
             else:
-                from .calibration_dask import dask_client
+                from .calibration.executors import dask_client
 
                 with dask_client(scheduler, workers) as c:
                     n_workers = _run_on_dask(c, sweep, todo, store, bar)

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from .protocol import SENSOR_NAMES
+from .coupling.protocol import SENSOR_NAMES
 from .sweep_config import Sweep
 
 RESULT_COLUMNS = (

@@ -6,7 +6,7 @@ than no report: its C++ wrapper releases the slave object on the exception and a
 works on freed memory and can crash the host. So a slave method never raises. It *refuses* a
 call instead: it logs one error message naming the variable, the value and what is allowed, leaves
 its state unchanged, and sets the variable ``fmi_call_refused`` (value reference 0, registered
-first by :class:`GuardedSlave`). The FMU's native loader (:mod:`ballscrew_cosim.native`) reads it
+first by :class:`GuardedSlave`). The FMU's native loader (:mod:`ballscrew_cosim.fmi.native`) reads it
 after the calls that can be refused and returns fmi2Error from that call.
 
 Refused: ``fmi2ExitInitializationMode`` when the parameters cannot initialise the model, and an

@@ -13,8 +13,8 @@ from pathlib import Path
 
 import pytest
 
-from ballscrew_cosim.calibration import calibrate
-from ballscrew_cosim.calibration_config import load_calibration
+from ballscrew_cosim.calibration.calibrate import calibrate
+from ballscrew_cosim.calibration.config import load_calibration
 
 from calib_helpers import write_small_calibration
 

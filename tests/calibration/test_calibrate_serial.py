@@ -4,9 +4,9 @@ import json
 import numpy as np
 import pytest
 
-from ballscrew_cosim.calibration import calibrate, calibrate_from_file
-from ballscrew_cosim.calibration_config import load_calibration
-from ballscrew_cosim.calibration_report import read_index_table
+from ballscrew_cosim.calibration.calibrate import calibrate, calibrate_from_file
+from ballscrew_cosim.calibration.config import load_calibration
+from ballscrew_cosim.calibration.report import read_index_table
 
 from calib_helpers import TRUTH, write_small_calibration
 

@@ -5,7 +5,7 @@ import pytest
 import yaml
 
 from ballscrew_rig import UserInputError
-from ballscrew_cosim.calibration_config import load_calibration
+from ballscrew_cosim.calibration.config import load_calibration
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from ballscrew_cosim.indices import cost, error_percent, index_table, mspe, r_squared
+from ballscrew_cosim.calibration.indices import cost, error_percent, index_table, mspe, r_squared
 
 Y = np.array([20.0, 25.0, 30.0, 40.0])       # measured [degC]
 YHAT = np.array([22.0, 25.0, 27.0, 38.0])    # calculated [degC]

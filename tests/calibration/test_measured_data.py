@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from ballscrew_rig import UserInputError
-from ballscrew_cosim.measured_data import load_measured, lowpass, post_process, read_log, resample
+from ballscrew_cosim.calibration.measured_data import load_measured, lowpass, post_process, read_log, resample
 
 HEADER = "time_s," + ",".join(f"T{i}" for i in range(1, 19))
 

@@ -2,9 +2,9 @@
 tolerance that the identifiability analysis derives from the data (|drift bias| + 3 sigma)."""
 import numpy as np
 
-from ballscrew_cosim.calibration import build_problem, calibrate
-from ballscrew_cosim.calibration_config import load_calibration
-from ballscrew_cosim.calibration_twin import identifiability
+from ballscrew_cosim.calibration.calibrate import build_problem, calibrate
+from ballscrew_cosim.calibration.config import load_calibration
+from ballscrew_cosim.calibration.twin import identifiability
 
 from calib_helpers import TRUTH, write_small_calibration
 

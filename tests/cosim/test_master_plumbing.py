@@ -19,9 +19,9 @@ from fake_models import (FakeMechanicalModel, FakeThermalInputs, FakeThermalMode
                          fake_coupling_node_table)
 
 from ballscrew_cosim import run as run_module  # noqa: E402
-from ballscrew_cosim.inprocess import ConstantTemperatureThermal, InProcessMechanical, InProcessThermal  # noqa: E402
-from ballscrew_cosim.master import run_coupling  # noqa: E402
-from ballscrew_cosim.protocol import stribeck_torque_Nm, time_grid  # noqa: E402
+from ballscrew_cosim.coupling.inprocess import ConstantTemperatureThermal, InProcessMechanical, InProcessThermal  # noqa: E402
+from ballscrew_cosim.coupling.master import run_coupling  # noqa: E402
+from ballscrew_cosim.coupling.protocol import stribeck_torque_Nm, time_grid  # noqa: E402
 from ballscrew_cosim.scenario import load_scenario  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]

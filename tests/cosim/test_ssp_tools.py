@@ -16,7 +16,7 @@ import zipfile
 
 import pytest
 
-from ballscrew_cosim.ssp import (MECHANICAL, PARAMETER_SET, SENSORS, THERMAL, default_experiment, export_ssp,
+from ballscrew_cosim.fmi.ssp import (MECHANICAL, PARAMETER_SET, SENSORS, THERMAL, default_experiment, export_ssp,
                                  fmpy_parameter_set)
 
 REL = 1e-6  # the brief's tolerance; the same FMUs and the same exchanges give the same floats here
@@ -86,7 +86,7 @@ def test_fmpy_simulate_ssp_equals_our_uh(ssp_file, uh5, ours_uh5):
 
 def test_libcosim_from_ssp_file_equals_our_uh(ssp_file, ours_uh5):
     """from_ssp_file without an explicit step: libcosim reads the OSP algorithm annotation."""
-    from ballscrew_cosim.libcosim_uh import run_ssp_libcosim
+    from ballscrew_cosim.fmi.libcosim_uh import run_ssp_libcosim
 
     _assert_equals_our_uh(run_ssp_libcosim(ssp_file), ours_uh5)
 
@@ -132,7 +132,7 @@ def test_quick_package_runs_in_libcosim(built_fmus, quick_scenario, ours_uh5, tm
     The thermal FMU sub-steps the cycle at its increment inside every exchange and takes the
     Stribeck torque, so its final state does not depend on the number of exchanges.
     """
-    from ballscrew_cosim.libcosim_uh import run_ssp_libcosim
+    from ballscrew_cosim.fmi.libcosim_uh import run_ssp_libcosim
 
     path = export_ssp(quick_scenario, tmp_path / "quick.ssp", fmus=built_fmus)
     assert default_experiment(path) == (300.0, 300.0)  # source: quick.yaml, one exchange; exact

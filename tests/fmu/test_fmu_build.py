@@ -74,7 +74,7 @@ def test_coupling_table_matches_the_thermal_model(built_fmus, rig):
 
 
 def test_rebuilt_only_when_stale(built_fmus, tmp_path, rig_path):
-    from ballscrew_cosim import fmu_build
+    from ballscrew_cosim.fmi import build as fmu_build
 
     folder = next(iter(built_fmus.values())).parent
     before = {n: p.stat().st_mtime_ns for n, p in built_fmus.items()}

@@ -184,7 +184,7 @@ print("LOG", *[m for s, m in log], sep=chr(10))
 def test_two_builds_in_one_process_run_their_own_code(tmp_path, rig_path):
     """Build B differs from A (a rig comment changes its hash) and its vendored slave is patched to
     add 1000 N to preload_force; both in one FMPy process: B must show the patch, A must not."""
-    from ballscrew_cosim.fmu_build import build_fmus
+    from ballscrew_cosim.fmi.build import build_fmus
 
     a = build_fmus(tmp_path / "a")["BallScrewMechanical"]
     variant = tmp_path / "rig_variant.yaml"

@@ -4,9 +4,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ballscrew_cosim.fmu_backend import make_fmu_sides
-from ballscrew_cosim.master import run_coupling
-from ballscrew_cosim.sides import make_sides
+from ballscrew_cosim.fmi.backend import make_fmu_sides
+from ballscrew_cosim.coupling.master import run_coupling
+from ballscrew_cosim.coupling.sides import make_sides
 
 REL = 1e-9
 

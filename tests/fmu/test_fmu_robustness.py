@@ -7,8 +7,8 @@ import resource
 
 import pytest
 
-from ballscrew_cosim.fmu_backend import FmuInstance, mechanical_parameters_fmi, thermal_parameters_fmi
-from ballscrew_cosim.protocol import SolverFailure
+from ballscrew_cosim.fmi.backend import FmuInstance, mechanical_parameters_fmi, thermal_parameters_fmi
+from ballscrew_cosim.coupling.protocol import SolverFailure
 
 
 @pytest.fixture()

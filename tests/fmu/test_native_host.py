@@ -13,7 +13,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
-from ballscrew_cosim.native import ENVIRONMENT_VARIABLE, libpython_path
+from ballscrew_cosim.fmi.native import ENVIRONMENT_VARIABLE, libpython_path
 
 DRIVER_SOURCE = Path(__file__).parent / "native" / "fmi2_driver.c"
 

@@ -54,7 +54,7 @@ def wheel(tmp_path_factory) -> Path:
 def test_wheel_contains_the_package_data(wheel):
     names = set(zipfile.ZipFile(wheel).namelist())
     assert "ballscrew_rig/rigs/wzl_test_rig.yaml" in names
-    assert "ballscrew_cosim/native/fmi2_loader.c" in names
+    assert "ballscrew_cosim/fmi/native/fmi2_loader.c" in names
     assert "ballscrew_thermal/fmi2_slave.py" in names and "ballscrew_mechanical/fmi2_slave.py" in names
 
 

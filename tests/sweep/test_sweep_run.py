@@ -93,7 +93,7 @@ def test_resume_runs_only_the_missing_runs(swept, tmp_path):
 
 def test_a_failed_run_is_recorded_and_the_others_go_on(tmp_path, monkeypatch, capsys):
     import ballscrew_cosim.run as run_module
-    from ballscrew_cosim.protocol import SolverFailure
+    from ballscrew_cosim.coupling.protocol import SolverFailure
 
     real = run_module.run_scenario
 

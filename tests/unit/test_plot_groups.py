@@ -1,6 +1,6 @@
 """The sensor plot shows every virtual sensor exactly once (thesis §3.2: T1..T18)."""
 from ballscrew_cosim.plots import SENSOR_GROUPS
-from ballscrew_cosim.protocol import SENSOR_NAMES
+from ballscrew_cosim.coupling.protocol import SENSOR_NAMES
 
 
 def test_every_sensor_in_exactly_one_panel():

@@ -18,7 +18,7 @@ _THERMAL_INPUT_FIELDS = ("spindle_speed_rad_s", "nut_position_m", "nut_friction_
 
 
 class InProcessThermal:
-    """:class:`~ballscrew_cosim.protocol.ThermalSide` over a ``ballscrew_thermal.ThermalModel``."""
+    """:class:`~ballscrew_cosim.coupling.protocol.ThermalSide` over a ``ballscrew_thermal.ThermalModel``."""
 
     def __init__(self, model: Any, inputs_type: type) -> None:
         self._model = model
@@ -98,7 +98,7 @@ class ConstantTemperatureThermal:
 
 
 class InProcessMechanical:
-    """:class:`~ballscrew_cosim.protocol.MechanicalSide` over a ``ballscrew_mechanical.MechanicalModel``."""
+    """:class:`~ballscrew_cosim.coupling.protocol.MechanicalSide` over a ``ballscrew_mechanical.MechanicalModel``."""
 
     def __init__(self, model: Any, ambient_temperature_K: float, initial_temperature_K: float) -> None:
         self._model = model

@@ -36,9 +36,9 @@ from lxml import etree
 
 from ballscrew_rig import UserInputError
 
-from .fmu_backend import default_fmu_dir, mechanical_parameters_fmi, read_coupling_table, thermal_parameters_fmi
-from .protocol import COUPLING_COMPONENTS
-from .scenario import Scenario
+from .backend import default_fmu_dir, mechanical_parameters_fmi, read_coupling_table, thermal_parameters_fmi
+from ..coupling.protocol import COUPLING_COMPONENTS
+from ..scenario import Scenario
 
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -59,7 +59,7 @@ def _q(prefix: str, tag: str) -> str:
 
 def ssp_parameters(scenario: Scenario) -> dict[str, dict[str, object]]:
     """Parameter (and input start) values of both components for the scenario."""
-    from .master import friction_axial_load_N
+    from ..coupling.master import friction_axial_load_N
 
     cycle = scenario.cycle()
     thermal = thermal_parameters_fmi(scenario)
@@ -214,8 +214,8 @@ def export_ssp(scenario: Scenario, out_path: Path, fmus: dict[str, Path] | None 
     Path
         ``out_path``.
     """
-    from .fmu_backend import check_embedded_rig
-    from .fmu_build import build_fmus
+    from .backend import check_embedded_rig
+    from .build import build_fmus
 
     out_path = Path(out_path)
     if out_path.suffix != ".ssp":

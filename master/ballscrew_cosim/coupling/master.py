@@ -28,7 +28,7 @@ import numpy as np
 from .protocol import (COUPLING_COMPONENTS, MechanicalResult, MechanicalSide, SolverFailure, ThermalSide,
                        stribeck_torque_Nm, stribeck_torques_Nm, time_grid)
 from .recorder import Recorder
-from .scenario import Scenario
+from ..scenario import Scenario
 
 
 @dataclass

@@ -1,7 +1,7 @@
 """The UH coupling of a scenario run in OSP libcosim (libcosimpy): the proof in another FMI tool.
 
 Two ways in: :func:`run_uh_libcosim` builds the system through the API (plain one-to-one
-connections, :func:`ballscrew_cosim.ssp.connections`, the fixed-step algorithm with the scenario's
+connections, :func:`ballscrew_cosim.fmi.ssp.connections`, the fixed-step algorithm with the scenario's
 exchange step); :func:`run_ssp_libcosim` loads the package of ``ballscrew export-ssp``, step and
 parameters included. Either way the thermal FMU runs in its internal-cycle mode (a connected system
 has no signal source). libcosim steps both FMUs at once and then transfers the outputs (Jacobi),
@@ -15,7 +15,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from .scenario import Scenario
+from ..scenario import Scenario
 from .ssp import MECHANICAL, SENSORS, THERMAL, connections, default_experiment, ssp_parameters
 
 MECHANICAL_RESULTS = {"displacement": "displacement_m", "preload_force": "preload_force_N",
@@ -51,7 +51,7 @@ def run_uh_libcosim(scenario: Scenario, fmus: dict[str, Path], axial_load_N: flo
     scenario
         The scenario (its exchange steps set the fixed step).
     fmus
-        FMU name -> path (:func:`ballscrew_cosim.fmu_build.build_fmus`).
+        FMU name -> path (:func:`ballscrew_cosim.fmi.build.build_fmus`).
     axial_load_N
         Axial load of the mechanical FMU (default: the friction load case).
 
@@ -92,8 +92,8 @@ def run_uh_libcosim(scenario: Scenario, fmus: dict[str, Path], axial_load_N: flo
                 ok = ex.string_initial_value(index[name], ref, value)
             if not ok:
                 raise RuntimeError(f"libcosim refused {name}.{key} = {value!r}")
-    from .fmu_backend import read_coupling_table
-    from .protocol import COUPLING_COMPONENTS
+    from .backend import read_coupling_table
+    from ..coupling.protocol import COUPLING_COMPONENTS
 
     table = read_coupling_table(fmus["BallScrewMechanical"])
     for a, ac, b, bc in connections({c: len(table[c]) for c in COUPLING_COMPONENTS}):

@@ -9,7 +9,7 @@ from ballscrew_rig import Rig
 
 from .inprocess import ConstantTemperatureThermal, InProcessMechanical, InProcessThermal
 from .protocol import COUPLING_COMPONENTS
-from .scenario import KELVIN_OFFSET, Scenario
+from ..scenario import KELVIN_OFFSET, Scenario
 
 
 def mechanical_options(scenario: Scenario) -> dict[str, Any]:
@@ -49,7 +49,7 @@ def coupling_node_table_inprocess(rig: Rig) -> dict[str, np.ndarray]:
 def make_sides(scenario: Scenario, backend: str) -> tuple[Any, Any, dict[str, Any]]:
     """The thermal side, the mechanical side and ``info`` (``coupling_nodes``, ``versions``)."""
     if backend == "fmu":
-        from .fmu_backend import make_fmu_sides
+        from ..fmi.backend import make_fmu_sides
 
         return make_fmu_sides(scenario)
     rig = scenario.rig_data

@@ -1,7 +1,7 @@
 """The one small protocol through which the master talks to both models (DESIGN.md, thesis §6.4).
 
-Two implementations keep it: :mod:`ballscrew_cosim.inprocess` (the model objects directly) and
-:mod:`ballscrew_cosim.fmu_backend` (the two FMUs through FMPy). The master never knows which one
+Two implementations keep it: :mod:`ballscrew_cosim.coupling.inprocess` (the model objects directly) and
+:mod:`ballscrew_cosim.fmi.backend` (the two FMUs through FMPy). The master never knows which one
 it drives, so both give the same numbers.
 
 Also here: how a run is cut into exchange chunks and thermal increments, and the measured Stribeck

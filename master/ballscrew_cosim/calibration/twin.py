@@ -23,8 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .calibration_config import CalibrationFile, cycle_of, load_calibration, targets
-from .calibration_models import ExperimentCase, KELVIN_OFFSET, cached_rig, make_model
+from .config import CalibrationFile, cycle_of, load_calibration, targets
+from .models import ExperimentCase, KELVIN_OFFSET, cached_rig, make_model
 from .measured_data import ALL_SENSORS, write_log
 
 DEFAULT_NOISE_K = 0.1
@@ -90,7 +90,7 @@ def with_logs(cal: CalibrationFile, logs: dict[str, Path], **updates) -> Calibra
 
 
 def _case_series(cal: CalibrationFile, case: ExperimentCase, values: np.ndarray) -> np.ndarray:
-    from .calibration_models import simulate_case
+    from .models import simulate_case
 
     return simulate_case(case, cal.full_parameters(values))
 
@@ -157,7 +157,7 @@ def identifiability(cal: CalibrationFile, cases: list[ExperimentCase], targets_d
 def run_twin(path: Path, out_dir: Path, iterations: int | None = None, executor: str | None = None,
              workers: int | None = None, scheduler: str | None = None, seed: int = 1) -> dict:
     """Whole twin experiment for a calibration file: logs, calibration from the start set, report."""
-    from .calibration import build_problem, calibrate
+    from .calibrate import build_problem, calibrate
 
     cal = load_calibration(path, check_logs=False)
     truth = truth_values(cal)
@@ -185,7 +185,7 @@ def run_twin(path: Path, out_dir: Path, iterations: int | None = None, executor:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m ballscrew_cosim.calibration_twin", description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m ballscrew_cosim.calibration.twin", description=__doc__.split("\n")[0])
     parser.add_argument("file", help="calibration YAML")
     parser.add_argument("--out", required=True)
     parser.add_argument("--iterations", type=int)

@@ -16,7 +16,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from .protocol import BALL_QUANTITIES, COUPLING_COMPONENTS, MechanicalResult, SolverFailure
+from ..coupling.protocol import BALL_QUANTITIES, COUPLING_COMPONENTS, MechanicalResult, SolverFailure
 
 STATUS = {0: "OK", 1: "warning", 2: "discard", 3: "error", 4: "fatal", 5: "pending"}
 
@@ -207,7 +207,7 @@ def read_coupling_table(fmu_path: Path) -> dict[str, Any]:
 
 
 class FmuThermal:
-    """:class:`~ballscrew_cosim.protocol.ThermalSide` over the BallScrewThermal FMU."""
+    """:class:`~ballscrew_cosim.coupling.protocol.ThermalSide` over the BallScrewThermal FMU."""
 
     def __init__(self, instance: FmuInstance, node_counts: dict[str, int]) -> None:
         self.instance = instance
@@ -244,7 +244,7 @@ class FmuThermal:
 
 
 class FmuMechanical:
-    """:class:`~ballscrew_cosim.protocol.MechanicalSide` over the BallScrewMechanical FMU."""
+    """:class:`~ballscrew_cosim.coupling.protocol.MechanicalSide` over the BallScrewMechanical FMU."""
 
     def __init__(self, instance: FmuInstance, node_counts: dict[str, int], n_balls: int) -> None:
         self.instance = instance
@@ -297,7 +297,7 @@ def thermal_parameters_fmi(scenario: Any) -> dict[str, Any]:
 
 def mechanical_parameters_fmi(scenario: Any) -> dict[str, Any]:
     """FMI parameter values of the mechanical FMU for a scenario."""
-    from .sides import mechanical_options, mechanical_rig
+    from ..coupling.sides import mechanical_options, mechanical_rig
 
     opts = mechanical_options(scenario)
     return {"mapping": opts["mapping"], "minimum_nodes": opts["minimum_nodes"],
@@ -324,9 +324,9 @@ def check_embedded_rig(scenario: Any, fmu_path: Path) -> None:
 
 def make_fmu_sides(scenario: Any, fmu_dir: Path | None = None) -> tuple[Any, Any, dict[str, Any]]:
     """Both sides of a scenario on the FMUs (built first if missing or stale)."""
-    from .fmu_build import build_fmus, fmu_version_info
-    from .inprocess import ConstantTemperatureThermal
-    from .sides import constant_temperatures_K
+    from .build import build_fmus, fmu_version_info
+    from ..coupling.inprocess import ConstantTemperatureThermal
+    from ..coupling.sides import constant_temperatures_K
 
     fmu_dir = Path(fmu_dir or default_fmu_dir())
     paths = build_fmus(fmu_dir)

@@ -11,7 +11,7 @@ interpreter state at exit before pythonfmu's own static destructor does: pythonf
 twice at exit, which corrupts the heap (see fmi2_loader.c). ``binaries/win64`` is not touched.
 
 The environment file can be replaced at run time: environment variable ``BALLSCREW_FMU_PYTHON_ENV``
-names another file of the same format, made with ``python -m ballscrew_cosim.native`` by the Python
+names another file of the same format, made with ``python -m ballscrew_cosim.fmi.native`` by the Python
 of that environment (see :func:`environment_text`).
 """
 from __future__ import annotations
@@ -54,7 +54,7 @@ def environment_text() -> str:
     """
     proc = subprocess.run([sys.executable, "-I", "-c", "import sys; print(*sys.path, sep='\\n')"],
                           capture_output=True, text=True, check=True)
-    lines = ["# Python environment of the ballscrew FMUs in a native FMI host (ballscrew_cosim.native)",
+    lines = ["# Python environment of the ballscrew FMUs in a native FMI host (ballscrew_cosim.fmi.native)",
              f"version={sys.version_info.major}.{sys.version_info.minor}",
              f"libpython={libpython_path()}",
              f"home={sys.base_prefix}",

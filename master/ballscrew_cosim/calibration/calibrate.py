@@ -1,10 +1,10 @@
 """Calibration of the thermal model by particle swarm optimisation (thesis §4.4), on Dask.
 
-``calibrate_from_file(path)`` reads a calibration file (:mod:`.calibration_config`), loads and
+``calibrate_from_file(path)`` reads a calibration file (:mod:`.config`), loads and
 post-processes the measured logs (:mod:`.measured_data`, thesis §3.2), minimises the cost of
 Eq. 49 (sum over sensors and speeds of the MSPE of Eq. 50, temperatures in degC) with the swarm of
-:mod:`.pso`, evaluating one task per particle and speed (:mod:`.calibration_dask`), checkpoints
-after every iteration (:mod:`.calibration_checkpoint`) and writes, in the output folder:
+:mod:`.pso`, evaluating one task per particle and speed (:mod:`.executors`), checkpoints
+after every iteration (:mod:`.checkpoint`) and writes, in the output folder:
 
 - ``result.json``: best parameters, best and start cost, cost history, settings, wall time;
 - ``index_table.csv`` / ``index_table.png``: MSPE, Error %, R^2 per sensor and speed, start
@@ -22,7 +22,7 @@ Choices where the thesis is silent or that deviate from it (each visible in the 
 - Low-pass: zero-phase Butterworth (scipy.signal.sosfiltfilt), order 2, cutoff period 120 s.
 - Nut friction: the rig's measured Stribeck table M(|omega|) (thesis: "experimental friction data").
 - A parameter set the model refuses or that diverges costs +inf (infeasible), see
-  :func:`ballscrew_cosim.calibration_models.evaluate_case`.
+  :func:`ballscrew_cosim.calibration.models.evaluate_case`.
 - Particle 0 starts at the ``start`` (literature) values, so the result is never worse than them.
 """
 from __future__ import annotations
@@ -37,11 +37,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import calibration_checkpoint as ckpt
-from . import calibration_report as report
-from .calibration_config import CalibrationFile, cycle_of, load_calibration
-from .calibration_dask import DaskEvaluator, SerialEvaluator, dask_client
-from .calibration_models import ExperimentCase, simulate_case
+from . import checkpoint as ckpt
+from . import report
+from .config import CalibrationFile, cycle_of, load_calibration
+from .executors import DaskEvaluator, SerialEvaluator, dask_client
+from .models import ExperimentCase, simulate_case
 from .indices import cost, format_index_table, index_table
 from .measured_data import load_measured, read_log
 from .pso import BoxMapping, ParticleSwarm, PsoOptions, SwarmState, swarm_size

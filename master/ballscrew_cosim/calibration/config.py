@@ -17,7 +17,7 @@ from ballscrew_rig import ThermalParameterSet, UserInputError
 from ballscrew_rig.validation import StrictModel
 
 from . import pso
-from .scenario import RPM_TO_RAD_S, InputFileWithRig, OperatingCycle, read_input_file
+from ..scenario import RPM_TO_RAD_S, InputFileWithRig, OperatingCycle, read_input_file
 
 PARAMETER_FIELDS = tuple(ThermalParameterSet.model_fields)
 TIED_ALPHA_BEARINGS = "alpha_bearings_W_m2K"
@@ -186,7 +186,7 @@ class CalibrationFile(InputFileWithRig):
     def friction_torque_Nm(self, experiment: Experiment):
         """Nut friction torque: a given constant [N m], or the rig's measured Stribeck table as a
         function of |omega| (thesis §4.4: "use the experimental friction data from the test rig")."""
-        from .calibration_models import StribeckTorque
+        from .models import StribeckTorque
 
         if experiment.nut_friction_torque_Nm is not None:
             return experiment.nut_friction_torque_Nm

@@ -5,10 +5,10 @@ Each FMU's ``resources/`` holds:
 - the entry module ``<FMU>_<build>.py`` (pythonfmu's ``slavemodule.txt`` names it), which checks
   the Python environment and imports the slave class;
 - the vendor package ``<FMU>_<build>_src/``: this build's copy of the modules the slave reaches
-  (:mod:`ballscrew_cosim.fmu_imports`), with their imports of ``ballscrew_rig``,
+  (:mod:`ballscrew_cosim.fmi.embedding`), with their imports of ``ballscrew_rig``,
   ``ballscrew_thermal`` and ``ballscrew_mechanical`` rewritten to ``<FMU>_<build>_src.…``. One build is
   one set of module names, so two different builds in one process (FMPy shares the host's
-  interpreter) run their own code; its ``__init__`` is :mod:`ballscrew_cosim.fmu_runtime`
+  interpreter) run their own code; its ``__init__`` is :mod:`ballscrew_cosim.fmi.runtime`
   (requirements check) and ``requirements.json`` maps import names to pip requirements;
 - ``requirements.txt`` generated from those imports, ``rig.yaml`` (the rig), and
   ``coupling_nodes.json`` (computed here with ``ballscrew_thermal.coupling_node_table`` so the
@@ -16,7 +16,7 @@ Each FMU's ``resources/`` holds:
 
 pythonfmu's modelDescription.xml is then post-processed with lxml (unit definitions with display
 units, units on every real variable, ``ModelStructure/InitialUnknowns``, a default experiment), and
-the Linux binary gets the native loader (:mod:`ballscrew_cosim.native`) so hosts without Python
+the Linux binary gets the native loader (:mod:`ballscrew_cosim.fmi.native`) so hosts without Python
 can load it. The build runs in a child Python process, so pythonfmu's imports never leave modules
 in the caller's interpreter (which may load the FMUs next, under FMPy).
 """
@@ -34,7 +34,7 @@ import tempfile
 import zipfile
 from pathlib import Path
 
-from .fmu_imports import OWN_PACKAGES, EmbeddingError, embedded_modules, requirements, third_party_imports
+from .embedding import OWN_PACKAGES, EmbeddingError, embedded_modules, requirements, third_party_imports
 
 FMU_SLAVES = {"BallScrewThermal": "ballscrew_thermal.fmi2_slave",
               "BallScrewMechanical": "ballscrew_mechanical.fmi2_slave"}
@@ -43,7 +43,7 @@ FMU_NAMES = tuple(FMU_SLAVES)
 HASH_FILE = "fmu_sources.sha256.json"
 BUILD_TAG_LENGTH = 12
 _HERE = Path(__file__).resolve().parent
-BUILDER_FILES = (_HERE / "fmu_build.py", _HERE / "fmu_imports.py", _HERE / "fmu_runtime.py",
+BUILDER_FILES = (_HERE / "build.py", _HERE / "embedding.py", _HERE / "runtime.py",
                  _HERE / "native" / "__init__.py", _HERE / "native" / "fmi2_loader.c")
 """Files of the builder itself: a change in any of them changes every FMU."""
 
@@ -127,7 +127,7 @@ def build_fmus(out_dir: Path, force: bool = False, rig_path: Path | None = None)
             pass
     stamp.unlink(missing_ok=True)
     with tempfile.TemporaryDirectory(prefix="ballscrew_fmu_build_") as tmp:
-        cmd = [sys.executable, "-m", "ballscrew_cosim.fmu_build", str(tmp), str(rig_path), digest]
+        cmd = [sys.executable, "-m", "ballscrew_cosim.fmi.build", str(tmp), str(rig_path), digest]
         proc = subprocess.run(cmd, capture_output=True, text=True)
         if proc.returncode != 0:
             raise RuntimeError(f"building the FMUs failed: {proc.stderr.strip().splitlines()[-1:]}\n"
@@ -223,7 +223,7 @@ def _stage(name: str, modules: dict[str, Path], stage: Path, rig_path: Path, tab
             else root.joinpath(*parts, "__init__.py")
         target.parent.mkdir(parents=True, exist_ok=True)
         target.write_text(vendor_source(src.read_text(encoding="utf-8"), vendor, module), encoding="utf-8")
-    shutil.copyfile(_HERE / "fmu_runtime.py", root / "__init__.py")
+    shutil.copyfile(_HERE / "runtime.py", root / "__init__.py")
     reqs = requirements(third_party_imports(list(modules.values())))
     (root / "requirements.json").write_text(json.dumps(reqs, indent=1, sort_keys=True) + "\n", encoding="utf-8")
     (stage / "requirements.txt").write_text(

@@ -1,6 +1,6 @@
 """Evaluating a swarm: in this process (serial) or on Dask distributed, one task per particle and speed.
 
-Both evaluators call the same pure task :func:`ballscrew_cosim.calibration_models.evaluate_case`
+Both evaluators call the same pure task :func:`ballscrew_cosim.calibration.models.evaluate_case`
 and return the same per-sensor MSPE array, so a Dask run gives bit-identical costs to a serial run.
 Dask tasks are submitted with ``pure=True`` (key = hash of the inputs) and ``retries``; a task on
 a worker that dies is rescheduled by the scheduler on another worker. The experiments and the
@@ -18,7 +18,7 @@ import numpy as np
 
 from ballscrew_rig import UserInputError
 
-from .calibration_models import ExperimentCase, evaluate_case
+from .models import ExperimentCase, evaluate_case
 
 SINGLE_THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 """Worker environment: one core per worker, no hidden BLAS threads competing for it."""
