@@ -4,7 +4,6 @@ References: docs/interfaces.md (ballscrew_thermal), issue 3 item 8, thesis §3.2
 """
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import pandas as pd
@@ -145,3 +144,27 @@ def test_simulate_in_chunks_with_cycle_offset_equals_one_run(rig):
         chunked.simulate(cycle, 10.0, 0.45, 293.15, 10.0, cycle_time_offset_s=10.0 * k)
     # the blocked stepping does not depend on how the run is cut (convection refresh by model time)
     assert chunked.outputs() == pytest.approx(whole.outputs(), rel=1e-12, abs=1e-9)
+
+
+def test_system_is_immutable_and_the_state_is_a_picklable_value(rig, model):
+    """The split of issue 10: the system (matrices, factorisation, contacts) cannot change, the state
+    is everything get_state/set_state carry and survives pickling exactly."""
+    import dataclasses
+    import pickle
+
+    system = model.system
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        system.capacity = system.capacity * 2
+    with pytest.raises(ValueError):
+        system.capacity[0] = 1.0                 # read-only arrays
+    with pytest.raises(ValueError):
+        system.factor(system.time_increment_s).factor[0, 0] = 1.0
+    model.reset()
+    model.step(20.0, _inputs(rig))
+    state = pickle.loads(pickle.dumps(model.get_state()))
+    model.step(40.0, _inputs(rig, torque=0.6))
+    first = model.outputs()
+    model.set_state(state)
+    model.step(40.0, _inputs(rig, torque=0.6))
+    assert model.outputs() == first                  # bit for bit
+    assert model.system is system                    # stepping and rollback never rebuild the system

@@ -18,6 +18,7 @@ from scipy.linalg import lapack
 from ballscrew_rig import default_rig_path, load_rig
 from ballscrew_thermal import ThermalInputs, ThermalModel
 from ballscrew_thermal import convection as cv
+from ballscrew_thermal.state import ThermalState
 from ballscrew_thermal.heat_sources import fixed_bearing_heat_W, loose_bearing_heat_W
 from ballscrew_thermal.kernel import banded_solve, mean_overlap, repeat_banded_solve
 
@@ -60,8 +61,8 @@ def _box_overlap(centre: np.ndarray, half: float, lo: np.ndarray, hi: np.ndarray
 
 
 def test_mean_overlap_is_the_time_mean_of_the_box_overlap(rig):
-    m = ThermalModel(rig, rig.thermal_parameters.calibrated)
-    lo, hi = m._seg_lo, m._seg_hi
+    m = ThermalModel(rig, rig.thermal_parameters.calibrated).system
+    lo, hi = m.nuts.segment_lo_m, m.nuts.segment_hi_m
     start, stop = rig.nut_center_range_m()
     rng = np.random.default_rng(4)
     p0 = rng.uniform(start + 0.01, stop - 0.01, 6)
@@ -69,123 +70,133 @@ def test_mean_overlap_is_the_time_mean_of_the_box_overlap(rig):
     paths[0, 1:] = paths[0, 0]                       # at rest in both sub-intervals
     paths[1, 2] = paths[1, 1]                        # moving, then at rest
     paths = np.clip(paths, start, stop)
-    got = m._mean_overlap(paths)
+    got = m.mean_overlap(paths)
     fine = np.linspace(0.0, 1.0, 4001)[:-1] + 0.5 / 4000           # midpoints of 4000 sub-steps
     for b, path in enumerate(paths):
-        for j, (offset, length) in enumerate(zip(m._nut_offset, m._nut_length)):
+        for j, (offset, length) in enumerate(zip(m.nuts.offset_m, m.nuts.length_m)):
             # piecewise-linear path through the samples, two equal sub-intervals
             t = np.concatenate([path[0] + (path[1] - path[0]) * fine, path[1] + (path[2] - path[1]) * fine])
             expected = _box_overlap(t + offset, 0.5 * length, lo, hi).mean(axis=0)
             np.testing.assert_allclose(got[b, j], expected, rtol=0.0, atol=1e-7)
             assert got[b, j].sum() == pytest.approx(length, abs=1e-12)
-    at_rest = mean_overlap(paths[:, :1].copy(), m._nut_offset, 0.5 * m._nut_length, float(lo[0]),
+    at_rest = mean_overlap(paths[:, :1].copy(), m.nuts.offset_m, 0.5 * m.nuts.length_m, float(lo[0]),
                            float(hi[0] - lo[0]), lo.size)
-    for j, (offset, length) in enumerate(zip(m._nut_offset, m._nut_length)):
+    for j, (offset, length) in enumerate(zip(m.nuts.offset_m, m.nuts.length_m)):
         np.testing.assert_allclose(at_rest[:, j], _box_overlap(paths[:, 0] + offset, 0.5 * length, lo, hi),
                                    rtol=0.0, atol=1e-15)
 
 
-def _reference_increment(m: ThermalModel, T: np.ndarray, inputs: ThermalInputs, dt: float) -> np.ndarray:
+def _reference_increment(system, state: ThermalState, T: np.ndarray, inputs: ThermalInputs, dt: float) -> np.ndarray:
     """One implicit Euler increment of the model's scheme in plain NumPy/SciPy, solved by a direct
-    LAPACK dpbtrs call (the nut at rest over the increment, one speed sample)."""
-    p, rig = m.params, m.rig
+    LAPACK dpbtrs call (the nut at rest over the increment, one speed sample); the lagged convection
+    and gap terms from ``state``."""
+    s, p, rig = system, system.params, system.rig
+    c, nuts = s.convection, s.nuts
     w = abs(inputs.spindle_speed_rad_s)
     amb = inputs.ambient_temperature_K
     q_fix = fixed_bearing_heat_W(rig, p, w)
     q_loose = loose_bearing_heat_W(rig, p, w)
     q_ns = inputs.nut_friction_torque_Nm * w * p.nut_screw_factor
-    # convection: forced part at this speed, free part from the model's last refresh
-    speed = m._conv_kind_scale[m._conv_kind] * w
-    forced = m._h_coef * speed ** m._conv_kind_exponent[m._conv_kind]
-    h = np.where(speed > 0, np.maximum(np.maximum(forced, m._h_move_free), m._h_still), m._h_still)
-    d = m._conv_weights.T @ ((h - m.conv_h_ref) * m.conv_area)
-    source = dt * (q_fix * m._fixed_source + q_loose * m._loose_source + 0.5 * q_ns * m._nut_source
-                   + (m._conv_ref + m._ground) * amb + m._gap_flux + d * amb)
+    # convection: forced part at this speed, free part from the state's last refresh
+    speed = c.kind_scale[c.kind] * w
+    forced = state.h_coef * speed ** c.kind_exponent[c.kind]
+    h = np.where(speed > 0, np.maximum(np.maximum(forced, state.h_move_free), state.h_still), state.h_still)
+    d = c.weights.T @ ((h - c.h_ref) * c.area_m2)
+    source = dt * (q_fix * s.fixed_source + q_loose * s.loose_source + 0.5 * q_ns * nuts.source
+                   + (c.nodal_ref + s.ground) * amb + state.gap_flux + d * amb)
     # moving nut-screw contact, explicit: overlap of every nut with every segment, nut at rest
-    overlap = np.stack([_box_overlap(np.array(inputs.nut_position_m + off), 0.5 * length, m._seg_lo, m._seg_hi)
-                        for off, length in zip(m._nut_offset, m._nut_length)])          # (nuts, segments)
-    g = overlap * m._nut_conductance_per_m[:, None] * dt
-    pm = m._pins @ T
-    ns, nn = m._n_seg, m._n_nut
+    overlap = np.stack([_box_overlap(np.array(inputs.nut_position_m + off), 0.5 * length, nuts.segment_lo_m,
+                                     nuts.segment_hi_m) for off, length in zip(nuts.offset_m, nuts.length_m)])
+    g = overlap * nuts.conductance_per_m[:, None] * dt
+    pm = s.pins @ T
+    ns, nn = nuts.n_segments, nuts.n_nuts
     t_seg, t_nut = pm[:ns], pm[ns:ns + nn]
     flux = np.zeros(pm.size)
     flux[:ns] = (g * (t_nut[:, None] - t_seg[None, :])).sum(axis=0) \
-        + overlap.T @ (0.5 * dt * q_ns * m._nut_heat_share / m._nut_length)
+        + overlap.T @ (0.5 * dt * q_ns * nuts.heat_share / nuts.length_m)
     flux[ns:ns + nn] = (g * (t_seg[None, :] - t_nut[:, None])).sum(axis=1)
-    rhs = (m._capacity - dt * d) * T + source + m._pins_T @ flux
-    x, info = lapack.dpbtrs(m._factor(dt).factor, rhs, lower=0)
+    rhs = (s.capacity - dt * d) * T + source + s.pins_T @ flux
+    x, info = lapack.dpbtrs(s.factor(dt).factor, rhs, lower=0)
     assert info == 0
     return x
 
 
-def _python_refresh(m: ThermalModel) -> None:
-    """The convection refresh with the Python correlations of ballscrew_thermal.convection and SciPy
-    products (what kernel.refresh_convection compiles), from m._T and m._inputs, in place."""
-    net, amb = m.network, m._inputs.ambient_temperature_K
-    t_surf = m._conv_weights @ m._T
+def _python_refresh(system, state: ThermalState) -> None:
+    """The convection refresh with SciPy products and the correlations called from Python one
+    surface at a time (what kernel.refresh_convection does in one compiled call), from the state's
+    temperatures and inputs, in place."""
+    net, amb = system.network, state.inputs.ambient_temperature_K
+    T = state.temperatures_K
+    t_surf = system.convection.weights @ T
     for k, s in enumerate(net.convection):
         ts = float(t_surf[k])
-        m._h_still[k] = cv.heat_transfer_coefficient(s.still_case, s.still_length_m, 0.0, ts, amb)
+        state.h_still[k] = cv.heat_transfer_coefficient(s.still_case, s.still_length_m, 0.0, ts, amb)
         if s.moving_case in cv.FORCED_EXPONENT:
-            m._h_coef[k] = cv.heat_transfer_coefficient(s.moving_case, s.moving_length_m, 1.0, ts, amb)
-            m._h_move_free[k] = 0.0
+            state.h_coef[k] = cv.heat_transfer_coefficient(s.moving_case, s.moving_length_m, 1.0, ts, amb)
+            state.h_move_free[k] = 0.0
         else:
-            m._h_coef[k] = 0.0
-            m._h_move_free[k] = cv.heat_transfer_coefficient(s.moving_case, s.moving_length_m, 0.0, ts, amb)
-    pm = m._pins @ m._T
-    base = m._n_seg + m._n_nut
+            state.h_coef[k] = 0.0
+            state.h_move_free[k] = cv.heat_transfer_coefficient(s.moving_case, s.moving_length_m, 0.0, ts, amb)
+    pm = system.pins @ T
+    base = system.nuts.n_segments + system.nuts.n_nuts
     for k, gp in enumerate(net.gaps):
         ta, tb = pm[base + 2 * k], pm[base + 2 * k + 1]
-        m._gap_lag[k] = cv.h_horizontal_gap(gp.width_m, max(ta, tb), min(ta, tb)) * gp.area_m2 \
-            - m.gap_reference_W_K[k]
-    flux = np.zeros(m._pins.shape[0])
-    fg = m._gap_lag * (pm[base::2] - pm[base + 1::2])
+        state.gap_lag[k] = cv.h_horizontal_gap(gp.width_m, max(ta, tb), min(ta, tb)) * gp.area_m2 \
+            - system.gap_reference_W_K[k]
+    flux = np.zeros(system.pins.shape[0])
+    fg = state.gap_lag * (pm[base::2] - pm[base + 1::2])
     flux[base::2] = -fg
     flux[base + 1::2] = fg
-    m._gap_flux = m._pins_T @ flux
-    m._free_time_s = m.time_s
+    state.gap_flux = system.pins_T @ flux
+    state.refreshed_at_s = state.time_s
 
 
 @pytest.mark.parametrize("spread_K", [0.0, 3.0, 40.0])
-def test_compiled_convection_refresh_matches_the_python_correlations(rig, spread_K):
+def test_compiled_convection_refresh_matches_per_surface_evaluation(rig, spread_K):
     """Surfaces hotter and colder than the air (both buoyancy branches of the horizontal plates),
-    gaps below and above the critical Rayleigh number: the compiled refresh agrees with the
-    correlations of ballscrew_thermal.convection to round-off (1e-12 relative)."""
+    gaps below and above the critical Rayleigh number: the compiled refresh (PIN means, gap fluxes in
+    the loop) agrees with SciPy products and per-surface calls of the correlations to round-off
+    (1e-12 relative: the PIN means are summed in a different order). The correlations themselves
+    are tied to ht in test_thermal_convection.py."""
     model = ThermalModel(rig, rig.thermal_parameters.calibrated)
-    ref = ThermalModel(rig, rig.thermal_parameters.calibrated)
     rng = np.random.default_rng(3)
-    T = 293.15 + spread_K * rng.uniform(-0.5, 1.0, model._T.size)
-    for m in (model, ref):
-        m._T = T.copy()
-        m._inputs = ThermalInputs(0.0, rig.nut_center_range_m()[0], 0.0, 295.0)
-    model._refresh_free_convection()
-    _python_refresh(ref)
-    for name in ("_h_still", "_h_move_free", "_h_coef", "_gap_lag", "_gap_flux"):
-        a, b = getattr(model, name), getattr(ref, name)
+    T = 293.15 + spread_K * rng.uniform(-0.5, 1.0, model.system.n_nodes)
+    states = []
+    for _ in range(2):
+        st = ThermalState.initial(model.system)
+        st.temperatures_K = T.copy()
+        st.inputs = ThermalInputs(0.0, rig.nut_center_range_m()[0], 0.0, 295.0)
+        states.append(st)
+    compiled, ref = states
+    model.stepper.refresh_convection(compiled)
+    _python_refresh(model.system, ref)
+    for name in ("h_still", "h_move_free", "h_coef", "gap_lag", "gap_flux"):
+        a, b = getattr(compiled, name), getattr(ref, name)
         scale = max(np.abs(b).max(), 1e-30)
         assert np.abs(a - b).max() <= 1e-12 * scale, (name, np.abs(a - b).max(), scale)
-    assert np.any(ref._h_coef > 0) and np.any(ref._h_move_free > 0)
+    assert np.any(ref.h_coef > 0) and np.any(ref.h_move_free > 0)
 
 
 def test_run_matches_a_per_step_scipy_reference(rig):
     interval = 20.0        # several convection refreshes within the run
     model = ThermalModel(rig, rig.thermal_parameters.calibrated, convection_update_interval_s=interval)
-    ref = ThermalModel(rig, rig.thermal_parameters.calibrated, convection_update_interval_s=interval)
+    system = model.system
+    ref = ThermalState.initial(system)
     lo, hi = rig.nut_center_range_m()
     rng = np.random.default_rng(7)
-    T = ref._T.copy()
+    T = ref.temperatures_K.copy()
     for k in range(90):
         inputs = ThermalInputs(float(rng.uniform(-150.0, 150.0)), float(rng.uniform(lo, hi)),
                                float(rng.uniform(0.0, 1.0)), 293.15)
         model.step(1.0, inputs)
-        # the reference refreshes free convection and gaps with the Python correlations
-        # (_python_refresh), at the same times and from its own temperatures
-        if k == 0 or ref.time_s - ref._free_time_s >= interval - 1e-9:
-            ref._T, ref._inputs = T, inputs
-            _python_refresh(ref)
-        T = _reference_increment(ref, T, inputs, 1.0)
+        # the reference refreshes free convection and gaps per surface (_python_refresh), at the
+        # same times and from its own temperatures
+        if k == 0 or ref.time_s - ref.refreshed_at_s >= interval - 1e-9:
+            ref.temperatures_K, ref.inputs = T, inputs
+            _python_refresh(system, ref)
+        T = _reference_increment(system, ref, T, inputs, 1.0)
         ref.time_s += 1.0
-    diff = np.abs(model._T - T).max()
+    diff = np.abs(model.state.temperatures_K - T).max()
     assert diff < 1e-10, diff
     assert np.ptp(T) > 1.0          # the run heated the rig unevenly: the comparison means something
 
@@ -207,7 +218,7 @@ def test_records_stored_by_the_loop_match_chunked_runs(rig):
     rows = [chunked.simulate(cycle, 37.0, 0.4, 293.15, 37.0, cycle_time_offset_s=37.0 * i).iloc[-1]
             for i in range(10)]
     assert len(log) == 11 and list(log.columns) == list(rows[0].index)
-    assert np.abs(whole._T - chunked._T).max() < 1e-10
+    assert np.abs(whole.state.temperatures_K - chunked.state.temperatures_K).max() < 1e-10
     for r, row in enumerate(rows, start=1):
         for name, value in row.items():
             got = log.iloc[r][name]
@@ -219,3 +230,15 @@ def test_records_stored_by_the_loop_match_chunked_runs(rig):
                 assert got == value, (r, name, got, value)
     final = whole.outputs()
     assert all(log.iloc[-1][k] == v for k, v in final.items())
+
+
+def test_every_compiled_source_is_in_the_cache_key():
+    """compile_cache keys the numba cache by the content of COMPILED_SOURCES together (a kernel embeds
+    the kernels it calls from other files): every file of the package with numba code is listed."""
+    from pathlib import Path
+
+    from ballscrew_thermal import compile_cache
+
+    package = Path(compile_cache.__file__).parent
+    compiled = {f.name for f in package.glob("*.py") if "@njit" in f.read_text()}
+    assert compiled == set(compile_cache.COMPILED_SOURCES)

@@ -1,14 +1,15 @@
-"""Heat sources and convection correlations against their formulas (thesis §2.4, §4.1, §4.2;
-reference/test_rig.md errata and oracles)."""
+"""Heat sources against their formulas and convection magnitudes (thesis §2.4, §4.1, §4.2;
+reference/test_rig.md errata and oracles); the correlations against ht: test_thermal_convection.py."""
 from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from ballscrew_rig import UserInputError, default_rig_path, load_rig
 from ballscrew_thermal import convection as cv
-from ballscrew_thermal.air import air_at
+from ballscrew_thermal.air import air_property_rows
 from ballscrew_thermal.heat_sources import (fixed_bearing_heat_W, loose_bearing_heat_W, nut_screw_heat_W,
                                             palmgren_speed_torque_Nm)
 
@@ -39,32 +40,17 @@ def test_bearing_and_nut_heat(rig=None):
         nut_screw_heat_W(-1.0, w, 1.0)
 
 
-def test_becker_rotating_cylinder():
-    # test_rig.md oracle: Nu_D = 0.133 Re^(2/3) Pr^(1/3), Re = omega D^2 / nu
-    air = air_at(0.5 * (300.0 + 293.15))
-    re = 52.36 * 0.04 ** 2 / air.kinematic_viscosity_m2_s
-    expected = 0.133 * re ** (2 / 3) * air.prandtl ** (1 / 3) * air.conductivity_W_mK / 0.04
-    assert cv.h_rotating_cylinder_forced(0.04, 52.36, 300.0, 293.15) == pytest.approx(expected, rel=1e-12)
-    assert 15 < expected < 40                                # W/m^2K at 500 rpm, 40 mm
-
-
 def test_free_convection_magnitudes_and_gap_conduction_branch():
+    h = cv.heat_transfer_coefficient
     # Churchill-Chu cylinder and vertical plate in still air at a few K: a few W/m^2K
-    assert 2.0 < cv.h_horizontal_cylinder(0.04, 300.0, 293.15) < 8.0
-    assert 1.5 < cv.h_vertical_plane(0.15, 300.0, 293.15) < 6.0
+    assert 2.0 < h("horizontal_cylinder", 0.04, 0.0, 300.0, 293.15) < 8.0
+    assert 1.5 < h("vertical_plane", 0.15, 0.0, 300.0, 293.15) < 6.0
     # heated plate facing up transfers more than facing down
-    assert cv.h_horizontal_plane(0.05, 300.0, 293.15, True) > cv.h_horizontal_plane(0.05, 300.0, 293.15, False)
+    assert h("horizontal_plane_up", 0.05, 0.0, 300.0, 293.15) > h("horizontal_plane_down", 0.05, 0.0, 300.0, 293.15)
     # Gobin and Perot: below Ra_c = 1708 the 1 mm gap conducts, h = k_air / delta
-    air = air_at(0.5 * (301.0 + 300.0))
-    assert cv.h_horizontal_gap(0.001, 301.0, 300.0) == pytest.approx(air.conductivity_W_mK / 0.001, rel=1e-12)
+    air = np.empty(4)
+    cv.film_air(0.5 * (301.0 + 300.0), air_property_rows(), air)
+    assert cv.h_horizontal_gap(0.001, 301.0, 300.0) == pytest.approx(air[0] / 0.001, rel=1e-12)
     # a wide gap with a large Delta T convects: Nu > 1
-    assert cv.h_horizontal_gap(0.05, 340.0, 300.0) * 0.05 / air_at(320.0).conductivity_W_mK > 1.5
-
-
-def test_air_properties_from_coolprop():
-    air = air_at(300.0)
-    assert air.conductivity_W_mK == pytest.approx(0.0263, rel=0.02)
-    assert air.kinematic_viscosity_m2_s == pytest.approx(1.57e-5, rel=0.02)
-    assert air.prandtl == pytest.approx(0.707, rel=0.02)
-    with pytest.raises(ValueError):
-        air_at(1000.0)
+    cv.film_air(320.0, air_property_rows(), air)
+    assert cv.h_horizontal_gap(0.05, 340.0, 300.0) * 0.05 / air[0] > 1.5

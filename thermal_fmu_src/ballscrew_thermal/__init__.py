@@ -5,10 +5,13 @@ Public API (docs/interfaces.md): :class:`ThermalModel`, :class:`ThermalInputs`,
 
 Modules (geometry -> mesh -> matrices -> heat sources -> time stepping):
 ``geometry`` bodies and meshes from the rig alone; ``assembly`` r-weighted FE matrices (scikit-fem);
-``network`` contacts (PINs), gaps, convection surfaces, sources, sensors; ``convection`` Table 1
-correlations; ``air`` CoolProp air data; ``heat_sources`` bearings and nut-screw; ``solver`` banded
-Cholesky; ``kernel`` the compiled (numba) time loop; ``model`` the implicit time stepping;
-``reference`` a slow fully implicit stepper for verification; ``sensors`` the §3.2 post-processing.
+``network`` contacts (PINs), gaps, convection surfaces, sources, sensors; ``convection`` the Table 1
+correlations (compiled, their one implementation); ``air`` CoolProp air data; ``heat_sources``
+bearings and nut-screw; ``solver`` banded Cholesky; ``system`` the immutable assembled system;
+``state`` what evolves; ``schedule`` per-increment sources; ``stepper`` the implicit time stepping;
+``kernel`` its compiled (numba) loop; ``simulate`` a cycle run; ``outputs`` sensors and accounts;
+``inputs`` inputs and checks; ``model`` the facade ``ThermalModel``; ``reference`` a slow fully
+implicit stepper for verification; ``sensors`` the §3.2 post-processing.
 
 Modelling assumptions (each also stated where it is implemented):
 
@@ -31,7 +34,7 @@ Modelling assumptions (each also stated where it is implemented):
 6. Convection (Table 1 per rig.convection): a surface moves when its body moves (spindle: |omega| > 0,
    rotating-cylinder Becker; nuts, sockets, tables: nut speed > 0, laminar flat plate along the
    motion), h = max(moving case, still case); free convection by Churchill-Chu (horizontal
-   cylinder), Churchill (vertical plane), VDI (horizontal plane) from ``ht``. Air data at the film
+   cylinder), Churchill (vertical plane), VDI (horizontal plane). Air data at the film
    temperature. The part of the spindle momentarily under the nuts keeps its convection (the nuts
    cover < 10 % of it); bearing seats are contacts, not free. Radiation is neglected (§2.4.2).
 7. Heat sources: loose bearings Palmgren M0 with d_M^3 (errata), count x factor x |omega|; fixed
@@ -49,7 +52,10 @@ Modelling assumptions (each also stated where it is implemented):
    group around the point); T11 and T12 are the ambient input.
 """
 from .geometry import coupling_node_table
-from .model import HEAT_FLOW_NAMES, SENSOR_NAMES, ThermalInputs, ThermalModel
+from .inputs import ThermalInputs
+from .model import ThermalModel
+from .outputs import SENSOR_NAMES
+from .state import HEAT_FLOW_NAMES
 from .sensors import postprocess_sensor_log
 
 __all__ = ["HEAT_FLOW_NAMES", "SENSOR_NAMES", "ThermalInputs", "ThermalModel", "coupling_node_table",

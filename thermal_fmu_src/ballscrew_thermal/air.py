@@ -2,7 +2,8 @@
 
 The thesis' *Data Air* table (§4) holds specific heat, kinematic viscosity, Prandtl number and
 conductivity against temperature. Here CoolProp (Lemmon et al. pseudo-pure air) is evaluated once on
-a 1 K grid from 230 K to 450 K and interpolated linearly, so the time loop never calls CoolProp.
+a 1 K grid from 230 K to 450 K; the compiled correlations interpolate it linearly at the film
+temperature (:func:`ballscrew_thermal.convection.film_air`), so the time loop never calls CoolProp.
 The table is kept in the per-user cache (keyed by CoolProp's version and the grid): importing
 CoolProp alone takes about 4 s, most of what a new process (an FMU in a fresh FMI tool) would
 otherwise wait for before its first step.
@@ -21,7 +22,6 @@ import numpy as np
 from ballscrew_rig.paths import user_cache_dir
 
 ATMOSPHERIC_PRESSURE_PA = 101325.0
-GRAVITY_M_S2 = 9.80665
 TABLE_T_MIN_K = 230.0
 TABLE_T_MAX_K = 450.0
 
@@ -77,50 +77,13 @@ def coolprop_air_table() -> AirTable:
     return AirTable(t, rho, k, nu, mu * cp / k, k / (rho * cp))
 
 
-@dataclass(frozen=True)
-class AirState:
-    """Air properties at one film temperature."""
-
-    temperature_K: float
-    conductivity_W_mK: float
-    kinematic_viscosity_m2_s: float
-    prandtl: float
-    diffusivity_m2_s: float
-
-    @property
-    def expansion_coefficient_1_K(self) -> float:
-        """beta_air = 1 / T of an ideal gas [1/K] (thesis Eq. 41)."""
-        return 1.0 / self.temperature_K
-
-
-@lru_cache(maxsize=256)
-def air_at(film_temperature_K: float) -> AirState:
-    """Air properties at the film temperature (T_surface + T_ambient) / 2 [K].
-
-    Memoised (a pure function; the still and the moving correlation of a surface ask for the same
-    film temperature in every convection refresh).
-
-    Raises
-    ------
-    ValueError
-        Temperature outside the table (230 K .. 450 K).
-    """
-    tab = air_table()
-    t = float(film_temperature_K)
-    if not (TABLE_T_MIN_K <= t <= TABLE_T_MAX_K):
-        raise ValueError(f"film temperature {t} K outside the air table {TABLE_T_MIN_K}..{TABLE_T_MAX_K} K")
-    # the table is on a uniform 1 K grid: index arithmetic instead of a search (fast in the time loop)
-    x = t - TABLE_T_MIN_K
-    i = min(int(x), tab.temperature_K.size - 2)
-    f = x - i
-    rows = _rows()
-    a, b = rows[i], rows[i + 1]
-    k, nu, pr, al = (a[j] + f * (b[j] - a[j]) for j in range(4))
-    return AirState(t, k, nu, pr, al)
-
-
 @lru_cache(maxsize=1)
-def _rows() -> list[tuple[float, float, float, float]]:
+def air_property_rows() -> np.ndarray:
+    """(rows, 4) read-only table of k [W/(m K)], nu [m^2/s], Pr [-], a [m^2/s] on the 1 K grid from
+    :data:`TABLE_T_MIN_K`, C-contiguous float64: the form the compiled correlations of
+    :mod:`ballscrew_thermal.convection` interpolate (``convection.film_air``)."""
     tab = air_table()
-    return list(zip(tab.conductivity_W_mK.tolist(), tab.kinematic_viscosity_m2_s.tolist(), tab.prandtl.tolist(),
-                    tab.diffusivity_m2_s.tolist()))
+    rows = np.ascontiguousarray(np.column_stack([tab.conductivity_W_mK, tab.kinematic_viscosity_m2_s, tab.prandtl,
+                                                 tab.diffusivity_m2_s]), dtype=np.float64)
+    rows.flags.writeable = False
+    return rows

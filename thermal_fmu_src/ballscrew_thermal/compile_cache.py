@@ -1,12 +1,16 @@
-"""Where numba keeps the compiled kernels: a per-user folder keyed by the kernel source's content.
+"""Where numba keeps the compiled kernels: a per-user folder keyed by the kernel sources' content.
 
 numba's default (``__pycache__`` next to the source) is lost whenever the source sits in a
 temporary folder, which is where FMI tools unpack an FMU: every new process then paid 11-15 s of
 compilation before the first thermal step. :class:`ContentKeyedCacheLocator` puts the cache of
-this package's kernels in ``<user cache>/numba/<sha256 of the source file>/``
+this package's kernels in ``<user cache>/numba/<module>-<sha256 of the compiled sources>/``
 (:func:`ballscrew_rig.paths.user_cache_dir`, overridable with ``BALLSCREW_CACHE_DIR``), so every
 copy of the same source (a checkout, a wheel install, each unpacked FMU) shares one cache and a
-changed source gets a fresh one. numba checks the source hash and the machine itself before it
+changed source gets a fresh one. The key covers all of :data:`COMPILED_SOURCES` together, because
+numba checks only the file of the function it loads while a kernel embeds the machine code of the
+kernels it calls in other files (``kernel.refresh_convection`` calls ``convection.h_case``): a
+changed correlation recompiles the time loop too. These files import only within the package
+(relative imports), so the FMU build's import rewriting leaves them, and the key, unchanged. numba checks the source hash and the machine itself before it
 uses a cached entry. Only files of this package are located here; any other numba function in
 the process keeps numba's own locators.
 
@@ -28,15 +32,25 @@ from numba.core.caching import _CacheLocator, _SourceFileBackedLocatorMixin
 from ballscrew_rig.paths import user_cache_dir
 
 _PACKAGE_DIR = Path(__file__).resolve().parent
+COMPILED_SOURCES = ("convection.py", "kernel.py")
+"""The package's files that hold numba functions (a unit test checks that no other file does)."""
+
+
+def sources_digest() -> str:
+    """sha256 of the contents of :data:`COMPILED_SOURCES`, in that order."""
+    h = hashlib.sha256()
+    for name in COMPILED_SOURCES:
+        h.update((_PACKAGE_DIR / name).read_bytes())
+    return h.hexdigest()
 
 
 class ContentKeyedCacheLocator(_SourceFileBackedLocatorMixin, _CacheLocator):
-    """numba cache locator for this package's files: ``<user cache>/numba/<source sha256[:16]>``."""
+    """numba cache locator for this package's files: ``<user cache>/numba/<stem>-<sources sha256[:16]>``."""
 
     def __init__(self, py_func, py_file):
         self._py_file = py_file
         self._lineno = py_func.__code__.co_firstlineno
-        self._digest = hashlib.sha256(Path(py_file).read_bytes()).hexdigest()
+        self._digest = sources_digest()
         self._cache_path = os.fspath(user_cache_dir() / "numba" / f"{Path(py_file).stem}-{self._digest[:16]}")
 
     def get_cache_path(self):

@@ -1,154 +1,184 @@
-"""Convection coefficients of the free surfaces (thesis §2.4.2.2, §4.1, Table 1; VDI-Waermeatlas).
+"""Convection coefficients of the free surfaces and the air gaps, compiled (thesis §2.4.2.2, §4.1,
+Table 1; VDI-Waermeatlas).
 
-Each function returns a heat transfer coefficient h [W/m^2K] from the surface temperature, the ambient
-temperature, a characteristic length and (for forced convection) a speed. Air properties are taken at
-the film temperature (T_s + T_inf) / 2 from :mod:`ballscrew_thermal.air`. Free-convection Nusselt
-numbers come from ``ht`` (Churchill-Chu horizontal cylinder, Churchill vertical plate, VDI horizontal
-plate); the rotating cylinder (Becker), the laminar/turbulent flat plate in the form used here and the
-horizontal gap with its conduction branch (Gobin and Perot) are hand-coded and cited.
+This module is the one implementation of every correlation: the time loop's convection refresh
+(:func:`ballscrew_thermal.kernel.refresh_convection`), the reference coefficients of
+:mod:`ballscrew_thermal.system` and the fully implicit :mod:`ballscrew_thermal.reference` all call
+these numba functions. ``tests/unit/test_thermal_convection.py`` ties each case the rig file can
+select to its independent form: ``ht`` (Churchill-Chu cylinder, Churchill plate, VDI horizontal
+plates, Baehr laminar plate, Hollands layer) or, where ``ht`` has none (Becker's rotating
+cylinder, the mixed laminar/turbulent plate), the published formula written in the test.
 
-The model takes max(moving case, still case) for a moving surface: at low speed the forced
-correlation tends to zero while free convection still acts (a common simplification of mixed
-convection). Radiation is
-neglected throughout (thesis §2.4.2, Oyanguren et al. 2018).
+Air data are taken at the film temperature T_f = (T_s + T_inf) / 2, linear in the 1 K table of
+:func:`ballscrew_thermal.air.air_property_rows`; beta = 1 / T_f (ideal gas, thesis Eq. 41). A
+moving surface takes max(moving case, still case) (mixed convection simplified; the caller forms
+the max). Radiation is neglected throughout (thesis §2.4.2, Oyanguren et al. 2018).
+
+All functions here are compiled with ``cache=True``; they take the air table and a scratch vector
+``air`` of 4 so that nothing is allocated per call.
 """
 from __future__ import annotations
 
 import math
 
-from ht.conv_free_immersed import (Nu_free_horizontal_plate, Nu_horizontal_cylinder_Churchill_Chu,
-                                   Nu_vertical_plate_Churchill)
+import numpy as np
+from numba import njit
 
-from .air import GRAVITY_M_S2, air_at
+from . import compile_cache  # noqa: F401 - registers the per-user cache locator before the decorators run
+from .air import TABLE_T_MAX_K, TABLE_T_MIN_K, air_property_rows
 
+GRAVITY_M_S2 = 9.80665
+"""Standard gravity g [m/s^2] (thesis Eq. 41)."""
 MIN_TEMPERATURE_DIFFERENCE_K = 1e-3
 """|T_s - T_inf| used when the surface is at ambient temperature (free convection needs a Delta T)."""
-
 CRITICAL_RAYLEIGH_HORIZONTAL_LAYER = 1708.0
 """Onset of convection in a horizontal fluid layer heated from below (Rayleigh-Benard)."""
+LAMINAR_REYNOLDS_LIMIT = 5e5
+"""Re_L of the laminar-turbulent transition on a flat plate."""
+
+CASE_CODES = {"horizontal_cylinder": 0, "horizontal_cylinder_inside": 0, "vertical_plane": 1,
+              "inclined_plane": 1, "horizontal_plane_up": 2, "horizontal_plane_down": 3,
+              "rotating_cylinder": 4, "moving_cylinder": 5, "moving_plane_lengthwise": 5}
+"""Code of every Table 1 case of a free surface (``ballscrew_rig.rig.ConvectionCase`` except
+``horizontal_gap``, which is :func:`h_gap`); codes >= :data:`FIRST_FORCED_CODE` are forced."""
+FIRST_FORCED_CODE = 4
+FORCED_EXPONENT = {"rotating_cylinder": 2.0 / 3.0, "moving_cylinder": 0.5, "moving_plane_lengthwise": 0.5}
+"""h of a forced case is proportional to speed**exponent at a fixed film temperature (Becker:
+Re^(2/3); laminar flat plate: Re^(1/2)); the time loop scales h at unit speed by it."""
 
 
-def grashof(length_m: float, surface_K: float, ambient_K: float) -> tuple[float, object]:
-    """Grashof number Gr = g beta |dT| L^3 / nu^2 (thesis Eq. 41 without Pr) and the air state."""
-    air = air_at(0.5 * (surface_K + ambient_K))
-    dt = max(abs(surface_K - ambient_K), MIN_TEMPERATURE_DIFFERENCE_K)
-    gr = GRAVITY_M_S2 * air.expansion_coefficient_1_K * dt * length_m ** 3 / air.kinematic_viscosity_m2_s ** 2
-    return gr, air
+@njit(cache=True, nogil=True)
+def film_air(film_K, table, air) -> None:
+    """air = (k [W/(m K)], nu [m^2/s], Pr [-], a [m^2/s]) at the film temperature [K], linear in the
+    1 K table ``table`` (rows from :data:`ballscrew_thermal.air.TABLE_T_MIN_K`).
 
-
-def h_horizontal_cylinder(diameter_m: float, surface_K: float, ambient_K: float) -> float:
-    """Free convection, horizontal cylinder (Churchill and Chu 1975, via ht) [W/m^2K].
-
-    h = Nu_D k_air / D (thesis Eq. 40, 42).
+    Raises
+    ------
+    ValueError
+        Film temperature outside the table (230 K .. 450 K).
     """
-    gr, air = grashof(diameter_m, surface_K, ambient_K)
-    return Nu_horizontal_cylinder_Churchill_Chu(air.prandtl, gr) * air.conductivity_W_mK / diameter_m
+    if not (TABLE_T_MIN_K <= film_K <= TABLE_T_MAX_K):
+        raise ValueError("film temperature outside the air table 230 K .. 450 K")
+    x = film_K - TABLE_T_MIN_K
+    i = min(int(x), table.shape[0] - 2)
+    f = x - i
+    for j in range(4):
+        a, b = table[i, j], table[i + 1, j]
+        air[j] = a + f * (b - a)
 
 
-def h_vertical_plane(height_m: float, surface_K: float, ambient_K: float) -> float:
-    """Free convection, vertical plane of height H (Churchill and Chu 1975, via ht) [W/m^2K]."""
-    gr, air = grashof(height_m, surface_K, ambient_K)
-    return Nu_vertical_plate_Churchill(air.prandtl, gr) * air.conductivity_W_mK / height_m
+@njit(cache=True, nogil=True)
+def nu_rotating_cylinder_becker(re, pr) -> float:
+    """Becker (1963), cylinder rotating in still air: Nu_D = 0.133 Re^(2/3) Pr^(1/3), with
+    Re = omega D^2 / nu (thesis Eq. 38 with S_sur = omega D / 2, d_0 = D as Becker defines it);
+    valid for Re < 4.3e5, 0.7 < Pr < 670. The forced part only."""
+    return 0.133 * re ** (2.0 / 3.0) * pr ** (1.0 / 3.0)
 
 
-def h_horizontal_plane(length_m: float, surface_K: float, ambient_K: float, facing_up: bool) -> float:
-    """Free convection, horizontal plane (VDI-Waermeatlas correlation, via ht) [W/m^2K].
-
-    ``length_m`` is the VDI characteristic length A / P (area over perimeter). Buoyancy-assisted when
-    a hot plate faces up or a cold plate faces down.
-    """
-    gr, air = grashof(length_m, surface_K, ambient_K)
-    hot = surface_K >= ambient_K
-    nu = Nu_free_horizontal_plate(air.prandtl, gr, buoyancy=(hot == facing_up))
-    return nu * air.conductivity_W_mK / length_m
+@njit(cache=True, nogil=True)
+def nu_flat_plate(re, pr) -> float:
+    """Plane (or cylinder) moved lengthwise, mean Nu_L over the length L: laminar (Re_L < 5e5,
+    Pohlhausen) 0.664 Re^(1/2) Pr^(1/3); turbulent (Incropera Eq. 7.38, mixed boundary layer)
+    (0.037 Re^0.8 - 871) Pr^(1/3)."""
+    pr3 = pr ** (1.0 / 3.0)
+    return 0.664 * math.sqrt(re) * pr3 if re < LAMINAR_REYNOLDS_LIMIT else (0.037 * re ** 0.8 - 871.0) * pr3
 
 
-def h_rotating_cylinder_forced(diameter_m: float, speed_rad_s: float, surface_K: float, ambient_K: float) -> float:
-    """Becker (1963) rotating cylinder in still air, forced part only [W/m^2K].
-
-    Nu_D = 0.133 Re^(2/3) Pr^(1/3), Re = omega D^2 / nu_air; h = Nu_D k_air / D (proportional to
-    omega^(2/3) at fixed film temperature).
-    """
-    air = air_at(0.5 * (surface_K + ambient_K))
-    re = abs(speed_rad_s) * diameter_m ** 2 / air.kinematic_viscosity_m2_s
-    return 0.133 * re ** (2.0 / 3.0) * air.prandtl ** (1.0 / 3.0) * air.conductivity_W_mK / diameter_m
+@njit(cache=True, nogil=True)
+def nu_horizontal_cylinder_churchill_chu(ra, pr) -> float:
+    """Churchill and Chu (1975), free convection from a horizontal cylinder (thesis Eq. 40):
+    Nu_D = (0.6 + 0.387 Ra^(1/6) / (1 + (0.559/Pr)^(9/16))^(8/27))^2."""
+    return (0.6 + 0.387 * ra ** (1 / 6.) / (1. + (0.559 / pr) ** (9 / 16.)) ** (8 / 27.)) ** 2.0
 
 
-def h_rotating_cylinder(diameter_m: float, speed_rad_s: float, surface_K: float, ambient_K: float) -> float:
-    """Rotating cylinder in still air (Becker 1963): Nu_D = 0.133 Re^(2/3) Pr^(1/3) [W/m^2K].
-
-    Re = omega D^2 / nu_air (thesis Eq. 38 with S_sur = omega D / 2, d_0 = D, as Becker defines it),
-    valid for Re < 4.3e5 and 0.7 < Pr < 670. Returns max(Becker, Churchill-Chu) (free convection
-    dominates at low speed).
-    """
-    h_forced = h_rotating_cylinder_forced(diameter_m, speed_rad_s, surface_K, ambient_K)
-    return max(h_forced, h_horizontal_cylinder(diameter_m, surface_K, ambient_K))
+@njit(cache=True, nogil=True)
+def nu_vertical_plane_churchill(ra, pr) -> float:
+    """Churchill and Chu (1975), free convection at a vertical plane of height H:
+    Nu_H = (0.825 + 0.387 Ra^(1/6) (1 + (0.492/Pr)^(9/16))^(-8/27))^2."""
+    term = (0.825 + (0.387 * ra ** (1 / 6.) * (1.0 + (pr / 0.492) ** (-0.5625)) ** (-8.0 / 27.0)))
+    return term * term
 
 
-def h_moving_plane(length_m: float, speed_m_s: float, surface_K: float, ambient_K: float) -> float:
-    """Forced convection along a plane moved lengthwise (mean over the length L) [W/m^2K].
+@njit(cache=True, nogil=True)
+def nu_horizontal_plane_vdi(ra, pr, buoyancy_assisted) -> float:
+    """VDI-Waermeatlas, free convection at a horizontal plate of characteristic length A / P.
+    Buoyancy-assisted (hot facing up, cold facing down): Nu = 0.766 (Ra f2)^(1/5) for Ra f2 < 7e4,
+    else 0.15 (Ra f2)^(1/3), f2 = (1 + (0.322/Pr)^(11/20))^(20/11); opposed: Nu = 0.6 (Ra f1)^(1/5),
+    f1 = (1 + (0.492/Pr)^(9/16))^(-16/9)."""
+    if buoyancy_assisted:
+        f2 = (1.0 + (0.322 / pr) ** 0.55) ** (20.0 / 11.0)
+        return 0.766 * (ra * f2) ** 0.2 if ra * f2 < 7e4 else 0.15 * (ra * f2) ** (1.0 / 3.0)
+    f1 = (1.0 + (0.492 / pr) ** (9.0 / 16.0)) ** (-16.0 / 9.0)
+    return 0.6 * (ra * f1) ** 0.2
 
-    Laminar (Re_L < 5e5, Pohlhausen): Nu_L = 0.664 Re^(1/2) Pr^(1/3); turbulent (Re_L >= 5e5,
-    Incropera Eq. 7.38 mixed): Nu_L = (0.037 Re^0.8 - 871) Pr^(1/3). Also used for a cylinder moved
-    along its axis ("Dynamic Free Cylinder" of Table 1: the air flows along the surface).
-    """
-    air = air_at(0.5 * (surface_K + ambient_K))
-    re = abs(speed_m_s) * length_m / air.kinematic_viscosity_m2_s
-    pr3 = air.prandtl ** (1.0 / 3.0)
-    nu = 0.664 * math.sqrt(re) * pr3 if re < 5e5 else (0.037 * re ** 0.8 - 871.0) * pr3
-    return nu * air.conductivity_W_mK / length_m
 
-
-def h_horizontal_gap(gap_m: float, hot_K: float, cold_K: float) -> float:
-    """Horizontal air gap between two surfaces (thesis §4.1; VDI-Waermeatlas; Gobin and Perot 1999).
-
-    Below the critical Rayleigh number Ra_delta = g beta dT delta^3 / (nu a) < 1708 the air does not
-    move and heat crosses the gap by conduction, Nu = 1 (Gobin and Perot 1999). Above it the
-    Hollands et al. (1975) correlation for a horizontal layer:
-    Nu = 1 + 1.44 [1 - 1708/Ra]^+ + [(Ra/5830)^(1/3) - 1]^+. Returns h = Nu k_air / delta [W/m^2K].
-    """
-    air = air_at(0.5 * (hot_K + cold_K))
-    dt = max(abs(hot_K - cold_K), MIN_TEMPERATURE_DIFFERENCE_K)
-    ra = GRAVITY_M_S2 * air.expansion_coefficient_1_K * dt * gap_m ** 3 / (
-        air.kinematic_viscosity_m2_s * air.diffusivity_m2_s)
+@njit(cache=True, nogil=True)
+def nu_horizontal_layer(ra) -> float:
+    """Horizontal air layer heated from below (thesis §4.1): below the critical Rayleigh number
+    1708 the air does not move, Nu = 1 (conduction, Gobin and Perot 1999); above it Hollands et al.
+    (1975): Nu = 1 + 1.44 [1 - 1708/Ra]^+ + [(Ra/5830)^(1/3) - 1]^+."""
     if ra < CRITICAL_RAYLEIGH_HORIZONTAL_LAYER:
-        nu = 1.0
-    else:
-        nu = 1.0 + 1.44 * (1.0 - CRITICAL_RAYLEIGH_HORIZONTAL_LAYER / ra) + max((ra / 5830.0) ** (1 / 3) - 1.0, 0.0)
-    return nu * air.conductivity_W_mK / gap_m
+        return 1.0
+    return 1.0 + 1.44 * (1.0 - CRITICAL_RAYLEIGH_HORIZONTAL_LAYER / ra) + max((ra / 5830.0) ** (1 / 3) - 1.0, 0.0)
 
 
-def heat_transfer_coefficient(case: str, length_m: float, speed: float, surface_K: float, ambient_K: float) -> float:
-    """h [W/m^2K] of one Table 1 case.
+@njit(cache=True, nogil=True)
+def h_case(code, length, speed, ts, amb, table, air) -> float:
+    """Heat transfer coefficient h = Nu k / L [W/(m^2 K)] of one Table 1 case (thesis Eq. 42).
 
     Parameters
     ----------
-    case
-        One of ``ballscrew_rig.rig.ConvectionCase``.
-    length_m
-        Characteristic length: diameter (cylinders), height (vertical plane), A/P (horizontal plane),
-        length along the motion (moving plane / moving cylinder).
+    code
+        :data:`CASE_CODES` of the case.
+    length
+        Characteristic length L [m]: diameter (cylinders), height (vertical plane), A/P (horizontal
+        plane), length along the motion (moving plane / cylinder).
     speed
-        Spindle speed [rad/s] for ``rotating_cylinder``, surface speed [m/s] for the moving cases;
-        ignored by free convection.
+        omega [rad/s] for the rotating cylinder (Re = omega L^2 / nu), surface speed [m/s] for the
+        moving cases (Re = v L / nu); ignored by free convection.
+    ts, amb
+        Surface and ambient temperature [K].
+    table, air
+        Air table (:func:`ballscrew_thermal.air.air_property_rows`) and a scratch vector of 4.
     """
-    if case == "rotating_cylinder":
-        return h_rotating_cylinder_forced(length_m, speed, surface_K, ambient_K)
-    if case in ("horizontal_cylinder", "horizontal_cylinder_inside"):
-        return h_horizontal_cylinder(length_m, surface_K, ambient_K)
-    if case in ("vertical_plane", "inclined_plane"):
-        return h_vertical_plane(length_m, surface_K, ambient_K)
-    if case == "horizontal_plane_up":
-        return h_horizontal_plane(length_m, surface_K, ambient_K, facing_up=True)
-    if case == "horizontal_plane_down":
-        return h_horizontal_plane(length_m, surface_K, ambient_K, facing_up=False)
-    if case in ("moving_cylinder", "moving_plane_lengthwise"):
-        return h_moving_plane(length_m, speed, surface_K, ambient_K)
-    raise ValueError(f"convection case {case!r} has no correlation here")
+    film = 0.5 * (ts + amb)
+    film_air(film, table, air)
+    k, nu, pr = air[0], air[1], air[2]
+    if code == 4:
+        return nu_rotating_cylinder_becker(abs(speed) * length ** 2.0 / nu, pr) * k / length
+    if code == 5:
+        return nu_flat_plate(abs(speed) * length / nu, pr) * k / length
+    dt = max(abs(ts - amb), MIN_TEMPERATURE_DIFFERENCE_K)
+    gr = GRAVITY_M_S2 * (1.0 / film) * dt * length ** 3.0 / nu ** 2.0      # Grashof, thesis Eq. 41
+    ra = pr * gr
+    if code == 0:
+        nus = nu_horizontal_cylinder_churchill_chu(ra, pr)
+    elif code == 1:
+        nus = nu_vertical_plane_churchill(ra, pr)
+    else:
+        nus = nu_horizontal_plane_vdi(ra, pr, (ts >= amb) == (code == 2))
+    return nus * k / length
 
 
-FORCED_EXPONENT = {"rotating_cylinder": 2.0 / 3.0, "moving_cylinder": 0.5, "moving_plane_lengthwise": 0.5}
-"""h of the forced cases is proportional to speed**exponent at a fixed film temperature (Becker: Re^(2/3);
-laminar flat plate: Re^(1/2))."""
+@njit(cache=True, nogil=True)
+def h_gap(gap, hot, cold, table, air) -> float:
+    """Heat transfer coefficient h = Nu k / delta [W/(m^2 K)] across a horizontal air gap of width
+    ``gap`` = delta [m] between surfaces at ``hot`` and ``cold`` [K] (Table 1 'Static Horizontal
+    Gap', :func:`nu_horizontal_layer`), Ra_delta = g beta dT delta^3 / (nu a)."""
+    film_air(0.5 * (hot + cold), table, air)
+    k, nu, al = air[0], air[1], air[3]
+    dt = max(abs(hot - cold), MIN_TEMPERATURE_DIFFERENCE_K)
+    ra = GRAVITY_M_S2 * (1.0 / (0.5 * (hot + cold))) * dt * gap ** 3.0 / (nu * al)
+    return nu_horizontal_layer(ra) * k / gap
 
-LAMINAR_REYNOLDS_LIMIT = 5e5
+
+def heat_transfer_coefficient(case: str, length_m: float, speed: float, surface_K: float, ambient_K: float) -> float:
+    """:func:`h_case` of the case named ``case`` (``ballscrew_rig.rig.ConvectionCase``) [W/(m^2 K)],
+    called from Python (construction, reference run, tests)."""
+    return h_case(CASE_CODES[case], float(length_m), float(speed), float(surface_K), float(ambient_K),
+                  air_property_rows(), np.empty(4))
+
+
+def h_horizontal_gap(gap_m: float, hot_K: float, cold_K: float) -> float:
+    """:func:`h_gap` called from Python [W/(m^2 K)]."""
+    return h_gap(float(gap_m), float(hot_K), float(cold_K), air_property_rows(), np.empty(4))

@@ -27,6 +27,7 @@ from numba import njit, types
 from numba.extending import get_cython_function_address
 
 from . import compile_cache  # noqa: F401 - registers the per-user cache locator before the decorators run
+from .convection import FIRST_FORCED_CODE, h_case, h_gap
 
 _DPBTRS_SYMBOL = "ballscrew_thermal_dpbtrs"
 llvm.add_symbol(_DPBTRS_SYMBOL, get_cython_function_address("scipy.linalg.cython_lapack", "dpbtrs"))
@@ -405,81 +406,13 @@ def run_increments(ab, T, ambient, nodes, operators, inc, speed_power, moving, c
 
 
 # ----------------------------------------------------------------------------------------------
-# convection refresh (the correlations of ballscrew_thermal.convection, compiled)
+# convection refresh (the correlations of ballscrew_thermal.convection at the current temperatures)
 # ----------------------------------------------------------------------------------------------
-CONVECTION_CASE_CODES = {"horizontal_cylinder": 0, "horizontal_cylinder_inside": 0, "vertical_plane": 1,
-                         "inclined_plane": 1, "horizontal_plane_up": 2, "horizontal_plane_down": 3,
-                         "rotating_cylinder": 4, "moving_cylinder": 5, "moving_plane_lengthwise": 5}
-"""Codes of the Table 1 cases for :func:`refresh_convection` (4, 5: forced, h at unit speed)."""
-_GRAVITY_M_S2 = 9.80665            # air.GRAVITY_M_S2
-_AIR_T_MIN_K, _AIR_T_MAX_K = 230.0, 450.0     # air.TABLE_T_MIN_K, TABLE_T_MAX_K
-_MIN_DT_K = 1e-3                   # convection.MIN_TEMPERATURE_DIFFERENCE_K
-_RA_CRITICAL = 1708.0              # convection.CRITICAL_RAYLEIGH_HORIZONTAL_LAYER
-
-
-@njit(cache=True, nogil=True)
-def _air(film, table, air) -> None:
-    """air = (k, nu, Pr, a) at the film temperature, linear in the 1 K table exactly as ``air.air_at``."""
-    if not (_AIR_T_MIN_K <= film <= _AIR_T_MAX_K):
-        raise ValueError("film temperature outside the air table 230 K .. 450 K")
-    x = film - _AIR_T_MIN_K
-    i = min(int(x), table.shape[0] - 2)
-    f = x - i
-    for j in range(4):
-        a, b = table[i, j], table[i + 1, j]
-        air[j] = a + f * (b - a)
-
-
-@njit(cache=True, nogil=True)
-def _h_case(code, length, speed, ts, amb, table, air) -> float:
-    """``convection.heat_transfer_coefficient`` of the case ``code`` (same formulas, same order)."""
-    film = 0.5 * (ts + amb)
-    _air(film, table, air)
-    k, nu, pr = air[0], air[1], air[2]
-    if code == 4:              # Becker, forced part
-        re = abs(speed) * length ** 2.0 / nu
-        return 0.133 * re ** (2.0 / 3.0) * pr ** (1.0 / 3.0) * k / length
-    if code == 5:              # plane / cylinder moved lengthwise
-        re = abs(speed) * length / nu
-        pr3 = pr ** (1.0 / 3.0)
-        nus = 0.664 * math.sqrt(re) * pr3 if re < 5e5 else (0.037 * re ** 0.8 - 871.0) * pr3
-        return nus * k / length
-    dt = max(abs(ts - amb), _MIN_DT_K)
-    gr = _GRAVITY_M_S2 * (1.0 / film) * dt * length ** 3.0 / nu ** 2.0
-    ra = pr * gr
-    if code == 0:              # Churchill-Chu horizontal cylinder (ht)
-        nus = (0.6 + 0.387 * ra ** (1 / 6.) / (1. + (0.559 / pr) ** (9 / 16.)) ** (8 / 27.)) ** 2.0
-    elif code == 1:            # Churchill vertical plate (ht)
-        term = (0.825 + (0.387 * ra ** (1 / 6.) * (1.0 + (pr / 0.492) ** (-0.5625)) ** (-8.0 / 27.0)))
-        nus = term * term
-    else:                      # VDI horizontal plate (ht), buoyancy-assisted when hot faces up
-        if (ts >= amb) == (code == 2):
-            f2 = (1.0 + (0.322 / pr) ** 0.55) ** (20.0 / 11.0)
-            nus = 0.766 * (ra * f2) ** 0.2 if ra * f2 < 7e4 else 0.15 * (ra * f2) ** (1.0 / 3.0)
-        else:
-            f1 = (1.0 + (0.492 / pr) ** (9.0 / 16.0)) ** (-16.0 / 9.0)
-            nus = 0.6 * (ra * f1) ** 0.2
-    return nus * k / length
-
-
-@njit(cache=True, nogil=True)
-def _h_gap(gap, hot, cold, table, air) -> float:
-    """``convection.h_horizontal_gap`` (same formulas, same order)."""
-    _air(0.5 * (hot + cold), table, air)
-    k, nu, al = air[0], air[1], air[3]
-    dt = max(abs(hot - cold), _MIN_DT_K)
-    ra = _GRAVITY_M_S2 * (1.0 / (0.5 * (hot + cold))) * dt * gap ** 3.0 / (nu * al)
-    if ra < _RA_CRITICAL:
-        nus = 1.0
-    else:
-        nus = 1.0 + 1.44 * (1.0 - _RA_CRITICAL / ra) + max((ra / 5830.0) ** (1 / 3) - 1.0, 0.0)
-    return nus * k / gap
-
-
 @njit(cache=True, nogil=True)
 def refresh_convection(T, ambient, operators, cases, lengths, gaps, gap_base, table, h_still, h_move_free, h_coef,
                        gap_lag, gap_flux) -> None:
-    """The convection refresh of ``ThermalModel`` at the temperatures T, in place.
+    """The convection refresh at the temperatures T, in place (the lagged coefficients of
+    ``ThermalState``).
 
     Per surface i (W T its mean temperature): h_still = h(still case); a forced moving case gives
     h_coef = h(moving case at unit speed), h_move_free = 0, a free one h_coef = 0, h_move_free =
@@ -491,30 +424,30 @@ def refresh_convection(T, ambient, operators, cases, lengths, gaps, gap_base, ta
     operators
         CSR arrays of P and W as for :func:`run_increments`.
     cases, lengths
-        (2, surfaces) codes (:data:`CONVECTION_CASE_CODES`) and characteristic lengths [m] of the
-        still (row 0) and moving (row 1) case.
+        (2, surfaces) codes (:data:`ballscrew_thermal.convection.CASE_CODES`) and characteristic
+        lengths [m] of the still (row 0) and moving (row 1) case.
     gaps
         (3, gaps) width [m], area [m^2], reference conductance [W/K].
     table
-        (rows, 4) air table on the 1 K grid from 230 K: k, nu, Pr, diffusivity.
+        Air table of :func:`ballscrew_thermal.air.air_property_rows`.
     """
     p_ptr, p_idx, p_val, w_ptr, w_idx, w_val = operators
     air = np.empty(4)
     for i in range(cases.shape[1]):
         ts = _row_dot(w_ptr, w_idx, w_val, T, i)
-        h_still[i] = _h_case(cases[0, i], lengths[0, i], 0.0, ts, ambient, table, air)
+        h_still[i] = h_case(cases[0, i], lengths[0, i], 0.0, ts, ambient, table, air)
         c = cases[1, i]
-        if c >= 4:
-            h_coef[i] = _h_case(c, lengths[1, i], 1.0, ts, ambient, table, air)
+        if c >= FIRST_FORCED_CODE:
+            h_coef[i] = h_case(c, lengths[1, i], 1.0, ts, ambient, table, air)
             h_move_free[i] = 0.0
         else:
             h_coef[i] = 0.0
-            h_move_free[i] = _h_case(c, lengths[1, i], 0.0, ts, ambient, table, air)
+            h_move_free[i] = h_case(c, lengths[1, i], 0.0, ts, ambient, table, air)
     _fill(gap_flux, 0.0)
     for g in range(gaps.shape[1]):
         ra, rb = gap_base + 2 * g, gap_base + 2 * g + 1
         ta, tb = _row_dot(p_ptr, p_idx, p_val, T, ra), _row_dot(p_ptr, p_idx, p_val, T, rb)
-        gap_lag[g] = _h_gap(gaps[0, g], max(ta, tb), min(ta, tb), table, air) * gaps[1, g] - gaps[2, g]
+        gap_lag[g] = h_gap(gaps[0, g], max(ta, tb), min(ta, tb), table, air) * gaps[1, g] - gaps[2, g]
         fg = gap_lag[g] * (ta - tb)
         _row_scatter(p_ptr, p_idx, p_val, ra, -fg, gap_flux)
         _row_scatter(p_ptr, p_idx, p_val, rb, fg, gap_flux)

@@ -3,8 +3,8 @@
 Every increment assembles and factorises the whole matrix anew (scipy ``splu``), with the moving
 nut-screw conductance, the actual convection coefficients and the actual gap conductances inside
 the implicit matrix (coefficients from the start-of-increment temperatures, re-evaluated every
-increment). It shares the model's network, sources and correlations, but none of its lagging,
-blocking or factorisation reuse, so comparing the two isolates the error of those shortcuts
+increment). It shares the model's system (network, sources) and the correlations, but none of its
+lagging, blocking or factorisation reuse, so comparing the two isolates the error of those shortcuts
 (issue 3 item 5: "agrees with a fully implicit reference run at 0.1 s within 0.01 K").
 """
 from __future__ import annotations
@@ -29,24 +29,25 @@ def implicit_reference_run(model: ThermalModel, cycle, duration_s: float, dt_s: 
     nut's path within the increment).
     Returns time_s and T1..T18 [K] every ``record_every_s``.
     """
-    m, net, rig, p = model, model.network, model.rig, model.params
+    s = model.system
+    net, rig, p = s.network, s.rig, s.params
     amb = float(ambient_temperature_K)
     n = net.n_nodes
-    ns, nn = m._n_seg, m._n_nut
-    pins = m._pins
+    ns, nn = s.nuts.n_segments, s.nuts.n_nuts
+    pins = s.pins
     p_seg, p_nut = pins[:ns], pins[ns:ns + nn]
     gap_rows = pins[ns + nn:]
-    # the model's matrix without reference convection and reference gaps
+    # the system's matrix without reference convection and reference gaps
     gap_ref = sp.csr_matrix((n, n))
-    for k, g in enumerate(m.gap_reference_W_K):
+    for k, g in enumerate(s.gap_reference_W_K):
         v = gap_rows[2 * k] - gap_rows[2 * k + 1]
         gap_ref = gap_ref + g * (v.T @ v)
-    base = m._stiffness - sp.diags(m._conv_ref) - gap_ref
-    cap = m._capacity
-    T = np.full(n, m.initial_temperature_K)
+    base = s.stiffness - sp.diags(s.convection.nodal_ref) - gap_ref
+    cap = s.capacity
+    T = np.full(n, s.initial_temperature_K)
     n_inc = int(math.ceil(duration_s / dt_s - 1e-9))
     n_rec = max(1, int(round(record_every_s / dt_s)))
-    rows = [(0.0, *(m._sensor_matrix @ T))]
+    rows = [(0.0, *(s.sensor_matrix @ T))]
     lead = rig.spindle.thread.lead_m
     for k in range(n_inc):
         t0, t1 = k * dt_s, min((k + 1) * dt_s, duration_s)
@@ -54,16 +55,16 @@ def implicit_reference_run(model: ThermalModel, cycle, duration_s: float, dt_s: 
         w = float((cycle.angle_travelled(t1) - cycle.angle_travelled(t0)) / dt)
         torque = float(nut_friction_torque_Nm(w)) if callable(nut_friction_torque_Nm) else float(nut_friction_torque_Nm)
         # convection coefficients at the current surface temperatures (Table 1, max(moving, still))
-        t_surf = m._conv_weights @ T
+        t_surf = s.convection.weights @ T
         h = np.empty(len(net.convection))
         nut_speed = w * lead / (2 * math.pi)
-        for j, s in enumerate(net.convection):
-            speed = w if s.motion == "spindle" else nut_speed if s.motion == "nut" else 0.0
-            h[j] = cv.heat_transfer_coefficient(s.still_case, s.still_length_m, 0.0, float(t_surf[j]), amb)
+        for j, surf in enumerate(net.convection):
+            speed = w if surf.motion == "spindle" else nut_speed if surf.motion == "nut" else 0.0
+            h[j] = cv.heat_transfer_coefficient(surf.still_case, surf.still_length_m, 0.0, float(t_surf[j]), amb)
             if speed > 0:
-                h[j] = max(h[j], cv.heat_transfer_coefficient(s.moving_case, s.moving_length_m, speed,
+                h[j] = max(h[j], cv.heat_transfer_coefficient(surf.moving_case, surf.moving_length_m, speed,
                                                               float(t_surf[j]), amb))
-        conv = m._conv_weights_T @ (h * m.conv_area)
+        conv = s.convection.weights_T @ (h * s.convection.area_m2)
         # gaps
         pm = pins @ T
         gap = sp.csr_matrix((n, n))
@@ -72,23 +73,23 @@ def implicit_reference_run(model: ThermalModel, cycle, duration_s: float, dt_s: 
             v = gap_rows[2 * j] - gap_rows[2 * j + 1]
             gap = gap + cv.h_horizontal_gap(gp.width_m, max(ta, tb), min(ta, tb)) * gp.area_m2 * (v.T @ v)
         # moving nut-screw conductance inside the matrix
-        frac = np.arange(m.nut_path_samples + 1) / m.nut_path_samples
+        frac = np.arange(s.nut_path_samples + 1) / s.nut_path_samples
         path = np.asarray(cycle.nut_position(t0 + dt * frac), dtype=float)[None, :]
-        overlap = m._mean_overlap(path)[0]      # time-mean over the nut's path in the increment
-        g = overlap * m._nut_conductance_per_m[:, None]
+        overlap = s.mean_overlap(path)[0]      # time-mean over the nut's path in the increment
+        g = overlap * s.nuts.conductance_per_m[:, None]
         moving = (p_nut.T @ sp.diags(g.sum(1)) @ p_nut + p_seg.T @ sp.diags(g.sum(0)) @ p_seg
                   - p_nut.T @ sp.csr_matrix(g) @ p_seg - p_seg.T @ sp.csr_matrix(g.T) @ p_nut)
         # sources
         q_fix = fixed_bearing_heat_W(rig, p, w)
         q_loose = loose_bearing_heat_W(rig, p, w)
         q_ns = torque * w * p.nut_screw_factor
-        seg_q = (0.5 * q_ns * m._nut_heat_share / m._nut_length) @ overlap
-        q = (m._fixed_source * q_fix + m._loose_source * q_loose + m._nut_source * 0.5 * q_ns
-             + p_seg.T @ seg_q + (conv + m._ground) * amb)
+        seg_q = (0.5 * q_ns * s.nuts.heat_share / s.nuts.length_m) @ overlap
+        q = (s.fixed_source * q_fix + s.loose_source * q_loose + s.nuts.source * 0.5 * q_ns
+             + p_seg.T @ seg_q + (conv + s.ground) * amb)
         K = (sp.diags(cap) + dt * (base + sp.diags(conv) + gap + moving)).tocsc()
         T = splu(K).solve(cap * T + dt * q)
         if (k + 1) % n_rec == 0 or k == n_inc - 1:
-            rows.append((t1, *(m._sensor_matrix @ T)))
+            rows.append((t1, *(s.sensor_matrix @ T)))
     df = pd.DataFrame(rows, columns=["time_s"] + [f"T{i}" for i in range(1, 19)])
     for col in ("T11", "T12"):
         df[col] = amb

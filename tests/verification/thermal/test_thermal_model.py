@@ -5,12 +5,9 @@ References: issue 3 (verification list and item 5), thesis Eq. 43-45, §4.2.2, T
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 
-from ballscrew_rig import PendulumCycle
 from ballscrew_thermal import ThermalInputs, ThermalModel
 from ballscrew_thermal.reference import implicit_reference_run
 
@@ -54,11 +51,11 @@ def test_heat_never_flows_from_cold_to_hot_across_a_contact(rig, calibrated_mode
         tb = amb if c.b is None else m.pin_temperature_K(c.b)
         # thesis Eq. 44/45: Q_a->b = alpha A (T_a - T_b), same sign as T_a - T_b
         assert flows[c.name] * (ta - tb) >= 0.0, c.name
-        assert flows[c.name] == pytest.approx(m.contact_conductance_W_K[c.name] * (ta - tb), rel=1e-12, abs=1e-15)
+        assert flows[c.name] == pytest.approx(m.system.contact_conductance_W_K[c.name] * (ta - tb), rel=1e-12, abs=1e-15)
     # the matrix term of each contact removes exactly Q from its hot side: sum over the a-side nodes
-    T = m._T
-    heat_into_nodes = -(m._contact_matrix @ T)
-    inv = m._inv
+    T = m.state.temperatures_K
+    heat_into_nodes = -(m.system.contact_matrix @ T)
+    inv = m.system.inv
     for c in m.network.contacts:
         if c.b is None:
             continue
@@ -82,14 +79,14 @@ def test_moving_source_puts_exactly_its_heat_into_the_spindle(rig, segments):
     # paths with reversals, rests and arbitrary positions between segment edges
     path = np.clip(rng.uniform(lo, hi, (50, 1)) + np.cumsum(rng.normal(0, 0.02, (50, 5)), axis=1), lo, hi)
     path[:5] = path[:5, :1]
-    overlap = m._mean_overlap(path)
+    overlap = m.system.mean_overlap(path)
     # every nut overlaps the segments by exactly its length (any partition, partial coverage included)
-    np.testing.assert_allclose(overlap.sum(axis=2), np.broadcast_to(m._nut_length, (50, 3)), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(overlap.sum(axis=2), np.broadcast_to(m.system.nuts.length_m, (50, 3)), rtol=0, atol=1e-12)
     # the spindle half of Q_ns = 100 W goes into the segments: sum_k Q_k = 50 W (test + counter nut by ball count)
-    q_seg = (0.5 * 100.0 * m._nut_heat_share / m._nut_length) @ overlap[0]
+    q_seg = (0.5 * 100.0 * m.system.nuts.heat_share / m.system.nuts.length_m) @ overlap[0]
     assert q_seg.sum() == pytest.approx(50.0, rel=1e-12)
     # and the nut-side half goes into the nuts' bores
-    assert m._nut_source.sum() == pytest.approx(1.0, rel=1e-12)
+    assert m.system.nuts.source.sum() == pytest.approx(1.0, rel=1e-12)
 
 
 def test_spindle_segments_are_in_position_order(rig, calibrated_model):
@@ -105,7 +102,7 @@ def test_spindle_segments_are_in_position_order(rig, calibrated_model):
     assert np.all(np.diff(net.travel_nodes) != 0) and np.all(np.diff(spindle.nodes[net.travel_nodes, 1]) > 0)
     # a nut at rest overlaps exactly the segments that contain its bore
     p = float(np.mean(rig.nut_center_range_m()))
-    ov = m._mean_overlap(np.array([[p]]))[0, 0]
+    ov = m.system.mean_overlap(np.array([[p]]))[0, 0]
     covered = np.nonzero(ov > 0)[0]
     lo, hi = p - rig.nuts.test_nut.length_m / 2, p + rig.nuts.test_nut.length_m / 2
     assert edges[covered[0]] <= lo + 1e-12 and edges[covered[-1] + 1] >= hi - 1e-12

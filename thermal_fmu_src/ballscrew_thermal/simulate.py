@@ -1,0 +1,96 @@
+"""A standalone run of an operating cycle: per-increment inputs from the cycle, one blocked run of the
+compiled loop, records assembled with NumPy afterwards."""
+from __future__ import annotations
+
+import math
+from typing import Callable
+
+import numpy as np
+import pandas as pd
+
+from ballscrew_rig import UserInputError
+
+from .inputs import ThermalInputs, check_positions
+from .outputs import SENSOR_NAMES, balance_rel, outputs, stored_energy_J
+from .schedule import build_schedule
+from .state import ThermalState
+from .stepper import ThermalStepper
+
+
+def simulate(stepper: ThermalStepper, state: ThermalState, cycle, duration_s: float,
+             nut_friction_torque_Nm: float | Callable = 0.0, ambient_temperature_K: float = 293.15,
+             record_every_s: float = 60.0, cycle_time_offset_s: float = 0.0) -> pd.DataFrame:
+    """Run ``cycle`` from ``state`` (advanced in place); see ``ThermalModel.simulate``.
+
+    Each internal increment [t, t + dt] uses the exact mean |omega| of the cycle over the increment
+    (so the heat input equals the cycle's), the sign of omega at its midpoint, the nut position at its
+    midpoint for the record, the nut path at ``nut_path_samples`` + 1 times for the moving contact and
+    ``speed_samples`` speeds for convection.
+    """
+    system = stepper.system
+    if not (math.isfinite(duration_s) and duration_s > 0):
+        raise UserInputError(f"simulate 'duration_s' = {duration_s!r}; allowed: a finite number > 0")
+    if not (math.isfinite(record_every_s) and record_every_s > 0):
+        raise UserInputError(f"simulate 'record_every_s' = {record_every_s!r}; allowed: a finite number > 0")
+    h = system.time_increment_s
+    n_inc = int(math.ceil(duration_s / h - 1e-9))
+    local = np.minimum(np.arange(n_inc + 1) * h, duration_s)
+    dts = np.diff(local)
+    # cycle time: 0 at the start of the call, plus the offset
+    tc = local + float(cycle_time_offset_s)
+    angle = np.asarray(cycle.angle_travelled(tc), dtype=float)
+    # rounded to 1e-9 rad/s so that equal speeds (cruise, dwell) compare equal despite round-off
+    mean_speed = np.round(np.diff(angle) / dts, 9)
+    mid = 0.5 * (tc[:-1] + tc[1:])
+    sign = np.sign(np.asarray(cycle.spindle_speed(mid), dtype=float))
+    speed = np.where(sign < 0, -mean_speed, mean_speed)
+    position = np.asarray(cycle.nut_position(mid), dtype=float)
+    frac = np.arange(system.nut_path_samples + 1) / system.nut_path_samples
+    path = np.asarray(cycle.nut_position(tc[:-1, None] + dts[:, None] * frac), dtype=float)
+    sub = (np.arange(system.speed_samples) + 0.5) / system.speed_samples
+    speed_samples = np.asarray(cycle.spindle_speed(tc[:-1, None] + dts[:, None] * sub), dtype=float)
+    torque = (np.asarray(nut_friction_torque_Nm(np.abs(mean_speed)), dtype=float)
+              if callable(nut_friction_torque_Nm) else np.full(n_inc, float(nut_friction_torque_Nm)))
+    n_rec = max(1, int(round(record_every_s / h)))
+    check_positions(path.ravel(), system.nuts.position_range_m)
+    if not np.all(np.isfinite(torque)) or torque.min() < 0:
+        raise UserInputError("simulate 'nut_friction_torque_Nm': allowed: finite torques >= 0")
+    ThermalInputs(0.0, float(position[0]), 0.0, float(ambient_temperature_K))  # validates the ambient
+    amb = float(ambient_temperature_K)
+    sched = build_schedule(system, speed, position, torque, dts, path, speed_samples)
+    first = {"time_s": state.time_s}
+    first.update(outputs(system, state))
+    # records after every n_rec increments and after the last: the compiled loop stores the
+    # temperatures there, so the run is not split at the records
+    ends = np.minimum(np.arange(n_rec, n_inc + n_rec, n_rec), n_inc)
+    record_at = np.full(n_inc, -1, dtype=np.int64)
+    record_at[ends - 1] = np.arange(ends.size)
+    records = np.empty((ends.size, state.temperatures_K.size))
+    losses = np.empty((n_inc, 2))
+    time0 = state.time_s
+    stepper.run(state, sched, amb, 0, n_inc, losses, record_at, records)
+    time_end = state.time_s
+    # the rows of the records (as outputs() after each record's increments)
+    sensors = (system.sensor_matrix @ records.T).T
+    sensors[:, system.sensor_is_ambient] = amb
+    names = list(first)
+    col = {name: i for i, name in enumerate(names)}
+    table = np.empty((ends.size + 1, len(names)))
+    table[0] = list(first.values())
+    table[1:, [col[k] for k in SENSOR_NAMES]] = sensors
+    last = ends - 1
+    for name, values in (("fixed_bearing_heat_W", sched.inc[last, 1]), ("loose_bearing_heat_W", sched.inc[last, 2]),
+                         ("nut_screw_heat_W", sched.q_ns[last]), ("convective_loss_W", losses[last, 0]),
+                         ("sink_loss_W", losses[last, 1])):
+        table[1:, col[name]] = values
+    accounts = [col[k] for k in ("time_s", "stored_energy_J", "heat_in_J", "heat_out_J", "energy_balance_rel")]
+    t, a = time0, 0
+    for r, b in enumerate(ends.tolist(), start=1):
+        t += float(dts[a:b].sum())
+        stepper.account(state, sched, losses, a, b)
+        stored = stored_energy_J(system, records[r - 1])
+        out = state.convective_out_J + state.sink_out_J
+        table[r, accounts] = (t, stored, state.heat_in_J, out, balance_rel(stored, state.heat_in_J, out))
+        a = b
+    state.time_s = time_end
+    return pd.DataFrame(table, columns=names)
