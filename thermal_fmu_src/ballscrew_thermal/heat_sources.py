@@ -4,11 +4,10 @@ Every function returns SI values: torques in N m, heat flows in W.
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from ballscrew_rig import UserInputError
+from ballscrew_rig.units import RAD_S_TO_RPM
 
 PALMGREN_BRANCH_NU_N = 2000.0
 """nu * n [mm^2/s * 1/min] where the two branches of Eq. 47/48 meet."""
@@ -52,7 +51,7 @@ def loose_bearing_heat_W(rig, params, speed_rad_s: float) -> float:
     """
     w = np.abs(speed_rad_s)
     b = rig.bearings.loose
-    n_rpm = w * 60.0 / (2.0 * math.pi)
+    n_rpm = w * RAD_S_TO_RPM
     m0 = palmgren_speed_torque_Nm(b.f0, b.grease_base_oil_viscosity_mm2_s, n_rpm, b.mean_diameter_mm)
     return m0 * b.count * w * params.loose_bearing_factor
 
