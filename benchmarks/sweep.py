@@ -2,9 +2,15 @@
 
 Each worker is warmed first by one tiny run (imports, compiled thermal kernels loaded from the
 numba cache), as a long sweep amortises that; then the 16 runs are timed from submission to the
-table written (plots off: they are a fixed cost per sweep, about 1-2 s, in the client), best of ``--repeats`` sweeps into fresh folders (no run reused).
-``efficiency_2`` = (rate with 2 workers / rate with 1) / 2. Cluster start-up and the warm-up are
-printed separately. The last stdout line is one JSON object.
+table written (plots off: they are a fixed cost per sweep, about 1-2 s, in the client), best of
+``--repeats`` sweeps into fresh folders (no run reused).
+``efficiency_2`` = (rate with 2 workers / rate with 1) / 2. ``run_ceiling_2`` is the mean wall time
+of a run on its worker with 1 worker over that with 2 (two runs side by side slow each other down on
+this machine, scheduler or not); ``efficiency_2_of_ceiling`` is the part the sweep machinery keeps of
+that. Cluster start-up and the warm-up are printed separately. The machine's own two-process
+efficiency (a pure-Python loop alone and two at once) is measured before and after: on this shared
+machine it tells whether the figure is ours or another engineer's job. The last stdout line is one
+JSON object.
 
     python benchmarks/sweep.py [--repeats 2] [--duration-s 1800]
 """
@@ -88,6 +94,25 @@ def measure(n_workers: int, folder: Path, repeats: int) -> dict:
     return {"wall_s": best, "runs_per_min": 60.0 * len(sweep.runs) / best, "mean_run_s": min(run_walls)}
 
 
+def _spin(_: int) -> float:
+    t0, x = time.perf_counter(), 0
+    for i in range(6_000_000):
+        x += i * i % 7
+    return time.perf_counter() - t0
+
+
+def machine_efficiency_2() -> float:
+    """What 2 processes get from this machine right now: a pure-Python loop alone and two at once
+    (1.0: two free cores; about 0.5: one core's worth, e.g. another engineer's job running)."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(1) as pool:
+        alone = min(pool.map(_spin, [0, 1]))
+    with ProcessPoolExecutor(2) as pool:
+        both = max(pool.map(_spin, [0, 1]))
+    return alone / both
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=2)
@@ -96,12 +121,16 @@ def main() -> None:
     load_before = os.getloadavg()
     print(f"cpus {os.cpu_count()}, load average before {load_before[0]:.2f} {load_before[1]:.2f} "
           f"{load_before[2]:.2f}", flush=True)
+    machine_before = machine_efficiency_2()
+    print(f"machine: two pure-Python processes at once get {machine_before:.2f} of two cores", flush=True)
     with tempfile.TemporaryDirectory(prefix="ballscrew_bench_sweep_") as tmp:
         folder = Path(tmp)
         write_files(folder, args.duration_s)
         one = measure(1, folder, args.repeats)
         two = measure(2, folder, args.repeats)
+    time.sleep(5)                     # the clusters' worker processes are gone before the check
     load_after = os.getloadavg()
+    machine_after = machine_efficiency_2()
     speedup = two["runs_per_min"] / one["runs_per_min"]
     print(f"load average after {load_after[0]:.2f} {load_after[1]:.2f} {load_after[2]:.2f}", flush=True)
     print(json.dumps({
@@ -110,7 +139,12 @@ def main() -> None:
         "speedup_2": round(speedup, 3), "efficiency_2": round(speedup / 2, 3),
         "wall_s_1": round(one["wall_s"], 2), "wall_s_2": round(two["wall_s"], 2),
         "mean_run_s_1": round(one["mean_run_s"], 3), "mean_run_s_2": round(two["mean_run_s"], 3),
+        # a run's own wall time on its worker, alone (1 worker) over two at once (2 workers): what two
+        # runs side by side on this machine allow, with no scheduler involved; the Dask share is the rest
+        "run_ceiling_2": round(one["mean_run_s"] / two["mean_run_s"], 3),
+        "efficiency_2_of_ceiling": round(speedup / 2 / (one["mean_run_s"] / two["mean_run_s"]), 3),
         "load_before": round(load_before[0], 2), "load_after": round(load_after[0], 2),
+        "machine_efficiency_2_before": round(machine_before, 3), "machine_efficiency_2_after": round(machine_after, 3),
     }))
 
 
