@@ -111,8 +111,8 @@ def summary_rows(summary: dict[str, Any]) -> list[dict[str, Any]]:
             "preload_cold_N": p_cold, "preload_warm_N": p_warm,
             "preload_loss_N": p_cold - p_warm,
             "preload_loss_pct": 100.0 * (p_cold - p_warm) / p_cold if p_cold else math.nan,
-            "stiffness_cold_N_um": load / d_cold if d_cold else math.nan,
-            "stiffness_warm_N_um": load / d_warm if d_warm else math.nan,
+            "stiffness_cold_N_um": load / d_cold if load and d_cold else math.nan,   # none at 0 N
+            "stiffness_warm_N_um": load / d_warm if load and d_warm else math.nan,
             **common,
         })
     return rows
