@@ -8,12 +8,12 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from ballscrew_rig.units import KELVIN_OFFSET_K  # noqa: E402
 
 from .coupling.master import CouplingResult  # noqa: E402
 from .coupling.protocol import MechanicalResult  # noqa: E402
 from .scenario import Scenario  # noqa: E402
 
-KELVIN_OFFSET = 273.15
 
 
 def write_plots(scenario: Scenario, result: CouplingResult, coupling_nodes: dict[str, np.ndarray],
@@ -103,7 +103,7 @@ def _axis_temperatures(scenario: Scenario, result: CouplingResult, coupling_node
         if temps.size == 0:
             continue
         z, t = _axis_profiles(zs[key], temps)
-        ax.plot(z * 1000.0, t - KELVIN_OFFSET, label=label, lw=1.5)
+        ax.plot(z * 1000.0, t - KELVIN_OFFSET_K, label=label, lw=1.5)
     ax.set_xlabel("z along the spindle [mm]")
     ax.set_ylabel("temperature [degC]")
     ax.set_title(f"Temperature along the axis at t = {scenario.duration_s / 3600:.2f} h (cf. thesis Fig. 49)")
@@ -177,7 +177,7 @@ def write_gif(scenario: Scenario, result: CouplingResult, coupling_nodes: dict[s
     frames = result.recorder.frames
     rng = scenario.outputs.gif.temperature_range_degC
     if rng is None:
-        values = np.concatenate([np.concatenate([np.ravel(v) for v in f[2].values()]) for f in frames]) - KELVIN_OFFSET
+        values = np.concatenate([np.concatenate([np.ravel(v) for v in f[2].values()]) for f in frames]) - KELVIN_OFFSET_K
         rng = (float(np.min(values)), float(np.max(values)) + 1e-6)
     images = []
     for t, nut_position, temps in frames:
@@ -188,7 +188,7 @@ def write_gif(scenario: Scenario, result: CouplingResult, coupling_nodes: dict[s
             if table.size == 0:
                 continue
             r = table[:, 1] * 1000.0 + (40.0 if r0 else 0.0)
-            sc = ax.scatter(zs[key] * 1000.0, r, c=np.asarray(temps[key]) - KELVIN_OFFSET, cmap="inferno",
+            sc = ax.scatter(zs[key] * 1000.0, r, c=np.asarray(temps[key]) - KELVIN_OFFSET_K, cmap="inferno",
                             vmin=rng[0], vmax=rng[1], s=6)
         fig.colorbar(sc, ax=ax, label="degC")
         ax.set_xlabel("z [mm]")

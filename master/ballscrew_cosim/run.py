@@ -20,6 +20,7 @@ import numpy as np
 import yaml
 
 from ballscrew_rig import UserInputError
+from ballscrew_rig.units import KELVIN_OFFSET_K
 
 from . import __version__
 from .coupling.master import CouplingResult, run_coupling
@@ -29,7 +30,6 @@ from .coupling.sides import make_sides
 
 __all__ = ["SolverFailure", "run_scenario", "summary_dict"]
 
-KELVIN_OFFSET = 273.15
 
 
 def run_scenario(scenario: Scenario, out_dir: Path, backend: Literal["fmu", "inprocess"] = "fmu",
@@ -119,7 +119,7 @@ def summary_dict(scenario: Scenario, result: CouplingResult, wall_time_s: float,
         "backend": backend,
         "duration_s": scenario.duration_s,
         "load_cases": load_cases,
-        "sensors_degC": None if constant else {n: _finite(out[n] - KELVIN_OFFSET) for n in SENSOR_NAMES},
+        "sensors_degC": None if constant else {n: _finite(out[n] - KELVIN_OFFSET_K) for n in SENSOR_NAMES},
         "nut_friction_torque_Nm": {
             "source": scenario.friction.source,
             "to_thermal_final": result.final_nut_friction_torque_Nm,

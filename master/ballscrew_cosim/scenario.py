@@ -16,11 +16,11 @@ from pydantic import Field, PrivateAttr, model_validator
 from ballscrew_rig import PendulumCycle, Rig, UserInputError, load_rig, load_yaml_mapping
 from ballscrew_rig.paths import resolve_rig_reference, shipped_rigs
 from ballscrew_rig.rig import ThermalParameterSet
+from ballscrew_rig.units import KELVIN_OFFSET_K, RPM_TO_RAD_S
 from ballscrew_rig.validation import StrictModel, validate_or_raise
+from ballscrew_rig.vocabulary import FrictionModel, FrictionParameters, LoadJob, MappingMethod
 
-RPM_TO_RAD_S = 2.0 * math.pi / 60.0
 InputFile = TypeVar("InputFile", bound="InputFileWithRig")
-KELVIN_OFFSET = 273.15
 
 Finite = Field(allow_inf_nan=False)
 
@@ -66,9 +66,9 @@ class ThermalSettings(StrictModel):
 
 
 class FrictionSettings(StrictModel):
-    source: Literal["stribeck_table", "steinert", "olaru"] = Field(
+    source: FrictionModel = Field(
         default="stribeck_table", description="where the nut friction torque comes from (thesis §5, §6.4)")
-    parameters: Literal["literature", "adjusted"] = Field(
+    parameters: FrictionParameters = Field(
         default="literature", description="Tables 8/9 values or the thesis' adjusted ones (0.13; mu_0 0.1)")
     load_case: Literal["preload_only"] | float = Field(
         default="preload_only",
@@ -76,7 +76,7 @@ class FrictionSettings(StrictModel):
 
 
 class MappingSettings(StrictModel):
-    method: Literal["interpolation", "node_average", "weighted_mean", "weighted_mean_v2"] = Field(
+    method: MappingMethod = Field(
         default="weighted_mean_v2", description="thermal-to-mechanical mapping (thesis §6.3)")
     minimum_nodes: int = Field(default=30, ge=1, le=10000, description="minimum nodes parameter (thesis §6.3)")
 
@@ -96,7 +96,7 @@ class CouplingSettings(StrictModel):
 
 
 class MechanicsSettings(StrictModel):
-    load_job: Literal["static_explicit", "static_implicit"] = Field(default="static_implicit")
+    load_job: LoadJob = Field(default="static_implicit")
     load_steps: int = Field(default=5, ge=1, le=1000, description="partial load steps of the external load")
     preload_N: float | None = Field(default=None, gt=0, allow_inf_nan=False,
                                     description="preload force [N]; default: the rig's")
@@ -187,12 +187,12 @@ class Scenario(InputFileWithRig):
     # -- resolved objects ------------------------------------------------------------------------
     @property
     def ambient_K(self) -> float:
-        return self.ambient_degC + KELVIN_OFFSET
+        return self.ambient_degC + KELVIN_OFFSET_K
 
     @property
     def initial_temperature_K(self) -> float:
         t = self.ambient_degC if self.initial_temperature_degC is None else self.initial_temperature_degC
-        return t + KELVIN_OFFSET
+        return t + KELVIN_OFFSET_K
 
     @property
     def exchange_steps(self) -> int:

@@ -24,6 +24,7 @@ import copy
 import json
 import math
 from pathlib import Path
+from typing import get_args
 
 import numpy as np
 from pythonfmu import Fmi2Causality, Fmi2Variability, Integer, Real, String
@@ -31,8 +32,9 @@ from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
 from ballscrew_rig.fmi2_guard import GuardedSlave
 from ballscrew_rig.rig import load_rig_cached as load_rig
+from ballscrew_rig.vocabulary import COUPLING_COMPONENTS as COMPONENTS
+from ballscrew_rig.vocabulary import FrictionModel, FrictionParameters, LoadJob, MappingMethod
 
-COMPONENTS = ("spindle", "nut", "counternut")
 BALL_OUTPUTS = (
     ("normal_force", "normal_force_N", "N", "normal contact force"),
     ("contact_angle", "contact_angle_rad", "rad", "loaded contact angle"),
@@ -45,12 +47,9 @@ _PRISTINE_MODELS: dict[tuple, object] = {}
 """Never-solved models by (rig, options): a new instance gets a deep copy instead of assembling the
 beams again. A never-solved model carries no solver history, so the copy behaves as a new one."""
 
-CHOICES = {
-    "mapping": ("interpolation", "node_average", "weighted_mean", "weighted_mean_v2"),
-    "friction_model": ("stribeck_table", "steinert", "olaru"),
-    "friction_parameters": ("literature", "adjusted"),
-    "load_job": ("static_explicit", "static_implicit"),
-}
+CHOICES = {"mapping": get_args(MappingMethod), "friction_model": get_args(FrictionModel),
+           "friction_parameters": get_args(FrictionParameters), "load_job": get_args(LoadJob)}
+"""String parameters -> their allowed values (ballscrew_rig.vocabulary)."""
 
 
 def variable_unit(name: str) -> str | None:

@@ -274,12 +274,6 @@ def olaru(ch, omega_rad_s, *, ball_diameter_m, pitch_diameter_m, conformity, hel
     return torque, comps, diagnostics
 
 
-def stribeck_table_torque(table, omega_rad_s: float) -> float:
-    """Measured nut friction torque, linear in |speed| [rpm], held at the table's ends [N m]."""
-    rpm = abs(omega_rad_s) * 60 / (2 * math.pi)
-    return float(np.interp(rpm, table.speed_rpm, table.torque_Nm))
-
-
 def nut_friction_torque(model, ch, omega_rad_s: float, element_T: dict, friction_model: str | None = None,
                         friction_parameters: str | None = None, details: bool = False):
     """Total nut friction torque [N m] and its components for the model's friction options."""
@@ -288,7 +282,7 @@ def nut_friction_torque(model, ch, omega_rad_s: float, element_T: dict, friction
     adjusted = (friction_parameters or o.friction_parameters) == "adjusted"
     rig = model.rig
     if fm == "stribeck_table":
-        t = stribeck_table_torque(rig.stribeck_table, omega_rad_s)
+        t = rig.stribeck_table.torque_Nm_at(omega_rad_s)
         out = (t, {"stribeck_table": t})
         return out + ({},) if details else out
     th = rig.spindle.thread

@@ -11,11 +11,8 @@ from pydantic import ConfigDict, Field, ValidationError
 
 from ballscrew_rig import UserInputError
 from ballscrew_rig.validation import StrictModel, describe_validation_error
+from ballscrew_rig.vocabulary import FrictionModel, FrictionParameters, LoadJob, MappingMethod
 
-MappingMethod = Literal["interpolation", "node_average", "weighted_mean", "weighted_mean_v2"]
-FrictionModel = Literal["stribeck_table", "steinert", "olaru"]
-FrictionParameters = Literal["literature", "adjusted"]
-LoadJob = Literal["static_explicit", "static_implicit"]
 BodyModel = Literal["elastic_beams", "rigid_axial"]
 
 

@@ -8,13 +8,13 @@ the thermal model's results are wired in.
 """
 from __future__ import annotations
 
-import math
 import sys
 from pathlib import Path
 
 import numpy as np
 
 from ballscrew_rig import default_rig_path, load_rig
+from ballscrew_rig.units import RPM_TO_RAD_S
 
 from .model import MechanicalModel
 from .options import MechanicalOptions
@@ -99,7 +99,7 @@ def make_figures(outdir: str | Path) -> dict:
     r0 = model.solve(None, 0.0)
     r6 = model.solve(None, 6000.0)
     fig, ax = plt.subplots(figsize=(7, 4.5))
-    ax.plot(rpm, [friction.stribeck_table_torque(rig.stribeck_table, n * math.pi / 30) for n in rpm], "k-o",
+    ax.plot(rpm, [rig.stribeck_table.torque_Nm_at(n * RPM_TO_RAD_S) for n in rpm], "k-o",
             label="measured Stribeck table (rig file)")
     curves = {}
     for fm, color in (("steinert", "C0"), ("olaru", "C3")):
@@ -107,7 +107,7 @@ def make_figures(outdir: str | Path) -> dict:
             for res, lab, mk in ((r0, "0 N", "."), (r6, "6 kN", "^")):
                 if fp == "adjusted" and lab == "6 kN":
                     continue
-                t = [friction.nut_friction_torque(model, res.balls, n * math.pi / 30, res.element_temperatures_K,
+                t = [friction.nut_friction_torque(model, res.balls, n * RPM_TO_RAD_S, res.element_temperatures_K,
                                                   fm, fp)[0] for n in rpm]
                 curves[f"{fm} {fp} {lab}"] = t
                 ax.plot(rpm, t, ls, marker=mk, color=color, label=f"{fm}, {fp}, {lab}")

@@ -12,10 +12,13 @@ from functools import cached_property
 from pathlib import Path
 from typing import Any, Literal
 
+import numpy as np
 from pydantic import Field, PrivateAttr, field_validator, model_validator
 
 from .safe_yaml import UserInputError, load_yaml_mapping
+from .units import RAD_S_TO_RPM
 from .validation import StrictModel, validate_or_raise
+from .vocabulary import SENSOR_NAMES
 
 PosFloat = Field(gt=0, allow_inf_nan=False)
 
@@ -332,8 +335,16 @@ class ConvectionSurface(StrictModel):
 
 
 class StribeckTable(StrictModel):
+    """The measured nut friction torque over spindle speed (thesis §6.4)."""
+
     speed_rpm: list[float]
     torque_Nm: list[float]
+
+    def torque_Nm_at(self, spindle_speed_rad_s):
+        """Nut friction torque [N m] at |speed| (a float or an array of speeds [rad/s]): linear in
+        the table, held constant beyond its ends."""
+        torque = np.interp(np.abs(spindle_speed_rad_s) * RAD_S_TO_RPM, self.speed_rpm, self.torque_Nm)
+        return float(torque) if np.ndim(torque) == 0 else torque
 
     @model_validator(mode="after")
     def _monotonic(self) -> "StribeckTable":
@@ -437,7 +448,7 @@ class Rig(StrictModel):
 
     @model_validator(mode="after")
     def _cross_references(self) -> "Rig":
-        expected = {f"T{i}" for i in range(1, 19)}
+        expected = set(SENSOR_NAMES)
         if set(self.sensors) != expected:
             missing = sorted(expected - set(self.sensors), key=lambda s: int(s[1:]))
             extra = sorted(set(self.sensors) - expected)

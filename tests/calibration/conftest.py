@@ -1,9 +1,9 @@
-"""Fixtures of the calibration tests (helpers in calib_helpers.py)."""
+"""Fixtures of the calibration tests (helpers in tests/helpers/calibration.py)."""
 from pathlib import Path
 
 import pytest
 
-from calib_helpers import write_small_calibration
+from helpers.calibration import write_small_calibration
 
 
 @pytest.fixture()

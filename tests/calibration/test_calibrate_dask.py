@@ -16,7 +16,8 @@ import pytest
 from ballscrew_cosim.calibration.calibrate import calibrate
 from ballscrew_cosim.calibration.config import load_calibration
 
-from calib_helpers import write_small_calibration
+from helpers import ROOT
+from helpers.calibration import write_small_calibration
 
 DASK = str(Path(sys.executable).with_name("dask"))
 QUIET = lambda s: None  # noqa: E731
@@ -55,7 +56,9 @@ def test_real_scheduler_two_workers_one_killed_same_result(tmp_path):
     serial = _serial(cal, tmp_path)
     port = _free_port()
     address = f"tcp://127.0.0.1:{port}"
-    env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1")
+    # the workers import the calibration's model by its path, as on any cluster: tests/ is their PYTHONPATH
+    env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1",
+               PYTHONPATH=os.pathsep.join(filter(None, [str(ROOT / "tests"), os.environ.get("PYTHONPATH")])))
     procs = [subprocess.Popen([DASK, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
                               env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
     try:

@@ -8,7 +8,7 @@ from ballscrew_cosim.calibration.calibrate import calibrate, calibrate_from_file
 from ballscrew_cosim.calibration.config import load_calibration
 from ballscrew_cosim.calibration.report import read_index_table
 
-from calib_helpers import TRUTH, write_small_calibration
+from helpers.calibration import TRUTH, write_small_calibration
 
 
 def test_noise_free_twin_recovers_truth_and_writes_outputs(tmp_path):

@@ -57,7 +57,7 @@ def test_cli_calibrate_runs_and_writes_result(tmp_path, capsys):
     import json
 
     from ballscrew_cosim.cli import main
-    from calib_helpers import write_small_calibration
+    from helpers.calibration import write_small_calibration
 
     path = write_small_calibration(tmp_path, iterations=2)
     out = tmp_path / "cli_out"

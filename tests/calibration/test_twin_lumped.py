@@ -6,7 +6,7 @@ from ballscrew_cosim.calibration.calibrate import build_problem, calibrate
 from ballscrew_cosim.calibration.config import load_calibration
 from ballscrew_cosim.calibration.twin import identifiability
 
-from calib_helpers import TRUTH, write_small_calibration
+from helpers.calibration import TRUTH, write_small_calibration
 
 
 def test_noisy_twin_recovers_within_identifiability_tolerance(tmp_path):

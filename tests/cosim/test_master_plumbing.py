@@ -1,4 +1,4 @@
-"""The master's plumbing on tiny fake models (tests/cosim/fake_models.py): time grid, signals,
+"""The master's plumbing on tiny fake models (tests/helpers/fake_models.py): time grid, signals,
 friction feedback, load cases, linear cost, result files and the atomic summary.
 
 These do not test physics; the real models are tested in tests/fmu and the golden summaries.
@@ -7,24 +7,17 @@ from __future__ import annotations
 
 import json
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import ROOT
+from helpers.fake_models import FakeMechanicalModel, FakeThermalInputs, FakeThermalModel, fake_coupling_node_table
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from fake_models import (FakeMechanicalModel, FakeThermalInputs, FakeThermalModel,  # noqa: E402
-                         fake_coupling_node_table)
-
-from ballscrew_cosim import run as run_module  # noqa: E402
-from ballscrew_cosim.coupling.inprocess import ConstantTemperatureThermal, InProcessMechanical, InProcessThermal  # noqa: E402
-from ballscrew_cosim.coupling.master import run_coupling  # noqa: E402
-from ballscrew_cosim.coupling.protocol import stribeck_torque_Nm, time_grid  # noqa: E402
-from ballscrew_cosim.scenario import load_scenario  # noqa: E402
-
-ROOT = Path(__file__).resolve().parents[2]
+from ballscrew_cosim import run as run_module
+from ballscrew_cosim.coupling.inprocess import ConstantTemperatureThermal, InProcessMechanical, InProcessThermal
+from ballscrew_cosim.coupling.master import run_coupling
+from ballscrew_cosim.coupling.protocol import time_grid
+from ballscrew_cosim.scenario import load_scenario
 
 
 @pytest.fixture()
@@ -111,7 +104,7 @@ def test_stribeck_feeds_the_table_torque_every_increment(quick):
     inputs = [args for name, args in spy.calls if name == "set_inputs"]
     assert len(inputs) == 300  # 300 s at 1 s
     for speed, _, torque, ambient in inputs[::37]:
-        assert torque == stribeck_torque_Nm(np.array(table.speed_rpm), np.array(table.torque_Nm), speed)
+        assert torque == table.torque_Nm_at(speed)
         assert ambient == quick.ambient_K
 
 

@@ -6,7 +6,6 @@ import ast
 import importlib.metadata as metadata
 import json
 import re
-import shutil
 import subprocess
 import sys
 import textwrap
@@ -14,6 +13,7 @@ import zipfile
 from pathlib import Path
 
 import pytest
+from helpers import ROOT
 
 FMI2_ERROR = 3
 """fmi2Status value of fmi2Error (FMI 2.0.4 standard, section 2.1.3)."""
@@ -59,50 +59,20 @@ def test_requirements_cover_every_import_of_the_embedded_code(built_fmus, tmp_pa
     assert {"numba", "pandas"} <= thermal  # issue 9: the hand list missed both
 
 
-def _slave(fmu_dir: Path, name: str, log: list, instance: str = "probe"):
-    from fmpy import read_model_description
-    from fmpy.fmi2 import FMU2Slave
-
-    md = read_model_description(str(fmu_dir))
-    slave = FMU2Slave(guid=md.guid, unzipDirectory=str(fmu_dir), modelIdentifier=name, instanceName=instance,
-                      fmiCallLogger=None)
-    refs = {v.name: v.valueReference for v in md.modelVariables}
-
-    def logger(env, inst, status, category, message):
-        log.append((status, message.decode(errors="replace")))
-
-    return slave, refs, logger
-
-
 def _extract(fmu: Path, folder: Path) -> Path:
     zipfile.ZipFile(fmu).extractall(folder)
     return folder
 
 
-def _instantiate(slave, logger) -> None:
-    """fmi2Instantiate with a logger that records (status, message); ``slave.component`` is None on failure."""
-    from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
-                           fmi2CallbackLoggerTYPE)
-    from fmpy.fmi2 import calloc, free
-
-    callbacks = fmi2CallbackFunctions()
-    callbacks.logger = fmi2CallbackLoggerTYPE(logger)
-    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-    try:
-        slave.instantiate(callbacks=callbacks)
-    except Exception:  # noqa: BLE001 - FMPy raises when fmi2Instantiate returns NULL
-        slave.component = None
-
-
 def _run_in_child(code: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True, text=True, timeout=300)
+    """Run ``code`` in a new interpreter started in tests/ (so ``helpers`` is importable, as ``-c``
+    puts the working folder first on the path)."""
+    return subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True, text=True, timeout=300,
+                          cwd=ROOT / "tests")
 
 
-CHILD_HELPERS = f"""
-import sys
-sys.path.insert(0, {str(Path(__file__).parent)!r})
-from test_fmu_embedding import _slave, _instantiate
+CHILD_HELPERS = """
+from helpers.fmu import fmu_slave, instantiate
 from fmpy.fmi1 import FMICallException
 """
 
@@ -118,8 +88,8 @@ def test_bad_parameter_fails_exit_initialization_with_its_message(built_fmus, tm
     setter = {bool: "setBoolean", float: "setReal", str: "setString"}[type(value)]
     proc = _run_in_child(CHILD_HELPERS + f"""
 log = []
-slave, refs, logger = _slave({str(folder)!r}, {name!r}, log)
-_instantiate(slave, logger)
+slave, refs, logger = fmu_slave({str(folder)!r}, {name!r}, log)
+instantiate(slave, logger)
 assert slave.component
 slave.setupExperiment(startTime=0.0)
 slave.{setter}([refs[{parameter!r}]], [{value!r}])
@@ -141,8 +111,8 @@ def test_fixed_parameter_set_after_initialisation_is_refused(built_fmus, tmp_pat
     folder = _extract(built_fmus["BallScrewThermal"], tmp_path / "thermal")
     proc = _run_in_child(CHILD_HELPERS + f"""
 log = []
-slave, refs, logger = _slave({str(folder)!r}, "BallScrewThermal", log)
-_instantiate(slave, logger)
+slave, refs, logger = fmu_slave({str(folder)!r}, "BallScrewThermal", log)
+instantiate(slave, logger)
 slave.setupExperiment(startTime=0.0)
 slave.enterInitializationMode()
 slave.exitInitializationMode()
@@ -170,8 +140,8 @@ def test_missing_package_fails_instantiate_naming_it_and_the_pip_command(built_f
     req_file.write_text(json.dumps(reqs))
     proc = _run_in_child(CHILD_HELPERS + f"""
 log = []
-slave, refs, logger = _slave({str(folder)!r}, "BallScrewMechanical", log)
-_instantiate(slave, logger)
+slave, refs, logger = fmu_slave({str(folder)!r}, "BallScrewMechanical", log)
+instantiate(slave, logger)
 print("COMPONENT", bool(slave.component))
 print("LOG", *[m for s, m in log], sep=chr(10))
 """)
@@ -204,8 +174,8 @@ def test_two_builds_in_one_process_run_their_own_code(tmp_path, rig_path):
 values = {{}}
 for key, folder in (("a", {str(dirs["a"])!r}), ("b", {str(dirs["b"])!r})):
     log = []
-    slave, refs, logger = _slave(folder, "BallScrewMechanical", log, instance=key)
-    _instantiate(slave, logger)
+    slave, refs, logger = fmu_slave(folder, "BallScrewMechanical", log, instance=key)
+    instantiate(slave, logger)
     slave.setupExperiment(startTime=0.0)
     slave.enterInitializationMode()
     slave.exitInitializationMode()
@@ -226,8 +196,8 @@ def test_a_python_exception_gives_fmi2error_and_later_calls_are_refused_not_cras
     folder = _extract(built_fmus["BallScrewMechanical"], tmp_path / "mech")
     proc = _run_in_child(CHILD_HELPERS + f"""
 log = []
-slave, refs, logger = _slave({str(folder)!r}, "BallScrewMechanical", log)
-_instantiate(slave, logger)
+slave, refs, logger = fmu_slave({str(folder)!r}, "BallScrewMechanical", log)
+instantiate(slave, logger)
 slave.setupExperiment(startTime=0.0)
 slave.enterInitializationMode()
 slave.exitInitializationMode()
@@ -262,8 +232,8 @@ for folder in ({str(first)!r}, {str(second)!r}):
         shutil.rmtree({str(first)!r})
         zipfile.ZipFile({str(built_fmus["BallScrewThermal"])!r}).extractall(folder)
     log = []
-    slave, refs, logger = _slave(folder, "BallScrewThermal", log)
-    _instantiate(slave, logger)
+    slave, refs, logger = fmu_slave(folder, "BallScrewThermal", log)
+    instantiate(slave, logger)
     print("COMPONENT", bool(slave.component))
     print(*[m for s, m in log], sep=chr(10))
     slave.setupExperiment(startTime=0.0)

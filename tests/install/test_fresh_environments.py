@@ -16,10 +16,8 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT / "tests" / "cosim"))
-
-from test_golden import GOLDEN, _compare  # noqa: E402
+from helpers import ROOT
+from helpers.golden import GOLDEN, compare
 
 
 def _venv(folder: Path) -> Path:
@@ -73,7 +71,7 @@ def test_wheel_in_a_fresh_venv_runs_the_quick_scenario_from_another_folder(wheel
     summary = json.loads((elsewhere / "out" / "summary.json").read_text())
     golden = json.loads((GOLDEN / "quick_nuh.json").read_text())
     # same numbers as the checkout's golden NUH run, tolerances of tests/cosim/test_golden.py
-    assert _compare({k: v for k, v in summary.items() if k in golden}, golden) == []
+    assert compare({k: v for k, v in summary.items() if k in golden}, golden) == []
     bad = subprocess.run([str(ballscrew), "run", "no_such_file.yaml"], cwd=elsewhere, env=env,
                          capture_output=True, text=True, timeout=300)
     assert bad.returncode == 2 and "Traceback" not in bad.stderr and len(bad.stderr.strip().splitlines()) == 1

@@ -32,8 +32,10 @@ from ballscrew_rig import PendulumCycle
 from ballscrew_rig.cycle import split_increments
 from ballscrew_rig.fmi2_guard import GuardedSlave
 from ballscrew_rig.rig import load_rig_cached as load_rig
+from ballscrew_rig.units import RPM_TO_RAD_S
+from ballscrew_rig.vocabulary import COUPLING_COMPONENTS as COMPONENTS
+from ballscrew_rig.vocabulary import SENSOR_NAMES
 
-COMPONENTS = ("spindle", "nut", "counternut")
 _MODEL_POOL: dict[tuple, list] = {}
 """Built models of terminated instances, by (rig, parameters, increment, initial temperature).
 
@@ -112,8 +114,8 @@ class BallScrewThermal(GuardedSlave):
         self.internal_cycle = False
         self.internal_stribeck_friction = False
         self.cycle_travel_length = 0.5
-        self.cycle_max_speed = 500.0 * 2.0 * math.pi / 60.0
-        self.cycle_acceleration = 3000.0 * 2.0 * math.pi / 60.0
+        self.cycle_max_speed = 500.0 * RPM_TO_RAD_S
+        self.cycle_acceleration = 3000.0 * RPM_TO_RAD_S
         self.cycle_dwell = 0.5
         self.cycle_start_position = lo
 
@@ -148,8 +150,7 @@ class BallScrewThermal(GuardedSlave):
 
         out = dict(causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
                    initial=Fmi2Initial.calculated)
-        for i in range(1, 19):
-            key = f"T{i}"
+        for key in SENSOR_NAMES:
             self.register_variable(Real(key, description=f"virtual sensor {key}",
                                         getter=lambda key=key: self._output(key), **out))
         for fmi_name, key, _, text in SCALAR_OUTPUTS:
@@ -199,8 +200,7 @@ class BallScrewThermal(GuardedSlave):
         if self.internal_cycle:
             self._cycle = PendulumCycle(self.cycle_travel_length, self.cycle_max_speed, self.cycle_acceleration,
                                         self.cycle_dwell, self.cycle_start_position, rig.spindle.thread.lead_m)
-        self._table = (np.asarray(rig.stribeck_table.speed_rpm, dtype=float),
-                       np.asarray(rig.stribeck_table.torque_Nm, dtype=float))
+        self._stribeck_table = rig.stribeck_table
         self._dirty = True
 
     def terminate(self):
@@ -261,8 +261,7 @@ class BallScrewThermal(GuardedSlave):
     def _torques(self, speeds_rad_s: np.ndarray) -> np.ndarray:
         if not self.internal_stribeck_friction:
             return np.full(len(speeds_rad_s), float(self.nut_friction_torque))
-        rpm, torque = self._table
-        return np.interp(np.abs(speeds_rad_s) * (60.0 / (2.0 * math.pi)), rpm, torque)
+        return self._stribeck_table.torque_Nm_at(speeds_rad_s)
 
     # -- outputs -----------------------------------------------------------------------------
     def _refresh(self):

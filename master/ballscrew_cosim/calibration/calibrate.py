@@ -37,6 +37,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ballscrew_rig.units import KELVIN_OFFSET_K
+
 from . import checkpoint as ckpt
 from . import report
 from .config import CalibrationFile, cycle_of, load_calibration
@@ -46,7 +48,6 @@ from .indices import cost, format_index_table, index_table
 from .measured_data import load_measured, read_log
 from .pso import BoxMapping, ParticleSwarm, PsoOptions, SwarmState, swarm_size
 
-KELVIN_OFFSET = 273.15
 
 
 @dataclass
@@ -98,7 +99,7 @@ def build_problem(cal: CalibrationFile) -> Problem:
                                duration, cal.friction_torque_Nm(e), 0.0, tuple(cal.sensors), e.compare_every_s)
         log, target = load_measured(path, cal.sensors, probe.times_s, pp.offset_window_s, cutoff, pp.filter.order)
         cases.append(ExperimentCase(e.name, cal.model, str(cal.rig_path), probe.cycle, e.time_increment_s, duration,
-                                    probe.nut_friction_torque_Nm, log.ambient_degC + KELVIN_OFFSET, tuple(cal.sensors),
+                                    probe.nut_friction_torque_Nm, log.ambient_degC + KELVIN_OFFSET_K, tuple(cal.sensors),
                                     e.compare_every_s))
         targets.append(target)
     bounds = [cal.parameters[n] for n in cal.names]
@@ -203,7 +204,7 @@ def calibrate(cal: CalibrationFile, scheduler: str | None = None, out_dir: Path 
         "evaluations": done * problem.options.particles * len(problem.cases),
         "refreshed": state.refreshed, "workers": used_workers, "executor": mode,
         "wall_s": wall, "sensors": list(cal.sensors), "experiments": [c.name for c in problem.cases],
-        "ambient_degC": {c.name: c.ambient_K - KELVIN_OFFSET for c in problem.cases},
+        "ambient_degC": {c.name: c.ambient_K - KELVIN_OFFSET_K for c in problem.cases},
         "checkpoint": str(out / ckpt.FILE_NAME), "seed": cal.pso.seed,
     }
     if report_outputs:

@@ -11,13 +11,15 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from ballscrew_rig import ThermalParameterSet, UserInputError
+from ballscrew_rig.units import RPM_TO_RAD_S
 from ballscrew_rig.validation import StrictModel
+from ballscrew_rig.vocabulary import SensorName
 
+from ..scenario import InputFileWithRig, OperatingCycle, read_input_file
 from . import pso
-from ..scenario import RPM_TO_RAD_S, InputFileWithRig, OperatingCycle, read_input_file
 
 PARAMETER_FIELDS = tuple(ThermalParameterSet.model_fields)
 TIED_ALPHA_BEARINGS = "alpha_bearings_W_m2K"
@@ -31,8 +33,6 @@ FieldName = Literal[
     "fix_bearing_factor", "loose_bearing_factor", "nut_screw_factor", "internal_conduction",
     "alpha_bearings_spindle_W_m2K", "alpha_bearings_supports_W_m2K", "alpha_sink_W_m2K",
     "alpha_nut_screw_W_m2K", "alpha_nut_counternut_W_m2K", "alpha_nut_socket_W_m2K", "alpha_socket_support_W_m2K"]
-SensorName = Literal["T1", "T2", "T3", "T4", "T5", "T6", "T7", "T8", "T9", "T10", "T11", "T12", "T13", "T14",
-                     "T15", "T16", "T17", "T18"]
 
 
 def targets(name: str) -> tuple[str, ...]:
@@ -114,8 +114,9 @@ class CalibrationFile(InputFileWithRig):
     name: str = Field(min_length=1, max_length=200, pattern=r"^[A-Za-z0-9_.\-]+$")
     description: str = ""
     rig: str = Field(min_length=1, description="a shipped rig by name (wzl_test_rig) or a rig file, relative to this file")
-    model: Literal["thermal", "lumped_test_model"] = Field(
-        default="thermal", description="thermal: ballscrew_thermal.ThermalModel; lumped_test_model: test stand-in only")
+    model: str = Field(
+        default="thermal", description="thermal: ballscrew_thermal.ThermalModel; or the import path "
+        "'package.module:Class' of another model with its interface")
     base_parameters: Literal["literature", "calibrated"] = Field(
         default="literature", description="rig parameter set for everything not calibrated here")
     fixed_parameters: dict[FieldName, float] = Field(
@@ -129,6 +130,15 @@ class CalibrationFile(InputFileWithRig):
     pso: PsoSettings = Field(default_factory=PsoSettings)
     dask: DaskSettings = Field(default_factory=DaskSettings)
     output_dir: str | None = Field(default=None, description="default: results/<name> (relative to the working directory)")
+
+    @field_validator("model")
+    @classmethod
+    def _known_model(cls, value: str) -> str:
+        from .models import MODELS, model_class
+
+        if value not in MODELS:
+            model_class(value)  # its ValueError names the value and what is allowed
+        return value
 
     @model_validator(mode="after")
     def _consistent(self) -> "CalibrationFile":

@@ -17,10 +17,9 @@ import pandas as pd
 from scipy import signal
 
 from ballscrew_rig import UserInputError
+from ballscrew_rig.vocabulary import AMBIENT_SENSORS, SENSOR_NAMES
 
 TIME_COLUMN = "time_s"
-AMBIENT_SENSORS = ("T11", "T12")
-ALL_SENSORS = tuple(f"T{i}" for i in range(1, 19))
 MAX_LOG_BYTES = 200_000_000
 """Largest log accepted [bytes] (a 3 h log at 1 Hz with 19 columns is about 1.5 MB)."""
 
@@ -234,7 +233,7 @@ def write_log(path: Path | str, time_s: np.ndarray, temperatures_degC: dict[str,
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
     frame = pd.DataFrame({TIME_COLUMN: np.asarray(time_s, dtype=float)})
-    for name in ALL_SENSORS:
+    for name in SENSOR_NAMES:
         if name in temperatures_degC:
             frame[name] = np.round(np.asarray(temperatures_degC[name], dtype=float), decimals)
     frame.to_csv(p, index=False, float_format="%.6g")

@@ -23,9 +23,12 @@ from pathlib import Path
 
 import numpy as np
 
+from ballscrew_rig.units import KELVIN_OFFSET_K
+from ballscrew_rig.vocabulary import SENSOR_NAMES
+
 from .config import CalibrationFile, cycle_of, load_calibration, targets
-from .models import ExperimentCase, KELVIN_OFFSET, cached_rig, make_model
-from .measured_data import ALL_SENSORS, write_log
+from .models import ExperimentCase, cached_rig, make_model
+from .measured_data import write_log
 
 DEFAULT_NOISE_K = 0.1
 DEFAULT_DRIFT_K = 0.3
@@ -45,12 +48,12 @@ def simulate_all_sensors(cal: CalibrationFile, values: np.ndarray, experiment, a
 
     rig = cached_rig(str(cal.rig_path))
     params = ThermalParameterSet(**cal.full_parameters(values))
-    t0 = ambient_degC + KELVIN_OFFSET
+    t0 = ambient_degC + KELVIN_OFFSET_K
     model = make_model(cal.model, rig, params, experiment.time_increment_s, t0)
     frame = model.simulate(cycle_of(cal, experiment), duration_s, cal.friction_torque_Nm(experiment), t0,
                            experiment.time_increment_s)
     t = frame["time_s"].to_numpy(dtype=float)
-    return t, {s: frame[s].to_numpy(dtype=float) - KELVIN_OFFSET for s in ALL_SENSORS}
+    return t, {s: frame[s].to_numpy(dtype=float) - KELVIN_OFFSET_K for s in SENSOR_NAMES}
 
 
 def make_twin_logs(cal: CalibrationFile, values: np.ndarray, out_dir: Path, duration_s: float = 10800.0,
@@ -70,7 +73,7 @@ def make_twin_logs(cal: CalibrationFile, values: np.ndarray, out_dir: Path, dura
         t = np.arange(0.0, duration_s + 1e-9, sample_s)
         drift = drift_K * t / duration_s
         columns = {}
-        for s in ALL_SENSORS:
+        for s in SENSOR_NAMES:
             clean = np.interp(t, t_model, temps[s])
             offset = rng.uniform(-offset_K, offset_K)
             columns[s] = clean + drift + offset + rng.normal(0.0, noise_K, t.size)

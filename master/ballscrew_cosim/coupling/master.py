@@ -25,10 +25,9 @@ from typing import Callable
 
 import numpy as np
 
-from .protocol import (COUPLING_COMPONENTS, MechanicalResult, MechanicalSide, SolverFailure, ThermalSide,
-                       stribeck_torque_Nm, stribeck_torques_Nm, time_grid)
-from .recorder import Recorder
 from ..scenario import Scenario
+from .protocol import COUPLING_COMPONENTS, MechanicalResult, MechanicalSide, SolverFailure, ThermalSide, time_grid
+from .recorder import Recorder
 
 
 @dataclass
@@ -105,8 +104,6 @@ def run_coupling(scenario: Scenario, thermal: ThermalSide, mechanical: Mechanica
     mech_speed = mechanics_speed_rad_s(scenario)
     use_table = scenario.friction.source == "stribeck_table"
     table = scenario.rig_data.stribeck_table
-    table_rpm = np.asarray(table.speed_rpm, dtype=float)
-    table_Nm = np.asarray(table.torque_Nm, dtype=float)
     gif = scenario.outputs.gif
     recorder = Recorder(scenario.outputs.record_every_s, gif.frame_interval_s if gif.enabled else None)
     solves = 0
@@ -136,7 +133,7 @@ def run_coupling(scenario: Scenario, thermal: ThermalSide, mechanical: Mechanica
     cold_cases = by_load(cold_temps, position, friction_cold, "cold")
     mech_torque = friction_cold.nut_friction_torque_Nm
     speed0, _ = cycle.increment_signals(0.0, scenario.thermal.time_increment_s)
-    torque = stribeck_torque_Nm(table_rpm, table_Nm, speed0) if use_table else mech_torque
+    torque = table.torque_Nm_at(speed0) if use_table else mech_torque
     recorder.sample(0.0, thermal, 0.0, position, torque, force=True)
     recorder.exchange(0.0, 0, position, friction_cold, torque)
 
@@ -151,7 +148,7 @@ def run_coupling(scenario: Scenario, thermal: ThermalSide, mechanical: Mechanica
     in_flight: list[tuple[float, int, float, float, Future]] = []
     try:
         state, temps, speed, position, torque = _chunks(
-            scenario, thermal, cycle, n_exchanges, use_table, table_rpm, table_Nm, ambient_K, friction_load,
+            scenario, thermal, cycle, n_exchanges, use_table, table, ambient_K, friction_load,
             recorder, progress, solve, worker, in_flight, state, temps, speed, torque, mech_torque)
         for t_ex, index, z, tq, future in in_flight:
             state = future.result()
@@ -167,13 +164,13 @@ def run_coupling(scenario: Scenario, thermal: ThermalSide, mechanical: Mechanica
                  recorder, solve, by_load, n_exchanges, lambda: solves)
 
 
-def _chunks(scenario, thermal, cycle, n_exchanges, use_table, table_rpm, table_Nm, ambient_K, friction_load,
+def _chunks(scenario, thermal, cycle, n_exchanges, use_table, table, ambient_K, friction_load,
             recorder, progress, solve, worker, in_flight, state, temps, speed, torque, mech_torque):
     """Step the thermal side chunk by chunk and solve the mechanics at each exchange."""
     position = cycle.nut_position(0.0)
     for k, steps in enumerate(time_grid(scenario.duration_s, n_exchanges, scenario.thermal.time_increment_s)):
         starts, speeds, positions = cycle.chunk_signals(scenario.duration_s * k / n_exchanges, steps)
-        torques = (stribeck_torques_Nm(table_rpm, table_Nm, speeds) if use_table
+        torques = (table.torque_Nm_at(speeds) if use_table
                    else np.full(len(steps), mech_torque))
         pending = 0.0
         for t, h, speed, position, torque in zip(starts.tolist(), steps, speeds.tolist(), positions.tolist(),

@@ -4,25 +4,19 @@ Two implementations keep it: :mod:`ballscrew_cosim.coupling.inprocess` (the mode
 :mod:`ballscrew_cosim.fmi.backend` (the two FMUs through FMPy). The master never knows which one
 it drives, so both give the same numbers.
 
-Also here: how a run is cut into exchange chunks and thermal increments, and the measured Stribeck
-curve. How the operating cycle is sampled for an increment is
+Also here: how a run is cut into exchange chunks and thermal increments. How the operating cycle is sampled for an increment is
 :meth:`ballscrew_rig.PendulumCycle.increment_signals`, shared with the thermal FMU's internal-cycle mode.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
 
 from ballscrew_rig.cycle import split_increments
+from ballscrew_rig.vocabulary import COUPLING_COMPONENTS, SENSOR_NAMES  # noqa: F401 - the protocol speaks this vocabulary
 
-RAD_S_TO_RPM = 60.0 / (2.0 * math.pi)
-COUPLING_COMPONENTS = ("spindle", "nut", "counternut")
-"""Keys of the coupling-temperature arrays, in FMI variable order."""
-
-SENSOR_NAMES = tuple(f"T{i}" for i in range(1, 19))
 HEAT_FLOW_NAMES = ("fixed_bearing_heat_W", "loose_bearing_heat_W", "nut_screw_heat_W",
                    "convective_loss_W", "sink_loss_W")
 ENERGY_NAMES = ("stored_energy_J", "heat_in_J", "heat_out_J", "energy_balance_rel")
@@ -89,18 +83,6 @@ class MechanicalSide(Protocol):
 
     def close(self) -> None:
         """Free resources."""
-
-
-def stribeck_torques_Nm(speed_rpm_table: np.ndarray, torque_table_Nm: np.ndarray,
-                        spindle_speeds_rad_s: np.ndarray) -> np.ndarray:
-    """:func:`stribeck_torque_Nm` for many speeds at once."""
-    return np.interp(np.abs(spindle_speeds_rad_s) * RAD_S_TO_RPM, speed_rpm_table, torque_table_Nm)
-
-
-def stribeck_torque_Nm(speed_rpm_table: np.ndarray, torque_table_Nm: np.ndarray,
-                       spindle_speed_rad_s: float) -> float:
-    """Measured nut friction torque at |speed| (linear in the table, constant beyond its ends)."""
-    return float(np.interp(abs(spindle_speed_rad_s) * RAD_S_TO_RPM, speed_rpm_table, torque_table_Nm))
 
 
 def time_grid(duration_s: float, exchange_steps: int, increment_s: float) -> list[list[float]]:

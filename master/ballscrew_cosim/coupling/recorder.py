@@ -6,9 +6,10 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
+from ballscrew_rig.units import KELVIN_OFFSET_K
+
 from .protocol import THERMAL_OUTPUT_NAMES, MechanicalResult, ThermalSide
 
-KELVIN_OFFSET = 273.15
 
 
 @dataclass
@@ -64,7 +65,7 @@ class Recorder:
         """The sampled series, temperatures in degC (columns ``T1_degC``...), the rest in SI."""
         df = pd.DataFrame(self.rows)
         for name in [c for c in df.columns if c.startswith("T") and c[1:].isdigit()]:
-            df[name] = df[name] - KELVIN_OFFSET
+            df[name] = df[name] - KELVIN_OFFSET_K
             df = df.rename(columns={name: f"{name}_degC"})
         return df
 

@@ -6,10 +6,11 @@ from typing import Any
 import numpy as np
 
 from ballscrew_rig import Rig
+from ballscrew_rig.units import KELVIN_OFFSET_K
 
 from .inprocess import ConstantTemperatureThermal, InProcessMechanical, InProcessThermal
 from .protocol import COUPLING_COMPONENTS
-from ..scenario import KELVIN_OFFSET, Scenario
+from ..scenario import Scenario
 
 
 def mechanical_options(scenario: Scenario) -> dict[str, Any]:
@@ -36,7 +37,7 @@ def constant_temperatures_K(scenario: Scenario) -> dict[str, float] | None:
     const = scenario.thermal.constant_temperatures_degC
     if const is None:
         return None
-    return {k: v + KELVIN_OFFSET for k, v in const.items()}
+    return {k: v + KELVIN_OFFSET_K for k, v in const.items()}
 
 
 def coupling_node_table_inprocess(rig: Rig) -> dict[str, np.ndarray]:

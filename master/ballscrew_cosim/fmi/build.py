@@ -34,6 +34,8 @@ import tempfile
 import zipfile
 from pathlib import Path
 
+from ballscrew_rig.units import KELVIN_OFFSET_K, RAD_S_TO_RPM
+
 from .embedding import OWN_PACKAGES, EmbeddingError, embedded_modules, requirements, third_party_imports
 
 FMU_SLAVES = {"BallScrewThermal": "ballscrew_thermal.fmi2_slave",
@@ -49,9 +51,9 @@ BUILDER_FILES = (_HERE / "build.py", _HERE / "embedding.py", _HERE / "runtime.py
 
 # unit name -> (base-unit exponents, [(display unit, factor, offset)])
 UNIT_DEFINITIONS = {
-    "K": ({"K": 1}, [("degC", 1.0, -273.15)]),
-    "rad/s": ({"rad": 1, "s": -1}, [("rpm", 60.0 / (2.0 * 3.141592653589793), 0.0)]),
-    "rad/s2": ({"rad": 1, "s": -2}, [("rpm/s", 60.0 / (2.0 * 3.141592653589793), 0.0)]),
+    "K": ({"K": 1}, [("degC", 1.0, -KELVIN_OFFSET_K)]),
+    "rad/s": ({"rad": 1, "s": -1}, [("rpm", RAD_S_TO_RPM, 0.0)]),
+    "rad/s2": ({"rad": 1, "s": -2}, [("rpm/s", RAD_S_TO_RPM, 0.0)]),
     "rad": ({"rad": 1}, [("deg", 180.0 / 3.141592653589793, 0.0)]),
     "m": ({"m": 1}, [("mm", 1000.0, 0.0), ("um", 1.0e6, 0.0)]),
     "N": ({"kg": 1, "m": 1, "s": -2}, []),

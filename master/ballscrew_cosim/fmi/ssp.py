@@ -35,6 +35,7 @@ from pathlib import Path
 from lxml import etree
 
 from ballscrew_rig import UserInputError
+from ballscrew_rig.vocabulary import SENSOR_NAMES
 
 from .backend import default_fmu_dir, mechanical_parameters_fmi, read_coupling_table, thermal_parameters_fmi
 from ..coupling.protocol import COUPLING_COMPONENTS
@@ -49,7 +50,7 @@ NS = {
 THERMAL, MECHANICAL = "thermal", "mechanical"
 FMU_NAMES = {THERMAL: "BallScrewThermal", MECHANICAL: "BallScrewMechanical"}
 PARAMETER_SET = "scenario"
-SENSORS = [f"T{i}" for i in range(1, 19)]
+SENSORS = list(SENSOR_NAMES)
 OBSERVED_OUTPUTS = {THERMAL: SENSORS, MECHANICAL: ["displacement", "preload_force"]}
 
 

@@ -1,13 +1,12 @@
 """Friction trends of thesis chapter 5 (Figs. 34-39) and the Stribeck table."""
-import math
-
 import numpy as np
 import pytest
+from ballscrew_rig.units import RPM_TO_RAD_S
 
 from ballscrew_mechanical import MechanicalModel, MechanicalOptions
 from ballscrew_mechanical import friction
 
-RPM = 2 * math.pi / 60
+RPM = RPM_TO_RAD_S
 
 
 @pytest.fixture(scope="module")
@@ -73,8 +72,8 @@ def test_stribeck_table_is_linear_in_abs_speed_and_held_at_the_ends(rig):
     table = rig.stribeck_table
     s, t = table.speed_rpm, table.torque_Nm
     mid = 0.5 * (s[1] + s[2])
-    assert friction.stribeck_table_torque(table, -mid * RPM) == pytest.approx(0.5 * (t[1] + t[2]), rel=1e-12)
-    assert friction.stribeck_table_torque(table, 10 * s[-1] * RPM) == pytest.approx(t[-1], rel=1e-12)
+    assert table.torque_Nm_at(-mid * RPM) == pytest.approx(0.5 * (t[1] + t[2]), rel=1e-12)
+    assert table.torque_Nm_at(10 * s[-1] * RPM) == pytest.approx(t[-1], rel=1e-12)
     m = MechanicalModel(rig, MechanicalOptions(friction_model="stribeck_table"))
     r = m.solve(None, 0.0, 500 * RPM)
     assert r.nut_friction_torque_Nm == pytest.approx(np.interp(500, s, t), rel=1e-12)

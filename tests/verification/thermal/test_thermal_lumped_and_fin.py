@@ -14,7 +14,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import spsolve
 
-from conftest import annulus, steel_matrices
+from helpers.thermal import annulus, steel_matrices
 
 RHO_C = 7850.0 * 470.0
 

@@ -11,7 +11,7 @@ import pytest
 from ballscrew_thermal import ThermalInputs, ThermalModel
 from ballscrew_thermal.reference import implicit_reference_run
 
-from conftest import pendulum
+from helpers.thermal import pendulum
 
 SENSORS = [f"T{i}" for i in range(1, 19)]
 

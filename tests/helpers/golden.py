@@ -1,8 +1,9 @@
-"""The golden co-simulation cases of tests/cosim/test_golden.py and how to regenerate them.
+"""The golden co-simulation cases of tests/cosim/test_golden.py, their comparison, and how to
+regenerate them.
 
 Regenerate (after an intended change of the physics; review the diff of the JSON files)::
 
-    /work/venv/bin/python tests/cosim/golden_cases.py
+    python -m helpers.golden      (from tests/, or with tests/ on PYTHONPATH)
 
 It runs ``scenarios/quick.yaml`` in NUH and in UH with 5 exchange steps through the FMUs and
 writes ``tests/cosim/golden/quick_<coupling>.json`` (the summary without wall time).
@@ -10,15 +11,48 @@ writes ``tests/cosim/golden/quick_<coupling>.json`` (the summary without wall ti
 from __future__ import annotations
 
 import json
+import math
 import sys
 import tempfile
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[2]
-GOLDEN = Path(__file__).resolve().parent / "golden"
+from helpers import ROOT
+
+GOLDEN = ROOT / "tests" / "cosim" / "golden"
 CASES = {"nuh": {"method": "nuh", "exchange_steps": None}, "uh": {"method": "uh", "exchange_steps": 5}}
 VOLATILE = ("wall_time_s", "backend")
 """Summary keys that are not physics (left out of the golden files)."""
+REL, ABS = 1e-6, 1e-9
+ABS_BY_SUFFIX = {"_N": 1e-2, "_um": 1e-5}
+"""Absolute tolerances of quantities converged to the Newton force criterion (tests/cosim/test_golden.py says why)."""
+
+
+def abs_tolerance(key: str) -> float:
+    return max([ABS] + [tol for suffix, tol in ABS_BY_SUFFIX.items() if key.endswith(suffix)])
+
+
+def _flatten(value, prefix=""):
+    if isinstance(value, dict):
+        for k, v in value.items():
+            yield from _flatten(v, f"{prefix}.{k}" if prefix else k)
+    elif isinstance(value, list):
+        for i, v in enumerate(value):
+            yield from _flatten(v, f"{prefix}[{i}]")
+    else:
+        yield prefix, value
+
+
+def compare(actual: dict, expected: dict) -> list[str]:
+    a, e = dict(_flatten(actual)), dict(_flatten(expected))
+    problems = [f"missing {k}" for k in e if k not in a] + [f"unexpected {k}" for k in a if k not in e]
+    for key, want in e.items():
+        got = a.get(key)
+        if isinstance(want, float) and isinstance(got, (int, float)):
+            if not math.isclose(got, want, rel_tol=REL, abs_tol=abs_tolerance(key)):
+                problems.append(f"{key}: {got!r} != golden {want!r}")
+        elif key in a and got != want:
+            problems.append(f"{key}: {got!r} != golden {want!r}")
+    return problems
 
 
 def scenario(case: str):

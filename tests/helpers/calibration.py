@@ -1,4 +1,4 @@
-"""Small calibrations on the lumped stand-in model (``model: lumped_test_model``), for machinery tests.
+"""Small calibrations on the lumped stand-in model (:mod:`helpers.lumped_model`), for machinery tests.
 
 The logs are made by the same stand-in with known parameters, so the true minimum is known.
 """
@@ -10,8 +10,9 @@ import numpy as np
 import yaml
 from ballscrew_rig import default_rig_path
 
-ROOT = Path(__file__).resolve().parents[2]
 RIG = default_rig_path()
+LUMPED_MODEL = "helpers.lumped_model:LumpedTestModel"
+"""The ``model`` key of these calibration files."""
 
 TRUTH = {"nut_screw_factor": 1.2298, "alpha_nut_screw_W_m2K": 40.0, "alpha_nut_socket_W_m2K": 400.0}
 """Thesis Table 7 values of the three parameters the small calibrations search."""
@@ -29,7 +30,7 @@ def write_small_calibration(folder: Path, *, iterations: int = 8, time_increment
               "alpha_nut_screw_W_m2K": {"lower": 10.0, "upper": 3000.0, "scale": "log"},
               "alpha_nut_socket_W_m2K": {"lower": 50.0, "upper": 5000.0, "scale": "log"}}
     doc = {
-        "name": "small", "rig": str(RIG), "model": "lumped_test_model", "base_parameters": "calibrated",
+        "name": "small", "rig": str(RIG), "model": LUMPED_MODEL, "base_parameters": "calibrated",
         "start": "literature", "parameters": {n: bounds[n] for n in names},
         "sensors": ["T1", "T6", "T9", "T17"],
         "experiments": [
