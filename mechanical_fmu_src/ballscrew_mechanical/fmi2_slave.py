@@ -23,6 +23,7 @@ from __future__ import annotations
 import copy
 import json
 import math
+import pickle
 from pathlib import Path
 from typing import get_args
 
@@ -278,19 +279,80 @@ class BallScrewMechanical(GuardedSlave):
         arr = self._result["balls"][key]
         return float(arr[j]) if j < arr.size else float("nan")
 
-    # -- state (the model is quasi-static: its state is its inputs) ---------------------------
+    # -- state: inputs, last result and the model's warm-start vectors (bit-for-bit rollback) ---
     def _get_fmu_state(self):
         state = super()._get_fmu_state()
         state["_temps"] = {k: v.copy() for k, v in self._temps.items()}
+        state["_result"] = copy.deepcopy(self._result)
+        state["_dirty"] = self._dirty
+        state["_failed_message"] = self._failed_message
+        state["_model_state"] = capture_model_state(self._model) if self._model is not None else None
         return state
 
     def _set_fmu_state(self, state):
         state = dict(state)
         temps = state.pop("_temps", None)
+        result = state.pop("_result", None)
+        dirty = state.pop("_dirty", True)
+        failed = state.pop("_failed_message", "")
+        model_state = state.pop("_model_state", None)
         outputs = getattr(self, "_output_names", None)
         if outputs is None:
             outputs = self._output_names = {v.name for v in self.vars.values() if v.causality == Fmi2Causality.output}
         super()._set_fmu_state({k: v for k, v in state.items() if k not in outputs and ".T[" not in k})
         if temps is not None:
             self._temps = {k: np.array(v, dtype=float) for k, v in temps.items()}
-        self._dirty = True
+        if model_state is not None and self._model is not None:
+            restore_model_state(self._model, model_state)
+        if result is not None:
+            self._result = copy.deepcopy(result)
+            self._dirty = bool(dirty)
+            self._failed_message = failed
+        else:
+            self._dirty = True
+
+    @staticmethod
+    def _fmu_state_to_bytes(state) -> bytes:
+        state = dict(state)
+        model_state = state.get("_model_state")
+        if model_state is not None:  # configurations hold SuperLU factors (not picklable): by key
+            state["_model_state"] = dict(model_state, configs=[(key, None) for key, _ in model_state["configs"]])
+        return STATE_TAG + pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL)
+
+    @staticmethod
+    def _fmu_state_from_bytes(data: bytes):
+        data = bytes(data)
+        if not data.startswith(STATE_TAG):
+            raise ValueError(f"not a serialised state of this FMU (expected the tag {STATE_TAG!r})")
+        return pickle.loads(data[len(STATE_TAG):])
+
+
+STATE_TAG = b"BallScrewMechanical-state-v1\n"
+"""Prefix of a serialised FMU state (pickle follows); a state of another version is refused."""
+
+
+def capture_model_state(model) -> dict:
+    """What evolves in a ``MechanicalModel`` between solves: the configurations (per nut position;
+    shared, they are rebuilt identically) and their warm-start vectors, and the last preload state.
+    Newton starts from these, so restoring them makes the next solve bit for bit the same."""
+    configs = list(model._configs.items())
+    return {"configs": configs,
+            "u_warm": [None if cfg.u_warm is None else cfg.u_warm.copy() for _, cfg in configs],
+            "last_state": copy.deepcopy(model._last_state)}
+
+
+def restore_model_state(model, state: dict) -> None:
+    """Restore :func:`capture_model_state` (the state stays usable for another restore).
+
+    A deserialised state names its configurations by key only: those the instance still has are
+    restored exactly; one it no longer has is rebuilt on demand (its preload equilibrium then starts
+    from another vector, equal to Newton's force tolerance, not bit for bit)."""
+    configs = {}
+    for (key, cfg), u in zip(state["configs"], state["u_warm"]):
+        cfg = cfg if cfg is not None else model._configs.get(key)
+        if cfg is None:
+            continue
+        cfg.u_warm = None if u is None else u.copy()
+        configs[key] = cfg
+    model._configs = configs
+    model._last_state = copy.deepcopy(state["last_state"])

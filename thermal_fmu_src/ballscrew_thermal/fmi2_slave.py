@@ -22,6 +22,7 @@ import copy
 import hashlib
 import json
 import math
+import pickle
 from pathlib import Path
 
 import numpy as np
@@ -285,21 +286,40 @@ class BallScrewThermal(GuardedSlave):
         self._refresh()
         return super().get_real(vrs)
 
-    # -- state -------------------------------------------------------------------------------
+    # -- state: every variable, the model's ThermalState and the slave's time ----------------
     def _get_fmu_state(self):
         state = super()._get_fmu_state()
         state["_model_state"] = copy.deepcopy(self._model.get_state()) if self._model is not None else None
+        state["_time"] = self._time
         return state
 
     def _set_fmu_state(self, state):
         state = dict(state)
         model_state = state.pop("_model_state", None)
+        time_s = state.pop("_time", None)
         super()._set_fmu_state({k: v for k, v in state.items() if not self._is_output(k)})
+        if time_s is not None:
+            self._time = float(time_s)
         if model_state is not None and self._model is not None:
             self._model.set_state(copy.deepcopy(model_state))
-            self._dirty = True
+        self._dirty = True
 
     def _is_output(self, name: str) -> bool:
         if not hasattr(self, "_output_names"):
             self._output_names = {v.name for v in self.vars.values() if v.causality == Fmi2Causality.output}
         return name in self._output_names
+
+    @staticmethod
+    def _fmu_state_to_bytes(state) -> bytes:
+        return STATE_TAG + pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL)
+
+    @staticmethod
+    def _fmu_state_from_bytes(data: bytes):
+        data = bytes(data)
+        if not data.startswith(STATE_TAG):
+            raise ValueError(f"not a serialised state of this FMU (expected the tag {STATE_TAG!r})")
+        return pickle.loads(data[len(STATE_TAG):])
+
+
+STATE_TAG = b"BallScrewThermal-state-v1\n"
+"""Prefix of a serialised FMU state (pickle of the state dict, ThermalState inside follows)."""

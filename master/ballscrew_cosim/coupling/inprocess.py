@@ -56,6 +56,9 @@ class InProcessThermal:
     def set_state(self, state: Any) -> None:
         self._model.set_state(copy.deepcopy(state))
 
+    def release_state(self, state: Any) -> None:
+        pass
+
     def close(self) -> None:
         self._model = None
 
@@ -91,6 +94,9 @@ class ConstantTemperatureThermal:
         return None
 
     def set_state(self, state: Any) -> None:
+        pass
+
+    def release_state(self, state: Any) -> None:
         pass
 
     def close(self) -> None:
@@ -129,6 +135,18 @@ class InProcessMechanical:
             result.balls = {}
         return result
 
+    def get_state(self) -> Any:
+        """The inputs and what the model keeps between solves (its warm-start vectors): the next
+        solve after :meth:`set_state` is bit for bit the one after this call."""
+        return {"inputs": copy.deepcopy(self._inputs), "model": _capture(self._model)}
+
+    def set_state(self, state: Any) -> None:
+        self._inputs = copy.deepcopy(state["inputs"])
+        _restore(self._model, state["model"])
+
+    def release_state(self, state: Any) -> None:
+        pass
+
     def close(self) -> None:
         self._model = None
 
@@ -157,3 +175,21 @@ def screw_contact(values: Any) -> np.ndarray:
     """
     arr = np.array(values, dtype=float)
     return arr[:, 0].copy() if arr.ndim == 2 else arr.ravel()
+
+
+def _capture(model: Any) -> Any:
+    if not hasattr(model, "_configs"):  # a test double without warm starts
+        return copy.deepcopy(getattr(model, "__dict__", None))
+    from ballscrew_mechanical.fmi2_slave import capture_model_state
+
+    return capture_model_state(model)
+
+
+def _restore(model: Any, state: Any) -> None:
+    if not hasattr(model, "_configs"):
+        if state is not None:
+            model.__dict__.update(copy.deepcopy(state))
+        return
+    from ballscrew_mechanical.fmi2_slave import restore_model_state
+
+    restore_model_state(model, state)

@@ -65,7 +65,10 @@ class ThermalSide(Protocol):
         """An opaque copy of the whole state."""
 
     def set_state(self, state: Any) -> None:
-        """Restore a state from :meth:`get_state`."""
+        """Restore a state from :meth:`get_state` (the state stays valid for another restore)."""
+
+    def release_state(self, state: Any) -> None:
+        """Free a state from :meth:`get_state` (FMU: ``fmi2FreeFMUstate``)."""
 
     def close(self) -> None:
         """Free resources."""
@@ -80,6 +83,15 @@ class MechanicalSide(Protocol):
 
     def solve(self, balls: bool = True) -> MechanicalResult:
         """Equilibrium for the current inputs (``balls=False``: without the per-ball arrays)."""
+
+    def get_state(self) -> Any:
+        """An opaque copy of the inputs and the warm-start vectors the next solve starts from."""
+
+    def set_state(self, state: Any) -> None:
+        """Restore a state from :meth:`get_state`: the next solve is bit for bit the same."""
+
+    def release_state(self, state: Any) -> None:
+        """Free a state from :meth:`get_state`."""
 
     def close(self) -> None:
         """Free resources."""

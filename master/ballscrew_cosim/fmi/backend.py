@@ -178,10 +178,30 @@ class FmuInstance:
         self.time_s = time_s + step_s
 
     def get_state(self) -> Any:
-        return self.fmu.getFMUstate()
+        """``fmi2GetFMUstate``: the FMU's whole state (free it with :meth:`free_state`)."""
+        try:
+            return self.fmu.getFMUstate()
+        except Exception as exc:  # noqa: BLE001 - FMICallException
+            raise FmuCallError(f"{self.md.modelName}: fmi2GetFMUstate failed: {exc}; {self.log.last_error()}") from None
 
     def set_state(self, state: Any) -> None:
-        self.fmu.setFMUstate(state)
+        """``fmi2SetFMUstate``."""
+        try:
+            self.fmu.setFMUstate(state)
+        except Exception as exc:  # noqa: BLE001
+            raise FmuCallError(f"{self.md.modelName}: fmi2SetFMUstate failed: {exc}; {self.log.last_error()}") from None
+
+    def free_state(self, state: Any) -> None:
+        if self.fmu is not None and state is not None:
+            self.fmu.freeFMUstate(state)
+
+    def serialize_state(self, state: Any) -> bytes:
+        """``fmi2SerializedFMUstateSize`` + ``fmi2SerializeFMUstate``."""
+        return bytes(self.fmu.serializeFMUstate(state))
+
+    def deserialize_state(self, data: bytes) -> Any:
+        """``fmi2DeSerializeFMUstate``: a state to pass to :meth:`set_state` (free it with :meth:`free_state`)."""
+        return self.fmu.deSerializeFMUstate(bytes(data))
 
     def close(self) -> None:
         if self.fmu is None:
@@ -239,6 +259,9 @@ class FmuThermal:
     def set_state(self, state: Any) -> None:
         self.instance.set_state(state)
 
+    def release_state(self, state: Any) -> None:
+        self.instance.free_state(state)
+
     def close(self) -> None:
         self.instance.close()
 
@@ -273,6 +296,15 @@ class FmuMechanical:
             per_ball = {q: values[i].copy() for i, q in enumerate(BALL_QUANTITIES)}
         return MechanicalResult(displacement_m=disp, preload_force_N=preload, nut_friction_torque_Nm=torque,
                                 iterations=int(iterations), residual_N=residual, balls=per_ball)
+
+    def get_state(self) -> Any:
+        return self.instance.get_state()
+
+    def set_state(self, state: Any) -> None:
+        self.instance.set_state(state)
+
+    def release_state(self, state: Any) -> None:
+        self.instance.free_state(state)
 
     def close(self) -> None:
         self.instance.close()

@@ -250,7 +250,7 @@ def _build_one(name: str, work: Path, rig_path: Path, table_json: str, digest: s
     out = work / "out"
     out.mkdir(exist_ok=True)
     fmu = FmuBuilder.build_FMU(entry, dest=out / f"{name}.fmu", project_files=project_files,
-                               canGetAndSetFMUstate=True)
+                               canGetAndSetFMUstate=True, canSerializeFMUstate=True)
     unit_of = importlib.import_module(FMU_SLAVES[name]).variable_unit
     postprocess_model_description(Path(fmu), name, unit_of)
     install_native_loader(Path(fmu), name)
