@@ -258,14 +258,24 @@ def load_scenario(path: Path | str) -> Scenario:
     """
     path = Path(path)
     scenario = read_input_file(Scenario, path, "scenario")
-    rig = scenario.rig_data
+    check_travel(scenario, scenario.rig_data, f"scenario '{path}'")
+    return scenario
+
+
+def check_travel(scenario: Scenario, rig: Rig, what: str) -> None:
+    """The nuts stay in the rig's travel region over the whole operating cycle.
+
+    Raises
+    ------
+    UserInputError
+        Naming ``what`` (the file or sweep combination), the travel and what is allowed.
+    """
     lo, hi = rig.nut_center_range_m()
     oc = scenario.operating_cycle
     start = lo if oc.start_position_mm is None else oc.start_position_mm / 1000.0
     end = start + oc.travel_length_mm / 1000.0
     if start < lo - 1e-12 or end > hi + 1e-12:
         raise UserInputError(
-            f"scenario '{path}': key 'operating_cycle' moves the test nut from {start * 1000:.1f} to {end * 1000:.1f} mm; "
+            f"{what}: key 'operating_cycle' moves the test nut from {start * 1000:.1f} to {end * 1000:.1f} mm; "
             f"allowed: within {lo * 1000:.1f} to {hi * 1000:.1f} mm (the rig's travel region less the nut system), "
             f"i.e. travel_length_mm <= {(hi - start) * 1000:.1f} from this start")
-    return scenario

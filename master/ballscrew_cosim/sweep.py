@@ -108,7 +108,7 @@ def _load_run_scenario(path: Path, rig_text: str) -> Any:
     from ballscrew_rig import load_rig
 
     from .scenario import Scenario, read_input_file
-    from .sweep_config import check_travel
+    from .scenario import check_travel
 
     scenario = read_input_file(Scenario, path, "scenario")
     digest = hashlib.sha256(rig_text.encode("utf-8")).hexdigest()

@@ -42,13 +42,13 @@ from pathlib import Path
 from typing import Any, Literal
 
 import yaml
-from pydantic import BaseModel, Field, ValidationError, ValidationInfo, field_validator, model_validator
+from pydantic import Field, ValidationError, ValidationInfo, field_validator, model_validator
 
 from ballscrew_rig import Rig, UserInputError, load_rig, load_yaml_mapping
-from ballscrew_rig.validation import StrictModel, validate_or_raise
+from ballscrew_rig.validation import StrictModel, model_in, validate_or_raise
 
 from . import __version__
-from .scenario import Scenario, load_scenario
+from .scenario import Scenario, check_travel, load_scenario
 
 RIG_PREFIX = "rig."
 MAX_RUNS = 100_000
@@ -430,7 +430,7 @@ def _check_key(key: str, rig_raw: dict, where: str) -> None:
             hint = f" Did you mean '{'.'.join(map(str, parts[:depth] + [close[0]]))}'?" if close else ""
             raise UserInputError(f"{where}: unknown scenario key '{part}' in '{key}'.{hint} "
                                  f"Allowed keys here: {', '.join(fields)}; rig values as rig.<key>")
-        model = _model_in(fields[part].annotation)
+        model = model_in(fields[part].annotation)
         nxt = parts[depth + 1] if depth < len(parts) - 1 else None
         if model is None and isinstance(nxt, str) and not _is_mapping(fields[part].annotation):
             raise UserInputError(f"{where}: '{'.'.join(map(str, parts[:depth + 1]))}' is a single value; "
@@ -486,30 +486,7 @@ def _set_rig_value(rig: dict, parts: list[str | int], value: Any, source: str) -
         node[last] = copy.deepcopy(value)
 
 
-def check_travel(scenario: Scenario, rig: Rig, what: str) -> None:
-    """The cross-check :func:`ballscrew_cosim.scenario.load_scenario` makes: the nuts stay in the travel region."""
-    lo, hi = rig.nut_center_range_m()
-    oc = scenario.operating_cycle
-    start = lo if oc.start_position_mm is None else oc.start_position_mm / 1000.0
-    end = start + oc.travel_length_mm / 1000.0
-    if start < lo - 1e-12 or end > hi + 1e-12:
-        raise UserInputError(
-            f"{what}: key 'operating_cycle' moves the test nut from {start * 1000:.1f} to {end * 1000:.1f} mm; "
-            f"allowed: within {lo * 1000:.1f} to {hi * 1000:.1f} mm (the rig's travel region less the nut system), "
-            f"i.e. travel_length_mm <= {(hi - start) * 1000:.1f} from this start")
-
-
 # -- small helpers -----------------------------------------------------------------------------
-def _model_in(annotation: Any) -> Any:
-    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
-        return annotation
-    for arg in getattr(annotation, "__args__", ()) or ():
-        found = _model_in(arg)
-        if found is not None:
-            return found
-    return None
-
-
 def _is_mapping(annotation: Any) -> bool:
     if getattr(annotation, "__origin__", None) is dict:
         return True

@@ -39,16 +39,17 @@ def _allowed_keys(model: type[BaseModel], loc: tuple[Any, ...]) -> list[str]:
         if not fields or item not in fields:
             return []
         annotation = fields[item].annotation
-        current = _model_in(annotation)
+        current = model_in(annotation)
     fields = getattr(current, "model_fields", None)
     return sorted(fields) if fields else []
 
 
-def _model_in(annotation: Any) -> Any:
+def model_in(annotation: Any) -> Any:
+    """The pydantic model class inside a field annotation (``Model``, ``Model | None``, ...), or None."""
     if isinstance(annotation, type) and issubclass(annotation, BaseModel):
         return annotation
     for arg in getattr(annotation, "__args__", ()) or ():
-        found = _model_in(arg)
+        found = model_in(arg)
         if found is not None:
             return found
     return None
