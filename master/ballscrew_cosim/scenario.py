@@ -11,7 +11,7 @@ import math
 from pathlib import Path
 from typing import Literal, TypeVar
 
-from pydantic import Field, PrivateAttr, model_validator
+from pydantic import AliasChoices, Field, PrivateAttr, model_validator
 
 from ballscrew_rig import PendulumCycle, Rig, UserInputError, load_rig, load_yaml_mapping
 from ballscrew_rig.paths import resolve_rig_reference, shipped_rigs
@@ -81,17 +81,70 @@ class MappingSettings(StrictModel):
     minimum_nodes: int = Field(default=30, ge=1, le=10000, description="minimum nodes parameter (thesis §6.3)")
 
 
+CouplingAlgorithmName = Literal["nuh", "uh", "iterative", "adaptive"]
+
+
+class IterationSettings(StrictModel):
+    """Convergence of one exchange interval of the ``iterative`` algorithm."""
+
+    torque_tolerance_Nm: float = Field(default=1e-4, gt=0, allow_inf_nan=False,
+                                       description="change of the exchanged nut friction torque between iterations [N m]")
+    temperature_tolerance_K: float = Field(default=1e-3, gt=0, allow_inf_nan=False,
+                                           description="change of any coupling temperature between iterations [K]")
+    max_iterations: int = Field(default=10, ge=2, le=1000,
+                                description="iterations of one interval before the run fails (exit code 1)")
+
+
+class AdaptiveSettings(StrictModel):
+    """Step doubling of the ``adaptive`` algorithm (one step against two half steps)."""
+
+    displacement_tolerance_um: float = Field(default=0.01, gt=0, allow_inf_nan=False,
+                                             description="test-nut displacement (friction load case) [um]")
+    preload_tolerance_N: float = Field(default=1.0, gt=0, allow_inf_nan=False, description="preload force [N]")
+    temperature_tolerance_K: float = Field(default=0.01, gt=0, allow_inf_nan=False,
+                                           description="any coupling temperature [K]")
+    min_step_s: float | None = Field(default=None, gt=0, allow_inf_nan=False,
+                                     description="smallest exchange step [s]; default: two thermal increments")
+    max_step_s: float | None = Field(default=None, gt=0, allow_inf_nan=False,
+                                     description="largest exchange step [s]; default: the duration")
+
+
 class CouplingSettings(StrictModel):
-    method: Literal["nuh", "uh"] = Field(default="nuh", description="NUH: one exchange; UH: fixed exchange steps")
-    exchange_steps: int | None = Field(default=None, ge=1, le=100000, description="number of UH exchanges")
+    method: CouplingAlgorithmName = Field(
+        default="nuh", validation_alias=AliasChoices("algorithm", "method"),
+        description="the coupling algorithm (key 'algorithm' or, the older name, 'method'): nuh: one exchange; "
+                    "uh: fixed exchange steps; iterative: fixed steps, each repeated to convergence; adaptive: "
+                    "step doubling")
+    exchange_steps: int | None = Field(default=None, ge=1, le=100000,
+                                       description="number of exchanges (uh, iterative); adaptive: first step = "
+                                                   "duration / exchange_steps (default 4)")
+    iteration: IterationSettings = Field(default_factory=IterationSettings)
+    adaptive: AdaptiveSettings = Field(default_factory=AdaptiveSettings)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _one_name(cls, data):
+        if isinstance(data, dict) and "method" in data and "algorithm" in data and data["method"] != data["algorithm"]:
+            raise ValueError(f"method = {data['method']!r} and algorithm = {data['algorithm']!r} disagree; allowed: "
+                             "one of the two keys (method is the older name of algorithm)")
+        return data
+
+    @property
+    def algorithm(self) -> str:
+        return self.method
 
     @model_validator(mode="after")
     def _uh_needs_steps(self) -> "CouplingSettings":
-        if self.method == "uh" and self.exchange_steps is None:
-            raise ValueError("method 'uh' needs exchange_steps (an integer >= 1), e.g. exchange_steps: 36")
-        if self.method == "nuh" and self.exchange_steps not in (None, 1):
-            raise ValueError(f"method 'nuh' has exactly one exchange; exchange_steps {self.exchange_steps} "
-                             "is allowed only with method 'uh'")
+        if self.algorithm in ("uh", "iterative") and self.exchange_steps is None:
+            raise ValueError(f"algorithm {self.algorithm!r} needs exchange_steps (an integer >= 1), e.g. "
+                             "exchange_steps: 36")
+        if self.algorithm == "nuh" and self.exchange_steps not in (None, 1):
+            raise ValueError(f"algorithm 'nuh' has exactly one exchange; exchange_steps {self.exchange_steps} "
+                             "is allowed only with algorithm 'uh', 'iterative' or 'adaptive'")
+        ad = self.adaptive
+        if ad.min_step_s is not None and ad.max_step_s is not None and ad.min_step_s > ad.max_step_s:
+            raise ValueError(f"adaptive.min_step_s = {ad.min_step_s} > adaptive.max_step_s = {ad.max_step_s}; "
+                             "allowed: min_step_s <= max_step_s")
         return self
 
 
@@ -176,8 +229,8 @@ class Scenario(InputFileWithRig):
         if self.thermal.time_increment_s > self.duration_s:
             raise ValueError(f"thermal.time_increment_s = {self.thermal.time_increment_s} is longer than "
                              f"duration_s = {self.duration_s}; allowed: an increment <= the duration")
-        if self.coupling.method == "uh":
-            n = self.coupling.exchange_steps or 1
+        if self.coupling.algorithm != "nuh":
+            n = self.exchange_steps
             if self.duration_s / n < self.thermal.time_increment_s:
                 raise ValueError(f"coupling.exchange_steps = {n} makes exchange steps of {self.duration_s / n:g} s, "
                                  f"shorter than thermal.time_increment_s = {self.thermal.time_increment_s}; "
@@ -196,7 +249,9 @@ class Scenario(InputFileWithRig):
 
     @property
     def exchange_steps(self) -> int:
-        return 1 if self.coupling.method == "nuh" else int(self.coupling.exchange_steps or 1)
+        if self.coupling.algorithm == "nuh":
+            return 1
+        return int(self.coupling.exchange_steps or (4 if self.coupling.algorithm == "adaptive" else 1))
 
     def thermal_parameters(self) -> ThermalParameterSet:
         base = getattr(self.rig_data.thermal_parameters, self.thermal.parameters)

@@ -51,6 +51,15 @@ class Recorder:
                 while self._next_frame_s <= time_s + feps:
                     self._next_frame_s += self.frame_interval_s
 
+    def mark(self) -> tuple:
+        """A point to go back to with :meth:`discard_since` (a rolled-back interval)."""
+        return (len(self.rows), len(self.exchanges), len(self.frames), self._next_record_s, self._next_frame_s)
+
+    def discard_since(self, mark: tuple) -> None:
+        """Forget everything recorded after :meth:`mark` returned ``mark``."""
+        rows, exchanges, frames, self._next_record_s, self._next_frame_s = mark
+        del self.rows[rows:], self.exchanges[exchanges:], self.frames[frames:]
+
     def exchange(self, time_s: float, index: int, nut_position_m: float, result: MechanicalResult,
                  torque_to_thermal_Nm: float) -> None:
         """Record the mechanical state at one exchange (index 0 = cold, t = 0)."""
