@@ -97,6 +97,29 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_convergence(args: argparse.Namespace) -> int:
+    from .coupling.convergence import convergence_study, format_table, write_study
+    from .scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    try:
+        exchanges = [int(x) for x in args.exchanges.split(",") if x.strip()]
+    except ValueError:
+        raise UserInputError(f"--exchanges '{args.exchanges}'; allowed: comma-separated integers >= 1, e.g. 5,10,20") from None
+    if len(set(exchanges)) < 3 or min(exchanges) < 1:
+        raise UserInputError(f"--exchanges '{args.exchanges}'; allowed: at least three different integers >= 1")
+    if scenario.duration_s / max(exchanges) < scenario.thermal.time_increment_s:
+        raise UserInputError(f"--exchanges '{args.exchanges}': {max(exchanges)} exchanges are shorter than "
+                             f"thermal.time_increment_s = {scenario.thermal.time_increment_s}; allowed: at most "
+                             f"{int(scenario.duration_s // scenario.thermal.time_increment_s)}")
+    study = convergence_study(scenario, exchanges, backend=args.backend, tol_um=args.tolerance_um, tol_K=args.tolerance_K)
+    out = Path(args.out) if args.out else Path("results") / scenario.name / "convergence"
+    paths = write_study(study, out)
+    print(format_table(study))
+    print(f"table and runs in {paths['json']}; plot {paths['png']}")
+    return EXIT_OK
+
+
 def _cmd_export_ssp(args: argparse.Namespace) -> int:
     from .scenario import load_scenario
     from .fmi.ssp import export_ssp
@@ -168,6 +191,17 @@ def build_parser() -> argparse.ArgumentParser:
                    help="co-simulate the FMUs through FMPy (default) or the model objects in-process")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("convergence", help="run a scenario with refined exchange steps and the iterative / adaptive "
+                       "algorithms; observed order, Richardson limit, exchanges needed")
+    p.add_argument("scenario", metavar="SCENARIO.yaml")
+    p.add_argument("--exchanges", default="5,10,20,40", help="UH / iterative exchange counts (default 5,10,20,40)")
+    p.add_argument("--tolerance-um", type=float, default=0.01, help="displacement tolerance [um] (default 0.01)")
+    p.add_argument("--tolerance-K", type=float, default=0.01, help="sensor tolerance [K] (default 0.01)")
+    p.add_argument("--backend", choices=["fmu", "inprocess"], default="inprocess",
+                   help="the model objects in-process (default) or the FMUs through FMPy")
+    p.add_argument("--out", help="output folder (default: results/<scenario name>/convergence)")
+    p.set_defaults(func=_cmd_convergence)
 
     p = sub.add_parser("export-ssp", help="write an SSP package (both FMUs, connections, parameters)")
     p.add_argument("scenario", metavar="SCENARIO.yaml")
