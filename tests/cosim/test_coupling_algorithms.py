@@ -106,3 +106,27 @@ def test_algorithm_and_method_disagreeing_is_exit_2(tmp_path, capsys):
     assert main(["validate", str(path)]) == 2
     err = capsys.readouterr().err
     assert "'uh'" in err and "'iterative'" in err and "allowed" in err
+
+
+@pytest.mark.parametrize("coupling", [
+    {"algorithm": "iterative", "exchange_steps": 3},
+    {"algorithm": "adaptive", "exchange_steps": 2},
+])
+def test_fmu_backend_equals_in_process(built_fmus, coupling):
+    """Rollback through FMPy (fmi2GetFMUstate / fmi2SetFMUstate of both FMUs) gives the in-process
+    numbers: same code, same arithmetic, so equal to 1e-12 relative (measured: bit for bit)."""
+    scenario = short(**coupling)
+    ours = run(scenario)
+    thermal, mechanical, _ = make_sides(scenario, "fmu")
+    try:
+        fmu = run_coupling(scenario, thermal, mechanical)
+    finally:
+        thermal.close()
+        mechanical.close()
+    a, b = ours.recorder.exchanges_frame(), fmu.recorder.exchanges_frame()
+    assert list(a["time_s"]) == list(b["time_s"])  # the same exchange grid (adaptive: the same choices)
+    for column in ("displacement_m", "preload_force_N", "mechanical_friction_torque_Nm", "torque_to_thermal_Nm"):
+        np.testing.assert_allclose(b[column], a[column], rtol=1e-12, atol=1e-18)
+    for column in ("T1_degC", "T17_degC", "nut_friction_torque_Nm"):
+        np.testing.assert_allclose(fmu.recorder.timeseries_frame()[column], ours.recorder.timeseries_frame()[column],
+                                   rtol=1e-12)
