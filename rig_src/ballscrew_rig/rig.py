@@ -502,8 +502,9 @@ class Rig(StrictModel):
         return tr.z_start_m - left, tr.z_end_m - right
 
 
-def load_rig(path: Path | str) -> Rig:
-    """Load and validate a rig YAML file.
+def load_rig(path: Path | str, overlay: Path | str | None = None) -> Rig:
+    """Load and validate a rig YAML file; ``overlay``: a rig overlay file whose values replace the
+    rig's (:mod:`ballscrew_rig.overlay`, e.g. calibrated mechanical values).
 
     Raises
     ------
@@ -512,6 +513,9 @@ def load_rig(path: Path | str) -> Rig:
     """
     path = Path(path)
     raw = load_yaml_mapping(path, "rig")
+    if overlay is not None:
+        from .overlay import apply_overlay
+        raw = apply_overlay(raw, overlay)
     plain, sources = strip_sources(raw)
     rig = validate_or_raise(Rig, plain, f"rig file '{path}'")
     rig._sources = sources

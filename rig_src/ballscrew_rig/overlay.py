@@ -1,0 +1,143 @@
+"""Rig overlays: a small YAML file that replaces some values of a rig file without editing it.
+
+An overlay (written by ``ballscrew calibrate`` with a ``stage: mechanical`` file, or by hand) is::
+
+    overlay:                       # descriptive, no sources needed
+      rig: wzl_test_rig            # the rig it was made for (informational)
+      data: load_test.csv          # the measured data the values come from
+      date: 2026-12-15
+      calibration: calibration_mechanical.yaml
+    values:                        # dotted rig keys, each {value, source}
+      preload.force_N: {value: 2710.5, source: "calibrated: load_test.csv, 2026-12-15, 1 sigma 35.2"}
+      nuts.test_nut.contact_angle_deg: {value: 44.1, source: "calibrated: ..."}
+
+:func:`apply_overlay` replaces those leaves in the raw rig mapping (before the sources are
+stripped, so :attr:`Rig.sources` names the overlay's source); every key must already exist in the
+rig file and hold a number (a typo gets one message with the closest key). ``load_rig(path,
+overlay=FILE)`` is the entry point.
+"""
+from __future__ import annotations
+
+import difflib
+import math
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from .safe_yaml import UserInputError, load_yaml_mapping
+
+OVERLAY_KEYS = ("overlay", "values")
+
+
+def numeric_keys(raw: Any, path: str = "") -> dict[str, Any]:
+    """Dotted key -> value of every ``{value, source}`` leaf of a raw rig mapping."""
+    out: dict[str, Any] = {}
+    if isinstance(raw, dict):
+        if set(raw) == {"value", "source"}:
+            out[path] = raw["value"]
+            return out
+        for key, val in raw.items():
+            out.update(numeric_keys(val, f"{path}.{key}" if path else str(key)))
+    return out
+
+
+def _leaf(raw: dict, key: str) -> dict:
+    node: Any = raw
+    for part in key.split("."):
+        if not isinstance(node, dict) or part not in node:
+            raise KeyError(key)
+        node = node[part]
+    if not (isinstance(node, dict) and set(node) == {"value", "source"}):
+        raise KeyError(key)
+    return node
+
+
+def read_overlay(path: Path | str) -> dict[str, dict]:
+    """Read an overlay file: dotted key -> ``{value, source}``.
+
+    Raises
+    ------
+    UserInputError
+        Unknown top-level keys, a value without a source, a non-number.
+    """
+    path = Path(path)
+    raw = load_yaml_mapping(path, "rig overlay")
+    extra = sorted(set(raw) - set(OVERLAY_KEYS))
+    if extra:
+        raise UserInputError(f"rig overlay '{path}': unknown key(s) {extra}; allowed: {', '.join(OVERLAY_KEYS)}")
+    values = raw.get("values")
+    if not isinstance(values, dict) or not values:
+        raise UserInputError(f"rig overlay '{path}': key 'values' is {values!r}; allowed: a mapping of dotted rig "
+                             "keys to {value, source}")
+    for key, leaf in values.items():
+        if not (isinstance(leaf, dict) and set(leaf) == {"value", "source"}):
+            raise UserInputError(f"rig overlay '{path}': key 'values.{key}' is {leaf!r}; allowed: {{value: <number>, "
+                                 "source: '...'}")
+        v, src = leaf["value"], leaf["source"]
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
+            raise UserInputError(f"rig overlay '{path}': key 'values.{key}.value' is {v!r}; allowed: a finite number")
+        if not isinstance(src, str) or not src.strip():
+            raise UserInputError(f"rig overlay '{path}': key 'values.{key}.source' is {src!r}; allowed: a non-empty "
+                                 "string")
+    return dict(values)
+
+
+def apply_overlay(raw_rig: dict, overlay: Path | str | dict[str, dict], where: str = "rig overlay") -> dict:
+    """A copy of the raw rig mapping with the overlay's leaves replaced.
+
+    Parameters
+    ----------
+    raw_rig
+        The rig file as read (``{value, source}`` leaves).
+    overlay
+        An overlay file, or an already read mapping dotted key -> ``{value, source}``.
+
+    Raises
+    ------
+    UserInputError
+        A key that is not a numeric key of the rig (with the closest one), or a type change
+        (integer key given a fraction).
+    """
+    import copy
+
+    if not isinstance(overlay, dict):
+        where = f"rig overlay '{overlay}'"
+        overlay = read_overlay(overlay)
+    out = copy.deepcopy(raw_rig)
+    known = numeric_keys(out)
+    for key, leaf in overlay.items():
+        try:
+            node = _leaf(out, key)
+        except KeyError:
+            close = difflib.get_close_matches(key, list(known), n=1, cutoff=0.6)
+            hint = f" Did you mean '{close[0]}'?" if close else ""
+            raise UserInputError(f"{where}: key '{key}' is not a number of the rig file.{hint} allowed: a dotted key "
+                                 "of a {value, source} entry, e.g. preload.force_N") from None
+        old = node["value"]
+        if isinstance(old, str):
+            try:
+                old = float(old)          # YAML 1.1 reads 1.0e10 as text; pydantic reads it as a number
+            except ValueError:
+                pass
+        if isinstance(old, bool) or not isinstance(old, (int, float)):
+            raise UserInputError(f"{where}: key '{key}' holds {old!r} in the rig file; allowed: keys of single numbers")
+        new = leaf["value"]
+        if isinstance(old, int) and float(new) != int(new):
+            raise UserInputError(f"{where}: key '{key}' = {new!r}, but the rig value {old!r} is an integer; "
+                                 "allowed: an integer")
+        node["value"] = int(new) if isinstance(old, int) else float(new)
+        node["source"] = str(leaf["source"])
+    return out
+
+
+def write_overlay(path: Path | str, values: dict[str, dict], meta: dict[str, Any], header: str = "") -> Path:
+    """Write an overlay file (``values``: dotted key -> ``{value, source}``; ``meta``: the
+    descriptive ``overlay`` block)."""
+    path = Path(path)
+    doc = {"overlay": {k: str(v) for k, v in meta.items()},
+           "values": {k: {"value": float(v["value"]), "source": str(v["source"])} for k, v in values.items()}}
+    text = yaml.safe_dump(doc, sort_keys=False, default_flow_style=None, width=200)
+    comment = "".join(f"# {line}\n" for line in header.splitlines()) if header else ""
+    path.write_text(comment + text, encoding="utf-8")
+    return path
