@@ -239,7 +239,9 @@ def write_outputs(problem: Problem, start: np.ndarray, best: np.ndarray, history
 
 def calibrate_from_file(path: Path, scheduler: str | None = None, out_dir: Path | None = None,
                         resume: bool = True) -> dict:
-    """``ballscrew calibrate FILE``: validate the calibration file and run it.
+    """``ballscrew calibrate FILE``: validate the calibration file and run it. A file with
+    ``stage: mechanical`` is a mechanical calibration (:mod:`.mechanical_fit`: rig values from a cold
+    load test; ``scheduler`` and ``resume`` do not apply); every other file is a thermal PSO stage.
 
     Parameters
     ----------
@@ -263,5 +265,11 @@ def calibrate_from_file(path: Path, scheduler: str | None = None, out_dir: Path 
     UserInputError
         Any mistake in the file, the logs or the scheduler address.
     """
+    from ballscrew_rig.safe_yaml import load_yaml_mapping
+
+    if load_yaml_mapping(Path(path), "calibration").get("stage") == "mechanical":
+        from .mechanical_fit import calibrate_mechanical_from_file  # rig values from a cold load test
+
+        return calibrate_mechanical_from_file(Path(path), out_dir=out_dir)
     cal = load_calibration(path)
     return calibrate(cal, scheduler=scheduler, out_dir=out_dir, resume=resume)

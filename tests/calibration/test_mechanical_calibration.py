@@ -1,0 +1,118 @@
+"""Mechanical calibration stage (issue 12): rig overlay, load-test checks, bad input (one message
+each), and a 2-parameter twin experiment (recovered values within 3 standard errors)."""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from ballscrew_cosim.calibration.calibrate import calibrate_from_file
+from ballscrew_cosim.calibration.mechanical_config import (
+    load_mechanical_calibration,
+    read_load_test,
+)
+from ballscrew_cosim.calibration.mechanical_fit import twin_load_test
+from ballscrew_rig import UserInputError, default_rig_path, load_rig
+
+LOADS = [-3000.0, -1000.0, 1000.0, 3000.0, 5000.0, 7000.0]
+TRUTH = {"preload.force_N": 2900.0, "nuts.test_nut.contact_angle_deg": 47.0}
+
+
+def _write(tmp: Path, parameters=None, csv_text: str | None = None, **extra) -> Path:
+    data = tmp / "load.csv"
+    if csv_text is not None:
+        data.write_text(csv_text)
+    elif not data.exists():
+        data.write_text("axial_load_N,displacement_um\n" + "".join(f"{f},{f * 8e-4}\n" for f in LOADS))
+    doc = {"stage": "mechanical", "name": "mech", "rig": str(default_rig_path()),
+           "parameters": parameters or {"preload.force_N": {"lower": 1500.0, "upper": 4000.0},
+                                        "nuts.test_nut.contact_angle_deg": {"lower": 40.0, "upper": 50.0}},
+           "load_test": {"data": "load.csv"}, "fit": {"starts": 2, "tolerance": 1e-8},
+           "model_options": {"load_steps": 2}, **extra}
+    path = tmp / "mech.yaml"
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return path
+
+
+def test_overlay_replaces_values_and_sources(tmp_path):
+    ov = tmp_path / "ov.yaml"
+    ov.write_text("overlay: {data: x.csv}\nvalues:\n  preload.force_N: {value: 3100.0, source: 'calibrated: x.csv'}\n"
+                  "  preload.spacer_stiffness_N_m: {value: 2.0e+10, source: 'calibrated: x.csv'}\n")
+    rig = load_rig(default_rig_path(), overlay=ov)
+    assert rig.preload.force_N == 3100.0 and rig.preload.spacer_stiffness_N_m == 2e10
+    assert rig.sources["preload.force_N"] == "calibrated: x.csv"
+    ov.write_text("values:\n  preload.forse_N: {value: 3100.0, source: 'calibrated'}\n")
+    with pytest.raises(UserInputError, match="Did you mean 'preload.force_N'"):
+        load_rig(default_rig_path(), overlay=ov)
+    ov.write_text("values:\n  nuts.test_nut.turns: {value: 4.5, source: 'calibrated'}\n")
+    with pytest.raises(UserInputError, match="integer"):
+        load_rig(default_rig_path(), overlay=ov)
+
+
+def test_load_test_errors_name_file_column_and_line(tmp_path):
+    p = tmp_path / "t.csv"
+    p.write_text("axial_load_N,displacement_um\n100,0.1\n200,abc\n")
+    with pytest.raises(UserInputError, match=r"t\.csv.*column 'displacement_um'.*line\(s\) 3"):
+        read_load_test(p)
+    p.write_text("axial_load_N,disp_um\n100,0.1\n")
+    with pytest.raises(UserInputError, match="missing column.*displacement_um"):
+        read_load_test(p)
+    p.write_text("axial_load_N,displacement_um,weight\n100,0.1,1\n200,0.2,0\n")
+    with pytest.raises(UserInputError, match="column 'weight'.*line\\(s\\) 3"):
+        read_load_test(p)
+
+
+@pytest.mark.parametrize("case, pattern", [
+    ("few_points", r"2 point\(s\) for 2 parameter\(s\); allowed: at least 3"),
+    ("not_mechanical", r"materials\.steel\.conductivity_W_mK', which is not a mechanical rig value"),
+    ("bounds", r"spans 3000.0..4000.0, but the rig value is 2500.0"),
+    ("unknown", r"Did you mean 'preload\.force_N'"),
+])
+def test_bad_input_one_message(tmp_path, case, pattern):
+    params = {"preload.force_N": {"lower": 1500.0, "upper": 4000.0},
+              "nuts.test_nut.contact_angle_deg": {"lower": 40.0, "upper": 50.0}}
+    csv = None
+    if case == "few_points":
+        csv = "axial_load_N,displacement_um\n1000,0.8\n2000,1.6\n"
+    elif case == "not_mechanical":
+        params = {"materials.steel.conductivity_W_mK": {"lower": 30.0, "upper": 50.0}}
+    elif case == "bounds":
+        params = {"preload.force_N": {"lower": 3000.0, "upper": 4000.0}}
+    elif case == "unknown":
+        params = {"preload.forse_N": {"lower": 1500.0, "upper": 4000.0}}
+    path = _write(tmp_path, params, csv)
+    with pytest.raises(UserInputError, match=pattern):
+        load_mechanical_calibration(path)
+
+
+def test_lift_off_exits_2_through_the_cli(tmp_path):
+    path = _write(tmp_path, csv_text="axial_load_N,displacement_um\n1000,0.8\n5000,3.9\n12000,9.0\n")
+    env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1")
+    r = subprocess.run([sys.executable, "-m", "ballscrew_cosim.cli", "calibrate", str(path), "--out", str(tmp_path / "o")],
+                       check=False, capture_output=True, text=True, env=env, cwd=tmp_path, timeout=120)
+    assert r.returncode == 2, r.stderr
+    assert "line(s) 4" in r.stderr and "lift off" in r.stderr and "12000 N" in r.stderr
+
+
+def test_twin_recovers_values_within_predicted_tolerance(tmp_path):
+    truth = dict(TRUTH, **{"nuts.counter_nut.contact_angle_deg": TRUTH["nuts.test_nut.contact_angle_deg"]})
+    twin_load_test(tmp_path / "load.csv", default_rig_path(), truth, LOADS, noise_um=0.02, seed=3,
+                   model_options={"load_steps": 2})
+    path = _write(tmp_path)
+    r = calibrate_from_file(path, out_dir=tmp_path / "out")   # stage: mechanical -> mechanical_fit
+    for name, true in TRUTH.items():
+        se = r["standard_errors"][name]
+        assert np.isfinite(se) and se > 0
+        assert abs(r["calibrated_values"][name] - true) < 3 * se, (name, r["calibrated_values"][name], se)
+    assert r["rms_residual_um"] < 0.04
+    assert len(r["singular_values_um_per_100pct"]) == 2
+    assert "cannot separate preload.force_N from nuts.test_nut.contact_angle_deg" in r["identifiability"]
+    assert [{p["a"], p["b"]} for p in r["not_separable"]] == [set(TRUTH)]
+    rig = load_rig(default_rig_path(), overlay=r["rig_overlay"])
+    assert rig.preload.force_N == pytest.approx(r["calibrated_values"]["preload.force_N"])
+    assert rig.nuts.counter_nut.contact_angle_deg == rig.nuts.test_nut.contact_angle_deg
+    assert rig.sources["preload.force_N"].startswith("calibrated: load.csv, ")
