@@ -35,6 +35,8 @@ def main() -> None:
         "load_points": r["load_points"],
         "wall_s": round(wall, 2), "evaluations": r["evaluations"], "cost_final": r["cost_final"],
         "rms_residual_um": r["rms_residual_um"], "starts": len(r["starts"]),
+        "calibrated": {k: float(f"{v:.6g}") for k, v in r["calibrated_values"].items()},
+        "standard_errors": {k: float(f"{v:.4g}") for k, v in r["standard_errors"].items()},
         "start_status": [s["status"] for s in r["starts"]],
         "singular_values_um_per_100pct": [float(f"{v:.4g}") for v in r["singular_values_um_per_100pct"]],
         "condition_number": float(f"{r['condition_number']:.4g}"),

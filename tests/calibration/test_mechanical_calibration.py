@@ -116,3 +116,32 @@ def test_twin_recovers_values_within_predicted_tolerance(tmp_path):
     assert rig.preload.force_N == pytest.approx(r["calibrated_values"]["preload.force_N"])
     assert rig.nuts.counter_nut.contact_angle_deg == rig.nuts.test_nut.contact_angle_deg
     assert rig.sources["preload.force_N"].startswith("calibrated: load.csv, ")
+
+
+def test_linearised_band_matches_monte_carlo():
+    from ballscrew_cosim.calibration.mechanical_fit import (
+        MechanicalProblem,
+        monte_carlo_band,
+        propagate_band,
+        warm_outputs,
+    )
+    from ballscrew_mechanical import MechanicalOptions
+    from ballscrew_rig.rig import strip_sources
+    from ballscrew_rig.safe_yaml import load_yaml_mapping
+
+    plain, _ = strip_sources(load_yaml_mapping(default_rig_path(), "rig"))
+    names = list(TRUTH)
+    targets = {names[0]: [names[0]], names[1]: [names[1], "nuts.counter_nut.contact_angle_deg"]}
+    p = MechanicalProblem(names, targets, plain, np.array(LOADS), np.zeros(6), np.full(6, np.nan), np.ones(6),
+                          np.array([1500.0, 40.0]), np.array([4000.0, 50.0]), MechanicalOptions(load_steps=2))
+    x = np.array([2900.0, 47.0])
+    se, rho = np.array([150.0, 0.8]), -0.9           # about the twin's covariance
+    cov = np.outer(se, se) * np.array([[1.0, rho], [rho, 1.0]])
+    out = warm_outputs({"spindle": 303.15, "nut": 308.15, "counternut": 306.15}, [1000.0, 4000.0])
+    band = propagate_band(p, x, cov, out)
+    mean, sd = monte_carlo_band(p, x, cov, out, samples=40, seed=1)
+    assert np.all(band.sigma > 0)
+    np.testing.assert_allclose(sd, band.sigma, rtol=0.35)
+    assert np.all(np.abs(mean - band.mean) < 2 * band.sigma)
+    lo, hi = band.bounds(2.0)
+    assert np.all(lo < band.mean) and np.all(band.mean < hi)

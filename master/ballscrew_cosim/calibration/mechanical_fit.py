@@ -380,3 +380,68 @@ def twin_load_test(path: Path | str, rig_path: Path | str, values: dict[str, flo
     d = d + np.random.default_rng(seed).normal(0.0, noise_um, len(d))
     pd.DataFrame({"axial_load_N": loads, "displacement_um": np.round(d, 5)}).to_csv(path, index=False)
     return Path(path)
+
+
+# ---------------------------------------------------------------------------------------------------
+# Propagation of the calibration covariance to model outputs (for `ballscrew run` bands, issue 12)
+
+def warm_outputs(element_temperatures_K: dict, loads_N, nut_position_m: float | None = None,
+                 spindle_speed_rad_s: float = 0.0, initial_temperature_K: float = 293.15) -> Callable:
+    """An output function for :func:`propagate_band`: per load case the warm displacement [um] and
+    the preload (spacer) force [N], from element temperatures per body (``spindle``, ``nut``,
+    ``counternut``: a scalar or one value per element [K])."""
+    loads = [float(F) for F in loads_N]
+
+    def output(model) -> np.ndarray:
+        res = [model.solve_element_temperatures(element_temperatures_K, F, spindle_speed_rad_s, nut_position_m,
+                                                initial_temperature_K) for F in loads]
+        return np.array([r.displacement_m * 1e6 for r in res] + [r.preload_force_N for r in res])
+
+    return output
+
+
+@dataclass
+class Band:
+    mean: np.ndarray           # output at the calibrated values
+    sigma: np.ndarray          # linearised standard deviation
+    jacobian: np.ndarray       # d output / d parameter (central differences)
+    covariance: np.ndarray     # J cov J^T
+
+    def bounds(self, k: float = 2.0) -> tuple[np.ndarray, np.ndarray]:
+        """The +/- k sigma band."""
+        return self.mean - k * self.sigma, self.mean + k * self.sigma
+
+
+def propagate_band(p: MechanicalProblem, values: np.ndarray, covariance: np.ndarray, output: Callable,
+                   step: float = RELATIVE_STEP) -> Band:
+    """Linearised propagation: cov_y = J cov J^T with J = d output / d parameters at ``values``
+    (central differences of the model with the rig at those values; ``output(model) -> array``)."""
+    from ballscrew_mechanical import MechanicalModel
+
+    values = np.asarray(values, float)
+
+    def y(x):
+        return np.asarray(output(MechanicalModel(p.rig_at(x), p.options)), float)
+
+    y0 = y(values)
+    J = np.empty((len(y0), len(values)))
+    for j in range(len(values)):
+        h = step * max(abs(values[j]), 1e-12)
+        xp, xm = values.copy(), values.copy()
+        xp[j] += h
+        xm[j] -= h
+        J[:, j] = (y(xp) - y(xm)) / (2 * h)
+    cov = J @ np.asarray(covariance, float) @ J.T
+    return Band(y0, np.sqrt(np.clip(np.diag(cov), 0, None)), J, cov)
+
+
+def monte_carlo_band(p: MechanicalProblem, values: np.ndarray, covariance: np.ndarray, output: Callable,
+                     samples: int = 50, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Mean and standard deviation of ``output`` over parameter samples from N(values, covariance)
+    (the check of :func:`propagate_band`)."""
+    from ballscrew_mechanical import MechanicalModel
+
+    rng = np.random.default_rng(seed)
+    xs = rng.multivariate_normal(np.asarray(values, float), np.asarray(covariance, float), size=samples)
+    ys = np.array([output(MechanicalModel(p.rig_at(x), p.options)) for x in xs])
+    return ys.mean(axis=0), ys.std(axis=0, ddof=1)
