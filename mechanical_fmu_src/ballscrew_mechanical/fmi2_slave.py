@@ -32,18 +32,11 @@ from pythonfmu import Fmi2Causality, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
 from ballscrew_rig.fmi2_guard import GuardedSlave
+from ballscrew_rig.fmi_variables import BALL_OUTPUTS
 from ballscrew_rig.rig import load_rig_cached as load_rig
 from ballscrew_rig.vocabulary import COUPLING_COMPONENTS as COMPONENTS
 from ballscrew_rig.vocabulary import FrictionModel, FrictionParameters, LoadJob, MappingMethod
 
-BALL_OUTPUTS = (
-    ("normal_force", "normal_force_N", "N", "normal contact force"),
-    ("contact_angle", "contact_angle_rad", "rad", "loaded contact angle"),
-    ("max_pressure", "max_pressure_Pa", "Pa", "maximum Hertz pressure of the ball-screw contact"),
-    ("semi_axis_a", "semi_axis_a_m", "m", "contact ellipse semi-axis across the rolling direction"),
-    ("semi_axis_b", "semi_axis_b_m", "m", "contact ellipse semi-axis along the rolling direction"),
-    ("axial_position", "axial_position_m", "m", "axial position of the ball in the spindle frame"),
-)
 _PRISTINE_MODELS: dict[tuple, object] = {}
 """Never-solved models by (rig, options): a new instance gets a deep copy instead of assembling the
 beams again. A never-solved model carries no solver history, so the copy behaves as a new one."""

@@ -32,6 +32,7 @@ from pythonfmu.enums import Fmi2Initial, Fmi2Status
 from ballscrew_rig import PendulumCycle
 from ballscrew_rig.cycle import split_increments
 from ballscrew_rig.fmi2_guard import GuardedSlave
+from ballscrew_rig.fmi_variables import THERMAL_PARAMETERS, THERMAL_SCALAR_OUTPUTS
 from ballscrew_rig.rig import load_rig_cached as load_rig
 from ballscrew_rig.units import RPM_TO_RAD_S
 from ballscrew_rig.vocabulary import COUPLING_COMPONENTS as COMPONENTS
@@ -43,32 +44,8 @@ _MODEL_POOL: dict[tuple, list] = {}
 Building the FE model (meshes, matrices, factorisation) takes seconds; a new instance with the
 same parameters takes a pooled model and resets it to its initial state instead."""
 _POOL_SIZE = 2
-PARAMETER_FIELDS = (
-    ("fix_bearing_factor", "fix_bearing_factor", "1", "heat factor of the fixed bearing (thesis Table 4)"),
-    ("loose_bearing_factor", "loose_bearing_factor", "1", "heat factor of the loose bearing (Table 4)"),
-    ("nut_screw_factor", "nut_screw_factor", "1", "share of the nut friction power heating the nut-screw interface (Table 4)"),
-    ("internal_conduction", "internal_conduction", "1", "factor on the internal conduction (Table 4)"),
-    ("alpha_bearings_spindle", "alpha_bearings_spindle_W_m2K", "W/(m2.K)", "contact conductance bearings-spindle (Table 5)"),
-    ("alpha_bearings_supports", "alpha_bearings_supports_W_m2K", "W/(m2.K)", "contact conductance bearings-supports (Table 5)"),
-    ("alpha_sink", "alpha_sink_W_m2K", "W/(m2.K)", "conductance to the heat sink (Table 5)"),
-    ("alpha_nut_screw", "alpha_nut_screw_W_m2K", "W/(m2.K)", "contact conductance nut-screw (Table 5)"),
-    ("alpha_nut_counternut", "alpha_nut_counternut_W_m2K", "W/(m2.K)", "contact conductance nut-counter nut (Table 5)"),
-    ("alpha_nut_socket", "alpha_nut_socket_W_m2K", "W/(m2.K)", "contact conductance nut-socket (Table 5)"),
-    ("alpha_socket_support", "alpha_socket_support_W_m2K", "W/(m2.K)", "contact conductance socket-table (Table 5)"),
-)
-"""(FMI name, ThermalParameterSet field, unit, description)."""
-
-SCALAR_OUTPUTS = (
-    ("fixed_bearing_heat", "fixed_bearing_heat_W", "W", "heat flow of the fixed bearing"),
-    ("loose_bearing_heat", "loose_bearing_heat_W", "W", "heat flow of the loose bearing"),
-    ("nut_screw_heat", "nut_screw_heat_W", "W", "heat flow of the nut-screw interface"),
-    ("convective_loss", "convective_loss_W", "W", "heat flow lost by convection"),
-    ("sink_loss", "sink_loss_W", "W", "heat flow lost to the heat sink"),
-    ("stored_energy", "stored_energy_J", "J", "energy stored in all bodies relative to the initial state"),
-    ("heat_in", "heat_in_J", "J", "heat generated since t = 0"),
-    ("heat_out", "heat_out_J", "J", "heat lost since t = 0"),
-    ("energy_balance_error", "energy_balance_rel", "1", "(heat_in - heat_out - stored_energy) / heat_in"),
-)
+PARAMETER_FIELDS = THERMAL_PARAMETERS
+SCALAR_OUTPUTS = THERMAL_SCALAR_OUTPUTS
 
 
 def variable_unit(name: str) -> str | None:

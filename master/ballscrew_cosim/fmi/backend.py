@@ -16,29 +16,23 @@ from typing import Any, Callable
 
 import numpy as np
 
+from ballscrew_rig.fmi_variables import BALL_OUTPUTS, THERMAL_SCALAR_OUTPUTS
+from ballscrew_rig.fmi_variables import THERMAL_PARAMETERS as THERMAL_PARAMETER_TABLE
+from ballscrew_rig.vocabulary import SENSOR_NAMES
+
 from ..coupling.protocol import BALL_QUANTITIES, COUPLING_COMPONENTS, MechanicalResult, SolverFailure
 
 STATUS = {0: "OK", 1: "warning", 2: "discard", 3: "error", 4: "fatal", 5: "pending"}
 
-THERMAL_FMI_OUTPUTS = {f"T{i}": f"T{i}" for i in range(1, 19)}
-THERMAL_FMI_OUTPUTS.update({
-    "fixed_bearing_heat_W": "fixed_bearing_heat", "loose_bearing_heat_W": "loose_bearing_heat",
-    "nut_screw_heat_W": "nut_screw_heat", "convective_loss_W": "convective_loss", "sink_loss_W": "sink_loss",
-    "stored_energy_J": "stored_energy", "heat_in_J": "heat_in", "heat_out_J": "heat_out",
-    "energy_balance_rel": "energy_balance_error"})
-"""Key of ``ThermalModel.outputs()`` -> FMI variable of the thermal FMU."""
+THERMAL_FMI_OUTPUTS = {name: name for name in SENSOR_NAMES}
+THERMAL_FMI_OUTPUTS.update({key: fmi for fmi, key, _, _ in THERMAL_SCALAR_OUTPUTS})
+"""Key of ``ThermalModel.outputs()`` -> FMI variable of the thermal FMU (tables: ballscrew_rig.fmi_variables)."""
 
-THERMAL_PARAMETERS = {
-    "fix_bearing_factor": "fix_bearing_factor", "loose_bearing_factor": "loose_bearing_factor",
-    "nut_screw_factor": "nut_screw_factor", "internal_conduction": "internal_conduction",
-    "alpha_bearings_spindle_W_m2K": "alpha_bearings_spindle", "alpha_bearings_supports_W_m2K": "alpha_bearings_supports",
-    "alpha_sink_W_m2K": "alpha_sink", "alpha_nut_screw_W_m2K": "alpha_nut_screw",
-    "alpha_nut_counternut_W_m2K": "alpha_nut_counternut", "alpha_nut_socket_W_m2K": "alpha_nut_socket",
-    "alpha_socket_support_W_m2K": "alpha_socket_support"}
+THERMAL_PARAMETERS = {field: fmi for fmi, field, _, _ in THERMAL_PARAMETER_TABLE}
 """ThermalParameterSet field -> FMI parameter of the thermal FMU."""
 
-BALL_FMI = {"normal_force_N": "normal_force", "contact_angle_rad": "contact_angle", "max_pressure_Pa": "max_pressure",
-            "semi_axis_a_m": "semi_axis_a", "semi_axis_b_m": "semi_axis_b", "axial_position_m": "axial_position"}
+BALL_FMI = {key: fmi for fmi, key, _, _ in BALL_OUTPUTS}
+"""Per-ball result field -> the ``ball[j].<name>`` of the mechanical FMU."""
 
 
 FmuCallError = SolverFailure
