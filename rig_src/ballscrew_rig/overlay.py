@@ -141,3 +141,13 @@ def write_overlay(path: Path | str, values: dict[str, dict], meta: dict[str, Any
     comment = "".join(f"# {line}\n" for line in header.splitlines()) if header else ""
     path.write_text(comment + text, encoding="utf-8")
     return path
+
+
+def write_rig_with_overlay(rig_path: Path | str, overlay: Path | str, out_path: Path | str) -> Path:
+    """Write a complete rig file = the rig with the overlay applied (for consumers that take a rig
+    file, e.g. the FMUs' embedded rig); the overlay's sources are kept on its values."""
+    raw = apply_overlay(load_yaml_mapping(Path(rig_path), "rig"), overlay)
+    out = Path(out_path)
+    out.write_text(f"# {Path(rig_path).name} with the rig overlay {Path(overlay).name} applied\n"
+                   + yaml.safe_dump(raw, sort_keys=False, width=200), encoding="utf-8")
+    return out

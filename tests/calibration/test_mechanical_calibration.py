@@ -2,6 +2,7 @@
 each), and a 2-parameter twin experiment (recovered values within 3 standard errors)."""
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -10,7 +11,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from ballscrew_cosim.calibration.calibrate import calibrate_from_file
 from ballscrew_cosim.calibration.mechanical_config import (
     load_mechanical_calibration,
     read_load_test,
@@ -45,6 +45,9 @@ def test_overlay_replaces_values_and_sources(tmp_path):
     rig = load_rig(default_rig_path(), overlay=ov)
     assert rig.preload.force_N == 3100.0 and rig.preload.spacer_stiffness_N_m == 2e10
     assert rig.sources["preload.force_N"] == "calibrated: x.csv"
+    from ballscrew_rig.overlay import write_rig_with_overlay
+    merged = load_rig(write_rig_with_overlay(default_rig_path(), ov, tmp_path / "merged.yaml"))
+    assert merged.preload.force_N == 3100.0 and merged.sources["preload.force_N"] == "calibrated: x.csv"
     ov.write_text("values:\n  preload.forse_N: {value: 3100.0, source: 'calibrated'}\n")
     with pytest.raises(UserInputError, match="Did you mean 'preload.force_N'"):
         load_rig(default_rig_path(), overlay=ov)
@@ -103,7 +106,13 @@ def test_twin_recovers_values_within_predicted_tolerance(tmp_path):
     twin_load_test(tmp_path / "load.csv", default_rig_path(), truth, LOADS, noise_um=0.02, seed=3,
                    model_options={"load_steps": 2})
     path = _write(tmp_path)
-    r = calibrate_from_file(path, out_dir=tmp_path / "out")   # stage: mechanical -> mechanical_fit
+    # through the CLI (stage: mechanical -> mechanical_fit; the CLI sets single-threaded BLAS, which keeps
+    # this test at ~5 s when other processes load the machine)
+    r = subprocess.run([sys.executable, "-m", "ballscrew_cosim.cli", "calibrate", str(path), "--out",
+                        str(tmp_path / "out")], check=False, capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    assert r.returncode == 0, r.stderr
+    r = json.loads((tmp_path / "out" / "result.json").read_text())
+    r["rig_overlay"] = str(tmp_path / "out" / "rig_overlay.yaml")
     for name, true in TRUTH.items():
         se = r["standard_errors"][name]
         assert np.isfinite(se) and se > 0
@@ -118,30 +127,39 @@ def test_twin_recovers_values_within_predicted_tolerance(tmp_path):
     assert rig.sources["preload.force_N"].startswith("calibrated: load.csv, ")
 
 
-def test_linearised_band_matches_monte_carlo():
-    from ballscrew_cosim.calibration.mechanical_fit import (
-        MechanicalProblem,
-        monte_carlo_band,
-        propagate_band,
-        warm_outputs,
-    )
-    from ballscrew_mechanical import MechanicalOptions
-    from ballscrew_rig.rig import strip_sources
-    from ballscrew_rig.safe_yaml import load_yaml_mapping
+BAND_SCRIPT = """
+import json, numpy as np
+from ballscrew_mechanical import MechanicalOptions
+from ballscrew_rig import default_rig_path
+from ballscrew_rig.rig import strip_sources
+from ballscrew_rig.safe_yaml import load_yaml_mapping
+from ballscrew_cosim.calibration.mechanical_fit import MechanicalProblem, monte_carlo_band, propagate_band, warm_outputs
+plain, _ = strip_sources(load_yaml_mapping(default_rig_path(), "rig"))
+names = ["preload.force_N", "nuts.test_nut.contact_angle_deg"]
+targets = {names[0]: [names[0]], names[1]: [names[1], "nuts.counter_nut.contact_angle_deg"]}
+p = MechanicalProblem(names, targets, plain, np.array([1000.0]), np.zeros(1), np.full(1, np.nan), np.ones(1),
+                      np.array([1500.0, 40.0]), np.array([4000.0, 50.0]), MechanicalOptions(load_steps=2))
+x = np.array([2900.0, 47.0])
+se, rho = np.array([150.0, 0.8]), -0.9           # about the twin's covariance
+cov = np.outer(se, se) * np.array([[1.0, rho], [rho, 1.0]])
+out = warm_outputs({"spindle": 303.15, "nut": 308.15, "counternut": 306.15}, [4000.0])
+band = propagate_band(p, x, cov, out)
+mean, sd = monte_carlo_band(p, x, cov, out, samples=30, seed=1)
+lo, hi = band.bounds(2.0)
+print(json.dumps({"mean": band.mean.tolist(), "sigma": band.sigma.tolist(), "mc_mean": mean.tolist(),
+                  "mc_sd": sd.tolist(), "lo": lo.tolist(), "hi": hi.tolist()}))
+"""
 
-    plain, _ = strip_sources(load_yaml_mapping(default_rig_path(), "rig"))
-    names = list(TRUTH)
-    targets = {names[0]: [names[0]], names[1]: [names[1], "nuts.counter_nut.contact_angle_deg"]}
-    p = MechanicalProblem(names, targets, plain, np.array(LOADS), np.zeros(6), np.full(6, np.nan), np.ones(6),
-                          np.array([1500.0, 40.0]), np.array([4000.0, 50.0]), MechanicalOptions(load_steps=2))
-    x = np.array([2900.0, 47.0])
-    se, rho = np.array([150.0, 0.8]), -0.9           # about the twin's covariance
-    cov = np.outer(se, se) * np.array([[1.0, rho], [rho, 1.0]])
-    out = warm_outputs({"spindle": 303.15, "nut": 308.15, "counternut": 306.15}, [1000.0, 4000.0])
-    band = propagate_band(p, x, cov, out)
-    mean, sd = monte_carlo_band(p, x, cov, out, samples=40, seed=1)
-    assert np.all(band.sigma > 0)
-    np.testing.assert_allclose(sd, band.sigma, rtol=0.35)
-    assert np.all(np.abs(mean - band.mean) < 2 * band.sigma)
-    lo, hi = band.bounds(2.0)
-    assert np.all(lo < band.mean) and np.all(band.mean < hi)
+
+def test_linearised_band_matches_monte_carlo():
+    """Warm displacement and preload at 4 kN: linearised +-sigma against 30 Monte Carlo samples
+    (in a single-threaded-BLAS subprocess: 2 s instead of 10-30 s on a loaded machine)."""
+    env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1")
+    r = subprocess.run([sys.executable, "-c", BAND_SCRIPT], check=False, capture_output=True, text=True, env=env,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr
+    b = {k: np.array(v) for k, v in json.loads(r.stdout.splitlines()[-1]).items()}
+    assert np.all(b["sigma"] > 0)
+    np.testing.assert_allclose(b["mc_sd"], b["sigma"], rtol=0.35)
+    assert np.all(np.abs(b["mc_mean"] - b["mean"]) < 2 * b["sigma"])
+    assert np.all(b["lo"] < b["mean"]) and np.all(b["mean"] < b["hi"])

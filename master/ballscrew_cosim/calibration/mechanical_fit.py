@@ -149,10 +149,17 @@ class MechanicalProblem:
         UserInputError
             Naming the rows (file line numbers) and the lift-off.
         """
+        from ballscrew_mechanical.model import ConvergenceError
+
         from .measured_data import _rows
 
         bad, text = [], ""
-        for i, r in enumerate(self.results(values)):
+        try:
+            results = self.results(values)
+        except ConvergenceError as exc:
+            raise UserInputError(f"{self.where}: load test '{data_path}': the mechanical model does not converge at "
+                                 f"the rig values ({exc}); allowed: loads within the model's range") from None
+        for i, r in enumerate(results):
             ic, ni = r.balls.in_contact, r.balls.nut_index
             lost = {name: int(np.sum(~ic[ni == k])) for k, name in ((0, "test nut"), (1, "counter nut"))}
             if any(lost.values()) or r.preload_force_N <= 0:
