@@ -163,3 +163,14 @@ def test_linearised_band_matches_monte_carlo():
     np.testing.assert_allclose(b["mc_sd"], b["sigma"], rtol=0.35)
     assert np.all(np.abs(b["mc_mean"] - b["mean"]) < 2 * b["sigma"])
     assert np.all(b["lo"] < b["mean"]) and np.all(b["mean"] < b["hi"])
+
+
+def test_weights_and_nut_positions_enter_the_residuals(tmp_path):
+    from ballscrew_cosim.calibration.mechanical_fit import MechanicalProblem
+
+    csv = "axial_load_N,displacement_um,nut_position_m,weight\n1000,0.8,0.6,4\n1000,0.8,0.9,1\n2000,1.6,0.9,1\n"
+    cal = load_mechanical_calibration(_write(tmp_path, {"preload.force_N": {"lower": 1500.0, "upper": 4000.0}}, csv))
+    p = MechanicalProblem.from_file(cal)
+    d = p.curve_um(p.rig_values)
+    np.testing.assert_allclose(p.residuals(p.rig_values), [2 * (d[0] - 0.8), d[1] - 0.8, d[2] - 1.6])
+    assert d[0] != pytest.approx(d[1], abs=1e-6)     # the nut position changes the spindle under the nut
