@@ -21,7 +21,6 @@ parameter set after initialisation fails its ``fmi2Set*``, each with one message
 from __future__ import annotations
 
 import copy
-import json
 import math
 import pickle
 from pathlib import Path
@@ -68,10 +67,7 @@ class BallScrewMechanical(GuardedSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        resources = Path(self.resources)
-        self._resources = resources
-        self._rig = load_rig(resources / "rig.yaml")
-        table = json.loads((resources / "coupling_nodes.json").read_text(encoding="utf-8"))
+        table = self._coupling_table
         self._nodes = {k: np.asarray(table[k], dtype=float).reshape(-1, 2) for k in COMPONENTS}
         self._n_balls = int(table.get("balls", self._rig.balls_total))
         lo, _ = self._rig.nut_center_range_m()
@@ -194,12 +190,7 @@ class BallScrewMechanical(GuardedSlave):
 
     def do_step(self, current_time, step_size):
         """Check the call and the inputs; the outputs are solved when they are read (direct feedthrough)."""
-        if not self._initialized or self._model is None:
-            self.log("fmi2DoStep called before a successful initialisation (fmi2ExitInitializationMode)",
-                     Fmi2Status.error)
-            return False
-        if not (math.isfinite(step_size) and step_size > 0):
-            self.log(f"communication step size {step_size!r}; allowed: a finite step > 0", Fmi2Status.error)
+        if self.step_refused(step_size) or self._model is None:
             return False
         bad = self._non_finite_input()
         if bad:
@@ -289,10 +280,7 @@ class BallScrewMechanical(GuardedSlave):
         dirty = state.pop("_dirty", True)
         failed = state.pop("_failed_message", "")
         model_state = state.pop("_model_state", None)
-        outputs = getattr(self, "_output_names", None)
-        if outputs is None:
-            outputs = self._output_names = {v.name for v in self.vars.values() if v.causality == Fmi2Causality.output}
-        super()._set_fmu_state({k: v for k, v in state.items() if k not in outputs and ".T[" not in k})
+        super()._set_fmu_state({k: v for k, v in self.without_outputs(state).items() if ".T[" not in k})
         if temps is not None:
             self._temps = {k: np.array(v, dtype=float) for k, v in temps.items()}
         if model_state is not None and self._model is not None:

@@ -15,8 +15,14 @@ is applied).
 """
 from __future__ import annotations
 
+import json
+import math
+from pathlib import Path
+
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
+
+from .rig import load_rig_cached
 
 REFUSAL_VARIABLE = "fmi_call_refused"
 REFUSAL_VALUE_REFERENCE = 0
@@ -24,17 +30,23 @@ REFUSAL_VALUE_REFERENCE = 0
 
 
 class GuardedSlave(Fmi2Slave):
-    """Fmi2Slave with the initialisation and fixed-parameter rules of both ballscrew FMUs.
+    """Fmi2Slave with the lifecycle both ballscrew FMUs share: the embedded resources, the
+    initialisation and fixed-parameter rules, the step-call checks, the state filter.
 
     Subclasses call ``super().__init__`` before registering their own variables (so
     ``fmi_call_refused`` gets value reference 0) and implement :meth:`initialise` (build the model
     from the parameters; raise an exception whose message names the parameter, its value and what
-    is allowed).
+    is allowed). After ``__init__``: ``self._resources`` (the FMU's resources folder), ``self._rig``
+    (its embedded rig) and ``self._coupling_table`` (its coupling-node table).
     """
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
+        self._resources = Path(self.resources)
+        self._rig = load_rig_cached(self._resources / "rig.yaml")
+        self._coupling_table = json.loads((self._resources / "coupling_nodes.json").read_text(encoding="utf-8"))
         self._initialized = False
+        self._output_names: frozenset[str] | None = None
         self._refused = 0
         self.register_variable(Integer(
             REFUSAL_VARIABLE, causality=Fmi2Causality.local, variability=Fmi2Variability.discrete,
@@ -60,6 +72,24 @@ class GuardedSlave(Fmi2Slave):
             self.refuse(f"initialisation failed: {exc}")
             return
         self._initialized = True
+
+    def step_refused(self, step_size: float) -> bool:
+        """True (with an error in the log) if ``fmi2DoStep`` cannot run: before a successful
+        initialisation, or a step that is not finite and > 0 (the instance stays usable)."""
+        if not self._initialized:
+            self.log("fmi2DoStep called before a successful initialisation (fmi2ExitInitializationMode)",
+                     Fmi2Status.error)
+            return True
+        if not (math.isfinite(step_size) and step_size > 0):
+            self.log(f"communication step size {step_size!r}; allowed: a finite step > 0", Fmi2Status.error)
+            return True
+        return False
+
+    def without_outputs(self, state: dict) -> dict:
+        """``state`` without the output variables (restored by the model, not set like parameters)."""
+        if self._output_names is None:
+            self._output_names = frozenset(v.name for v in self.vars.values() if v.causality == Fmi2Causality.output)
+        return {k: v for k, v in state.items() if k not in self._output_names}
 
     def _fixed_after_initialisation(self, vrs) -> str:
         if self._initialized:

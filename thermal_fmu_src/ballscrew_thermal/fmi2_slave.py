@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import copy
 import hashlib
-import json
 import math
 import pickle
 from pathlib import Path
@@ -70,11 +69,7 @@ class BallScrewThermal(GuardedSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        resources = Path(self.resources)
-        self._resources = resources
-        self._rig = load_rig(resources / "rig.yaml")
-        table = json.loads((resources / "coupling_nodes.json").read_text(encoding="utf-8"))
-        self._node_counts = {k: len(table[k]) for k in COMPONENTS}
+        self._node_counts = {k: len(self._coupling_table[k]) for k in COMPONENTS}
         params = self._rig.thermal_parameters.calibrated
         lo, _ = self._rig.nut_center_range_m()
 
@@ -192,12 +187,7 @@ class BallScrewThermal(GuardedSlave):
         self._initialized = False
 
     def do_step(self, current_time, step_size):
-        if not self._initialized or self._model is None:
-            self.log("fmi2DoStep called before a successful initialisation (fmi2ExitInitializationMode)",
-                     Fmi2Status.error)
-            return False
-        if not (math.isfinite(step_size) and step_size > 0):
-            self.log(f"communication step size {step_size!r}; allowed: a finite step > 0", Fmi2Status.error)
+        if self.step_refused(step_size) or self._model is None:
             return False
         used = ["ambient_temperature"]
         used += [] if self.internal_cycle else ["spindle_speed", "nut_position"]
@@ -274,17 +264,12 @@ class BallScrewThermal(GuardedSlave):
         state = dict(state)
         model_state = state.pop("_model_state", None)
         time_s = state.pop("_time", None)
-        super()._set_fmu_state({k: v for k, v in state.items() if not self._is_output(k)})
+        super()._set_fmu_state(self.without_outputs(state))
         if time_s is not None:
             self._time = float(time_s)
         if model_state is not None and self._model is not None:
             self._model.set_state(copy.deepcopy(model_state))
         self._dirty = True
-
-    def _is_output(self, name: str) -> bool:
-        if not hasattr(self, "_output_names"):
-            self._output_names = {v.name for v in self.vars.values() if v.causality == Fmi2Causality.output}
-        return name in self._output_names
 
     @staticmethod
     def _fmu_state_to_bytes(state) -> bytes:
