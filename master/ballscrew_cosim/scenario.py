@@ -199,9 +199,15 @@ class InputFileWithRig(StrictModel):
         return resolve_rig_reference(self.rig, self._base_dir)
 
     @property
+    def rig_overlay_path(self) -> Path | None:
+        """The rig overlay file (``rig_overlay`` key; scenarios only), resolved, or None."""
+        overlay = getattr(self, "rig_overlay", None)
+        return (self._base_dir / overlay).resolve() if overlay else None
+
+    @property
     def rig_data(self) -> Rig:
         if self._rig is None:
-            self._rig = load_rig(self.rig_path)
+            self._rig = load_rig(self.rig_path, overlay=self.rig_overlay_path)
         return self._rig
 
 
@@ -211,6 +217,10 @@ class Scenario(InputFileWithRig):
     name: str = Field(min_length=1, max_length=200, pattern=r"^[A-Za-z0-9_.\-]+$")
     description: str = ""
     rig: str = Field(min_length=1, description="a shipped rig by name (wzl_test_rig) or a rig file, relative to the scenario file")
+    rig_overlay: str | None = Field(
+        default=None, min_length=1,
+        description="rig overlay file whose values replace the rig's (e.g. rig_overlay.yaml written by a "
+                    "mechanical calibration), relative to the scenario file")
     duration_s: float = Field(gt=0, le=30 * 86400, allow_inf_nan=False, description="simulated time [s]")
     ambient_degC: float = Field(default=20.0, ge=-50, le=100, allow_inf_nan=False)
     initial_temperature_degC: float | None = Field(
@@ -276,6 +286,8 @@ class Scenario(InputFileWithRig):
         """Every key with its default filled in (for scenario.resolved.yaml)."""
         data = self.model_dump(mode="json")
         data["rig"] = str(self.rig_path)
+        if self.rig_overlay_path is not None:
+            data["rig_overlay"] = str(self.rig_overlay_path)
         if data["operating_cycle"]["start_position_mm"] is None:
             data["operating_cycle"]["start_position_mm"] = self.cycle().start_position_m * 1000.0
         if data["initial_temperature_degC"] is None:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import ctypes
 import json
+import os
 import shutil
 import tempfile
 import zipfile
@@ -333,30 +334,61 @@ def mechanical_parameters_fmi(scenario: Any) -> dict[str, Any]:
             "ambient_temperature": scenario.ambient_K, "initial_temperature": scenario.initial_temperature_K}
 
 
-def check_embedded_rig(scenario: Any, fmu_path: Path) -> None:
-    """The FMUs embed one rig: a scenario with another rig file needs the in-process backend."""
+def scenario_rig_file(scenario: Any) -> Path:
+    """The rig file the scenario's FMUs embed: its rig, or (with ``rig_overlay``) the rig with the
+    overlay applied, written once per content into ``<user cache>/rigs/``."""
+    import hashlib
+
+    from ballscrew_rig.overlay import write_rig_with_overlay
+    from ballscrew_rig.paths import user_cache_dir
+
+    overlay = scenario.rig_overlay_path
+    if overlay is None:
+        return scenario.rig_path
+    digest = hashlib.sha256(scenario.rig_path.read_bytes() + b"\0" + overlay.read_bytes()).hexdigest()[:16]
+    target = user_cache_dir() / "rigs" / f"{scenario.rig_path.stem}+{overlay.stem}-{digest}.yaml"
+    if not target.is_file():
+        target.parent.mkdir(parents=True, exist_ok=True)
+        part = target.with_suffix(f".{os.getpid()}.part")
+        write_rig_with_overlay(scenario.rig_path, overlay, part)
+        os.replace(part, target)
+    return target
+
+
+def fmu_dir_for(rig_file: Path) -> Path:
+    """FMUs of the shipped rig in ``<user cache>/fmus``, of any other rig in ``<user cache>/fmus/rig-<sha12>``."""
+    import hashlib
+
+    from ballscrew_rig import default_rig_path
+
+    if rig_file.read_bytes() == default_rig_path().read_bytes():
+        return default_fmu_dir()
+    return default_fmu_dir() / f"rig-{hashlib.sha256(rig_file.read_bytes()).hexdigest()[:12]}"
+
+
+def check_embedded_rig(scenario: Any, fmu_path: Path, rig_file: Path) -> None:
+    """The FMUs must embed the scenario's rig (a folder of FMUs given by hand may not)."""
     import hashlib
 
     from ballscrew_rig import UserInputError
 
     table = read_coupling_table(fmu_path)
-    digest = hashlib.sha256(scenario.rig_path.read_bytes()).hexdigest()
-    if table.get("rig_sha256") != digest:
+    if table.get("rig_sha256") != hashlib.sha256(rig_file.read_bytes()).hexdigest():
         raise UserInputError(
             f"scenario '{scenario.name}': key 'rig' is '{scenario.rig}', which differs from the rig embedded in "
-            f"{fmu_path.name}; allowed: the rig the FMUs were built with (scenarios/rigs/wzl_test_rig.yaml), "
-            "or run with the in-process backend")
+            f"{fmu_path}; allowed: FMUs built for this rig (ballscrew build-fmus --rig), or the default FMU folder")
 
 
 def make_fmu_sides(scenario: Any, fmu_dir: Path | None = None) -> tuple[Any, Any, dict[str, Any]]:
-    """Both sides of a scenario on the FMUs (built first if missing or stale)."""
+    """Both sides of a scenario on the FMUs, built for the scenario's rig first if missing or stale."""
     from .build import build_fmus, fmu_version_info
     from ..coupling.inprocess import ConstantTemperatureThermal
     from ..coupling.sides import constant_temperatures_K
 
-    fmu_dir = Path(fmu_dir or default_fmu_dir())
-    paths = build_fmus(fmu_dir)
-    check_embedded_rig(scenario, paths["BallScrewMechanical"])
+    rig_file = scenario_rig_file(scenario)
+    fmu_dir = Path(fmu_dir) if fmu_dir else fmu_dir_for(rig_file)
+    paths = build_fmus(fmu_dir, rig_path=rig_file)
+    check_embedded_rig(scenario, paths["BallScrewMechanical"], rig_file)
     table = read_coupling_table(paths["BallScrewMechanical"])
     counts = {c: len(table[c]) for c in COUPLING_COMPONENTS}
     nodes = {c: np.asarray(table[c], dtype=float).reshape(-1, 2) for c in COUPLING_COMPONENTS}

@@ -37,7 +37,7 @@ from lxml import etree
 from ballscrew_rig import UserInputError
 from ballscrew_rig.vocabulary import SENSOR_NAMES
 
-from .backend import default_fmu_dir, mechanical_parameters_fmi, read_coupling_table, thermal_parameters_fmi
+from .backend import mechanical_parameters_fmi, read_coupling_table, thermal_parameters_fmi
 from ..coupling.protocol import COUPLING_COMPONENTS
 from ..scenario import Scenario
 
@@ -208,14 +208,14 @@ def export_ssp(scenario: Scenario, out_path: Path, fmus: dict[str, Path] | None 
     out_path
         Target ``.ssp`` file.
     fmus
-        FMU name -> path to pack (default: the project's FMUs, built first if missing or stale).
+        FMU name -> path to pack (default: FMUs for the scenario's rig, built first if missing or stale).
 
     Returns
     -------
     Path
         ``out_path``.
     """
-    from .backend import check_embedded_rig
+    from .backend import check_embedded_rig, fmu_dir_for, scenario_rig_file
     from .build import build_fmus
 
     out_path = Path(out_path)
@@ -231,8 +231,9 @@ def export_ssp(scenario: Scenario, out_path: Path, fmus: dict[str, Path] | None 
         out_path.parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise UserInputError(f"output folder '{out_path.parent}' cannot be created ({exc.strerror})") from None
-    fmus = fmus or build_fmus(default_fmu_dir())
-    check_embedded_rig(scenario, fmus[FMU_NAMES[MECHANICAL]])
+    rig_file = scenario_rig_file(scenario)
+    fmus = fmus or build_fmus(fmu_dir_for(rig_file), rig_path=rig_file)
+    check_embedded_rig(scenario, fmus[FMU_NAMES[MECHANICAL]], rig_file)
     table = read_coupling_table(fmus[FMU_NAMES[MECHANICAL]])
     counts = {c: len(table[c]) for c in COUPLING_COMPONENTS}
     params = ssp_parameters(scenario)
