@@ -190,6 +190,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--backend", choices=["fmu", "inprocess"], default="fmu",
                    help="co-simulate the FMUs through FMPy (default) or the model objects in-process")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--calibration-result", metavar="RESULT.json",
+                   help="result.json of a mechanical calibration: +/- 2 sigma bands of displacement and preload "
+                        "per load case (the scenario's rig must carry the calibrated values: rig_overlay)")
     p.set_defaults(func=_cmd_run)
 
     p = sub.add_parser("convergence", help="run a scenario with refined exchange steps and the iterative / adaptive "
@@ -208,7 +211,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True, metavar="FILE.ssp")
     p.set_defaults(func=_cmd_export_ssp)
 
-    p = sub.add_parser("calibrate", help="fit thermal parameters to sensor logs (particle swarm on Dask)")
+    p = sub.add_parser("calibrate", help="fit thermal parameters to sensor logs (particle swarm on Dask), or "
+                       "mechanical ones to a cold load test (stage: mechanical; least squares)")
     p.add_argument("file", metavar="CALIBRATION.yaml")
     p.add_argument("--scheduler", help="address of a running Dask scheduler (default: a local cluster)")
     p.add_argument("--out", help="output folder")
