@@ -19,7 +19,7 @@ from ballscrew_cosim.cli import main
 from ballscrew_cosim.sweep import run_sweep
 from ballscrew_cosim.sweep_config import load_sweep
 
-from sweep_helpers import RESULT_COLUMNS, write_sweep
+from helpers.sweep import RESULT_COLUMNS, write_sweep
 
 DASK = str(Path(sys.executable).with_name("dask"))
 BODY = {"grid": {"operating_cycle.max_speed_rpm": [500, 1000, 2000], "ambient_degC": [20, 25]}}

@@ -9,7 +9,7 @@ from ballscrew_cosim.cli import main
 from ballscrew_cosim.sweep_config import load_sweep
 from ballscrew_rig import UserInputError, load_rig, load_yaml_mapping
 
-from sweep_helpers import write_sweep
+from helpers.sweep import write_sweep
 
 
 def test_grid_is_the_full_factorial_in_file_order(tmp_path):

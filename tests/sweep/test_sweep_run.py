@@ -13,7 +13,7 @@ from ballscrew_cosim.sweep import run_sweep
 from ballscrew_cosim.sweep_config import load_sweep
 from ballscrew_cosim.sweep_report import summary_rows
 
-from sweep_helpers import RESULT_COLUMNS, write_sweep
+from helpers.sweep import RESULT_COLUMNS, write_sweep
 
 BODY = {"grid": {"operating_cycle.max_speed_rpm": [500, 1500], "rig.preload.force_N": [2500, 3000]}}
 
