@@ -92,7 +92,18 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     scenario = load_scenario(args.scenario)
     out = Path(args.out) if args.out else Path("results") / scenario.name
-    summary = run_scenario(scenario, out, backend=args.backend, progress=not args.no_progress)
+    summary = run_scenario(scenario, out, backend=args.backend, progress=not args.no_progress,
+                           calibration_result=args.calibration_result)
+    if "uncertainty" in summary:
+        k = summary["uncertainty"]["sigma"]
+        for lc in summary["load_cases"]:
+            lo, hi = lc["displacement_warm_um_band"]
+            plo, phi = lc["preload_warm_N_band"]
+            print(f"{lc['axial_load_N']:g} N: warm displacement {lc['displacement_warm_um']:.4f} um "
+                  f"[{lo:.4f}, {hi:.4f}], warm preload {lc['preload_warm_N']:.1f} N [{plo:.1f}, {phi:.1f}] "
+                  f"(+/- {k:g} sigma)")
+        for w in summary["uncertainty"]["warnings"]:
+            print(f"warning: {w}", file=sys.stderr)
     print(f"results in {out}/  (wall time {summary.get('wall_time_s', float('nan')):.1f} s)")
     return EXIT_OK
 

@@ -17,8 +17,9 @@ from .scenario import Scenario  # noqa: E402
 
 
 def write_plots(scenario: Scenario, result: CouplingResult, coupling_nodes: dict[str, np.ndarray],
-                plot_dir: Path) -> list[Path]:
-    """Write every plot of the run into ``plot_dir``; returns the files written."""
+                plot_dir: Path, bands: dict | None = None) -> list[Path]:
+    """Write every plot of the run into ``plot_dir``; returns the files written. ``bands``
+    (:func:`ballscrew_cosim.uncertainty.prediction_bands`) shade the displacement plot."""
     plot_dir.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
     if scenario.outputs.plots:
@@ -26,7 +27,7 @@ def write_plots(scenario: Scenario, result: CouplingResult, coupling_nodes: dict
         if not constant:
             written.append(_sensors(result, plot_dir / "sensors.png"))
         written.append(_axis_temperatures(scenario, result, coupling_nodes, plot_dir / "temperature_along_axis.png"))
-        written.append(_displacement(result, plot_dir / "displacement_vs_load.png"))
+        written.append(_displacement(result, plot_dir / "displacement_vs_load.png", bands))
         written.append(_pressure({"cold": result.friction_cold, "warm": result.friction_warm},
                                  "Contact pressure per ball, cold and warm (cf. thesis Fig. 50)",
                                  plot_dir / "contact_pressure_cold_warm.png"))
@@ -112,11 +113,21 @@ def _axis_temperatures(scenario: Scenario, result: CouplingResult, coupling_node
     return _save(fig, path)
 
 
-def _displacement(result: CouplingResult, path: Path) -> Path:
-    loads = [lc.axial_load_N for lc in result.load_cases]
+def _displacement(result: CouplingResult, path: Path, bands: dict | None = None) -> Path:
+    loads = np.array([lc.axial_load_N for lc in result.load_cases], dtype=float)
     fig, ax = plt.subplots(figsize=(7, 4.5))
-    ax.plot(loads, [lc.cold.displacement_m * 1e6 for lc in result.load_cases], "o-", label="cold (no thermal delta)")
-    ax.plot(loads, [lc.warm.displacement_m * 1e6 for lc in result.load_cases], "s-", label="warm (end of run)")
+    lines = {}
+    lines["cold"], = ax.plot(loads, [lc.cold.displacement_m * 1e6 for lc in result.load_cases], "o-",
+                             label="cold (no thermal delta)")
+    lines["warm"], = ax.plot(loads, [lc.warm.displacement_m * 1e6 for lc in result.load_cases], "s-",
+                             label="warm (end of run)")
+    if bands is not None:
+        k = bands["uncertainty"]["sigma"]
+        order = np.argsort(loads)
+        for which in ("cold", "warm"):
+            b = np.array([c[f"displacement_{which}_um_band"] for c in bands["load_cases"]], dtype=float)
+            ax.fill_between(loads[order], b[order, 0], b[order, 1], color=lines[which].get_color(), alpha=0.25,
+                            lw=0, label=f"{which} +/- {k:g} sigma (calibration covariance, linearised)")
     ax.set_xlabel("axial load on the test nut [N]")
     ax.set_ylabel("displacement nut to spindle [um]")
     ax.set_title("Axial displacement, cold and warm (cf. thesis Fig. 48)")

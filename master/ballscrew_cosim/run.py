@@ -33,7 +33,7 @@ __all__ = ["SolverFailure", "run_scenario", "summary_dict"]
 
 
 def run_scenario(scenario: Scenario, out_dir: Path, backend: Literal["fmu", "inprocess"] = "fmu",
-                 progress: bool = True) -> dict:
+                 progress: bool = True, calibration_result: Path | str | None = None) -> dict:
     """Run NUH or UH as the scenario says and write the result files.
 
     Parameters
@@ -47,6 +47,10 @@ def run_scenario(scenario: Scenario, out_dir: Path, backend: Literal["fmu", "inp
         objects directly. Both give the same numbers.
     progress
         Show a tqdm progress bar on stderr.
+    calibration_result
+        result.json of a mechanical calibration: the load cases get +/- 2 sigma bands of cold and
+        warm displacement and preload from its covariance (:mod:`ballscrew_cosim.uncertainty`); the
+        scenario's rig must carry the calibrated values (``rig_overlay``).
 
     Returns
     -------
@@ -70,6 +74,13 @@ def run_scenario(scenario: Scenario, out_dir: Path, backend: Literal["fmu", "inp
                              "allowed: a writable folder path") from None
     summary_path = out_dir / "summary.json"
     summary_path.unlink(missing_ok=True)
+    calibration = None
+    if calibration_result is not None:  # checked before the run: a mistake costs no run time
+        from .coupling.sides import mechanical_rig
+        from .uncertainty import check_rig_carries_calibration, load_calibration_result
+
+        calibration = load_calibration_result(calibration_result)
+        check_rig_carries_calibration(mechanical_rig(scenario), calibration, f"scenario '{scenario.name}'")
 
     start = time.perf_counter()
     thermal, mechanical, info = make_sides(scenario, backend)
@@ -85,6 +96,14 @@ def run_scenario(scenario: Scenario, out_dir: Path, backend: Literal["fmu", "inp
             bar.close()
         thermal.close()
         mechanical.close()
+    bands = None
+    if calibration is not None:
+        from .uncertainty import prediction_bands
+
+        try:
+            bands = prediction_bands(scenario, result, info["coupling_nodes"], calibration)
+        except (ArithmeticError, RuntimeError, ValueError, np.linalg.LinAlgError) as exc:
+            raise SolverFailure(f"uncertainty band: {type(exc).__name__}: {exc}") from exc
     wall = time.perf_counter() - start
 
     result.recorder.timeseries_frame().to_csv(out_dir / "timeseries.csv", index=False, float_format="%.10g")
@@ -95,14 +114,17 @@ def run_scenario(scenario: Scenario, out_dir: Path, backend: Literal["fmu", "inp
     if scenario.outputs.plots or scenario.outputs.gif.enabled:
         from .plots import write_plots
 
-        write_plots(scenario, result, info["coupling_nodes"], out_dir / "plots")
-    summary = summary_dict(scenario, result, wall, backend)
+        write_plots(scenario, result, info["coupling_nodes"], out_dir / "plots", bands=bands)
+    summary = summary_dict(scenario, result, wall, backend, bands)
     write_json_atomically(summary_path, summary)
     return summary
 
 
-def summary_dict(scenario: Scenario, result: CouplingResult, wall_time_s: float, backend: str) -> dict:
-    """The keys of DESIGN.md ("Command line"), displacements in um, temperatures in degC."""
+def summary_dict(scenario: Scenario, result: CouplingResult, wall_time_s: float, backend: str,
+                 bands: dict | None = None) -> dict:
+    """The keys of DESIGN.md ("Command line"), displacements in um, temperatures in degC; with
+    ``bands`` (:func:`ballscrew_cosim.uncertainty.prediction_bands`) per load case
+    ``<output>_band: [lo, hi]``, ``<output>_sigma`` and the key ``uncertainty``."""
     out = result.final_thermal_outputs
     constant = scenario.thermal.constant_temperatures_degC is not None
     load_cases = [{
@@ -112,7 +134,10 @@ def summary_dict(scenario: Scenario, result: CouplingResult, wall_time_s: float,
         "preload_cold_N": lc.cold.preload_force_N,
         "preload_warm_N": lc.warm.preload_force_N,
     } for lc in result.load_cases]
-    return {
+    if bands is not None:
+        for case, band in zip(load_cases, bands["load_cases"]):
+            case.update({k: v for k, v in band.items() if not k.endswith("_band_center")})
+    summary = {
         "scenario": scenario.name,
         "coupling": scenario.coupling.method,
         "exchange_steps": result.exchange_steps,
@@ -130,9 +155,12 @@ def summary_dict(scenario: Scenario, result: CouplingResult, wall_time_s: float,
         "energy_balance_error": None if constant else _finite(out.get("energy_balance_rel", float("nan"))),
         "stored_energy_J": None if constant else _finite(out.get("stored_energy_J", float("nan"))),
         "mechanical_solves": result.mechanical_solves,
-        "warnings": list(result.extras.get("warnings", [])),
+        "warnings": list(result.extras.get("warnings", [])) + (bands["warnings"] if bands else []),
         "wall_time_s": wall_time_s,
     }
+    if bands is not None:
+        summary["uncertainty"] = bands["uncertainty"]
+    return summary
 
 
 def versions(info: dict[str, Any]) -> dict[str, str]:
