@@ -98,3 +98,29 @@ def test_rig_without_the_calibrated_values_exits_2_before_the_run(calibration):
     assert r.returncode == 2, r.stderr
     assert "rig_overlay" in r.stderr and "preload.force_N" in r.stderr
     assert not (tmp / "run2" / "timeseries.csv").exists()
+
+
+def test_band_covers_the_true_warm_prediction(calibration):
+    """The twin's point: run with the TRUE values (the ones the load test was made with) and the
+    warm displacement and preload of every load case lie inside the calibrated run's 2 sigma band."""
+    tmp = calibration
+    truth = dict(TRUTH, **{"nuts.counter_nut.contact_angle_deg": TRUTH["nuts.test_nut.contact_angle_deg"]})
+    overlay = {"overlay": {"rig": "wzl_test_rig", "data": "truth"},
+               "values": {k: {"value": v, "source": "twin truth"} for k, v in truth.items()}}
+    (tmp / "truth_overlay.yaml").write_text(yaml.safe_dump(overlay, sort_keys=False))
+    banded = json.loads((tmp / "run" / "summary.json").read_text()) if (tmp / "run" / "summary.json").exists() \
+        else None
+    if banded is None:
+        scenario = _scenario(tmp, tmp / "cal" / "rig_overlay.yaml", "quick_band3")
+        r = _cli("run", scenario, "--out", tmp / "run3", "--backend", "inprocess", "--no-progress",
+                 "--calibration-result", tmp / "cal" / "result.json", cwd=tmp)
+        assert r.returncode == 0, r.stderr
+        banded = json.loads((tmp / "run3" / "summary.json").read_text())
+    r = _cli("run", _scenario(tmp, tmp / "truth_overlay.yaml", "quick_truth"), "--out", tmp / "truth",
+             "--backend", "inprocess", "--no-progress", cwd=tmp)
+    assert r.returncode == 0, r.stderr
+    true = json.loads((tmp / "truth" / "summary.json").read_text())
+    for lc, tc in zip(banded["load_cases"], true["load_cases"]):
+        for key in ("displacement_warm_um", "preload_warm_N"):
+            lo, hi = lc[f"{key}_band"]
+            assert lo <= tc[key] <= hi, (lc["axial_load_N"], key, lo, tc[key], hi)
