@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import copy
 import math
-import pickle
 from pathlib import Path
 from typing import get_args
 
@@ -59,6 +58,9 @@ def variable_unit(name: str) -> str | None:
 
 class BallScrewMechanical(GuardedSlave):
     """Beam / Hertz-contact model of the ball-screw nut system as an FMI 2.0 co-simulation slave."""
+
+    STATE_TAG = b"BallScrewMechanical-state-v1\n"
+    """Prefix of a serialised FMU state (pickle follows); a state of another version is refused."""
 
     author = "ballscrew-cosim"
     description = ("Mechanical model of a preloaded ball-screw nut system: beam elements, Hertzian ball contacts, "
@@ -293,23 +295,11 @@ class BallScrewMechanical(GuardedSlave):
             self._dirty = True
 
     @staticmethod
-    def _fmu_state_to_bytes(state) -> bytes:
-        state = dict(state)
+    def picklable_state(state: dict) -> dict:
         model_state = state.get("_model_state")
         if model_state is not None:  # configurations hold SuperLU factors (not picklable): by key
             state["_model_state"] = dict(model_state, configs=[(key, None) for key, _ in model_state["configs"]])
-        return STATE_TAG + pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL)
-
-    @staticmethod
-    def _fmu_state_from_bytes(data: bytes):
-        data = bytes(data)
-        if not data.startswith(STATE_TAG):
-            raise ValueError(f"not a serialised state of this FMU (expected the tag {STATE_TAG!r})")
-        return pickle.loads(data[len(STATE_TAG):])
-
-
-STATE_TAG = b"BallScrewMechanical-state-v1\n"
-"""Prefix of a serialised FMU state (pickle follows); a state of another version is refused."""
+        return state
 
 
 def capture_model_state(model) -> dict:

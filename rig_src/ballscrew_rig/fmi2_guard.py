@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 import math
+import pickle
 from pathlib import Path
 
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer
@@ -39,6 +40,9 @@ class GuardedSlave(Fmi2Slave):
     is allowed). After ``__init__``: ``self._resources`` (the FMU's resources folder), ``self._rig``
     (its embedded rig) and ``self._coupling_table`` (its coupling-node table).
     """
+
+    STATE_TAG = b"GuardedSlave-state-v1\n"
+    """Prefix of a serialised FMU state (a pickle follows); subclasses name their FMU and version."""
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -90,6 +94,24 @@ class GuardedSlave(Fmi2Slave):
         if self._output_names is None:
             self._output_names = frozenset(v.name for v in self.vars.values() if v.causality == Fmi2Causality.output)
         return {k: v for k, v in state.items() if k not in self._output_names}
+
+    @staticmethod
+    def picklable_state(state: dict) -> dict:
+        """The state as it is pickled by fmi2SerializeFMUstate (subclasses drop what cannot be)."""
+        return state
+
+    @classmethod
+    def _fmu_state_to_bytes(cls, state) -> bytes:
+        """fmi2SerializeFMUstate: the tag, then a pickle (pythonfmu calls this on the class).
+        Deserialise only states this FMU wrote: a pickle can run code."""
+        return cls.STATE_TAG + pickle.dumps(cls.picklable_state(dict(state)), protocol=pickle.HIGHEST_PROTOCOL)
+
+    @classmethod
+    def _fmu_state_from_bytes(cls, data: bytes):
+        data = bytes(data)
+        if not data.startswith(cls.STATE_TAG):
+            raise ValueError(f"not a serialised state of this FMU (expected the tag {cls.STATE_TAG!r})")
+        return pickle.loads(data[len(cls.STATE_TAG):])
 
     def _fixed_after_initialisation(self, vrs) -> str:
         if self._initialized:

@@ -21,7 +21,6 @@ from __future__ import annotations
 import copy
 import hashlib
 import math
-import pickle
 from pathlib import Path
 
 import numpy as np
@@ -61,6 +60,9 @@ def variable_unit(name: str) -> str | None:
 
 class BallScrewThermal(GuardedSlave):
     """Thermal FE model of the ball-screw test rig as an FMI 2.0 co-simulation slave."""
+
+    STATE_TAG = b"BallScrewThermal-state-v1\n"
+    """Prefix of a serialised FMU state (pickle of the state dict, ThermalState inside follows)."""
 
     author = "ballscrew-cosim"
     description = ("Thermal finite-element model of a ball-screw drive test rig: spindle, nuts, sockets, tables, "
@@ -271,17 +273,3 @@ class BallScrewThermal(GuardedSlave):
             self._model.set_state(copy.deepcopy(model_state))
         self._dirty = True
 
-    @staticmethod
-    def _fmu_state_to_bytes(state) -> bytes:
-        return STATE_TAG + pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL)
-
-    @staticmethod
-    def _fmu_state_from_bytes(data: bytes):
-        data = bytes(data)
-        if not data.startswith(STATE_TAG):
-            raise ValueError(f"not a serialised state of this FMU (expected the tag {STATE_TAG!r})")
-        return pickle.loads(data[len(STATE_TAG):])
-
-
-STATE_TAG = b"BallScrewThermal-state-v1\n"
-"""Prefix of a serialised FMU state (pickle of the state dict, ThermalState inside follows)."""
