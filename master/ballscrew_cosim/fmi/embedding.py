@@ -9,6 +9,7 @@ distributions those modules import, mapped from import names to distributions by
 from __future__ import annotations
 
 import ast
+import functools
 import importlib.metadata as metadata
 import importlib.util
 import re
@@ -45,7 +46,15 @@ def module_file(module: str) -> Path | None:
 
 
 def _imports(path: Path, module: str) -> list[tuple[str, tuple[str, ...]]]:
-    """(absolute module, imported names) of every import statement in a file."""
+    """(absolute module, imported names) of every import statement in a file (parsed once per
+    file version: ``ballscrew run`` checks the FMUs' content hash, and so this walk, every run)."""
+    st = path.stat()
+    return _parsed_imports(str(path), module, st.st_mtime_ns, st.st_size)
+
+
+@functools.lru_cache(maxsize=512)
+def _parsed_imports(file: str, module: str, mtime_ns: int, size: int) -> list[tuple[str, tuple[str, ...]]]:
+    path = Path(file)
     tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
     package = module if path.name == "__init__.py" else module.rpartition(".")[0]
     found = []
