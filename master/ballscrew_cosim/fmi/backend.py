@@ -221,11 +221,30 @@ def read_coupling_table(fmu_path: Path) -> dict[str, Any]:
         return json.loads(zf.read("resources/coupling_nodes.json"))
 
 
-class FmuThermal:
+class FmuSide:
+    """What both FMU-backed sides share: one FMU instance, its state for rollback, closing it."""
+
+    def __init__(self, instance: FmuInstance) -> None:
+        self.instance = instance
+
+    def get_state(self) -> Any:
+        return self.instance.get_state()
+
+    def set_state(self, state: Any) -> None:
+        self.instance.set_state(state)
+
+    def release_state(self, state: Any) -> None:
+        self.instance.free_state(state)
+
+    def close(self) -> None:
+        self.instance.close()
+
+
+class FmuThermal(FmuSide):
     """:class:`~ballscrew_cosim.coupling.protocol.ThermalSide` over the BallScrewThermal FMU."""
 
     def __init__(self, instance: FmuInstance, node_counts: dict[str, int]) -> None:
-        self.instance = instance
+        super().__init__(instance)
         self._counts = node_counts
         self._set = instance.real_setter(["spindle_speed", "nut_position", "nut_friction_torque", "ambient_temperature"])
         self._inputs = [0.0, 0.0, 0.0, 0.0]
@@ -248,24 +267,13 @@ class FmuThermal:
         parts = np.split(self._get_coupling(), self._split)
         return dict(zip(COUPLING_COMPONENTS, parts))
 
-    def get_state(self) -> Any:
-        return self.instance.get_state()
-
-    def set_state(self, state: Any) -> None:
-        self.instance.set_state(state)
-
-    def release_state(self, state: Any) -> None:
-        self.instance.free_state(state)
-
-    def close(self) -> None:
-        self.instance.close()
 
 
-class FmuMechanical:
+class FmuMechanical(FmuSide):
     """:class:`~ballscrew_cosim.coupling.protocol.MechanicalSide` over the BallScrewMechanical FMU."""
 
     def __init__(self, instance: FmuInstance, node_counts: dict[str, int], n_balls: int) -> None:
-        self.instance = instance
+        super().__init__(instance)
         self._set = instance.real_setter(coupling_names(node_counts) + ["axial_load", "spindle_speed", "nut_position"])
         self._get_scalars = instance.real_getter(["displacement", "preload_force", "nut_friction_torque",
                                                   "solver_residual"])
@@ -292,17 +300,6 @@ class FmuMechanical:
         return MechanicalResult(displacement_m=disp, preload_force_N=preload, nut_friction_torque_Nm=torque,
                                 iterations=int(iterations), residual_N=residual, balls=per_ball)
 
-    def get_state(self) -> Any:
-        return self.instance.get_state()
-
-    def set_state(self, state: Any) -> None:
-        self.instance.set_state(state)
-
-    def release_state(self, state: Any) -> None:
-        self.instance.free_state(state)
-
-    def close(self) -> None:
-        self.instance.close()
 
 
 def default_fmu_dir() -> Path:
