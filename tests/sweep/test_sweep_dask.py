@@ -6,11 +6,7 @@ from __future__ import annotations
 
 import os
 import signal
-import socket
-import subprocess
-import sys
 import threading
-from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -19,9 +15,9 @@ from ballscrew_cosim.cli import main
 from ballscrew_cosim.sweep import run_sweep
 from ballscrew_cosim.sweep_config import load_sweep
 
+from helpers.dask_processes import scheduler_and_workers
 from helpers.sweep import RESULT_COLUMNS, write_sweep
 
-DASK = str(Path(sys.executable).with_name("dask"))
 BODY = {"grid": {"operating_cycle.max_speed_rpm": [500, 1000, 2000], "ambient_degC": [20, 25]}}
 COLS = ["combination", "run_id", "status", "operating_cycle.max_speed_rpm", "ambient_degC"] + RESULT_COLUMNS
 
@@ -47,27 +43,11 @@ def test_local_cluster_from_the_command_line_matches_serial(serial, tmp_path, ca
     assert code == 0 and "6 runs: 0 ran, 6 reused" in capsys.readouterr().out
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 @pytest.mark.timeout(300)
 def test_real_scheduler_two_workers_one_killed_same_table(serial, tmp_path):
     from distributed import Client
 
-    port = _free_port()
-    address = f"tcp://127.0.0.1:{port}"
-    env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1")
-    procs = [subprocess.Popen([DASK, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
-                              env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
-    try:
-        for _ in range(2):
-            procs.append(subprocess.Popen(
-                [DASK, "worker", address, "--host", "127.0.0.1", "--nthreads", "1", "--nworkers", "1",
-                 "--no-nanny", "--no-dashboard", "--death-timeout", "60"],
-                env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+    with scheduler_and_workers(2) as (address, procs):
         with Client(address, timeout="20s") as client:
             client.wait_for_workers(2, timeout=60)
             victim = procs[2]
@@ -90,12 +70,3 @@ def test_real_scheduler_two_workers_one_killed_same_table(serial, tmp_path):
             assert res["ok"] == 6 and res["failed"] == 0
             assert len(client.scheduler_info(n_workers=-1)["workers"]) == 1
         pd.testing.assert_frame_equal(pd.read_csv(tmp_path / "out" / "results.csv")[COLS], serial)
-    finally:
-        for p in reversed(procs):
-            if p.poll() is None:
-                p.terminate()
-        for p in procs:
-            try:
-                p.wait(15)
-            except subprocess.TimeoutExpired:
-                p.kill()
