@@ -28,6 +28,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from ballscrew_rig.units import RAD_S_TO_RPM
+
 from .coupling.protocol import SENSOR_NAMES
 from .sweep_config import Sweep
 
@@ -73,7 +75,7 @@ def _load_case_positions(scenario: Any) -> dict[str, float]:
     end = scenario.duration_s
     return {"nut_position_cold_mm": 1000.0 * cycle.nut_position(0.0),
             "nut_position_warm_mm": 1000.0 * cycle.nut_position(end),
-            "speed_final_rpm": abs(cycle.spindle_speed(end)) * 60.0 / (2.0 * math.pi)}
+            "speed_final_rpm": abs(cycle.spindle_speed(end)) * RAD_S_TO_RPM}
 
 
 def summary_rows(summary: dict[str, Any]) -> list[dict[str, Any]]:
