@@ -40,3 +40,14 @@ def quick_scenario():
     from ballscrew_cosim.scenario import load_scenario
 
     return load_scenario(ROOT / "scenarios" / "quick.yaml")
+
+
+def pytest_addoption(parser):
+    parser.addoption("--fuzz-long", action="store_true", default=False,
+                     help="run the fuzzer (tests/fuzz) with a deep example budget instead of the small fixed-seed CI one")
+
+
+def pytest_configure(config):
+    from helpers.fuzz import register_profiles
+
+    register_profiles(long=config.getoption("--fuzz-long"))
