@@ -9,6 +9,8 @@ last speed and 250 rpm apart beyond it up to the largest speed a scenario may as
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from .units import RPM_TO_RAD_S
@@ -52,3 +54,21 @@ def torque_on_curve_Nm(curve_speeds_rad_s: np.ndarray, curve_torques_Nm: np.ndar
     speeds, held beyond the last one (as the measured table, ``StribeckTable.torque_Nm_at``)."""
     torque = np.interp(np.abs(spindle_speed_rad_s), curve_speeds_rad_s, curve_torques_Nm)
     return float(torque) if np.ndim(torque) == 0 else torque
+
+
+@dataclass(frozen=True, eq=False)
+class FrictionCurve:
+    """A nut friction torque curve: torques [N m] at the rig's curve speeds [rad/s] (both (K,))."""
+
+    speeds_rad_s: np.ndarray
+    torques_Nm: np.ndarray
+
+    def torque_Nm_at(self, spindle_speed_rad_s):
+        """M_rn [N m] at |speed| [rad/s] (float or array), see :func:`torque_on_curve_Nm`."""
+        return torque_on_curve_Nm(self.speeds_rad_s, self.torques_Nm, spindle_speed_rad_s)
+
+    @classmethod
+    def measured(cls, rig) -> "FrictionCurve":
+        """The rig's measured Stribeck table sampled at its curve speeds (exactly the table)."""
+        speeds = friction_curve_speeds_rad_s(rig)
+        return cls(speeds, np.asarray(rig.stribeck_table.torque_Nm_at(speeds), dtype=float))

@@ -23,6 +23,10 @@ MappingMethod = Literal["interpolation", "node_average", "weighted_mean", "weigh
 """Thermal nodes -> mechanical elements (thesis §6.3)."""
 FrictionModel = Literal["stribeck_table", "steinert", "olaru"]
 """Source of the nut friction torque: the rig's measured Stribeck table, Steinert or Olaru (thesis §2.3.2)."""
+FrictionScaling = Literal["none", "steinert", "olaru"]
+"""Load dependence applied to the measured Stribeck curve (issue 11): none, or the curve times the
+ratio of a friction model's torque at the current contact state to its torque at the state the
+curve was measured in (no external load, cold preload)."""
 FrictionParameters = Literal["literature", "adjusted"]
 """Tables 8/9 values or the thesis' adjusted ones (§5)."""
 LoadJob = Literal["static_explicit", "static_implicit"]
