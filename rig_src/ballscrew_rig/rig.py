@@ -16,7 +16,7 @@ import numpy as np
 from pydantic import Field, PrivateAttr, field_validator, model_validator
 
 from .safe_yaml import UserInputError, load_yaml_mapping
-from .units import RAD_S_TO_RPM
+from .units import RAD_S_TO_RPM, degC_to_K
 from .validation import StrictModel, validate_or_raise
 from .vocabulary import SENSOR_NAMES
 
@@ -25,7 +25,7 @@ PosFloat = Field(gt=0, allow_inf_nan=False)
 # Keys whose value is a name or a choice, not a measured number: they need no source.
 DESCRIPTIVE_KEYS = frozenset({
     "name", "designation", "component", "holds", "carries", "bearing", "flange_side", "parameter",
-    "between", "surface", "moving", "still", "source_note",
+    "between", "surface", "moving", "still", "source_note", "mount", "holder_material",
 })
 
 ConvectionCase = Literal[
@@ -228,6 +228,27 @@ class Preload(StrictModel):
     spacer_length_m: float = PosFloat
 
 
+SensorMount = Literal["spindle_under_nut", "support_nut"]
+"""What the displacement sensor is fixed to: the spindle point under the test nut (MTPlus, thesis
+§6.5) or the support nut (the WZL rig's LVDT holder, thesis §3.1-3.2)."""
+
+
+class DisplacementSensor(StrictModel):
+    """The axial displacement sensor (LVDT) that reads the test nut (thesis §3.1-3.2).
+
+    ``mount`` ``support_nut``: the holder is clamped at the support nut's centre and reaches the
+    test nut's touch point; ``holder_length_m`` is the holder length between the clamp and the
+    sensor tip (its thermal growth is in the reading), ``holder_material`` a key of ``materials``,
+    ``touch_point_z_m`` the touch point in the test nut's own frame (origin at its centre).
+    ``spindle_under_nut``: the MTPlus quantity (holder values unused).
+    """
+
+    mount: SensorMount
+    holder_length_m: float = PosFloat
+    holder_material: str
+    touch_point_z_m: float = Field(allow_inf_nan=False)
+
+
 class Socket(StrictModel):
     holds: list[str]
     center_offset_m: float = Field(allow_inf_nan=False)
@@ -412,11 +433,14 @@ class Rig(StrictModel):
     """The whole test rig (SI units; see the YAML file for every value's source)."""
 
     name: str
+    assembly_temperature_degC: float = Field(gt=-273.15, allow_inf_nan=False)
+    """Temperature at which the rig's dimensions and preload hold; thermal strain is relative to it."""
     materials: dict[str, Material]
     lubricant: Lubricant
     spindle: Spindle
     nuts: Nuts
     preload: Preload
+    displacement_sensor: DisplacementSensor
     sockets: dict[str, Socket]
     tables: dict[str, Table]
     supports: dict[str, Support]
@@ -446,6 +470,11 @@ class Rig(StrictModel):
     def steel(self) -> Material:
         return self.materials["steel"]
 
+    @property
+    def assembly_temperature_K(self) -> float:
+        """:attr:`assembly_temperature_degC` in kelvin."""
+        return degC_to_K(self.assembly_temperature_degC)
+
     @model_validator(mode="after")
     def _cross_references(self) -> "Rig":
         expected = set(SENSOR_NAMES)
@@ -453,6 +482,9 @@ class Rig(StrictModel):
             missing = sorted(expected - set(self.sensors), key=lambda s: int(s[1:]))
             extra = sorted(set(self.sensors) - expected)
             raise ValueError(f"sensors must be exactly T1..T18; missing {missing}, unexpected {extra}")
+        if self.displacement_sensor.holder_material not in self.materials:
+            raise ValueError(f"displacement_sensor.holder_material: value {self.displacement_sensor.holder_material!r}; "
+                             f"allowed: one of the materials {sorted(self.materials)}")
         components = set(self.component_names()) | {"ambient"}
         for name, s in self.sensors.items():
             if s.component not in components:

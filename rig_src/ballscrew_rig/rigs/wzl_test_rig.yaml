@@ -4,6 +4,8 @@
 # of the nuts have their origin at the component's own axial centre.
 # Sources: "thesis <where>", "catalogue <which>", "assumed: <reason>", "calibrated: thesis Table N".
 name: WZL ball-screw test rig (thesis coupling test rig)
+# The temperature at which every dimension below and the preload hold: thermal strain is relative to it.
+assembly_temperature_degC: {value: 20.0, source: "assumed: ISO 1 reference temperature, at which dimensions and preload are stated (also the MTPlus standard temperature, thesis §6.4.1)"}
 
 materials:
   steel:
@@ -93,6 +95,18 @@ preload:
   force_N: {value: 2500.0, source: "assumed: about 6 % of the dynamic load rating of a 40 x 10 double nut"}
   spacer_stiffness_N_m: {value: 1.0e10, source: "assumed: 'very stiff spring' of thesis §2.3.1, about 100 x the ball-set stiffness"}
   spacer_length_m: {value: 0.009, source: "assumed: gap between test nut and counter nut bodies"}
+
+displacement_sensor:
+  # The LVDT of the WZL rig (thesis §3.1, Fig. 19; §3.2): the support nut carries it and it reads the
+  # test nut; it is zeroed before each test. So its reading holds the test nut's motion relative to
+  # the spindle point under the SUPPORT nut (the support nut rides on the spindle and is not in the
+  # mechanical model: it follows that spindle point), i.e. also the spindle's own strain between
+  # the two nuts, and the holder's thermal growth. `mount: spindle_under_nut` reports the MTPlus
+  # quantity instead (test-nut centre relative to the spindle point under it, thesis §6.5).
+  mount: support_nut
+  holder_length_m: {value: 0.120, source: "assumed: from the support nut's centre (nuts.support_nut.center_offset_m = -0.145 m) to the test nut's motor-side face (0.025 m from its centre); the thesis shows the holder only in Fig. 19"}
+  holder_material: steel
+  touch_point_z_m: {value: -0.025, source: "assumed: the LVDT tip touches the test nut's motor-side face (test nut frame), the face that looks at the support nut (thesis Fig. 19)"}
 
 sockets:
   test_nut_socket:
@@ -302,8 +316,8 @@ thermal_mesh:
   refinement: {value: 1, source: "assumed: converged default (benchmarks/thermal_convergence.py)"}
   spindle_radial_element_m: {value: 0.015, source: "assumed: mesh setting, Biot number of the spindle < 0.01"}
   spindle_axial_element_m: {value: 0.020, source: "assumed: mesh setting outside the travel region"}
-  nut_radial_element_m: {value: 0.012, source: "assumed: mesh setting"}
-  nut_axial_element_m: {value: 0.0125, source: "assumed: mesh setting"}
+  nut_radial_element_m: {value: 0.006, source: "assumed: mesh setting; 3 node lines across the 11.5 mm nut wall, so with the axial size below the counter nut has 63 and the test nut 84 coupling nodes, at least twice minimum_nodes = 30 (issue 11 item 5, thesis §6.3)"}
+  nut_axial_element_m: {value: 0.0025, source: "assumed: mesh setting; half the mechanical nut element (50 mm / 10 = 5 mm), so every nut element holds three node columns (issue 11 item 5)"}
   socket_radial_element_m: {value: 0.0325, source: "assumed: mesh setting"}
   socket_axial_element_m: {value: 0.03, source: "assumed: mesh setting"}
   bearing_dummy_radial_element_m: {value: 0.025, source: "assumed: mesh setting"}
