@@ -132,6 +132,20 @@ class PendulumCycle:
         out = k * 2.0 * theta + within
         return out if np.ndim(t) else float(out)
 
+    def speed_knots_s(self, t0_s: float, t1_s: float) -> np.ndarray:
+        """The times in the open interval (t0, t1) at which |omega(t)| changes slope [s], sorted.
+
+        The start and end of every acceleration ramp, cruise and dwell (the end of a period, after
+        the second dwell, is the start of the next). Between two consecutive knots |omega(t)| is linear in t (constant in a
+        cruise or a dwell), so a quadrature over the pieces between the knots sees a smooth speed.
+        """
+        tr, tc, ts, dw = self.ramp_time_s, self.cruise_time_s, self.stroke_time_s, self.dwell_s
+        period = self.period_s
+        offsets = np.unique([0.0, tr, tr + tc, ts, ts + dw, ts + dw + tr, ts + dw + tr + tc, 2 * ts + dw])
+        k = np.arange(math.floor(t0_s / period), math.floor(t1_s / period) + 1, dtype=float)
+        knots = np.unique((k[:, None] * period + offsets[None, :]).ravel())
+        return knots[(knots > t0_s) & (knots < t1_s)]
+
     def mean_abs_speed(self, t0: float, t1: float) -> float:
         """Mean of |omega| over [t0, t1] [rad/s] (exact)."""
         if not t1 > t0:

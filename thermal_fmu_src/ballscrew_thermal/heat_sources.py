@@ -42,6 +42,14 @@ def palmgren_speed_torque_Nm(f0: float, viscosity_mm2_s: float, speed_rpm: float
     return m0_Nmm * 1e-3 if np.ndim(m0_Nmm) else float(m0_Nmm) * 1e-3
 
 
+def loose_bearing_branch_speed_rad_s(rig) -> float:
+    """|omega| [rad/s] at which the loose bearings' Palmgren torque changes branch (Eq. 47/48):
+    nu n = :data:`PALMGREN_BRANCH_NU_N`. Below it the heat is linear in |omega|, above it
+    proportional to |omega|^(5/3); the torque jumps by about 1 % there."""
+    b = rig.bearings.loose
+    return PALMGREN_BRANCH_NU_N / b.grease_base_oil_viscosity_mm2_s / RAD_S_TO_RPM
+
+
 def loose_bearing_heat_W(rig, params, speed_rad_s: float) -> float:
     """Heat of the loose bearings, Q = M_rs |omega| * looseBearingFactor (thesis Eq. 35, 46-48, §4.2.1).
 

@@ -161,20 +161,27 @@ class ThermalModel:
                  cycle_time_offset_s: float = 0.0) -> pd.DataFrame:
         """Run an operating cycle from the current state and record sensors and heat flows.
 
-        Each internal increment [t, t + dt] uses the exact mean |omega| of the cycle over the
-        increment (so the heat input equals the cycle's), the sign of omega at its midpoint, and the
-        nut position at its midpoint.
+        The one discretisation of an operating cycle (issue 11): each internal increment
+        [t, t + dt] gets the mean of every heat source over the cycle's speed within it (the time
+        integral of M_rn(|omega(t)|) |omega(t)| nutScrewFactor and of the bearing heat over the
+        increment, divided by dt; quadrature of :mod:`ballscrew_thermal.cycle_heat`, exact for the
+        pendulum profile and a :class:`~ballscrew_rig.friction_curve.FrictionCurve`), the nut's
+        swept path (``nut_path_samples``) for the moving contact and speed sub-samples for forced
+        convection. Calling it chunk by chunk (``duration_s = h``, ``cycle_time_offset_s = t``)
+        continues the same run: with chunk boundaries on the increment grid the result equals one
+        call over the whole duration (tests/unit/test_thermal_cycle_heat.py).
 
         Parameters
         ----------
         cycle
-            Object with ``spindle_speed(t)``, ``nut_position(t)``, ``angle_travelled(t)`` (e.g.
-            ``ballscrew_rig.PendulumCycle``).
+            Object with ``spindle_speed(t)``, ``nut_position(t)``, ``angle_travelled(t)`` and
+            ``speed_knots_s(t0, t1)`` (``ballscrew_rig.PendulumCycle``).
         duration_s
             Simulated time [s] (> 0).
         nut_friction_torque_Nm
-            Constant torque [N m] or a function of |omega| [rad/s] -> torque (vectorised, e.g. an
-            interpolated Stribeck table).
+            Nut friction torque M_rn: a constant [N m], a ``FrictionCurve`` (torque over speed,
+            integrated exactly between its speeds) or a vectorised function of |omega| [rad/s] ->
+            torque [N m] (integrated per linear piece of the speed profile, kinks unknown).
         ambient_temperature_K
             Constant ambient [K].
         record_every_s

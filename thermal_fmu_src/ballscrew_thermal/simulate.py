@@ -9,12 +9,31 @@ import numpy as np
 import pandas as pd
 
 from ballscrew_rig import UserInputError
+from ballscrew_rig.friction_curve import FrictionCurve
 
 from .inputs import ThermalInputs, check_positions
 from .outputs import SENSOR_NAMES, balance_rel, outputs, stored_energy_J
-from .schedule import build_schedule
+from .cycle_heat import SpeedPieces
+from .schedule import build_schedule, cycle_sources_W
 from .state import ThermalState
 from .stepper import ThermalStepper
+
+
+def nut_torque_function(nut_friction_torque_Nm) -> tuple[Callable, np.ndarray]:
+    """(vectorised M_rn(|omega|) [N m], the speeds [rad/s] where it has kinks) of what
+    ``ThermalModel.simulate`` accepts: a constant [N m], a
+    :class:`~ballscrew_rig.friction_curve.FrictionCurve` (kinks at its speeds) or a function of
+    |omega| (kinks unknown)."""
+    if isinstance(nut_friction_torque_Nm, FrictionCurve):
+        return nut_friction_torque_Nm.torque_Nm_at, np.asarray(nut_friction_torque_Nm.speeds_rad_s, dtype=float)
+    if callable(nut_friction_torque_Nm):
+        return nut_friction_torque_Nm, np.empty(0)
+    try:
+        value = float(nut_friction_torque_Nm)
+    except (TypeError, ValueError):
+        raise UserInputError(f"simulate 'nut_friction_torque_Nm' = {nut_friction_torque_Nm!r}; allowed: a number "
+                             "[N m], a FrictionCurve or a function of |omega|") from None
+    return (lambda w: np.full(np.shape(w), value)), np.empty(0)
 
 
 def simulate(stepper: ThermalStepper, state: ThermalState, cycle, duration_s: float,
@@ -22,10 +41,13 @@ def simulate(stepper: ThermalStepper, state: ThermalState, cycle, duration_s: fl
              record_every_s: float = 60.0, cycle_time_offset_s: float = 0.0) -> pd.DataFrame:
     """Run ``cycle`` from ``state`` (advanced in place); see ``ThermalModel.simulate``.
 
-    Each internal increment [t, t + dt] uses the exact mean |omega| of the cycle over the increment
-    (so the heat input equals the cycle's), the sign of omega at its midpoint, the nut position at its
-    midpoint for the record, the nut path at ``nut_path_samples`` + 1 times for the moving contact and
-    ``speed_samples`` speeds for convection.
+    Each internal increment [t, t + dt] gets the mean of every heat source over the cycle's speed
+    within it (:func:`~ballscrew_thermal.schedule.cycle_sources_W`: the time integral of
+    M_rn(|omega(t)|) |omega(t)| and of the bearing heat, exact for the pendulum profile and a
+    piecewise-linear torque curve), the nut path at ``nut_path_samples`` + 1 times for the moving
+    contact and ``speed_samples`` speeds for convection; the record's inputs are the exact mean
+    |omega| with the sign of omega at the midpoint, the nut position at the midpoint and the
+    torque Q_ns / (nutScrewFactor mean|omega|) (0 in a whole-increment dwell).
     """
     system = stepper.system
     if not (math.isfinite(duration_s) and duration_s > 0):
@@ -49,15 +71,15 @@ def simulate(stepper: ThermalStepper, state: ThermalState, cycle, duration_s: fl
     path = np.asarray(cycle.nut_position(tc[:-1, None] + dts[:, None] * frac), dtype=float)
     sub = (np.arange(system.speed_samples) + 0.5) / system.speed_samples
     speed_samples = np.asarray(cycle.spindle_speed(tc[:-1, None] + dts[:, None] * sub), dtype=float)
-    torque = (np.asarray(nut_friction_torque_Nm(np.abs(mean_speed)), dtype=float)
-              if callable(nut_friction_torque_Nm) else np.full(n_inc, float(nut_friction_torque_Nm)))
     n_rec = max(1, int(round(record_every_s / h)))
     check_positions(path.ravel(), system.nuts.position_range_m)
-    if not np.all(np.isfinite(torque)) or torque.min() < 0:
-        raise UserInputError("simulate 'nut_friction_torque_Nm': allowed: finite torques >= 0")
+    torque_at, breaks = nut_torque_function(nut_friction_torque_Nm)
+    sources = cycle_sources_W(system, SpeedPieces.of_cycle(cycle, tc), torque_at, breaks)
+    w = np.abs(mean_speed)
+    torque = np.divide(sources[:, 2], system.params.nut_screw_factor * w, out=np.zeros(n_inc), where=w > 0)
     ThermalInputs(0.0, float(position[0]), 0.0, float(ambient_temperature_K))  # validates the ambient
     amb = float(ambient_temperature_K)
-    sched = build_schedule(system, speed, position, torque, dts, path, speed_samples)
+    sched = build_schedule(system, speed, position, torque, sources, dts, path=path, speed_samples=speed_samples)
     first = {"time_s": state.time_s}
     first.update(outputs(system, state))
     # records after every n_rec increments and after the last: the compiled loop stores the

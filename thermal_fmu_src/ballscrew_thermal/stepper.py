@@ -20,7 +20,7 @@ from ballscrew_rig import UserInputError
 from .heat_sources import fixed_bearing_heat_W, loose_bearing_heat_W, nut_screw_heat_W
 from .inputs import ThermalInputs, check_positions, unchecked_inputs
 from .kernel import NODE_ROWS, refresh_convection, run_increments
-from .schedule import Schedule, build_schedule
+from .schedule import Schedule, build_schedule, held_sources_W
 from .state import ThermalState
 from .system import ThermalSystem
 
@@ -88,9 +88,9 @@ class ThermalStepper:
         self.apply_inputs(state, inputs, rates=n == 0)
         if n == 0:
             return
-        sched = build_schedule(self.system, np.full(n, float(inputs.spindle_speed_rad_s)),
-                               np.full(n, float(inputs.nut_position_m)), np.full(n, float(inputs.nut_friction_torque_Nm)),
-                               np.array(dts))
+        speed, torque = np.full(n, float(inputs.spindle_speed_rad_s)), np.full(n, float(inputs.nut_friction_torque_Nm))
+        sched = build_schedule(self.system, speed, np.full(n, float(inputs.nut_position_m)), torque,
+                               held_sources_W(self.system, speed, torque), np.array(dts))
         losses = np.empty((n, 2))
         self.run(state, sched, float(inputs.ambient_temperature_K), 0, n, losses, np.full(n, -1, dtype=np.int64),
                  np.empty((0, state.temperatures_K.size)))
