@@ -121,6 +121,9 @@ def _displacement(result: CouplingResult, path: Path, bands: dict | None = None)
                              label="cold (no thermal delta)")
     lines["warm"], = ax.plot(loads, [lc.warm.displacement_m * 1e6 for lc in result.load_cases], "s-",
                              label="warm (end of run)")
+    for which, marker in (("cold", "o--"), ("warm", "s--")):
+        ax.plot(loads, [getattr(lc, which).sensor_displacement_m * 1e6 for lc in result.load_cases], marker,
+                color=lines[which].get_color(), mfc="none", label=f"{which}, the rig's displacement sensor reads")
     if bands is not None:
         k = bands["uncertainty"]["sigma"]
         order = np.argsort(loads)
@@ -129,8 +132,9 @@ def _displacement(result: CouplingResult, path: Path, bands: dict | None = None)
             ax.fill_between(loads[order], b[order, 0], b[order, 1], color=lines[which].get_color(), alpha=0.25,
                             lw=0, label=f"{which} +/- {k:g} sigma (calibration covariance, linearised)")
     ax.set_xlabel("axial load on the test nut [N]")
-    ax.set_ylabel("displacement nut to spindle [um]")
-    ax.set_title("Axial displacement, cold and warm (cf. thesis Fig. 48)")
+    ax.set_ylabel("displacement [um]: nut to spindle (MTPlus, solid), sensor (dashed)")
+    ax.set_title(f"Axial displacement, cold and warm, nut at {result.load_case_nut_position_m * 1000:.0f} mm "
+                 "(cf. thesis Fig. 48)")
     ax.legend()
     ax.grid(alpha=0.3)
     return _save(fig, path)

@@ -18,7 +18,7 @@ from ballscrew_rig.paths import resolve_rig_reference, shipped_rigs
 from ballscrew_rig.rig import ThermalParameterSet
 from ballscrew_rig.units import KELVIN_OFFSET_K, RPM_TO_RAD_S
 from ballscrew_rig.validation import StrictModel, validate_or_raise
-from ballscrew_rig.vocabulary import FrictionModel, FrictionParameters, LoadJob, MappingMethod
+from ballscrew_rig.vocabulary import FrictionModel, FrictionParameters, FrictionScaling, LoadJob, MappingMethod
 
 InputFile = TypeVar("InputFile", bound="InputFileWithRig")
 
@@ -73,6 +73,11 @@ class FrictionSettings(StrictModel):
     load_case: Literal["preload_only"] | float = Field(
         default="preload_only",
         description="whose contact state feeds the friction model: preload only (thesis §6.4) or an axial load [N]")
+    scaling: FrictionScaling = Field(
+        default="none",
+        description="with source stribeck_table: the measured curve scaled by the load dependence of this friction "
+                    "model (its torque at the current contact state over its torque at no external load and cold "
+                    "preload), so the warm preload feeds back into the heat; none: the measured curve as it is")
 
 
 class MappingSettings(StrictModel):
@@ -88,7 +93,8 @@ class IterationSettings(StrictModel):
     """Convergence of one exchange interval of the ``iterative`` algorithm."""
 
     torque_tolerance_Nm: float = Field(default=1e-4, gt=0, allow_inf_nan=False,
-                                       description="change of the exchanged nut friction torque between iterations [N m]")
+                                       description="largest change of the exchanged nut friction torque curve between "
+                                                   "iterations [N m]")
     temperature_tolerance_K: float = Field(default=1e-3, gt=0, allow_inf_nan=False,
                                            description="change of any coupling temperature between iterations [K]")
     max_iterations: int = Field(default=10, ge=2, le=1000,
@@ -153,12 +159,22 @@ class MechanicsSettings(StrictModel):
     load_steps: int = Field(default=5, ge=1, le=1000, description="partial load steps of the external load")
     preload_N: float | None = Field(default=None, gt=0, allow_inf_nan=False,
                                     description="preload force [N]; default: the rig's")
+    radial_thermal_expansion: bool = Field(
+        default=True, description="radial thermal growth of nut bore and spindle in each ball's contact (false: "
+                                  "the MTPlus assumption, axial expansion only)")
+    ring_compliance: bool = Field(
+        default=True, description="thick-ring (Lame) radial compliance of nut and spindle in series with each "
+                                  "ball's Hertz contact (false: rigid rings, the MTPlus assumption)")
 
 
 class LoadCases(StrictModel):
     axial_loads_N: list[float] = Field(
         default_factory=lambda: [1000.0, 2000.0, 3000.0, 4000.0, 5000.0, 6000.0],
         description="external axial loads on the test nut for the displacement test [N]")
+    nut_position_m: float | None = Field(
+        default=None, allow_inf_nan=False,
+        description="test-nut centre [m from the motor-side spindle end] where the cold and the warm load cases "
+                    "are solved (one experiment); default: the middle of the operating cycle's travel")
 
     @model_validator(mode="after")
     def _finite(self) -> "LoadCases":
@@ -258,6 +274,15 @@ class Scenario(InputFileWithRig):
         return t + KELVIN_OFFSET_K
 
     @property
+    def load_case_nut_position_m(self) -> float:
+        """Where the cold and the warm load cases are solved [m]: ``load_cases.nut_position_m`` or
+        the middle of the cycle's travel."""
+        if self.load_cases.nut_position_m is not None:
+            return float(self.load_cases.nut_position_m)
+        lo, hi = self.cycle().position_range_m()
+        return 0.5 * (lo + hi)
+
+    @property
     def exchange_steps(self) -> int:
         if self.coupling.algorithm == "nuh":
             return 1
@@ -292,6 +317,8 @@ class Scenario(InputFileWithRig):
             data["operating_cycle"]["start_position_mm"] = self.cycle().start_position_m * 1000.0
         if data["initial_temperature_degC"] is None:
             data["initial_temperature_degC"] = self.ambient_degC
+        if data["load_cases"]["nut_position_m"] is None:
+            data["load_cases"]["nut_position_m"] = self.load_case_nut_position_m
         return data
 
 
@@ -346,3 +373,8 @@ def check_travel(scenario: Scenario, rig: Rig, what: str) -> None:
             f"{what}: key 'operating_cycle' moves the test nut from {start * 1000:.1f} to {end * 1000:.1f} mm; "
             f"allowed: within {lo * 1000:.1f} to {hi * 1000:.1f} mm (the rig's travel region less the nut system), "
             f"i.e. travel_length_mm <= {(hi - start) * 1000:.1f} from this start")
+    z = scenario.load_cases.nut_position_m
+    if z is not None and not lo - 1e-12 <= z <= hi + 1e-12:
+        raise UserInputError(
+            f"{what}: key 'load_cases.nut_position_m' has value {z!r}; allowed: a test-nut centre within "
+            f"{lo:.4f} to {hi:.4f} m (the rig's travel region less the nut system)")

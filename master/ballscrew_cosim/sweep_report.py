@@ -5,9 +5,11 @@ One row per combination and load case. Columns: ``combination``, ``run_id``, ``s
 the axis key, its unit in the key), then per load case ``axial_load_N``, ``displacement_cold_um``,
 ``displacement_warm_um``, ``thermal_displacement_um`` (warm - cold), ``preload_cold_N``,
 ``preload_warm_N``, ``preload_loss_N`` (cold - warm; negative: the warm drive gained preload),
-``preload_loss_pct``, ``stiffness_cold_N_um`` and ``stiffness_warm_N_um`` (load / displacement), ``nut_position_cold_mm``
-and ``nut_position_warm_mm`` (where the cold and the warm load cases are solved: the start and the
-end position of the pendulum), ``speed_final_rpm`` (the spindle speed at the end),
+``preload_loss_pct``, ``stiffness_cold_N_um`` and ``stiffness_warm_N_um`` (load / displacement),
+``sensor_displacement_cold_um`` and ``sensor_displacement_warm_um`` (what the rig's displacement
+sensor reads, beside the MTPlus ``displacement_*_um``), ``load_case_nut_position_mm`` (where the cold
+and the warm load cases are both solved: ``load_cases.nut_position_m``, default the middle of the
+travel), ``speed_final_rpm`` (the spindle speed at the end),
 the nut friction torque (``nut_friction_torque_Nm`` fed to the thermal model at the end, and the
 mechanical model's cold and warm values), the final sensors ``T1_degC`` .. ``T18_degC``, the heat
 flows of the last increment ``*_W``, ``energy_balance_error``, ``stored_energy_J``, ``coupling_method``,
@@ -34,7 +36,8 @@ from .coupling.protocol import SENSOR_NAMES
 from .sweep_config import Sweep
 
 RESULT_COLUMNS = (
-    "axial_load_N", "nut_position_cold_mm", "nut_position_warm_mm", "speed_final_rpm", "displacement_cold_um", "displacement_warm_um", "thermal_displacement_um",
+    "axial_load_N", "load_case_nut_position_mm", "speed_final_rpm", "displacement_cold_um", "displacement_warm_um",
+    "thermal_displacement_um", "sensor_displacement_cold_um", "sensor_displacement_warm_um",
     "preload_cold_N", "preload_warm_N", "preload_loss_N", "preload_loss_pct",
     "stiffness_cold_N_um", "stiffness_warm_N_um",
     "nut_friction_torque_Nm", "nut_friction_torque_cold_Nm", "nut_friction_torque_warm_Nm",
@@ -68,14 +71,12 @@ def build_table(sweep: Sweep, records: dict[str, dict[str, Any]]) -> pd.DataFram
 
 
 def _load_case_positions(scenario: Any) -> dict[str, float]:
-    """Where the displacement test happens: the master solves the cold load cases with the nut at its
-    start position and the warm ones where the pendulum has it at the end of the run, so warm - cold
-    holds the change of position too (and runs of different durations end at different places)."""
-    cycle = scenario.cycle()
+    """Where the displacement test happens: cold and warm load cases with the nut at one position
+    (``load_cases.nut_position_m``, default the middle of the travel), so warm - cold is the thermal
+    effect alone."""
     end = scenario.duration_s
-    return {"nut_position_cold_mm": 1000.0 * cycle.nut_position(0.0),
-            "nut_position_warm_mm": 1000.0 * cycle.nut_position(end),
-            "speed_final_rpm": abs(cycle.spindle_speed(end)) * RAD_S_TO_RPM}
+    return {"load_case_nut_position_mm": 1000.0 * scenario.load_case_nut_position_m,
+            "speed_final_rpm": abs(scenario.cycle().spindle_speed(end)) * RAD_S_TO_RPM}
 
 
 def summary_rows(summary: dict[str, Any]) -> list[dict[str, Any]]:
@@ -110,6 +111,8 @@ def summary_rows(summary: dict[str, Any]) -> list[dict[str, Any]]:
             "axial_load_N": load,
             "displacement_cold_um": d_cold, "displacement_warm_um": d_warm,
             "thermal_displacement_um": d_warm - d_cold,
+            "sensor_displacement_cold_um": _num(lc.get("sensor_displacement_cold_um")),
+            "sensor_displacement_warm_um": _num(lc.get("sensor_displacement_warm_um")),
             "preload_cold_N": p_cold, "preload_warm_N": p_warm,
             "preload_loss_N": p_cold - p_warm,
             "preload_loss_pct": 100.0 * (p_cold - p_warm) / p_cold if p_cold else math.nan,

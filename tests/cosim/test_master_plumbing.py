@@ -11,7 +11,10 @@ import math
 import numpy as np
 import pytest
 from helpers import ROOT
-from helpers.fake_models import FakeMechanicalModel, FakeThermalInputs, FakeThermalModel, fake_coupling_node_table
+from helpers.fake_models import (FakeMechanicalModel, FakeMechanicalOptions, FakeThermalModel,
+                                 fake_coupling_node_table)
+
+from ballscrew_rig.friction_curve import FrictionCurve
 
 from ballscrew_cosim import run as run_module
 from ballscrew_cosim.coupling.inprocess import ConstantTemperatureThermal, InProcessMechanical, InProcessThermal
@@ -40,9 +43,11 @@ def variant(scenario, **update):
 
 
 def fake_sides(scenario):
-    thermal = InProcessThermal(FakeThermalModel(initial_temperature_K=scenario.initial_temperature_K),
-                               FakeThermalInputs)
-    mechanical = InProcessMechanical(FakeMechanicalModel(), scenario.ambient_K, scenario.initial_temperature_K)
+    model = FakeThermalModel(time_increment_s=scenario.thermal.time_increment_s,
+                             initial_temperature_K=scenario.initial_temperature_K)
+    thermal = InProcessThermal(model, scenario.cycle())
+    options = FakeMechanicalOptions(friction_model=scenario.friction.source, friction_scaling=scenario.friction.scaling)
+    mechanical = InProcessMechanical(FakeMechanicalModel(options=options), scenario.initial_temperature_K)
     return thermal, mechanical
 
 
@@ -96,30 +101,77 @@ def test_chunk_signals_are_the_increment_signals(quick):
         assert np.allclose((speeds[i], positions[i]), cycle.increment_signals(starts[i], steps[i]), rtol=1e-14)
 
 
-def test_stribeck_feeds_the_table_torque_every_increment(quick):
+def test_measured_curve_feeds_the_table_torque_every_increment(quick):
+    """Unscaled Stribeck table: the thermal side gets the measured curve and the ambient only, and
+    every increment's torque is the table at the increment's |speed| (the table itself, an
+    independent evaluation through StribeckTable.torque_Nm_at; exact, as the curve's speeds are the
+    table's breakpoints refined)."""
     thermal, mechanical = fake_sides(quick)
     spy = Spy(thermal)
     run_coupling(quick, spy, mechanical)
     table = quick.rig_data.stribeck_table
     inputs = [args for name, args in spy.calls if name == "set_inputs"]
-    assert len(inputs) == 300  # 300 s at 1 s
-    for speed, _, torque, ambient in inputs[::37]:
-        assert torque == table.torque_Nm_at(speed)
-        assert ambient == quick.ambient_K
+    assert len(inputs) == 1  # NUH: one interval
+    curve, ambient = inputs[0]
+    assert isinstance(curve, FrictionCurve) and ambient == quick.ambient_K
+    assert np.array_equal(curve.torques_Nm, table.torque_Nm_at(curve.speeds_rad_s))
+    calls = spy.inner._model.simulate_calls
+    assert len(calls) == 300  # 300 s in increments of 1 s
+    cycle = quick.cycle()
+    for t, h, torque in calls[::37]:
+        speed = (cycle.angle_travelled(t + h) - cycle.angle_travelled(t)) / h
+        assert math.isclose(torque, table.torque_Nm_at(speed), rel_tol=1e-12)
 
 
-def test_friction_model_torque_goes_back_each_exchange(quick):
-    scenario = variant(quick, friction__source="steinert", coupling__method="uh", coupling__exchange_steps=5)
+def test_thermal_side_is_stepped_in_whole_increments_up_to_each_record(quick):
+    """The chunks of ThermalSide.step: whole thermal increments from each exchange time, ending at
+    each record time (record_every_s = 5 s) and at each exchange (here 300 s / 7, not on the 1 s
+    grid): their sum is the duration and the recorder samples where a chunk ends."""
+    scenario = variant(quick, coupling__method="uh", coupling__exchange_steps=7)
     thermal, mechanical = fake_sides(scenario)
     spy = Spy(thermal)
     result = run_coupling(scenario, spy, mechanical)
-    torques = [args[2] for name, args in spy.calls if name == "set_inputs"]
-    exchanges = result.recorder.exchanges
-    assert len(exchanges) == 6  # cold + 5
-    for k in range(5):  # chunk k runs with the torque of exchange k
-        chunk = torques[60 * k: 60 * (k + 1)]
-        assert set(chunk) == {exchanges[k]["mechanical_friction_torque_Nm"]}
-    assert exchanges[-1]["mechanical_friction_torque_Nm"] != exchanges[0]["mechanical_friction_torque_Nm"]
+    steps = [args for name, args in spy.calls if name == "step"]
+    assert math.isclose(sum(h for _, h in steps), 300.0, rel_tol=1e-12)
+    times = [row["time_s"] for row in result.recorder.rows]
+    # a row at the first increment end at or after each multiple of 5 s (increments run from the exchange times)
+    assert len(times) == 61 and all(5.0 * i - 1e-9 <= t < 5.0 * i + 1.0 for i, t in enumerate(times))
+    exchanges = [300.0 * k / 7 for k in range(8)]
+    for t, h in steps:  # a chunk ends at a record time or at an exchange ...
+        assert min(abs(np.array(times + exchanges) - (t + h))) < 1e-9
+        k = max(i for i, x in enumerate(exchanges) if x <= t + 1e-9)  # ... and spans whole increments
+        n = (t + h - exchanges[k]) / 1.0  # from its interval's start, unless it ends the interval
+        assert abs(n - round(n)) < 1e-9 or abs(t + h - exchanges[k + 1]) < 1e-9
+
+
+def test_friction_curve_goes_back_each_exchange(quick):
+    """With feedback (scaled table) interval k is fed the curve of exchange k (k = 0: cold)."""
+    scenario = variant(quick, friction__scaling="steinert", coupling__method="uh", coupling__exchange_steps=5)
+    thermal, mechanical = fake_sides(scenario)
+    spy, mech = Spy(thermal), Spy(mechanical)
+    result = run_coupling(scenario, spy, mech)
+    fed = [args[0] for name, args in spy.calls if name == "set_inputs"]
+    # the mechanical results in solve order: cold friction case first, then one per exchange
+    states = [r for r in result.recorder.exchanges]
+    assert len(fed) == 5 and len(states) == 6  # cold + 5
+    curves = [c.torques_Nm for c in fed]
+    model = mechanical._model
+    for k in range(5):  # fake: measured table * preload / 2000 N of exchange k
+        expected = model.measured.torques_Nm * states[k]["preload_force_N"] / 2000.0
+        assert np.allclose(curves[k], expected, rtol=1e-12)
+    assert not np.allclose(curves[-1], curves[0])
+
+
+def test_sensor_holder_is_the_mean_of_T3_and_T4(quick):
+    """Cold: the holder at the initial temperature; at every exchange and warm: (T3 + T4) / 2 of
+    the thermal outputs (thesis §3.2, support nut)."""
+    thermal, mechanical = fake_sides(quick)
+    mech = Spy(mechanical)
+    run_coupling(quick, thermal, mech)
+    holders = [args[4] for name, args in mech.calls if name == "set_inputs"]
+    out = thermal.outputs()
+    assert holders[0] == quick.initial_temperature_K
+    assert holders[-1] == 0.5 * (out["T3"] + out["T4"])
 
 
 def test_cost_is_linear_in_exchanges(quick):
@@ -132,29 +184,46 @@ def test_cost_is_linear_in_exchanges(quick):
 
 
 def test_load_cases_cold_and_warm(quick):
-    result = run_coupling(quick, *fake_sides(quick))
+    thermal, mechanical = fake_sides(quick)
+    mech = Spy(mechanical)
+    result = run_coupling(quick, thermal, mech)
     loads = [lc.axial_load_N for lc in result.load_cases]
     assert loads == [1000.0, 6000.0]
+    lo, hi = quick.cycle().position_range_m()
+    middle = 0.5 * (lo + hi)
+    assert result.load_case_nut_position_m == middle  # default: the middle of the travel
+    positions = {args[1]: args[3] for name, args in mech.calls if name == "set_inputs"}
+    assert positions[1000.0] == positions[6000.0] == middle  # the last solves: warm, at the same place
     for lc in result.load_cases:
         # fake model: 2 nm/N plus 1.5 um/K of nut-minus-spindle temperature (+1 nm/m position)
-        assert math.isclose(lc.cold.displacement_m, 2e-9 * lc.axial_load_N, rel_tol=1e-3)
+        assert math.isclose(lc.cold.displacement_m, 2e-9 * lc.axial_load_N + 1e-9 * middle, rel_tol=1e-12)
         assert lc.warm.displacement_m > lc.cold.displacement_m
     assert set(result.travel_positions) == {"start", "middle", "end"}
+
+
+def test_load_case_position_key(quick):
+    """``load_cases.nut_position_m`` moves cold and warm load cases alike (fake: +1 nm per m)."""
+    lo, _ = quick.cycle().position_range_m()
+    scenario = variant(quick, load_cases__nut_position_m=lo)
+    result = run_coupling(scenario, *fake_sides(scenario))
+    assert result.load_case_nut_position_m == lo
+    for lc in result.load_cases:
+        assert math.isclose(lc.cold.displacement_m, 2e-9 * lc.axial_load_N + 1e-9 * lo, rel_tol=1e-12)
 
 
 def test_constant_temperatures_reach_the_mechanics(quick):
     scenario = variant(quick, thermal__constant_temperatures_degC={"nut": 25.0, "spindle": 21.0})
     counts = {k: len(v) for k, v in fake_coupling_node_table().items()}
-    thermal = ConstantTemperatureThermal(counts, {"nut": 298.15, "spindle": 294.15}, scenario.ambient_K)
-    mech = Spy(InProcessMechanical(FakeMechanicalModel(), scenario.ambient_K, scenario.initial_temperature_K))
+    thermal = ConstantTemperatureThermal(counts, {"nut": 298.15, "spindle": 294.15}, scenario.initial_temperature_K)
+    mech = Spy(InProcessMechanical(FakeMechanicalModel(), scenario.initial_temperature_K))
     result = run_coupling(scenario, thermal, mech)
     temps = [args[0] for name, args in mech.calls if name == "set_inputs"]
-    assert np.all(temps[0]["nut"] == scenario.ambient_K)  # cold
+    assert np.all(temps[0]["nut"] == scenario.initial_temperature_K)  # cold
     assert np.all(temps[-1]["nut"] == 298.15) and np.all(temps[-1]["spindle"] == 294.15)
-    assert np.all(temps[-1]["counternut"] == scenario.ambient_K)
+    assert np.all(temps[-1]["counternut"] == scenario.initial_temperature_K)
     lc = result.load_cases[0]
-    # 1.5 um/K times 4 K, plus the fake's 1 nm/m of nut travel between t = 0 and the end
-    assert math.isclose(lc.warm.displacement_m - lc.cold.displacement_m, 1.5e-6 * 4.0, abs_tol=2e-9)
+    # 1.5 um/K times 4 K (cold and warm at the same nut position)
+    assert math.isclose(lc.warm.displacement_m - lc.cold.displacement_m, 1.5e-6 * 4.0, rel_tol=1e-9)
 
 
 @pytest.fixture()
@@ -175,7 +244,9 @@ def test_run_scenario_writes_every_result_file(quick, tmp_path, fake_run):
                 "heat_flows_W", "energy_balance_error", "wall_time_s"):
         assert key in summary
     assert set(summary["load_cases"][0]) == {"axial_load_N", "displacement_cold_um", "displacement_warm_um",
+                                             "sensor_displacement_cold_um", "sensor_displacement_warm_um",
                                              "preload_cold_N", "preload_warm_N"}
+    assert summary["load_case_nut_position_m"] == scenario.load_case_nut_position_m
     assert list(summary["sensors_degC"]) == [f"T{i}" for i in range(1, 19)]
     import pandas as pd
 
@@ -215,7 +286,7 @@ def test_solver_failure_is_reported(quick, tmp_path, monkeypatch):
 
     def make(scenario, backend):
         thermal, _ = fake_sides(scenario)
-        mech = InProcessMechanical(Diverging(), scenario.ambient_K, scenario.initial_temperature_K)
+        mech = InProcessMechanical(Diverging(), scenario.initial_temperature_K)
         return thermal, mech, {"coupling_nodes": fake_coupling_node_table(), "versions": {}}
 
     monkeypatch.setattr(run_module, "make_sides", make)

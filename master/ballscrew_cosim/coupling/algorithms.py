@@ -4,11 +4,12 @@ Each drives a :class:`~.session.Session` from t = 0 to the end through ``advance
 interval) and ``snapshot`` / ``restore`` (rollback), and returns what it wants reported.
 
 - ``nuh``, ``uh`` (:class:`FixedSteps`): N equal intervals, explicit: the mechanics sees the
-  temperatures at the end of each interval, the thermal side the torque of the last exchange.
+  temperatures at the end of each interval, the thermal side the friction curve of the last exchange.
 - ``iterative`` (:class:`Iterative`): each interval repeated from a saved state of both sides, the
-  thermal side fed the torque of the previous iteration's mechanics at the interval's end, until the
-  exchanged torque and the coupling temperatures change by less than the tolerances (a fixed
-  point: implicit coupling); more than ``max_iterations`` is a :class:`SolverFailure`.
+  thermal side fed the friction curve of the previous iteration's mechanics at the interval's end,
+  until the exchanged curve (largest change of its torques) and the coupling temperatures change by
+  less than the tolerances (a fixed point: implicit coupling); more than ``max_iterations`` is a
+  :class:`SolverFailure`.
 - ``adaptive`` (:class:`Adaptive`): the exchange step chosen by step doubling: one step of h
   against two of h/2 from the same state; the difference in the displacement and preload of the
   friction load case and in the coupling temperatures, against tolerances, accepts (the two halves
@@ -53,7 +54,7 @@ class FixedSteps:
 
 @dataclass(frozen=True)
 class Iterative:
-    """Fixed exchange steps, each repeated until torque and coupling temperatures are converged."""
+    """Fixed exchange steps, each repeated until the friction curve and the coupling temperatures are converged."""
 
     exchange_steps: int
     torque_tolerance_Nm: float
@@ -69,27 +70,27 @@ class Iterative:
         return {"exchanges": self.exchange_steps, "iterations": iterations}
 
     def _interval(self, session: Session, t0: float, t1: float, last: bool) -> int:
-        if not session.plan.torque_source.feeds_back:  # the thermal side never sees the mechanics
+        if not session.plan.feeds_back:  # the curve is the measured table whatever the mechanics
             session.advance(t0, t1, balls=last)
             return 1
         snap = session.snapshot()
-        guess = session.mechanical_torque_Nm
+        guess = session.curve
         previous: Exchange | None = None
         try:
             for i in range(1, self.max_iterations + 1):
-                ex = session.advance(t0, t1, balls=last, torque_Nm=guess)
-                d_torque = abs(ex.state.nut_friction_torque_Nm - guess)
+                ex = session.advance(t0, t1, balls=last, curve=guess)
+                d_torque = float(np.max(np.abs(ex.state.nut_friction_curve_Nm - guess.torques_Nm)))
                 d_temp = max_temperature_change_K(ex.temperatures, previous.temperatures) if previous else float("inf")
                 if d_torque <= self.torque_tolerance_Nm and d_temp <= self.temperature_tolerance_K:
                     return i
                 if i == self.max_iterations:
                     raise SolverFailure(
                         f"iterative coupling did not converge in the exchange interval {t0:g}..{t1:g} s after "
-                        f"{i} iterations (coupling.iteration.max_iterations): torque residual {d_torque:.3e} N m "
+                        f"{i} iterations (coupling.iteration.max_iterations): friction curve residual {d_torque:.3e} N m "
                         f"(tolerance {self.torque_tolerance_Nm:g}), temperature change {d_temp:.3e} K "
                         f"(tolerance {self.temperature_tolerance_K:g})")
                 previous = ex
-                guess = ex.state.nut_friction_torque_Nm
+                guess = session.curve
                 session.restore(snap)
         finally:
             session.release(snap)

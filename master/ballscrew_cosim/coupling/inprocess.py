@@ -9,39 +9,40 @@ from typing import Any
 
 import numpy as np
 
-from ballscrew_rig import Rig
+from ballscrew_rig import PendulumCycle, Rig
+from ballscrew_rig.friction_curve import FrictionCurve
 
 from .protocol import COUPLING_COMPONENTS, MechanicalResult
 
-_THERMAL_INPUT_FIELDS = ("spindle_speed_rad_s", "nut_position_m", "nut_friction_torque_Nm",
-                         "ambient_temperature_K")
-
-
 class InProcessThermal:
-    """:class:`~ballscrew_cosim.coupling.protocol.ThermalSide` over a ``ballscrew_thermal.ThermalModel``."""
+    """:class:`~ballscrew_cosim.coupling.protocol.ThermalSide` over a ``ballscrew_thermal.ThermalModel``:
+    each :meth:`step` is one ``ThermalModel.simulate`` along ``cycle`` from the cycle time of the
+    step (the discretisation of the calibration and of the thermal FMU's internal cycle)."""
 
-    def __init__(self, model: Any, inputs_type: type) -> None:
+    def __init__(self, model: Any, cycle: PendulumCycle) -> None:
         self._model = model
-        self._inputs_type = inputs_type
-        self._inputs: Any = None
+        self._cycle = cycle
+        self._curve: FrictionCurve | None = None
+        self._ambient_K = float("nan")
 
     @classmethod
     def from_parameters(cls, rig: Rig, params: Any, time_increment_s: float,
-                        initial_temperature_K: float) -> "InProcessThermal":
+                        initial_temperature_K: float, cycle: PendulumCycle) -> "InProcessThermal":
         """Build the thermal model of ``rig`` with one parameter set (thesis Tables 4/5)."""
-        from ballscrew_thermal import ThermalInputs, ThermalModel
+        from ballscrew_thermal import ThermalModel
 
         model = ThermalModel(rig, params, time_increment_s=time_increment_s,
                              initial_temperature_K=initial_temperature_K)
-        return cls(model, ThermalInputs)
+        return cls(model, cycle)
 
-    def set_inputs(self, spindle_speed_rad_s: float, nut_position_m: float,
-                   nut_friction_torque_Nm: float, ambient_temperature_K: float) -> None:
-        self._inputs = self._inputs_type(spindle_speed_rad_s, nut_position_m, nut_friction_torque_Nm,
-                                         ambient_temperature_K)
+    def set_inputs(self, nut_friction_curve: FrictionCurve, ambient_temperature_K: float) -> None:
+        self._curve = nut_friction_curve
+        self._ambient_K = float(ambient_temperature_K)
 
     def step(self, time_s: float, step_s: float) -> None:
-        self._model.step(step_s, self._inputs)
+        self._model.simulate(self._cycle, step_s, nut_friction_torque_Nm=self._curve,
+                             ambient_temperature_K=self._ambient_K, record_every_s=step_s,
+                             cycle_time_offset_s=time_s)
 
     def outputs(self) -> dict[str, float]:
         return {k: float(v) for k, v in self._model.outputs().items()}
@@ -66,17 +67,16 @@ class InProcessThermal:
 class ConstantTemperatureThermal:
     """The thermal model replaced by constant component temperatures (thesis §6.2).
 
-    Components not named stay at ambient temperature, so their elements stay at the initial
-    temperature. Sensors and heat flows are not computed (NaN).
+    Components not named stay at the initial temperature (the cold state). Sensors and heat flows
+    are not computed (NaN).
     """
 
     def __init__(self, node_counts: dict[str, int], temperatures_K: dict[str, float],
-                 ambient_temperature_K: float) -> None:
-        self._temps = {k: np.full(node_counts[k], temperatures_K.get(k, ambient_temperature_K), dtype=float)
+                 initial_temperature_K: float) -> None:
+        self._temps = {k: np.full(node_counts[k], temperatures_K.get(k, initial_temperature_K), dtype=float)
                        for k in COUPLING_COMPONENTS}
 
-    def set_inputs(self, spindle_speed_rad_s: float, nut_position_m: float,
-                   nut_friction_torque_Nm: float, ambient_temperature_K: float) -> None:
+    def set_inputs(self, nut_friction_curve: FrictionCurve, ambient_temperature_K: float) -> None:
         pass
 
     def step(self, time_s: float, step_s: float) -> None:
@@ -106,30 +106,30 @@ class ConstantTemperatureThermal:
 class InProcessMechanical:
     """:class:`~ballscrew_cosim.coupling.protocol.MechanicalSide` over a ``ballscrew_mechanical.MechanicalModel``."""
 
-    def __init__(self, model: Any, ambient_temperature_K: float, initial_temperature_K: float) -> None:
+    def __init__(self, model: Any, initial_temperature_K: float) -> None:
         self._model = model
-        self._ambient_K = ambient_temperature_K
         self._initial_K = initial_temperature_K
         self._inputs: tuple = ()
 
     @classmethod
     def from_options(cls, rig: Rig, options: dict[str, Any], coupling_nodes: dict[str, np.ndarray],
-                     ambient_temperature_K: float, initial_temperature_K: float) -> "InProcessMechanical":
+                     initial_temperature_K: float) -> "InProcessMechanical":
         """Build the mechanical model; ``options`` are the ``MechanicalOptions`` fields."""
         from ballscrew_mechanical import MechanicalModel, MechanicalOptions
 
         model = MechanicalModel(rig, MechanicalOptions(**options), coupling_nodes)
-        return cls(model, ambient_temperature_K, initial_temperature_K)
+        return cls(model, initial_temperature_K)
 
     def set_inputs(self, temperatures: dict[str, np.ndarray], axial_load_N: float,
-                   spindle_speed_rad_s: float, nut_position_m: float) -> None:
+                   spindle_speed_rad_s: float, nut_position_m: float, sensor_holder_temperature_K: float) -> None:
         temps = {k: np.array(temperatures[k], dtype=float) for k in COUPLING_COMPONENTS}
-        self._inputs = (temps, float(axial_load_N), float(spindle_speed_rad_s), float(nut_position_m))
+        self._inputs = (temps, float(axial_load_N), float(spindle_speed_rad_s), float(nut_position_m),
+                        float(sensor_holder_temperature_K))
 
     def solve(self, balls: bool = True) -> MechanicalResult:
-        temps, load, speed, position = self._inputs
-        res = self._model.solve(temps, load, speed, position, self._ambient_K,
-                                initial_temperature_K=self._initial_K)
+        temps, load, speed, position, holder_K = self._inputs
+        res = self._model.solve(temps, load, speed, position, initial_temperature_K=self._initial_K,
+                                sensor_holder_temperature_K=holder_K)
         result = result_from_model(res)
         if not balls:
             result.balls = {}
@@ -163,6 +163,8 @@ def result_from_model(res: Any) -> MechanicalResult:
         nut_friction_torque_Nm=float(res.nut_friction_torque_Nm),
         iterations=int(res.iterations),
         residual_N=float(res.residual_N),
+        nut_friction_curve_Nm=np.array(res.nut_friction_curve_Nm, dtype=float),
+        sensor_displacement_m=float(res.sensor_displacement_m),
         balls={k: screw_contact(v) for k, v in balls.items()},
     )
 

@@ -2,16 +2,19 @@
 
 With N exchange steps the duration is cut into N equal chunks (NUH: N = 1):
 
-1. mechanics cold at t = 0 (coupling temperatures at ambient, so every element is at the initial
-   temperature): every load case of the displacement test, and the friction load case;
-2. for each chunk: the thermal model is stepped at its time increment, each increment fed the
-   operating-cycle signals (:meth:`ballscrew_rig.PendulumCycle.increment_signals`), the ambient
-   temperature and the current nut friction torque; then the mechanics is solved once with the
-   current coupling temperatures for the friction load case, and (friction models steinert /
-   olaru) its torque goes back to the thermal model for the next chunk. With the measured
-   Stribeck table the torque is the table at the increment's |speed|;
-3. mechanics warm at the end: every load case, and the friction load case with the nut at the
-   start, middle and end of its travel (thesis Fig. 52).
+1. mechanics cold at t = 0 (every coupling temperature at the initial temperature, the sensor
+   holder too): the friction load case with the nut where the cycle starts, and every load case of
+   the displacement test with the nut at ``load_cases.nut_position_m`` (default: the middle of the
+   travel);
+2. for each chunk: the thermal model follows the operating cycle over the chunk
+   (``ThermalModel.simulate`` / the thermal FMU's internal cycle) fed the ambient temperature and
+   the nut friction torque curve of the last exchange (before the first: the cold state's); then
+   the mechanics is solved once with the current coupling temperatures for the friction load case
+   (sensor holder at the mean of T3 and T4), and its curve goes to the thermal model for the next
+   chunk. With the unscaled measured Stribeck table that curve is the table, so nothing feeds back;
+   scaled (``friction.scaling``) or from Steinert / Olaru it follows the contact state;
+3. mechanics warm at the end: every load case at the same nut position as cold (one experiment),
+   and the friction load case with the nut at the start, middle and end of its travel (thesis Fig. 52).
 
 Step 2 is the scenario's coupling algorithm (:mod:`.algorithms`: nuh, uh, iterative, adaptive)
 driving a :class:`~.session.Session` built on a frozen :class:`~.plan.CouplingPlan`.
@@ -54,6 +57,9 @@ class CouplingResult:
     final_coupling_temperatures: dict[str, np.ndarray]
     final_nut_position_m: float
     final_nut_friction_torque_Nm: float
+    """The curve fed to the thermal side over the last interval, at the mechanics' (peak) speed."""
+    load_case_nut_position_m: float
+    """Where the cold and the warm load cases were solved."""
     exchange_steps: int
     mechanical_solves: int = 0
     extras: dict = field(default_factory=dict)
@@ -65,11 +71,8 @@ def friction_axial_load_N(scenario: Scenario) -> float:
 
 
 def mechanics_speed_rad_s(scenario: Scenario) -> float:
-    """Spindle speed at which the mechanics evaluates friction: the cycle's peak speed.
-
-    The thermal model holds one torque over a chunk; the nut spends most of a stroke at the peak
-    speed, and at stand-still the torque makes no heat, so the peak speed is the representative one.
-    """
+    """Spindle speed input of the mechanics: the cycle's peak speed. The heat comes from the
+    exchanged curve at every speed; this speed only picks the ``nut_friction_torque_Nm`` reported."""
     return scenario.cycle().peak_speed_rad_s
 
 
@@ -101,17 +104,16 @@ def run_coupling(scenario: Scenario, thermal: ThermalSide, mechanical: Mechanica
     session = Session(plan, thermal, mechanical, recorder, progress)
     algorithm = algorithm or algorithm_from_scenario(scenario)
 
-    # 1. cold
+    # 1. cold: the uniform initial state (the thermal side's own t = 0 field is at the initial temperature)
     initial = thermal.coupling_temperatures()
-    cold_temps = {k: np.full(len(initial[k]), plan.ambient_K) for k in COUPLING_COMPONENTS}
-    friction_cold = session.solve(cold_temps, plan.friction_load_N, session.position, "cold")
-    cold_cases = session.by_load(cold_temps, session.position, friction_cold, "cold")
+    cold_temps = {k: np.full(len(initial[k]), plan.initial_K) for k in COUPLING_COMPONENTS}
+    friction_cold = session.solve(cold_temps, plan.friction_load_N, session.position, "cold", plan.initial_K)
+    cold_cases = session.by_load(cold_temps, plan.initial_K, friction_cold, session.position, "cold")
     session.start(friction_cold)
 
     # 2. the coupling algorithm
     stats = algorithm.run(session)
-    recorder.sample(plan.duration_s, thermal, session.speed, session.position, session.torque,
-                    force=not recorder.rows or recorder.rows[-1]["time_s"] < plan.duration_s - 1e-9)
+    session.final_sample()
 
     # 3. warm
     return _warm(session, friction_cold, cold_cases, algorithm.name, stats)
@@ -123,7 +125,8 @@ def _warm(session: Session, friction_cold: MechanicalResult, cold_cases: list[Me
     plan = session.plan
     state, temps = session.last.state, session.last.temperatures
     final_position = plan.cycle.nut_position(plan.duration_s)
-    warm_cases = session.by_load(temps, final_position, state, "warm")
+    holder_K = session.sensor_holder_temperature_K()
+    warm_cases = session.by_load(temps, holder_K, state, final_position, "warm")
     lo, hi = plan.cycle.position_range_m()
     travel = {}
     warnings = []
@@ -132,7 +135,8 @@ def _warm(session: Session, friction_cold: MechanicalResult, cold_cases: list[Me
             travel[label] = (z, state)
             continue
         try:  # auxiliary (thesis Fig. 52): a failure here costs the curve, not the run
-            travel[label] = (z, session.solve(temps, plan.friction_load_N, z, f"warm, nut at the {label} of its travel"))
+            travel[label] = (z, session.solve(temps, plan.friction_load_N, z, f"warm, nut at the {label} of its travel",
+                                              holder_K))
         except (SolverFailure, ArithmeticError, RuntimeError, ValueError) as exc:
             warnings.append(f"contact pressure with the nut at the {label} of its travel: {exc}")
     return CouplingResult(
@@ -140,6 +144,8 @@ def _warm(session: Session, friction_cold: MechanicalResult, cold_cases: list[Me
         load_cases=[LoadCaseResult(f, c, w) for f, c, w in zip(plan.loads_N, cold_cases, warm_cases)],
         friction_cold=friction_cold, friction_warm=state, travel_positions=travel,
         final_thermal_outputs=session.thermal.outputs(), final_coupling_temperatures=temps,
-        final_nut_position_m=final_position, final_nut_friction_torque_Nm=session.torque,
+        final_nut_position_m=final_position,
+        final_nut_friction_torque_Nm=session.last.curve_fed.torque_Nm_at(plan.mechanics_speed_rad_s),
+        load_case_nut_position_m=plan.load_case_position_m,
         exchange_steps=session.index, mechanical_solves=session.solves,
         extras={"warnings": warnings, "algorithm": name, "algorithm_stats": stats})

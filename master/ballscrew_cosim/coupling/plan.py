@@ -1,5 +1,9 @@
-"""The master as plain objects (issue 10): a frozen plan built once from the scenario, and the
-torque source the thermal side is fed from (the measured curve, or the mechanics' feedback).
+"""The master as plain objects (issue 10): a frozen plan built once from the scenario.
+
+The thermal side is fed a nut friction torque curve over speed (issue 11): before the first exchange
+the cold mechanical state's curve, after every exchange the curve of that exchange's state. With the
+measured Stribeck table unscaled (``friction.source: stribeck_table``, ``friction.scaling: none``)
+that curve is the measured table whatever the state, so nothing feeds back (:attr:`CouplingPlan.feeds_back`).
 """
 from __future__ import annotations
 
@@ -9,35 +13,7 @@ from typing import Any
 import numpy as np
 
 from ballscrew_rig import PendulumCycle
-
-
-@dataclass(frozen=True)
-class MeasuredCurve:
-    """The nut friction torque from the rig's measured Stribeck table at each increment's |speed|;
-    the mechanics' torque never goes back (the thermal side does not wait for the mechanics)."""
-
-    table: Any
-    feeds_back = False
-
-    def torques(self, speeds_rad_s: np.ndarray, mechanical_torque_Nm: float) -> np.ndarray:
-        return self.table.torque_Nm_at(speeds_rad_s)
-
-    def to_thermal(self, last_increment_torque_Nm: float, mechanical_torque_Nm: float) -> float:
-        return last_increment_torque_Nm
-
-
-@dataclass(frozen=True)
-class MechanicalFeedback:
-    """The torque of the mechanical model (Steinert, Olaru) of the last exchange, held over the next
-    interval (thesis §6.4)."""
-
-    feeds_back = True
-
-    def torques(self, speeds_rad_s: np.ndarray, mechanical_torque_Nm: float) -> np.ndarray:
-        return np.full(len(speeds_rad_s), mechanical_torque_Nm)
-
-    def to_thermal(self, last_increment_torque_Nm: float, mechanical_torque_Nm: float) -> float:
-        return mechanical_torque_Nm
+from ballscrew_rig.friction_curve import FrictionCurve, friction_curve_speeds_rad_s
 
 
 @dataclass(frozen=True)
@@ -47,26 +23,41 @@ class CouplingPlan:
     duration_s: float
     increment_s: float
     ambient_K: float
+    initial_K: float
     cycle: PendulumCycle
     loads_N: tuple[float, ...]
     friction_load_N: float
+    load_case_position_m: float
+    """Test-nut centre of the cold and the warm load cases (``load_cases.nut_position_m``)."""
     mechanics_speed_rad_s: float
-    torque_source: MeasuredCurve | MechanicalFeedback
+    curve_speeds_rad_s: np.ndarray
+    """The K speeds of the exchanged friction curve (:func:`ballscrew_rig.friction_curve.friction_curve_speeds_rad_s`)."""
+    feeds_back: bool
+    """False with the unscaled measured table: the curve never depends on the contact state."""
     check_thermal: bool
 
     @classmethod
     def from_scenario(cls, scenario: Any) -> "CouplingPlan":
         lc = scenario.friction.load_case
-        source = (MeasuredCurve(scenario.rig_data.stribeck_table) if scenario.friction.source == "stribeck_table"
-                  else MechanicalFeedback())
         cycle = scenario.cycle()
+        feeds_back = scenario.friction.source != "stribeck_table" or scenario.friction.scaling != "none"
         return cls(duration_s=float(scenario.duration_s), increment_s=float(scenario.thermal.time_increment_s),
-                   ambient_K=scenario.ambient_K, cycle=cycle,
+                   ambient_K=scenario.ambient_K, initial_K=scenario.initial_temperature_K, cycle=cycle,
                    loads_N=tuple(float(f) for f in scenario.load_cases.axial_loads_N),
                    friction_load_N=0.0 if lc == "preload_only" else float(lc),
-                   mechanics_speed_rad_s=cycle.peak_speed_rad_s, torque_source=source,
-                   check_thermal=scenario.thermal.constant_temperatures_degC is None)
+                   load_case_position_m=scenario.load_case_nut_position_m,
+                   mechanics_speed_rad_s=cycle.peak_speed_rad_s,
+                   curve_speeds_rad_s=friction_curve_speeds_rad_s(scenario.rig_data),
+                   feeds_back=feeds_back, check_thermal=scenario.thermal.constant_temperatures_degC is None)
 
     def exchange_times(self, n: int) -> tuple[float, ...]:
         """``n`` equal exchange steps: ``t_k = duration * k / n``, k = 0..n (as :func:`~.protocol.time_grid`)."""
         return tuple(self.duration_s * k / n for k in range(n + 1))
+
+    def curve(self, torques_Nm: np.ndarray) -> FrictionCurve:
+        """The friction curve of a mechanical result's ``nut_friction_curve_Nm`` (at :attr:`curve_speeds_rad_s`)."""
+        torques = np.asarray(torques_Nm, dtype=float)
+        if torques.shape != self.curve_speeds_rad_s.shape:
+            raise ValueError(f"nut friction curve of {torques.shape} torques; the rig's curve has "
+                             f"{self.curve_speeds_rad_s.size} speeds")
+        return FrictionCurve(self.curve_speeds_rad_s, torques.copy())

@@ -4,8 +4,11 @@ Two implementations keep it: :mod:`ballscrew_cosim.coupling.inprocess` (the mode
 :mod:`ballscrew_cosim.fmi.backend` (the two FMUs through FMPy). The master never knows which one
 it drives, so both give the same numbers.
 
-Also here: how a run is cut into exchange chunks and thermal increments. How the operating cycle is sampled for an increment is
-:meth:`ballscrew_rig.PendulumCycle.increment_signals`, shared with the thermal FMU's internal-cycle mode.
+Also here: how a run is cut into exchange chunks and thermal increments. The thermal side follows
+the scenario's operating cycle itself with one discretisation (``ThermalModel.simulate``: the nut's
+swept path and speed sub-samples in every increment, chunk by chunk with ``cycle_time_offset_s``;
+the thermal FMU's internal-cycle mode does the same); the master feeds it only the nut friction
+torque curve and the ambient temperature (issue 11).
 """
 from __future__ import annotations
 
@@ -15,6 +18,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from ballscrew_rig.cycle import split_increments
+from ballscrew_rig.friction_curve import FrictionCurve
 from ballscrew_rig.vocabulary import COUPLING_COMPONENTS, SENSOR_NAMES  # noqa: F401 - the protocol speaks this vocabulary
 
 HEAT_FLOW_NAMES = ("fixed_bearing_heat_W", "loose_bearing_heat_W", "nut_screw_heat_W",
@@ -30,30 +34,39 @@ BALL_QUANTITIES = ("normal_force_N", "contact_angle_rad", "max_pressure_Pa", "se
 
 @dataclass
 class MechanicalResult:
-    """What the master keeps of one mechanical solve (SI units)."""
+    """What the master keeps of one mechanical solve (SI units).
+
+    ``displacement_m`` is the MTPlus quantity (test-nut centre relative to the spindle point under
+    it), ``sensor_displacement_m`` what the rig's displacement sensor reads (zero at the cold
+    unloaded state at the initial temperature); ``nut_friction_curve_Nm`` the nut friction torque at
+    the rig's curve speeds for this contact state, ``nut_friction_torque_Nm`` that curve at the
+    spindle speed input.
+    """
 
     displacement_m: float
     preload_force_N: float
     nut_friction_torque_Nm: float
     iterations: int
     residual_N: float
+    nut_friction_curve_Nm: np.ndarray
+    sensor_displacement_m: float
     balls: dict[str, np.ndarray] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
-        return {"displacement_m": self.displacement_m, "preload_force_N": self.preload_force_N,
-                "nut_friction_torque_Nm": self.nut_friction_torque_Nm, "iterations": self.iterations,
-                "residual_N": self.residual_N}
+        return {"displacement_m": self.displacement_m, "sensor_displacement_m": self.sensor_displacement_m,
+                "preload_force_N": self.preload_force_N, "nut_friction_torque_Nm": self.nut_friction_torque_Nm,
+                "iterations": self.iterations, "residual_N": self.residual_N}
 
 
 class ThermalSide(Protocol):
     """Thermal model as the master sees it."""
 
-    def set_inputs(self, spindle_speed_rad_s: float, nut_position_m: float,
-                   nut_friction_torque_Nm: float, ambient_temperature_K: float) -> None:
-        """Inputs held over the next :meth:`step`."""
+    def set_inputs(self, nut_friction_curve: FrictionCurve, ambient_temperature_K: float) -> None:
+        """Nut friction torque curve over speed and ambient, held over the next :meth:`step` calls."""
 
     def step(self, time_s: float, step_s: float) -> None:
-        """Advance from ``time_s`` by ``step_s`` > 0."""
+        """Advance along the operating cycle from cycle time ``time_s`` by ``step_s`` > 0 (increments of
+        the thermal time increment from ``time_s``, the last one shorter where needed)."""
 
     def outputs(self) -> dict[str, float]:
         """Scalar outputs, keys :data:`THERMAL_OUTPUT_NAMES`."""
@@ -78,8 +91,9 @@ class MechanicalSide(Protocol):
     """Quasi-static mechanical model: outputs follow from the inputs (direct feedthrough)."""
 
     def set_inputs(self, temperatures: dict[str, np.ndarray], axial_load_N: float,
-                   spindle_speed_rad_s: float, nut_position_m: float) -> None:
-        """Coupling temperatures [K] and operating point of the next solve."""
+                   spindle_speed_rad_s: float, nut_position_m: float, sensor_holder_temperature_K: float) -> None:
+        """Coupling temperatures [K], operating point and the displacement sensor holder's
+        temperature [K] of the next solve."""
 
     def solve(self, balls: bool = True) -> MechanicalResult:
         """Equilibrium for the current inputs (``balls=False``: without the per-ball arrays)."""

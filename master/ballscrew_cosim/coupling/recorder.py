@@ -51,6 +51,14 @@ class Recorder:
                 while self._next_frame_s <= time_s + feps:
                     self._next_frame_s += self.frame_interval_s
 
+    def due(self, time_s: float) -> bool:
+        """Whether :meth:`sample` at ``time_s`` would record a row or a frame (the master steps the
+        thermal side up to there in one chunk)."""
+        if time_s >= self._next_record_s - 1e-9 * max(1.0, self.record_every_s):
+            return True
+        return (self.frame_interval_s is not None
+                and time_s >= self._next_frame_s - 1e-9 * max(1.0, self.frame_interval_s))
+
     def mark(self) -> tuple:
         """A point to go back to with :meth:`discard_since` (a rolled-back interval)."""
         return (len(self.rows), len(self.exchanges), len(self.frames), self._next_record_s, self._next_frame_s)
@@ -65,7 +73,8 @@ class Recorder:
         """Record the mechanical state at one exchange (index 0 = cold, t = 0)."""
         self.exchanges.append({
             "exchange": index, "time_s": time_s, "nut_position_m": nut_position_m,
-            "displacement_m": result.displacement_m, "preload_force_N": result.preload_force_N,
+            "displacement_m": result.displacement_m, "sensor_displacement_m": result.sensor_displacement_m,
+            "preload_force_N": result.preload_force_N,
             "mechanical_friction_torque_Nm": result.nut_friction_torque_Nm,
             "torque_to_thermal_Nm": torque_to_thermal_Nm,
             "iterations": result.iterations, "residual_N": result.residual_N})

@@ -1,7 +1,7 @@
 """One co-simulation in progress: both sides, the recorder and what the last exchange handed on.
 
 The coupling algorithms (:mod:`.algorithms`) drive a run only through :meth:`Session.advance`
-(one exchange interval: thermal increments, then one mechanical solve) and
+(one exchange interval: the thermal side along the cycle, then one mechanical solve) and
 :meth:`Session.snapshot` / :meth:`Session.restore` (rollback of both sides and of the recorder).
 """
 from __future__ import annotations
@@ -13,6 +13,7 @@ from typing import Any, Callable
 import numpy as np
 
 from ballscrew_rig.cycle import split_increments
+from ballscrew_rig.friction_curve import FrictionCurve
 
 from .plan import CouplingPlan
 from .protocol import MechanicalResult, MechanicalSide, SolverFailure, ThermalSide
@@ -27,8 +28,8 @@ class Exchange:
     index: int
     temperatures: dict[str, np.ndarray]
     state: MechanicalResult
-    torque_fed_Nm: float
-    """The torque the thermal side was fed over the interval (feedback: the previous exchange's)."""
+    curve_fed: FrictionCurve
+    """The friction curve the thermal side was fed over the interval (the previous exchange's)."""
 
 
 @dataclass(frozen=True)
@@ -52,64 +53,73 @@ class Session:
         self.solves = 0
         # handed on from exchange to exchange (part of a snapshot)
         self.index = 0
-        self.mechanical_torque_Nm = 0.0
+        self.curve: FrictionCurve | None = None
         self.last: Exchange | None = None
-        self.speed = 0.0
         self.position = plan.cycle.nut_position(0.0)
-        self.torque = 0.0
 
     # -- the mechanics ---------------------------------------------------------------------------
+    def sensor_holder_temperature_K(self) -> float:
+        """Temperature of the displacement sensor's holder [K]: the mean of the outer support-nut
+        sensors T3 and T4 (thesis §3.2); the initial temperature without a thermal model."""
+        if not self.plan.check_thermal:
+            return self.plan.initial_K
+        out = self.thermal.outputs()
+        return 0.5 * (out["T3"] + out["T4"])
+
     def solve(self, temps: dict[str, np.ndarray], load_N: float, position_m: float, what: str,
-              balls: bool = True) -> MechanicalResult:
+              holder_K: float, balls: bool = True) -> MechanicalResult:
         """One mechanical solve; non-finite results raise :class:`SolverFailure`."""
-        self.mechanical.set_inputs(temps, load_N, self.plan.mechanics_speed_rad_s, position_m)
+        self.mechanical.set_inputs(temps, load_N, self.plan.mechanics_speed_rad_s, position_m, holder_K)
         res = self.mechanical.solve(balls=balls)
         self.solves += 1
         if not (math.isfinite(res.displacement_m) and math.isfinite(res.preload_force_N)
-                and math.isfinite(res.nut_friction_torque_Nm)):
+                and math.isfinite(res.sensor_displacement_m) and np.all(np.isfinite(res.nut_friction_curve_Nm))):
             raise SolverFailure(f"mechanical model failed ({what}, axial load {load_N:g} N, nut at "
                                 f"{position_m * 1000:.1f} mm): non-finite result (residual {res.residual_N:g} N "
                                 f"after {res.iterations} iterations)")
         return res
 
-    def by_load(self, temps: dict[str, np.ndarray], position_m: float, state: MechanicalResult,
+    def by_load(self, temps: dict[str, np.ndarray], holder_K: float, state: MechanicalResult, state_position_m: float,
                 what: str) -> list[MechanicalResult]:
-        return [state if load == self.plan.friction_load_N else self.solve(temps, load, position_m, what)
+        """Every load case with the nut at the plan's load-case position (``state``, the friction load
+        case at ``state_position_m``, is reused where it is one of them)."""
+        z = self.plan.load_case_position_m
+        reuse = abs(state_position_m - z) < 1e-12
+        return [state if reuse and load == self.plan.friction_load_N else self.solve(temps, load, z, what, holder_K)
                 for load in self.plan.loads_N]
 
     def start(self, cold: MechanicalResult) -> None:
-        """The cold state at t = 0 (recorded as exchange 0)."""
+        """The cold state at t = 0 (recorded as exchange 0): its curve is fed over the first interval."""
         plan = self.plan
-        self.mechanical_torque_Nm = cold.nut_friction_torque_Nm
-        speed0, _ = plan.cycle.increment_signals(0.0, plan.increment_s)
-        self.torque = float(plan.torque_source.torques(np.array([speed0]), self.mechanical_torque_Nm)[0])
-        self.recorder.sample(0.0, self.thermal, 0.0, self.position, self.torque, force=True)
-        self.recorder.exchange(0.0, 0, self.position, cold, self.torque)
+        self.curve = plan.curve(cold.nut_friction_curve_Nm)
+        speed0 = plan.cycle.spindle_speed(0.0)
+        self.recorder.sample(0.0, self.thermal, speed0, self.position, self.curve.torque_Nm_at(speed0), force=True)
+        self.recorder.exchange(0.0, 0, self.position, cold, self.curve.torque_Nm_at(plan.mechanics_speed_rad_s))
 
     # -- one exchange interval -----------------------------------------------------------------
-    def advance(self, t0_s: float, t1_s: float, balls: bool = False, torque_Nm: float | None = None) -> Exchange:
-        """Step the thermal side from ``t0_s`` to ``t1_s`` and solve the mechanics at ``t1_s``.
+    def advance(self, t0_s: float, t1_s: float, balls: bool = False, curve: FrictionCurve | None = None) -> Exchange:
+        """Step the thermal side along the cycle from ``t0_s`` to ``t1_s`` and solve the mechanics at ``t1_s``.
 
-        ``torque_Nm`` replaces the mechanical torque of the last exchange as the thermal side's
-        torque (the iterative algorithm's guess; ignored with the measured curve)."""
+        The thermal side is fed the curve of the last exchange, or ``curve`` (the iterative
+        algorithm's guess). It is stepped in chunks of whole thermal increments from ``t0_s`` that
+        end where the recorder samples (``outputs.record_every_s``, GIF frames) and at ``t1_s``, so
+        the increments are those of one ``ThermalModel.simulate`` over the interval.
+        """
         plan = self.plan
-        steps = split_increments(t1_s - t0_s, plan.increment_s)
-        starts, speeds, positions = plan.cycle.chunk_signals(t0_s, steps)
-        fed = self.mechanical_torque_Nm if torque_Nm is None else torque_Nm
-        torques = plan.torque_source.torques(speeds, fed)
-        pending = 0.0
-        for t, h, speed, position, torque in zip(starts.tolist(), steps, speeds.tolist(), positions.tolist(),
-                                                 torques.tolist()):
-            self.thermal.set_inputs(speed, position, torque, plan.ambient_K)
-            self.thermal.step(t, h)
-            self.recorder.sample(t + h, self.thermal, speed, position, torque)
-            pending += h
-            if self.progress is not None and pending >= 600.0:
-                self.progress(pending)
-                pending = 0.0
-        if self.progress is not None and pending:
-            self.progress(pending)
-        self.speed, self.torque = speed, torque
+        fed = self.curve if curve is None else curve
+        self.thermal.set_inputs(fed, plan.ambient_K)
+        ends = t0_s + np.cumsum(split_increments(t1_s - t0_s, plan.increment_s))
+        ends[-1] = t1_s
+        chunk_start = t0_s
+        for i, end in enumerate(ends.tolist()):
+            if i < len(ends) - 1 and not self.recorder.due(end):
+                continue
+            self.thermal.step(chunk_start, end - chunk_start)
+            speed = plan.cycle.spindle_speed(end)
+            self.recorder.sample(end, self.thermal, speed, plan.cycle.nut_position(end), fed.torque_Nm_at(speed))
+            if self.progress is not None:
+                self.progress(end - chunk_start)
+            chunk_start = end
         out = self.thermal.outputs()
         bad = [name for name in ("T1", "stored_energy_J") if name in out and not math.isfinite(out[name])]
         if bad and plan.check_thermal:
@@ -117,24 +127,35 @@ class Session:
         temps = self.thermal.coupling_temperatures()
         self.position = plan.cycle.nut_position(t1_s)
         self.index += 1
-        state = self.solve(temps, plan.friction_load_N, self.position, f"exchange {self.index}", balls=balls)
-        self.mechanical_torque_Nm = state.nut_friction_torque_Nm
+        state = self.solve(temps, plan.friction_load_N, self.position, f"exchange {self.index}",
+                           self.sensor_holder_temperature_K(), balls=balls)
+        self.curve = plan.curve(state.nut_friction_curve_Nm)
         self.recorder.exchange(t1_s, self.index, self.position, state,
-                               plan.torque_source.to_thermal(torque, state.nut_friction_torque_Nm))
+                               self.curve.torque_Nm_at(plan.mechanics_speed_rad_s))
         self.last = Exchange(t1_s, self.index, temps, state, fed)
         return self.last
+
+    def final_sample(self) -> None:
+        """The row at the end of the run (unless the last chunk recorded it)."""
+        end = self.plan.duration_s
+        rows = self.recorder.rows
+        if rows and rows[-1]["time_s"] >= end - 1e-9:
+            return
+        speed = self.plan.cycle.spindle_speed(end)
+        self.recorder.sample(end, self.thermal, speed, self.position, self.last.curve_fed.torque_Nm_at(speed),
+                             force=True)
 
     # -- rollback -------------------------------------------------------------------------------
     def snapshot(self) -> Snapshot:
         return Snapshot(self.thermal.get_state(), self.mechanical.get_state(), self.recorder.mark(),
-                        (self.index, self.mechanical_torque_Nm, self.last, self.speed, self.position, self.torque))
+                        (self.index, self.curve, self.last, self.position))
 
     def restore(self, snap: Snapshot) -> None:
         """Both sides and the recorder back to ``snap`` (which stays valid)."""
         self.thermal.set_state(snap.thermal)
         self.mechanical.set_state(snap.mechanical)
         self.recorder.discard_since(snap.recorder_mark)
-        self.index, self.mechanical_torque_Nm, self.last, self.speed, self.position, self.torque = snap.handover
+        self.index, self.curve, self.last, self.position = snap.handover
 
     def release(self, snap: Snapshot) -> None:
         self.thermal.release_state(snap.thermal)

@@ -20,6 +20,9 @@ def mechanical_options(scenario: Scenario) -> dict[str, Any]:
         "minimum_nodes": scenario.mapping.minimum_nodes,
         "friction_model": scenario.friction.source,
         "friction_parameters": scenario.friction.parameters,
+        "friction_scaling": scenario.friction.scaling,
+        "radial_thermal_expansion": scenario.mechanics.radial_thermal_expansion,
+        "ring_compliance": scenario.mechanics.ring_compliance,
         "load_job": scenario.mechanics.load_job,
         "load_steps": scenario.mechanics.load_steps,
     }
@@ -57,11 +60,12 @@ def make_sides(scenario: Scenario, backend: str) -> tuple[Any, Any, dict[str, An
     nodes = coupling_node_table_inprocess(rig)
     const = constant_temperatures_K(scenario)
     if const is not None:
-        thermal: Any = ConstantTemperatureThermal({k: len(v) for k, v in nodes.items()}, const, scenario.ambient_K)
+        thermal: Any = ConstantTemperatureThermal({k: len(v) for k, v in nodes.items()}, const,
+                                                  scenario.initial_temperature_K)
     else:
         thermal = InProcessThermal.from_parameters(rig, scenario.thermal_parameters(),
                                                    scenario.thermal.time_increment_s,
-                                                   scenario.initial_temperature_K)
+                                                   scenario.initial_temperature_K, scenario.cycle())
     mechanical = InProcessMechanical.from_options(mechanical_rig(scenario), mechanical_options(scenario), nodes,
-                                                  scenario.ambient_K, scenario.initial_temperature_K)
+                                                  scenario.initial_temperature_K)
     return thermal, mechanical, {"coupling_nodes": nodes, "versions": {}}

@@ -10,7 +10,6 @@ import ctypes
 import json
 import os
 import shutil
-import tempfile
 import zipfile
 from pathlib import Path
 from typing import Any, Callable
@@ -18,6 +17,7 @@ from typing import Any, Callable
 import numpy as np
 
 from ballscrew_rig.fmi_variables import BALL_OUTPUTS, THERMAL_SCALAR_OUTPUTS
+from ballscrew_rig.friction_curve import FRICTION_CURVE_VARIABLE, FrictionCurve, friction_curve_speeds_rad_s
 from ballscrew_rig.fmi_variables import THERMAL_PARAMETERS as THERMAL_PARAMETER_TABLE
 from ballscrew_rig.vocabulary import SENSOR_NAMES
 
@@ -240,22 +240,26 @@ class FmuSide:
         self.instance.close()
 
 
-class FmuThermal(FmuSide):
-    """:class:`~ballscrew_cosim.coupling.protocol.ThermalSide` over the BallScrewThermal FMU."""
+def curve_names(kind: str, n: int) -> list[str]:
+    """``nut_friction_curve.<kind>[k]``, k = 1..n (kind ``torque`` or ``speed``)."""
+    return [f"{FRICTION_CURVE_VARIABLE}.{kind}[{k + 1}]" for k in range(n)]
 
-    def __init__(self, instance: FmuInstance, node_counts: dict[str, int]) -> None:
+
+class FmuThermal(FmuSide):
+    """:class:`~ballscrew_cosim.coupling.protocol.ThermalSide` over the BallScrewThermal FMU in its
+    internal-cycle mode (it follows the scenario's cycle itself: :func:`thermal_cycle_parameters`)."""
+
+    def __init__(self, instance: FmuInstance, node_counts: dict[str, int], curve_points: int) -> None:
         super().__init__(instance)
         self._counts = node_counts
-        self._set = instance.real_setter(["spindle_speed", "nut_position", "nut_friction_torque", "ambient_temperature"])
-        self._inputs = [0.0, 0.0, 0.0, 0.0]
+        self._set = instance.real_setter(curve_names("torque", curve_points) + ["ambient_temperature"])
         self._keys = list(THERMAL_FMI_OUTPUTS)
         self._get_outputs = instance.real_getter([THERMAL_FMI_OUTPUTS[k] for k in self._keys])
         self._get_coupling = instance.real_getter(coupling_names(node_counts))
         self._split = np.cumsum([node_counts[c] for c in COUPLING_COMPONENTS])[:-1]
 
-    def set_inputs(self, spindle_speed_rad_s: float, nut_position_m: float,
-                   nut_friction_torque_Nm: float, ambient_temperature_K: float) -> None:
-        self._set((spindle_speed_rad_s, nut_position_m, nut_friction_torque_Nm, ambient_temperature_K))
+    def set_inputs(self, nut_friction_curve: FrictionCurve, ambient_temperature_K: float) -> None:
+        self._set(np.append(nut_friction_curve.torques_Nm, ambient_temperature_K))
 
     def step(self, time_s: float, step_s: float) -> None:
         self.instance.do_step(time_s, step_s)
@@ -272,24 +276,27 @@ class FmuThermal(FmuSide):
 class FmuMechanical(FmuSide):
     """:class:`~ballscrew_cosim.coupling.protocol.MechanicalSide` over the BallScrewMechanical FMU."""
 
-    def __init__(self, instance: FmuInstance, node_counts: dict[str, int], n_balls: int) -> None:
+    def __init__(self, instance: FmuInstance, node_counts: dict[str, int], n_balls: int, curve_points: int) -> None:
         super().__init__(instance)
-        self._set = instance.real_setter(coupling_names(node_counts) + ["axial_load", "spindle_speed", "nut_position"])
+        self._set = instance.real_setter(coupling_names(node_counts) + ["axial_load", "spindle_speed", "nut_position",
+                                                                        "sensor_holder_temperature"])
         self._get_scalars = instance.real_getter(["displacement", "preload_force", "nut_friction_torque",
-                                                  "solver_residual"])
+                                                  "solver_residual", "sensor_displacement"])
+        self._get_curve = instance.real_getter(curve_names("torque", curve_points))
         self._n_balls = n_balls
         names = [f"ball[{j + 1}].{BALL_FMI[q]}" for q in BALL_QUANTITIES for j in range(n_balls)]
         self._get_balls = instance.real_getter(names)
         self._time = 0.0
 
     def set_inputs(self, temperatures: dict[str, np.ndarray], axial_load_N: float,
-                   spindle_speed_rad_s: float, nut_position_m: float) -> None:
+                   spindle_speed_rad_s: float, nut_position_m: float, sensor_holder_temperature_K: float) -> None:
+        operating = [axial_load_N, spindle_speed_rad_s, nut_position_m, sensor_holder_temperature_K]
         values = np.concatenate([np.asarray(temperatures[c], dtype=float) for c in COUPLING_COMPONENTS]
-                                + [np.array([axial_load_N, spindle_speed_rad_s, nut_position_m], dtype=float)])
+                                + [np.array(operating, dtype=float)])
         self._set(values)
 
     def solve(self, balls: bool = True) -> MechanicalResult:
-        disp, preload, torque, residual = self._get_scalars().tolist()
+        disp, preload, torque, residual, sensor = self._get_scalars().tolist()
         iterations, status = self.instance.get_integer(["solver_iterations", "solver_status"])
         if status != 0:
             raise SolverFailure(f"mechanical model failed: {self.instance.log.last_error()}")
@@ -298,7 +305,9 @@ class FmuMechanical(FmuSide):
             values = self._get_balls().reshape(len(BALL_QUANTITIES), self._n_balls)
             per_ball = {q: values[i].copy() for i, q in enumerate(BALL_QUANTITIES)}
         return MechanicalResult(displacement_m=disp, preload_force_N=preload, nut_friction_torque_Nm=torque,
-                                iterations=int(iterations), residual_N=residual, balls=per_ball)
+                                iterations=int(iterations), residual_N=residual,
+                                nut_friction_curve_Nm=self._get_curve(), sensor_displacement_m=sensor,
+                                balls=per_ball)
 
 
 
@@ -316,7 +325,18 @@ def thermal_parameters_fmi(scenario: Any) -> dict[str, Any]:
     values: dict[str, Any] = {fmi: float(getattr(params, field)) for field, fmi in THERMAL_PARAMETERS.items()}
     values["time_increment"] = scenario.thermal.time_increment_s
     values["initial_temperature"] = scenario.initial_temperature_K
+    values.update(thermal_cycle_parameters(scenario))
     return values
+
+
+def thermal_cycle_parameters(scenario: Any) -> dict[str, Any]:
+    """The thermal FMU's internal-cycle mode with the scenario's operating cycle (the one
+    discretisation of every path, issue 11) and its ambient as the input's start value."""
+    cycle = scenario.cycle()
+    return {"internal_cycle": True, "cycle_travel_length": cycle.travel_length_m,
+            "cycle_max_speed": cycle.max_speed_rad_s, "cycle_acceleration": cycle.acceleration_rad_s2,
+            "cycle_dwell": cycle.dwell_s, "cycle_start_position": cycle.start_position_m,
+            "ambient_temperature": scenario.ambient_K}
 
 
 def mechanical_parameters_fmi(scenario: Any) -> dict[str, Any]:
@@ -326,9 +346,11 @@ def mechanical_parameters_fmi(scenario: Any) -> dict[str, Any]:
     opts = mechanical_options(scenario)
     return {"mapping": opts["mapping"], "minimum_nodes": opts["minimum_nodes"],
             "friction_model": opts["friction_model"], "friction_parameters": opts["friction_parameters"],
+            "friction_scaling": opts["friction_scaling"],
+            "radial_thermal_expansion": opts["radial_thermal_expansion"], "ring_compliance": opts["ring_compliance"],
             "load_job": opts["load_job"], "load_steps": opts["load_steps"],
             "preload": mechanical_rig(scenario).preload.force_N,
-            "ambient_temperature": scenario.ambient_K, "initial_temperature": scenario.initial_temperature_K}
+            "initial_temperature": scenario.initial_temperature_K}
 
 
 def scenario_rig_file(scenario: Any) -> Path:
@@ -389,18 +411,19 @@ def make_fmu_sides(scenario: Any, fmu_dir: Path | None = None) -> tuple[Any, Any
     table = read_coupling_table(paths["BallScrewMechanical"])
     counts = {c: len(table[c]) for c in COUPLING_COMPONENTS}
     nodes = {c: np.asarray(table[c], dtype=float).reshape(-1, 2) for c in COUPLING_COMPONENTS}
+    curve_points = len(friction_curve_speeds_rad_s(scenario.rig_data))
     const = constant_temperatures_K(scenario)
     if const is not None:
-        thermal: Any = ConstantTemperatureThermal(counts, const, scenario.ambient_K)
+        thermal: Any = ConstantTemperatureThermal(counts, const, scenario.initial_temperature_K)
     else:
         inst = FmuInstance(paths["BallScrewThermal"], "thermal", unpacked_dir(paths["BallScrewThermal"]))
         inst.set_parameters(thermal_parameters_fmi(scenario))
         inst.initialize(0.0, scenario.duration_s)
-        thermal = FmuThermal(inst, counts)
+        thermal = FmuThermal(inst, counts, curve_points)
     mech = FmuInstance(paths["BallScrewMechanical"], "mechanical", unpacked_dir(paths["BallScrewMechanical"]))
     mech.set_parameters(mechanical_parameters_fmi(scenario))
     mech.initialize(0.0, scenario.duration_s)
-    mechanical = FmuMechanical(mech, counts, int(table.get("balls", scenario.rig_data.balls_total)))
+    mechanical = FmuMechanical(mech, counts, int(table.get("balls", scenario.rig_data.balls_total)), curve_points)
     return thermal, mechanical, {"coupling_nodes": nodes, "versions": fmu_version_info(fmu_dir)}
 
 
@@ -419,7 +442,8 @@ def unpacked_dir(fmu_path: Path) -> Path:
     if (target / ".complete").is_file():
         return target
     target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{fmu_path.stem}-", dir=target.parent))
+    tmp = target.parent / f".{fmu_path.stem}-{os.getpid()}-{os.urandom(4).hex()}"
+    tmp.mkdir()  # mode from the umask (mkdtemp made 0700: another user's run could not load the FMU)
     with zipfile.ZipFile(fmu_path) as zf:
         zf.extractall(tmp)
     (tmp / ".complete").write_text(digest)

@@ -6,14 +6,18 @@ exchange step); :func:`run_ssp_libcosim` loads the package of ``ballscrew export
 parameters included. Either way the thermal FMU runs in its internal-cycle mode (a connected system
 has no signal source). libcosim steps both FMUs at once and then transfers the outputs (Jacobi),
 so the mechanical outputs after step k+1 are those of the temperatures after step k: the final
-warm state is read one step after the final thermal state. With the Stribeck-table friction the
-thermal side never depends on the mechanics, so both give the same numbers as our master.
+warm state is read one step after the final thermal state. With the unscaled Stribeck-table
+friction the exchanged curve is the measured table whatever the mechanics, so the thermal side never
+depends on it and both give the same numbers as our master; with feedback the Jacobi order feeds
+each curve one step later than our master (Gauss-Seidel), so the numbers differ by the lag.
 libcosimpy is a test dependency (``pip install .[test]``).
 """
 from __future__ import annotations
 
 import time
 from pathlib import Path
+
+from ballscrew_rig.friction_curve import friction_curve_speeds_rad_s
 
 from ..scenario import Scenario
 from .ssp import MECHANICAL, SENSORS, THERMAL, connections, default_experiment, ssp_parameters
@@ -96,7 +100,8 @@ def run_uh_libcosim(scenario: Scenario, fmus: dict[str, Path], axial_load_N: flo
     from ..coupling.protocol import COUPLING_COMPONENTS
 
     table = read_coupling_table(fmus["BallScrewMechanical"])
-    for a, ac, b, bc in connections({c: len(table[c]) for c in COUPLING_COMPONENTS}):
+    curve_points = len(friction_curve_speeds_rad_s(scenario.rig_data))
+    for a, ac, b, bc in connections({c: len(table[c]) for c in COUPLING_COMPONENTS}, curve_points):
         if ex.connect_real_variables(index[a], refs[a][ac][0], index[b], refs[b][bc][0]) != 0:  # C status
             from libcosimpy._internal import get_last_error_message
 

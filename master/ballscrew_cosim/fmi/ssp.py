@@ -2,10 +2,13 @@
 
 The package holds both FMUs (``resources/*.fmu``), one SSV parameter file per component and
 ``SystemStructure.ssd`` with plain one-to-one connections: coupling temperatures thermal ->
-mechanical, nut friction torque mechanical -> thermal, and the cycle's nut position and peak speed
-thermal -> mechanical. A plain SSP has no signal source, so the thermal FMU runs in its
-internal-cycle mode (it follows the scenario's pendulum cycle itself, sub-stepping at the thermal
-increment) and, with the Stribeck-table friction source, takes the torque from the rig's table.
+mechanical, the nut friction torque curve ``nut_friction_curve.torque[k]`` mechanical -> thermal
+(the friction feedback of issue 11), and the cycle's nut position and peak speed thermal ->
+mechanical. A plain SSP has no signal source, so the thermal FMU runs in its internal-cycle mode
+(it follows the scenario's pendulum cycle itself, the discretisation of ``ballscrew run``). The
+mechanical FMU's ``sensor_holder_temperature`` (our master: the mean of T3 and T4) stays at its
+start value, the initial temperature: a one-to-one connection cannot form a mean, and only the
+MTPlus displacement and the preload are observed here.
 
 Where the tools look (read in their sources):
 
@@ -20,8 +23,9 @@ Where the tools look (read in their sources):
   ``parameter_set`` argument, names ``component.variable``).
 - start: libcosim and ecos pass the FMUs' initial outputs (the initial temperature) to the inputs
   before the first step. FMPy's ``simulate_ssp`` sets every connector to 0.0 and reads no start
-  value, so its first mechanical solve sees 0 K and reports NaN: harmless with the Stribeck-table
-  friction, where the thermal FMU does not read the torque (the other friction sources need a
+  value, so its first mechanical solve sees 0 K and reports NaN, and the thermal FMU's curve inputs
+  are 0 over the first step: FMPy's runner is therefore not our master's numbers (a test runs the
+  package there only as a smoke test of the package; the other friction sources need a
   ``friction_model`` string, which FMPy cannot set: :func:`fmpy_parameter_set`).
 - observed outputs: the virtual sensors and the mechanical results are unconnected output
   connectors, so tools that record connectors (FMPy) report them.
@@ -37,7 +41,9 @@ from lxml import etree
 from ballscrew_rig import UserInputError
 from ballscrew_rig.vocabulary import SENSOR_NAMES
 
-from .backend import mechanical_parameters_fmi, read_coupling_table, thermal_parameters_fmi
+from ballscrew_rig.friction_curve import friction_curve_speeds_rad_s
+
+from .backend import curve_names, mechanical_parameters_fmi, read_coupling_table, thermal_parameters_fmi
 from ..coupling.protocol import COUPLING_COMPONENTS
 from ..scenario import Scenario
 
@@ -62,35 +68,27 @@ def ssp_parameters(scenario: Scenario) -> dict[str, dict[str, object]]:
     """Parameter (and input start) values of both components for the scenario."""
     from ..coupling.master import friction_axial_load_N
 
-    cycle = scenario.cycle()
-    thermal = thermal_parameters_fmi(scenario)
-    thermal.update({
-        "internal_cycle": True,
-        "internal_stribeck_friction": scenario.friction.source == "stribeck_table",
-        "cycle_travel_length": cycle.travel_length_m, "cycle_max_speed": cycle.max_speed_rad_s,
-        "cycle_acceleration": cycle.acceleration_rad_s2, "cycle_dwell": cycle.dwell_s,
-        "cycle_start_position": cycle.start_position_m,
-        "ambient_temperature": scenario.ambient_K,
-    })
+    thermal = thermal_parameters_fmi(scenario)  # internal cycle on (thermal_cycle_parameters)
     mechanical = mechanical_parameters_fmi(scenario)
     mechanical["axial_load"] = friction_axial_load_N(scenario)
     return {THERMAL: thermal, MECHANICAL: mechanical}
 
 
-def connections(node_counts: dict[str, int]) -> list[tuple[str, str, str, str]]:
-    """(start element, start connector, end element, end connector) of the UH coupling."""
+def connections(node_counts: dict[str, int], curve_points: int) -> list[tuple[str, str, str, str]]:
+    """(start element, start connector, end element, end connector) of the UH coupling
+    (``curve_points``: K, the number of friction curve speeds of the rig)."""
     out = [(THERMAL, f"{c}.T[{i + 1}]", MECHANICAL, f"{c}.T[{i + 1}]")
            for c in COUPLING_COMPONENTS for i in range(node_counts[c])]
-    out += [(MECHANICAL, "nut_friction_torque", THERMAL, "nut_friction_torque"),
-            (THERMAL, "cycle_nut_position", MECHANICAL, "nut_position"),
+    out += [(MECHANICAL, name, THERMAL, name) for name in curve_names("torque", curve_points)]
+    out += [(THERMAL, "cycle_nut_position", MECHANICAL, "nut_position"),
             (THERMAL, "cycle_peak_speed", MECHANICAL, "spindle_speed")]
     return out
 
 
-def connectors(node_counts: dict[str, int]) -> dict[str, list[tuple[str, str]]]:
+def connectors(node_counts: dict[str, int], curve_points: int) -> dict[str, list[tuple[str, str]]]:
     """(name, kind) of every connector per component: the coupling ones, then the observed outputs."""
     out: dict[str, list[tuple[str, str]]] = {THERMAL: [], MECHANICAL: []}
-    for a, ac, b, bc in connections(node_counts):
+    for a, ac, b, bc in connections(node_counts, curve_points):
         out[a].append((ac, "output"))
         out[b].append((bc, "input"))
     for name, outputs in OBSERVED_OUTPUTS.items():
@@ -154,15 +152,16 @@ def _default_experiment(root: etree._Element, duration_s: float, step_s: float) 
 
 
 def _ssd(scenario: Scenario, node_counts: dict[str, int], step_s: float) -> bytes:
+    curve_points = len(friction_curve_speeds_rad_s(scenario.rig_data))
     root = etree.Element(_q("ssd", "SystemStructureDescription"), nsmap=dict(NS), version="1.0",
                          name=f"ballscrew_{scenario.name}")
     system = etree.SubElement(root, _q("ssd", "System"), name="ballscrew_uh",
                               description=scenario.description or scenario.name)
     elements = etree.SubElement(system, _q("ssd", "Elements"))
-    for name, kinds in connectors(node_counts).items():
+    for name, kinds in connectors(node_counts, curve_points).items():
         _component(elements, name, kinds)
     connections_el = etree.SubElement(system, _q("ssd", "Connections"))
-    for a, ac, b, bc in connections(node_counts):
+    for a, ac, b, bc in connections(node_counts, curve_points):
         etree.SubElement(connections_el, _q("ssd", "Connection"), startElement=a, startConnector=ac,
                          endElement=b, endConnector=bc)
     _default_experiment(root, float(scenario.duration_s), step_s)
