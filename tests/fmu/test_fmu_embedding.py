@@ -79,7 +79,7 @@ from fmpy.fmi1 import FMICallException
 
 @pytest.mark.parametrize("name, parameter, value, expected", [
     ("BallScrewThermal", "alpha_sink", -1.0, "parameter alpha_sink = -1.0; allowed: a finite number > 0"),
-    ("BallScrewThermal", "internal_stribeck_friction", True, "internal_stribeck_friction = true needs internal_cycle"),
+    ("BallScrewThermal", "time_increment", 0.0, "parameter time_increment = 0.0; allowed: a finite number > 0"),
     ("BallScrewMechanical", "mapping", "nonsense", "parameter mapping = 'nonsense'; allowed: interpolation"),
 ])
 def test_bad_parameter_fails_exit_initialization_with_its_message(built_fmus, tmp_path, name, parameter, value,

@@ -6,15 +6,28 @@ resources, with ``ballscrew_rig``, the rig file ``rig.yaml`` and the coupling-no
 
 Robustness: a non-finite input, a step <= 0 or a step before initialisation makes ``fmi2DoStep``
 return a non-OK status (pythonfmu maps a False return to fmi2Discard) with an error log message;
-the instance stays usable. A parameter that cannot initialise the model (non-finite or <= 0,
-``internal_stribeck_friction`` without ``internal_cycle``) fails ``fmi2ExitInitializationMode``,
+the instance stays usable. A parameter that cannot initialise the model (non-finite or <= 0)
+fails ``fmi2ExitInitializationMode``,
 and a fixed parameter set after initialisation fails its ``fmi2Set*``, each with one message
 (:class:`ballscrew_rig.fmi2_guard.GuardedSlave`: the call is refused with fmi2Error).
 
-Internal-cycle mode (parameter ``internal_cycle``): for tools that only connect FMUs (SSP, OSP
-libcosim), the slave follows the pendulum cycle itself, sub-stepping every ``do_step`` at the
-thermal increment exactly as the ``ballscrew`` master does, and (``internal_stribeck_friction``)
-takes the nut friction torque from the rig's measured Stribeck curve.
+Two ways to feed the model:
+
+* Internal-cycle mode (parameter ``internal_cycle = true``), the exact discretisation: the slave
+  follows the pendulum cycle of the ``cycle_*`` parameters itself and every ``do_step`` is
+  ``ThermalModel.simulate`` over the step with ``cycle_time_offset_s`` = the communication point,
+  the one discretisation of an operating cycle the ``ballscrew`` master and the calibration use
+  (the swept nut path, the time integral of M(|omega(t)|) |omega(t)| over every increment). The
+  nut friction torque is the curve of the inputs ``nut_friction_curve.torque[k]`` [N m] at the
+  constant outputs ``nut_friction_curve.speed[k]`` [rad/s] (linear between them, held beyond the
+  last); their start values are the rig's measured Stribeck table sampled at the curve speeds
+  (``FrictionCurve.measured``: the table exactly), so a standalone run uses the measured curve and
+  a connected mechanical FMU can feed its load-dependent curve.
+* External-input mode (``internal_cycle = false``), for users' own co-simulations: the inputs
+  ``spindle_speed``, ``nut_position`` and ``nut_friction_torque`` are held constant over each
+  communication step (the held-input discretisation, ``ThermalModel.step``): heat M omega at the
+  held speed, the nut at rest at the held position. It converges to the cycle's as the step shrinks;
+  internal-cycle mode is exact for any step.
 """
 from __future__ import annotations
 
@@ -28,8 +41,8 @@ from pythonfmu import Boolean, Fmi2Causality, Fmi2Variability, Real, String
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
 from ballscrew_rig import PendulumCycle
-from ballscrew_rig.cycle import split_increments
 from ballscrew_rig.fmi2_guard import GuardedSlave
+from ballscrew_rig.friction_curve import FRICTION_CURVE_VARIABLE, FrictionCurve
 from ballscrew_rig.fmi_variables import THERMAL_PARAMETERS, THERMAL_SCALAR_OUTPUTS
 from ballscrew_rig.rig import load_rig_cached as load_rig
 from ballscrew_rig.units import RPM_TO_RAD_S
@@ -53,6 +66,10 @@ def variable_unit(name: str) -> str | None:
     units = {"spindle_speed": "rad/s", "nut_position": "m", "cycle_nut_position": "m", "cycle_peak_speed": "rad/s", "nut_friction_torque": "N.m",
              "time_increment": "s", "cycle_travel_length": "m", "cycle_max_speed": "rad/s",
              "cycle_acceleration": "rad/s2", "cycle_dwell": "s", "cycle_start_position": "m"}
+    if name.startswith(f"{FRICTION_CURVE_VARIABLE}.torque["):
+        return "N.m"
+    if name.startswith(f"{FRICTION_CURVE_VARIABLE}.speed["):
+        return "rad/s"
     units.update({n: u for n, _, u, _ in PARAMETER_FIELDS})
     units.update({n: u for n, _, u, _ in SCALAR_OUTPUTS})
     return units.get(name)
@@ -87,7 +104,9 @@ class BallScrewThermal(GuardedSlave):
         self.initial_temperature = 293.15
         self.rig = ""
         self.internal_cycle = False
-        self.internal_stribeck_friction = False
+        measured = FrictionCurve.measured(self._rig)
+        self._curve_speeds = measured.speeds_rad_s
+        self._curve_torques = measured.torques_Nm.copy()
         self.cycle_travel_length = 0.5
         self.cycle_max_speed = 500.0 * RPM_TO_RAD_S
         self.cycle_acceleration = 3000.0 * RPM_TO_RAD_S
@@ -106,6 +125,12 @@ class BallScrewThermal(GuardedSlave):
         self.register_variable(Real("nut_position", description="test-nut centre in the spindle frame", **inp))
         self.register_variable(Real("nut_friction_torque", description="nut friction torque", **inp))
         self.register_variable(Real("ambient_temperature", description="ambient air temperature", **inp))
+        for k in range(self._curve_speeds.size):
+            self.register_variable(Real(
+                f"{FRICTION_CURVE_VARIABLE}.torque[{k + 1}]", description=f"nut friction torque at the curve speed "
+                f"{k + 1} (internal-cycle mode; start: the measured Stribeck table)",
+                getter=lambda k=k: float(self._curve_torques[k]),
+                setter=lambda value, k=k: self._curve_torques.__setitem__(k, value), **inp), nested=False)
         par = dict(causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed)
         for fmi_name, _, _, text in PARAMETER_FIELDS:
             self.register_variable(Real(fmi_name, description=text, **par))
@@ -114,8 +139,6 @@ class BallScrewThermal(GuardedSlave):
         self.register_variable(String("rig", description="rig YAML file; empty: the embedded rig", **par))
         self.register_variable(Boolean("internal_cycle", description="follow the pendulum cycle of the cycle_* "
                                        "parameters instead of the spindle_speed / nut_position inputs", **par))
-        self.register_variable(Boolean("internal_stribeck_friction", description="take the nut friction torque "
-                                       "from the rig's Stribeck curve instead of the input", **par))
         for name, text in (("cycle_travel_length", "stroke of the internal cycle"),
                            ("cycle_max_speed", "maximum speed of the internal cycle"),
                            ("cycle_acceleration", "acceleration of the internal cycle"),
@@ -137,6 +160,11 @@ class BallScrewThermal(GuardedSlave):
         self.register_variable(Real("cycle_peak_speed", description="peak spindle speed of the internal cycle (else "
                                     "|spindle_speed|): the speed at which the mechanics evaluates friction",
                                     getter=self._cycle_speed, **out))
+        for k in range(self._curve_speeds.size):
+            self.register_variable(Real(
+                f"{FRICTION_CURVE_VARIABLE}.speed[{k + 1}]", description=f"spindle speed {k + 1} of the nut friction "
+                "curve (the rig's curve speeds)", causality=Fmi2Causality.output, variability=Fmi2Variability.constant,
+                getter=lambda k=k: float(self._curve_speeds[k])), nested=False)
         for comp in COMPONENTS:
             for i in range(self._node_counts[comp]):
                 self.register_variable(Real(f"{comp}.T[{i + 1}]", description=f"{comp} coupling node {i + 1}",
@@ -152,10 +180,6 @@ class BallScrewThermal(GuardedSlave):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"parameter {name} = {value!r}; allowed: a finite number > 0")
-        if self.internal_stribeck_friction and not self.internal_cycle:
-            raise ValueError("parameter internal_stribeck_friction = true needs internal_cycle = true (the "
-                             "Stribeck curve is evaluated at the internal cycle's speed); allowed: set internal_cycle "
-                             "= true, or internal_stribeck_friction = false and connect nut_friction_torque")
         rig = self._rig if not self.rig else load_rig(self.rig)
         params = rig.thermal_parameters.calibrated.model_copy(
             update={field: float(getattr(self, fmi)) for fmi, field, _, _ in PARAMETER_FIELDS})
@@ -175,7 +199,6 @@ class BallScrewThermal(GuardedSlave):
         if self.internal_cycle:
             self._cycle = PendulumCycle(self.cycle_travel_length, self.cycle_max_speed, self.cycle_acceleration,
                                         self.cycle_dwell, self.cycle_start_position, rig.spindle.thread.lead_m)
-        self._stribeck_table = rig.stribeck_table
         self._dirty = True
 
     def terminate(self):
@@ -188,25 +211,28 @@ class BallScrewThermal(GuardedSlave):
         self._model = None
         self._initialized = False
 
-    def do_step(self, current_time, step_size):
+    def advance(self, current_time, step_size):
         if self.step_refused(step_size) or self._model is None:
             return False
         used = ["ambient_temperature"]
         used += [] if self.internal_cycle else ["spindle_speed", "nut_position"]
-        used += [] if self.internal_stribeck_friction else ["nut_friction_torque"]
+        used += [] if self.internal_cycle else ["nut_friction_torque"]
         for name in used:
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or not math.isfinite(value):
                 self.log(f"input {name} = {value!r} at t = {current_time}; allowed: a finite number", Fmi2Status.error)
                 return False
+        if self.internal_cycle:
+            bad = np.flatnonzero(~(np.isfinite(self._curve_torques) & (self._curve_torques >= 0)))
+            if bad.size:
+                self.log(f"input {FRICTION_CURVE_VARIABLE}.torque[{bad[0] + 1}] = {self._curve_torques[bad[0]]!r} at "
+                         f"t = {current_time}; allowed: a finite torque >= 0", Fmi2Status.error)
+                return False
         try:
             if self.internal_cycle:
-                steps = split_increments(float(step_size), float(self.time_increment))
-                _, speeds, positions = self._cycle.chunk_signals(float(current_time), steps)
-                torques = self._torques(speeds)
-                ambient = float(self.ambient_temperature)
-                for h, speed, position, torque in zip(steps, speeds.tolist(), positions.tolist(), torques.tolist()):
-                    self._model.step(h, self._inputs_type(speed, position, torque, ambient))
+                curve = FrictionCurve(self._curve_speeds, self._curve_torques.copy())
+                self._model.simulate(self._cycle, float(step_size), curve, float(self.ambient_temperature),
+                                     record_every_s=float(step_size), cycle_time_offset_s=float(current_time))
             else:
                 self._model.step(float(step_size), self._inputs_type(
                     float(self.spindle_speed), float(self.nut_position), float(self.nut_friction_torque),
@@ -227,11 +253,6 @@ class BallScrewThermal(GuardedSlave):
         if self.internal_cycle and self._cycle is not None:
             return float(self._cycle.peak_speed_rad_s)
         return abs(float(self.spindle_speed))
-
-    def _torques(self, speeds_rad_s: np.ndarray) -> np.ndarray:
-        if not self.internal_stribeck_friction:
-            return np.full(len(speeds_rad_s), float(self.nut_friction_torque))
-        return self._stribeck_table.torque_Nm_at(speeds_rad_s)
 
     # -- outputs -----------------------------------------------------------------------------
     def _refresh(self):
