@@ -152,36 +152,6 @@ class PendulumCycle:
             raise ValueError(f"t1 = {t1} must be > t0 = {t0}")
         return float((self.angle_travelled(t1) - self.angle_travelled(t0)) / (t1 - t0))
 
-    def increment_signals(self, t0_s: float, step_s: float) -> tuple[float, float]:
-        """Inputs of a model increment ``[t0, t0 + step]`` held constant over it (zero-order hold).
-
-        The speed has the exact mean magnitude of the increment, ``(angle(t1) - angle(t0)) / step``,
-        so heat that scales with |omega| is integrated exactly whatever the increment; its sign and
-        the nut position are those at the middle of the increment.
-
-        Returns
-        -------
-        (spindle_speed_rad_s, nut_position_m)
-        """
-        _, speed, position = self.chunk_signals(t0_s, [step_s])
-        return float(speed[0]), float(position[0])
-
-    def chunk_signals(self, t0_s: float, steps_s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """:meth:`increment_signals` for consecutive increments from ``t0_s`` (vectorised).
-
-        Returns
-        -------
-        (start_times_s, spindle_speeds_rad_s, nut_positions_m)
-            Start of each increment (``t0 + h0 + ...`` summed in order) and its inputs.
-        """
-        h = np.asarray(steps_s, dtype=float)
-        edges = np.cumsum(np.concatenate([[t0_s], h]))
-        angle = np.asarray(self.angle_travelled(edges), dtype=float)
-        magnitude = (angle[1:] - angle[:-1]) / h
-        mid = edges[:-1] + 0.5 * h
-        sign = np.where(np.asarray(self.spindle_speed(mid), dtype=float) < 0.0, -1.0, 1.0)
-        return edges[:-1], sign * magnitude, np.asarray(self.nut_position(mid), dtype=float)
-
     def position_range_m(self) -> tuple[float, float]:
         """Smallest and largest test-nut centre position of the cycle [m]."""
         return self.start_position_m, self.start_position_m + self.travel_length_m

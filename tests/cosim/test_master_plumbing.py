@@ -79,28 +79,6 @@ def test_time_grid_covers_duration_with_increments():
         assert math.isclose(sum(chunk), 300.0 / 7, rel_tol=1e-12)
 
 
-def test_increment_signals_integrate_the_angle_exactly(quick):
-    cycle = quick.cycle()
-    t, total = 0.0, 0.0
-    for h in [0.7] * 100 + [1.3] * 50:
-        speed, position = cycle.increment_signals(t, h)
-        total += abs(speed) * h
-        lo, hi = cycle.position_range_m()
-        assert lo - 1e-12 <= position <= hi + 1e-12
-        t += h
-    assert math.isclose(total, cycle.angle_travelled(t), rel_tol=1e-12)
-
-
-def test_chunk_signals_are_the_increment_signals(quick):
-    """The vectorised sampling (master and thermal FMU) equals the scalar one, increment by increment."""
-    cycle = quick.cycle()
-    steps = time_grid(300.0, 7, 1.0)[3]
-    starts, speeds, positions = cycle.chunk_signals(300.0 * 3 / 7, steps)
-    assert math.isclose(starts[0], 300.0 * 3 / 7, rel_tol=1e-15) and len(starts) == len(steps)
-    for i in range(len(steps)):
-        assert np.allclose((speeds[i], positions[i]), cycle.increment_signals(starts[i], steps[i]), rtol=1e-14)
-
-
 def test_measured_curve_feeds_the_table_torque_every_increment(quick):
     """Unscaled Stribeck table: the thermal side gets the measured curve and the ambient only, and
     every increment's torque is the table at the increment's |speed| (the table itself, an
