@@ -11,18 +11,46 @@ import math
 from pathlib import Path
 from typing import Literal, TypeVar
 
-from pydantic import AliasChoices, Field, PrivateAttr, model_validator
+from pydantic import AliasChoices, Field, PrivateAttr, field_validator, model_validator
 
 from ballscrew_rig import PendulumCycle, Rig, UserInputError, load_rig, load_yaml_mapping
 from ballscrew_rig.paths import resolve_rig_reference, shipped_rigs
 from ballscrew_rig.rig import ThermalParameterSet
 from ballscrew_rig.units import KELVIN_OFFSET_K, RPM_TO_RAD_S
-from ballscrew_rig.validation import StrictModel, validate_or_raise
+from ballscrew_rig.safe_yaml import check_input_path
+from ballscrew_rig.validation import InputValueError, StrictModel, validate_or_raise
 from ballscrew_rig.vocabulary import FrictionModel, FrictionParameters, FrictionScaling, LoadJob, MappingMethod
+
+from ballscrew_thermal.air import TABLE_T_MAX_K, TABLE_T_MIN_K  # noqa: E402 (after the rig imports)
 
 InputFile = TypeVar("InputFile", bound="InputFileWithRig")
 
 Finite = Field(allow_inf_nan=False)
+
+# Bounds that `run` would otherwise find only after the models start (issue 13: validate runs every check).
+THERMAL_MODEL_MAX_K = 400.0
+"""Highest initial temperature the thermal model accepts [K] (``ballscrew_thermal.inputs.check_settings``)."""
+MIN_TEMPERATURE_DEGC = round(TABLE_T_MIN_K - KELVIN_OFFSET_K, 9)
+"""Lowest ambient and initial temperature [degC]: the air property table of the convection
+correlations starts at 230 K; with air and bodies at or above it every film temperature (their mean)
+is inside the table."""
+MAX_INITIAL_TEMPERATURE_DEGC = round(min(TABLE_T_MAX_K, THERMAL_MODEL_MAX_K) - KELVIN_OFFSET_K, 9)
+"""Highest initial body temperature [degC] (the thermal model's bound, inside the air table)."""
+MIN_TIME_INCREMENT_S = 1e-6
+"""Smallest thermal increment the thermal model accepts [s] (``ballscrew_thermal.inputs.check_settings``)."""
+MAX_THERMAL_INCREMENTS = 10_000_000
+"""Most thermal increments of a run: each is one implicit solve (about 0.3 ms for the shipped mesh,
+so 1e7 are about an hour of wall time)."""
+MAX_RECORDS = 1_000_000
+"""Most rows of timeseries.csv (about 60 columns, 0.5 KB a row in memory: 500 MB)."""
+MAX_GIF_FRAMES = 1000
+"""Most frames of the temperature GIF (about 2.4 MB each while it is written)."""
+MAX_LOAD_CASES = 1000
+"""Most axial loads: each costs a cold and a warm static solve (100000 ran about 50 min)."""
+MAX_LOAD_N = 1e6
+"""Largest axial load in magnitude [N] (20 x the 50 kN the drive is rated for)."""
+SCENARIO_NAME_ALLOWED = ("letters, digits, '_', '-' and '.', starting with a letter, digit or '_' (the name is the "
+                         "folder results/<name>; '.' and '..' would write into another folder)")
 
 
 class OperatingCycle(StrictModel):
@@ -40,7 +68,7 @@ class OperatingCycle(StrictModel):
 
 
 class ThermalSettings(StrictModel):
-    time_increment_s: float = Field(default=1.0, gt=0, le=600, allow_inf_nan=False,
+    time_increment_s: float = Field(default=1.0, ge=MIN_TIME_INCREMENT_S, le=600, allow_inf_nan=False,
                                     description="internal time increment of the thermal model [s]")
     parameters: Literal["calibrated", "literature"] = Field(
         default="calibrated", description="parameter set of the rig file (thesis Tables 6, 7 or literature)")
@@ -58,10 +86,10 @@ class ThermalSettings(StrictModel):
     def _positive_overrides(self) -> "ThermalSettings":
         for key, value in self.parameter_overrides.items():
             if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"parameter_overrides.{key} = {value!r}; allowed: a finite number > 0")
+                raise InputValueError(f"parameter_overrides.{key}", value, "a finite number > 0")
         for key, value in (self.constant_temperatures_degC or {}).items():
             if not (math.isfinite(value) and -50 <= value <= 200):
-                raise ValueError(f"constant_temperatures_degC.{key} = {value!r}; allowed: -50 to 200 degC")
+                raise InputValueError(f"constant_temperatures_degC.{key}", value, "-50 to 200 degC")
         return self
 
 
@@ -73,6 +101,13 @@ class FrictionSettings(StrictModel):
     load_case: Literal["preload_only"] | float = Field(
         default="preload_only",
         description="whose contact state feeds the friction model: preload only (thesis §6.4) or an axial load [N]")
+
+    @field_validator("load_case")
+    @classmethod
+    def _finite_load(cls, value: str | float) -> str | float:
+        if not isinstance(value, str) and not (math.isfinite(value) and abs(value) <= MAX_LOAD_N):
+            raise InputValueError("", value, f"'preload_only' or a finite axial load of at most {MAX_LOAD_N:g} N")
+        return value
     scaling: FrictionScaling = Field(
         default="none",
         description="with source stribeck_table: the measured curve scaled by the load dependence of this friction "
@@ -149,8 +184,8 @@ class CouplingSettings(StrictModel):
                              "is allowed only with algorithm 'uh', 'iterative' or 'adaptive'")
         ad = self.adaptive
         if ad.min_step_s is not None and ad.max_step_s is not None and ad.min_step_s > ad.max_step_s:
-            raise ValueError(f"adaptive.min_step_s = {ad.min_step_s} > adaptive.max_step_s = {ad.max_step_s}; "
-                             "allowed: min_step_s <= max_step_s")
+            raise InputValueError("adaptive.min_step_s", ad.min_step_s,
+                                  f"at most adaptive.max_step_s = {ad.max_step_s:g}")
         return self
 
 
@@ -178,11 +213,14 @@ class LoadCases(StrictModel):
 
     @model_validator(mode="after")
     def _finite(self) -> "LoadCases":
-        if not self.axial_loads_N:
-            raise ValueError("allowed: at least one axial load")
-        for i, f in enumerate(self.axial_loads_N):
-            if not (math.isfinite(f) and abs(f) <= 1e6):
-                raise ValueError(f"axial_loads_N[{i}] = {f!r}; allowed: finite loads of at most 1e6 N")
+        loads = self.axial_loads_N
+        if not 1 <= len(loads) <= MAX_LOAD_CASES:
+            raise InputValueError("axial_loads_N", f"{len(loads)} loads" if loads else loads,
+                                  f"1 to {MAX_LOAD_CASES} axial loads (each costs a cold and a warm static solve of "
+                                  "the mechanical model)")
+        for i, f in enumerate(loads):
+            if not (math.isfinite(f) and abs(f) <= MAX_LOAD_N):
+                raise InputValueError(f"axial_loads_N[{i}]", f, f"finite loads of at most {MAX_LOAD_N:g} N")
         return self
 
 
@@ -191,6 +229,14 @@ class GifSettings(StrictModel):
     temperature_range_degC: tuple[float, float] | None = Field(
         default=None, description="colour range of the GIF [degC]; default: the range of the run")
     frame_interval_s: float = Field(default=300.0, gt=0, allow_inf_nan=False, description="time between frames [s]")
+
+    @model_validator(mode="after")
+    def _increasing_range(self) -> "GifSettings":
+        rng = self.temperature_range_degC
+        if rng is not None and not (math.isfinite(rng[0]) and math.isfinite(rng[1]) and rng[0] < rng[1]):
+            raise InputValueError("temperature_range_degC", list(rng),
+                                  "two finite temperatures [low, high] with low < high (the colour scale)")
+        return self
 
 
 class OutputSettings(StrictModel):
@@ -230,7 +276,7 @@ class InputFileWithRig(StrictModel):
 class Scenario(InputFileWithRig):
     """One run of the co-simulation."""
 
-    name: str = Field(min_length=1, max_length=200, pattern=r"^[A-Za-z0-9_.\-]+$")
+    name: str = Field(min_length=1, max_length=200, pattern=r"^[A-Za-z0-9_][A-Za-z0-9_.\-]*$")
     description: str = ""
     rig: str = Field(min_length=1, description="a shipped rig by name (wzl_test_rig) or a rig file, relative to the scenario file")
     rig_overlay: str | None = Field(
@@ -238,9 +284,13 @@ class Scenario(InputFileWithRig):
         description="rig overlay file whose values replace the rig's (e.g. rig_overlay.yaml written by a "
                     "mechanical calibration), relative to the scenario file")
     duration_s: float = Field(gt=0, le=30 * 86400, allow_inf_nan=False, description="simulated time [s]")
-    ambient_degC: float = Field(default=20.0, ge=-50, le=100, allow_inf_nan=False)
+    ambient_degC: float = Field(
+        default=20.0, ge=MIN_TEMPERATURE_DEGC, le=100, allow_inf_nan=False,
+        description="air and ground [degC]; from -43.15 degC: the air property table starts at 230 K")
     initial_temperature_degC: float | None = Field(
-        default=None, ge=-50, le=200, allow_inf_nan=False, description="all bodies at t = 0; default: ambient")
+        default=None, ge=MIN_TEMPERATURE_DEGC, le=MAX_INITIAL_TEMPERATURE_DEGC, allow_inf_nan=False,
+        description="all bodies at t = 0 [degC]; default: ambient; from -43.15 degC (the air table starts at 230 K) "
+                    "to 126.85 degC (the thermal model accepts up to 400 K)")
     operating_cycle: OperatingCycle
     thermal: ThermalSettings = Field(default_factory=ThermalSettings)
     friction: FrictionSettings = Field(default_factory=FrictionSettings)
@@ -250,17 +300,45 @@ class Scenario(InputFileWithRig):
     load_cases: LoadCases = Field(default_factory=LoadCases)
     outputs: OutputSettings = Field(default_factory=OutputSettings)
 
+    @field_validator("name", mode="before")
+    @classmethod
+    def _folder_name(cls, value):
+        if isinstance(value, str) and value and not (value[0].isascii() and (value[0].isalnum() or value[0] == "_")):
+            raise InputValueError("", value, SCENARIO_NAME_ALLOWED)
+        return value
+
     @model_validator(mode="after")
     def _time_grid(self) -> "Scenario":
-        if self.thermal.time_increment_s > self.duration_s:
-            raise ValueError(f"thermal.time_increment_s = {self.thermal.time_increment_s} is longer than "
-                             f"duration_s = {self.duration_s}; allowed: an increment <= the duration")
+        duration, dt = self.duration_s, self.thermal.time_increment_s
+        if dt > duration:
+            raise InputValueError("thermal.time_increment_s", dt, f"at most duration_s = {duration:g}")
+        if duration / dt > MAX_THERMAL_INCREMENTS:
+            raise InputValueError("thermal.time_increment_s", dt,
+                                  f"at least duration_s / {MAX_THERMAL_INCREMENTS} = {duration / MAX_THERMAL_INCREMENTS:g} "
+                                  "s (each increment is one implicit solve of the thermal model)")
         if self.coupling.algorithm != "nuh":
             n = self.exchange_steps
-            if self.duration_s / n < self.thermal.time_increment_s:
-                raise ValueError(f"coupling.exchange_steps = {n} makes exchange steps of {self.duration_s / n:g} s, "
-                                 f"shorter than thermal.time_increment_s = {self.thermal.time_increment_s}; "
-                                 "allowed: exchange steps at least one thermal increment long")
+            if duration / n < dt:
+                raise InputValueError("coupling.exchange_steps", n,
+                                      f"at most duration_s / thermal.time_increment_s = {int(duration // dt)} (each "
+                                      "exchange step at least one thermal increment long)")
+        min_step = self.coupling.adaptive.min_step_s
+        if self.coupling.algorithm == "adaptive" and min_step is not None and min_step < dt:
+            raise InputValueError("coupling.adaptive.min_step_s", min_step,
+                                  f"at least thermal.time_increment_s = {dt:g} s (a step is whole thermal increments)")
+        every = self.outputs.record_every_s
+        if every < dt or duration / every > MAX_RECORDS:
+            default = "" if "record_every_s" in self.outputs.model_fields_set else " (the default)"
+            raise InputValueError("outputs.record_every_s", every,
+                                  f"at least thermal.time_increment_s = {dt:g} s (rows are taken at the ends of "
+                                  f"thermal increments) and at least duration_s / {MAX_RECORDS} = "
+                                  f"{duration / MAX_RECORDS:g} s (at most {MAX_RECORDS} rows){default}")
+        gif = self.outputs.gif
+        if gif.enabled and (gif.frame_interval_s < dt or duration / gif.frame_interval_s > MAX_GIF_FRAMES):
+            raise InputValueError("outputs.gif.frame_interval_s", gif.frame_interval_s,
+                                  f"at least thermal.time_increment_s = {dt:g} s and at least duration_s / "
+                                  f"{MAX_GIF_FRAMES} = {duration / MAX_GIF_FRAMES:g} s (at most {MAX_GIF_FRAMES} "
+                                  "frames of about 2.4 MB each)")
         return self
 
     # -- resolved objects ------------------------------------------------------------------------
@@ -334,11 +412,11 @@ def read_input_file(model: type[InputFile], path: Path, what: str) -> InputFile:
     raw = load_yaml_mapping(path, what)
     obj = validate_or_raise(model, raw, f"{what} '{path}'")
     obj._base_dir = path.resolve().parent
-    if not obj.rig_path.is_file():
-        raise UserInputError(
-            f"{what} '{path}': key 'rig' has value '{obj.rig}', but '{obj.rig_path}' does not exist; "
-            f"allowed: a shipped rig ({', '.join(shipped_rigs())}) or a rig YAML file path relative to the "
-            f"{what} file")
+    try:
+        check_input_path(obj.rig_path, "rig", f"a shipped rig ({', '.join(shipped_rigs())}) or a rig YAML file "
+                                              f"path relative to the {what} file")
+    except UserInputError as exc:
+        raise UserInputError(f"{what} '{path}': key 'rig' has value '{obj.rig}', but {exc}") from None
     return obj
 
 

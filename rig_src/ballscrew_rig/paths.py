@@ -49,6 +49,12 @@ def is_rig_name(reference: str) -> bool:
 
 def resolve_rig_reference(reference: str, base_dir: Path) -> Path:
     """Path of the rig a scenario's ``rig`` key names: a shipped rig by name, or a file path
-    relative to ``base_dir`` (the scenario's folder). Existence is not checked here."""
+    relative to ``base_dir`` (the scenario's folder). Existence is not checked here (a symlink loop
+    or a NUL character gives the absolute, unresolved path; reading it reports the problem)."""
     shipped = shipped_rigs() if is_rig_name(reference) else {}
-    return shipped[reference] if reference in shipped else (base_dir / reference).resolve()
+    if reference in shipped:
+        return shipped[reference]
+    try:
+        return (base_dir / reference).resolve()
+    except (OSError, RuntimeError, ValueError):  # RuntimeError: a symlink loop (Python < 3.13)
+        return Path(os.path.abspath(base_dir / reference))

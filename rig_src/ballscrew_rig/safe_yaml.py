@@ -2,9 +2,19 @@
 
 Every problem raises :class:`UserInputError` with one message that names the file, the key or
 line, the value and what is allowed. Callers turn it into exit code 2.
+
+Numbers are read as YAML 1.2 (core schema) writes them, not as PyYAML's YAML 1.1: ``1e-3`` and
+``2.1e-8`` are numbers (1.1 reads them as text), ``3_0_0``, ``0x1f``, ``010`` (octal 8 in 1.1) and
+``1:30`` (90 in 1.1) are text, which a number key then refuses. Control characters (raw or as an
+escape such as ``"\0"``) are refused in every value: they end up in paths and folder names.
 """
 from __future__ import annotations
 
+import errno
+import math
+import os
+import re
+import stat
 from pathlib import Path
 from typing import Any
 
@@ -22,6 +32,16 @@ class UserInputError(ValueError):
     """A mistake in a file or argument a user gave: one clear message, exit code 2."""
 
 
+_CONTROL_CHARACTER = re.compile(r"[\x00-\x08\x0b\x0c\x0e-\x1f\x7f-\x9f]")
+"""C0 and C1 control characters and DEL; tab, newline and carriage return are text."""
+_INT_TAG, _FLOAT_TAG = "tag:yaml.org,2002:int", "tag:yaml.org,2002:float"
+_YAML12_INT = re.compile(r"^[-+]?[0-9]+$")
+_YAML12_FLOAT = re.compile(r"""^(?:[-+]?(?:[0-9]+\.[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?
+                              |[-+]?[0-9]+[eE][-+]?[0-9]+
+                              |[-+]?\.(?:inf|Inf|INF)
+                              |\.(?:nan|NaN|NAN))$""", re.VERBOSE)
+
+
 class _StrictLoader(yaml.SafeLoader):
     """SafeLoader that refuses duplicate keys and bounds depth and size of the document."""
 
@@ -35,6 +55,12 @@ class _StrictLoader(yaml.SafeLoader):
         return super().construct_document(node)
 
     def _check_tree(self, node: yaml.Node, depth: int, seen: set[int]) -> None:
+        if isinstance(node, yaml.ScalarNode) and isinstance(node.value, str):
+            bad = _CONTROL_CHARACTER.search(node.value)
+            if bad:
+                raise UserInputError(
+                    f"{self._path}: line {node.start_mark.line + 1}: value {_short(node.value)} holds the control "
+                    f"character U+{ord(bad.group()):04X}; allowed: printable text (tab and newline are fine)")
         if depth > MAX_DEPTH:
             raise UserInputError(
                 f"{self._path}: line {node.start_mark.line + 1}: nesting deeper than {MAX_DEPTH} levels; "
@@ -65,8 +91,58 @@ def _refuse_tag(loader: yaml.SafeLoader, tag_suffix: str, node: yaml.Node) -> An
         "allowed; allowed: plain YAML values (numbers, strings, lists, mappings)")
 
 
+def _construct_int(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> int:
+    return int(loader.construct_scalar(node), 10)
+
+
+def _construct_float(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> float:
+    text = str(loader.construct_scalar(node)).lower()
+    if text.endswith((".inf", ".nan")):
+        return -math.inf if text.startswith("-") else (math.nan if text.endswith("nan") else math.inf)
+    return float(text)
+
+
 _StrictLoader.add_multi_constructor("!", _refuse_tag)
 _StrictLoader.add_multi_constructor("tag:yaml.org,2002:python/", _refuse_tag)
+# YAML 1.2 core numbers (module docstring) instead of PyYAML's YAML 1.1 resolvers.
+_StrictLoader.yaml_implicit_resolvers = {
+    first: [(tag, rx) for tag, rx in resolvers if tag not in (_INT_TAG, _FLOAT_TAG)]
+    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+_StrictLoader.add_implicit_resolver(_INT_TAG, _YAML12_INT, list("-+0123456789"))
+_StrictLoader.add_implicit_resolver(_FLOAT_TAG, _YAML12_FLOAT, list("-+.0123456789"))
+_StrictLoader.add_constructor(_INT_TAG, _construct_int)
+_StrictLoader.add_constructor(_FLOAT_TAG, _construct_float)
+
+
+def check_input_path(path: Path, what: str, allowed: str = "a path to an existing, readable YAML file") -> None:
+    """``path`` is a readable regular file, else one message ``<what> file '<path>' <what is wrong>;
+    allowed: <allowed>``.
+
+    Raises
+    ------
+    UserInputError
+        It does not exist, is a directory, a symlink loop, not a regular file (a FIFO would block),
+        cannot be read, or its name holds a NUL character.
+    """
+    allowed = f"allowed: {allowed}"
+    try:
+        mode = os.stat(path).st_mode
+    except ValueError:  # an embedded NUL byte
+        raise UserInputError(f"{what} file {_short(str(path))}: the path holds a NUL character; {allowed}") from None
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            reason = "is a symlink loop"
+        elif exc.errno in (errno.ENOENT, errno.ENOTDIR):
+            reason = "does not exist"
+        else:
+            reason = f"cannot be opened ({exc.strerror})"
+        raise UserInputError(f"{what} file '{path}' {reason}; {allowed}") from None
+    if stat.S_ISDIR(mode):
+        raise UserInputError(f"{what} file '{path}' is a directory; {allowed} (not a folder)")
+    if not stat.S_ISREG(mode):
+        raise UserInputError(f"{what} file '{path}' is not a regular file (a device, FIFO or socket); {allowed}")
+    if not os.access(path, os.R_OK):
+        raise UserInputError(f"{what} file '{path}' cannot be read (permission denied); {allowed}")
 
 
 def load_yaml_mapping(path: Path | str, what: str = "file") -> dict[str, Any]:
@@ -90,23 +166,36 @@ def load_yaml_mapping(path: Path | str, what: str = "file") -> dict[str, Any]:
         Missing, too large, empty, not YAML, not a mapping, duplicate keys, tags, too deep.
     """
     p = Path(path)
-    if not p.is_file():
-        raise UserInputError(f"{what} file '{p}' does not exist; allowed: a path to an existing YAML file")
+    check_input_path(p, what)
     size = p.stat().st_size
     if size > MAX_FILE_BYTES:
         raise UserInputError(
             f"{what} file '{p}' is {size} bytes; allowed: at most {MAX_FILE_BYTES} bytes")
     try:
-        text = p.read_text(encoding="utf-8")
+        with p.open("rb") as fh:  # bounded even if the file grew since stat
+            text = fh.read(MAX_FILE_BYTES + 1).decode("utf-8")
     except UnicodeDecodeError as exc:
         raise UserInputError(f"{what} file '{p}' is not UTF-8 text ({exc.reason}); allowed: a UTF-8 YAML file") from None
+    except OSError as exc:
+        raise UserInputError(f"{what} file '{p}' cannot be read ({exc.strerror}); allowed: a readable YAML "
+                             "file") from None
+    if len(text) > MAX_FILE_BYTES:
+        raise UserInputError(f"{what} file '{p}' is larger than {MAX_FILE_BYTES} bytes; allowed: at most "
+                             f"{MAX_FILE_BYTES} bytes")
     if not text.strip():
         raise UserInputError(f"{what} file '{p}' is empty; allowed: a YAML mapping of keys to values")
-    loader = _StrictLoader(text, str(p))
+    loader = None
     try:
+        loader = _StrictLoader(text, f"{what} file '{p}'")  # the reader refuses raw control characters here
         data = loader.get_single_data()
     except UserInputError:
         raise
+    except yaml.reader.ReaderError as exc:
+        line = text.count("\n", 0, exc.position) + 1
+        column = exc.position - (text.rfind("\n", 0, exc.position) + 1) + 1
+        raise UserInputError(
+            f"{what} file '{p}': line {line}, column {column}: the control character U+{exc.character:04X} "
+            "is not allowed; allowed: printable UTF-8 text (tab and newline are fine)") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
@@ -115,7 +204,8 @@ def load_yaml_mapping(path: Path | str, what: str = "file") -> dict[str, Any]:
     except RecursionError:
         raise UserInputError(f"{what} file '{p}': nesting too deep; allowed: at most {MAX_DEPTH} levels") from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
     if data is None:
         raise UserInputError(f"{what} file '{p}' is empty; allowed: a YAML mapping of keys to values")
     if not isinstance(data, dict):
@@ -125,6 +215,18 @@ def load_yaml_mapping(path: Path | str, what: str = "file") -> dict[str, Any]:
     return data
 
 
+def plain(value: Any) -> Any:
+    """``value`` with NumPy scalars and arrays (also inside lists and dicts) as Python numbers and
+    lists, so that messages read ``144.0``, not ``np.float64(144.0)``."""
+    if type(value).__module__ == "numpy" and hasattr(value, "tolist"):
+        return value.tolist()
+    if isinstance(value, dict):
+        return {plain(k): plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [plain(v) for v in value] if isinstance(value, list) else tuple(plain(v) for v in value)
+    return value
+
+
 def _short(value: Any, limit: int = 60) -> str:
-    text = repr(value)
+    text = repr(plain(value))
     return text if len(text) <= limit else text[: limit - 3] + "..."

@@ -96,7 +96,8 @@ def test_zero_duration(tmp_path, rig_path, capsys):
 
 def test_negative_increment(tmp_path, rig_path, capsys):
     code, err = _validate(_write(tmp_path, _good(rig_path, "thermal:\n  time_increment_s: -1\n")), capsys)
-    assert code == 2 and "thermal.time_increment_s" in err and "-1" in err and "greater than 0" in err
+    # the thermal model's own lower bound (ballscrew_thermal.inputs.check_settings: 1e-6 s)
+    assert code == 2 and "thermal.time_increment_s" in err and "-1" in err and "at least 1e-06" in err
 
 
 def test_uh_without_exchange_steps(tmp_path, rig_path, capsys):
