@@ -4,7 +4,7 @@ Public API (docs/interfaces.md)::
 
     model = MechanicalModel(rig, MechanicalOptions(...), coupling_nodes)
     res = model.solve(temperatures, axial_load_N, spindle_speed_rad_s, nut_position_m,
-                      ambient_temperature_K, initial_temperature_K=293.15)
+                      initial_temperature_K=T0, sensor_holder_temperature_K=T_holder)
 """
 from .balls import NUT, SCREW
 from .model import BallResults, ConvergenceError, MechanicalModel, MechanicalResult

@@ -13,6 +13,10 @@ normal force Q on both contacts, Q = K(alpha) delta^(3/2) with the series Hertz 
 ball-screw and ball-nut contacts from their exact geometry (:mod:`.hertz`). A ball with delta <= 0
 carries nothing. The ball pushes the screw with -Q e and the nut with +Q e, e = A / |A|.
 
+Ring compliance (option): behind every ball the nut ring and the screw core give radially under the
+ball's radial load Q_r = Q e.e_r, a linear spring c_r in series with the Hertz contact
+(:mod:`.ring_compliance`): A = A0 n0 + Delta - c_r Q_r e_r, solved per ball for Q_r.
+
 Everything is vectorised over the balls (no Python loop over balls).
 """
 from __future__ import annotations
@@ -63,6 +67,8 @@ class BallSet:
     clearance_m: float = 0.0
     centre_distance_scale: np.ndarray | float = 1.0
     """Per-ball factor on A0: 1 + alpha_T dT of the ball with radial thermal expansion, else 1."""
+    ring_compliance_m_N: np.ndarray | float = 0.0
+    """Per-ball radial compliance c_r of nut ring and screw core [m/N] (option ``ring_compliance``), else 0."""
 
     @property
     def n(self) -> int:
@@ -103,6 +109,40 @@ class BallState:
     tangent: np.ndarray            # (n, 3, 3) d(Q e)/d(Delta)
     geometry_screw: hertz.ContactGeometry
     geometry_nut: hertz.ContactGeometry
+    ring_deflection_m: np.ndarray | float = 0.0  # (n,) c_r Q_r: radial give of nut ring + screw core
+
+
+def _ring_radial_force(A_lin, e_r, c, K, s, x0=None, tol=1e-13, max_iter=60):
+    """Radial force x = Q_r of every ball with the ring spring in series (module doc).
+
+    Solves g(x) = Q(A(x)) (A(x).e_r)/|A(x)| - x = 0, A(x) = A_lin - c x e_r, Q = K (|A| - s)^1.5,
+    per ball by Newton safeguarded with bisection in [0, g(0)] (g decreases monotonically).
+    """
+    def g_and_slope(x):
+        A = A_lin - (c * x)[:, None] * e_r
+        L = np.linalg.norm(A, axis=1)
+        ar = np.einsum("ij,ij->i", A, e_r)
+        cr = ar / L
+        d = np.maximum(L - s, 0.0)
+        Q = K * d * np.sqrt(d)
+        dQ = -1.5 * K * np.sqrt(d) * c * cr
+        dcr = -c * (1 - cr ** 2) / L
+        return Q * cr - x, dQ * cr + Q * dcr - 1.0
+
+    lo = np.zeros(len(c))
+    hi = np.maximum(g_and_slope(lo)[0], 0.0)
+    x = np.clip(hi if x0 is None else x0, lo, hi)
+    for _ in range(max_iter):
+        g, dg = g_and_slope(x)
+        lo = np.where(g > 0, x, lo)
+        hi = np.where(g > 0, hi, x)
+        x_new = x - g / dg
+        x_new = np.where((x_new >= lo) & (x_new <= hi), x_new, 0.5 * (lo + hi))
+        done = np.abs(x_new - x) <= tol * np.maximum(np.abs(x), 1e-6)
+        x = x_new
+        if np.all(done):
+            break
+    return x
 
 
 def evaluate_balls(bs: BallSet, relative_displacement) -> BallState:
@@ -124,12 +164,23 @@ def evaluate_balls(bs: BallSet, relative_displacement) -> BallState:
     """
     A0 = bs.centre_distance0_m
     A = (A0 - 0.5 * bs.clearance_m) * bs.normal0 + relative_displacement
+    s = A0 * bs.centre_distance_scale
+    c = np.broadcast_to(np.asarray(bs.ring_compliance_m_N, float), (bs.n,))
+    ring = bool(np.any(c > 0))
+    alpha = _contact_angle(bs, A)
+    g_s, g_n, K = bs.contact_constants(alpha)
+    x = 0.0
+    if ring:
+        # two passes: K at the angle of the rigid-ring geometry, then at the angle with the ring give
+        A_lin = A
+        x = _ring_radial_force(A_lin, bs.radial_dir, c, K, s)
+        alpha = _contact_angle(bs, A_lin - (c * x)[:, None] * bs.radial_dir)
+        g_s, g_n, K = bs.contact_constants(alpha)
+        x = _ring_radial_force(A_lin, bs.radial_dir, c, K, s, x0=x)
+        A = A_lin - (c * x)[:, None] * bs.radial_dir
     L = np.linalg.norm(A, axis=1)
     e = A / L[:, None]
-    delta = L - A0 * bs.centre_distance_scale
-    alpha = np.arctan2(np.abs(np.einsum("ij,ij->i", e, bs.axial_dir)),
-                       np.einsum("ij,ij->i", e, bs.radial_dir))
-    g_s, g_n, K = bs.contact_constants(alpha)
+    delta = L - s
     dpos = np.maximum(delta, 0.0)
     sq = np.sqrt(dpos)
     Q = K * dpos * sq
@@ -138,7 +189,18 @@ def evaluate_balls(bs: BallSet, relative_displacement) -> BallState:
     eye = np.eye(3)[None]
     tangent = dQ[:, None, None] * eeT + (Q / L)[:, None, None] * (eye - eeT)
     # (the exact-geometry K changes with alpha; its derivative is left out of the tangent)
-    return BallState(delta, Q, alpha, e, Q[:, None] * e, tangent, g_s, g_n)
+    if ring:
+        # d(Qe)/dDelta with A = A_lin(Delta) - c e_r e_r.(Qe): T0 (I + c e_r e_r^T T0)^-1, by
+        # Sherman-Morrison T0 - c (T0 e_r)(T0 e_r)^T / (1 + c e_r.T0 e_r) (T0 symmetric)
+        Te = np.einsum("nij,nj->ni", tangent, bs.radial_dir)
+        denom = 1.0 + c * np.einsum("ni,ni->n", bs.radial_dir, Te)
+        tangent = tangent - (c / denom)[:, None, None] * Te[:, :, None] * Te[:, None, :]
+    return BallState(delta, Q, alpha, e, Q[:, None] * e, tangent, g_s, g_n, c * x)
+
+
+def _contact_angle(bs: BallSet, A) -> np.ndarray:
+    """Loaded contact angle: the direction of A in the groove's normal plane [rad]."""
+    return np.arctan2(np.abs(np.einsum("ij,ij->i", A, bs.axial_dir)), np.einsum("ij,ij->i", A, bs.radial_dir))
 
 
 @dataclass

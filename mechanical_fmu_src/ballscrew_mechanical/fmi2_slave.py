@@ -8,7 +8,11 @@ coupling nodes to the beam elements (thesis §6.3) runs inside.
 The model is quasi-static: its outputs follow directly from its inputs (direct feedthrough).
 They are solved lazily, when an output is read after an input changed, and in ``fmi2DoStep``.
 Per ball the outputs are those of the ball-screw groove contact (thesis Fig. 50); the normal
-force is the same on both contacts.
+force is the same on both contacts. ``nut_friction_curve.torque[k]`` is the nut friction torque at
+the constant speeds ``nut_friction_curve.speed[k]`` for the current contact state (issue 11; the
+thermal FMU's inputs of the same names); ``nut_friction_torque`` is that curve at ``spindle_speed``.
+``sensor_displacement`` is what the rig's displacement sensor reads (rig ``displacement_sensor``;
+input ``sensor_holder_temperature``), ``displacement`` the MTPlus quantity.
 
 Robustness: non-finite inputs, a step <= 0 or a step before initialisation make ``fmi2DoStep``
 return a non-OK status (fmi2Discard, pythonfmu's mapping of a False return) with an error log
@@ -26,21 +30,23 @@ from pathlib import Path
 from typing import get_args
 
 import numpy as np
-from pythonfmu import Fmi2Causality, Fmi2Variability, Integer, Real, String
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
-from ballscrew_rig.fmi2_guard import GuardedSlave
+from ballscrew_rig.fmi2_guard import REFUSAL_VALUE_REFERENCE, GuardedSlave
 from ballscrew_rig.fmi_variables import BALL_OUTPUTS
+from ballscrew_rig.friction_curve import FRICTION_CURVE_VARIABLE, friction_curve_speeds_rad_s
 from ballscrew_rig.rig import load_rig_cached as load_rig
 from ballscrew_rig.vocabulary import COUPLING_COMPONENTS as COMPONENTS
-from ballscrew_rig.vocabulary import FrictionModel, FrictionParameters, LoadJob, MappingMethod
+from ballscrew_rig.vocabulary import FrictionModel, FrictionParameters, FrictionScaling, LoadJob, MappingMethod
 
 _PRISTINE_MODELS: dict[tuple, object] = {}
 """Never-solved models by (rig, options): a new instance gets a deep copy instead of assembling the
 beams again. A never-solved model carries no solver history, so the copy behaves as a new one."""
 
 CHOICES = {"mapping": get_args(MappingMethod), "friction_model": get_args(FrictionModel),
-           "friction_parameters": get_args(FrictionParameters), "load_job": get_args(LoadJob)}
+           "friction_parameters": get_args(FrictionParameters), "load_job": get_args(LoadJob),
+           "friction_scaling": get_args(FrictionScaling)}
 """String parameters -> their allowed values (ballscrew_rig.vocabulary)."""
 
 
@@ -51,8 +57,10 @@ def variable_unit(name: str) -> str | None:
     if name.startswith("ball["):
         key = name.split(".", 1)[1]
         return {n: u for n, _, u, _ in BALL_OUTPUTS}.get(key)
+    if name.startswith(f"{FRICTION_CURVE_VARIABLE}."):
+        return "N.m" if ".torque[" in name else "rad/s"
     return {"axial_load": "N", "spindle_speed": "rad/s", "nut_position": "m", "preload": "N",
-            "displacement": "m", "preload_force": "N", "nut_friction_torque": "N.m",
+            "displacement": "m", "sensor_displacement": "m", "preload_force": "N", "nut_friction_torque": "N.m",
             "solver_residual": "N"}.get(name)
 
 
@@ -73,6 +81,7 @@ class BallScrewMechanical(GuardedSlave):
         self._nodes = {k: np.asarray(table[k], dtype=float).reshape(-1, 2) for k in COMPONENTS}
         self._n_balls = int(table.get("balls", self._rig.balls_total))
         lo, _ = self._rig.nut_center_range_m()
+        self._curve_speeds = friction_curve_speeds_rad_s(self._rig)
 
         self._temps = {k: np.full(len(v), 293.15) for k, v in self._nodes.items()}
         self.axial_load = 0.0
@@ -82,11 +91,14 @@ class BallScrewMechanical(GuardedSlave):
         self.minimum_nodes = 30
         self.friction_model = "stribeck_table"
         self.friction_parameters = "literature"
+        self.friction_scaling = "none"
         self.load_job = "static_implicit"
         self.load_steps = 5
         self.preload = float(self._rig.preload.force_N)
-        self.ambient_temperature = 293.15
         self.initial_temperature = 293.15
+        self.sensor_holder_temperature = 293.15
+        self.radial_thermal_expansion = True
+        self.ring_compliance = True
         self.rig = ""
 
         self._model = None
@@ -103,7 +115,9 @@ class BallScrewMechanical(GuardedSlave):
                                        nested=False)
         for name, text in (("axial_load", "external axial load on the test nut"),
                            ("spindle_speed", "signed spindle speed (friction models)"),
-                           ("nut_position", "test-nut centre in the spindle frame")):
+                           ("nut_position", "test-nut centre in the spindle frame"),
+                           ("sensor_holder_temperature", "temperature of the displacement sensor's holder "
+                            "(the master feeds mean(T3, T4), thesis §3.2)")):
             self.register_variable(Real(name, description=text, setter=lambda v, n=name: self._set_input(n, v), **inp))
 
         par = dict(causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed)
@@ -112,14 +126,18 @@ class BallScrewMechanical(GuardedSlave):
         self.register_variable(Integer("minimum_nodes", description="minimum nodes parameter of the mapping (§6.3)", **par))
         self.register_variable(Integer("load_steps", description="partial load steps of the external load", **par))
         self.register_variable(Real("preload", description="preload force of the spacer", **par))
-        self.register_variable(Real("ambient_temperature", description="ambient temperature of the thermal model "
-                                    "(element temperature = initial + mapped - ambient, §6.3)", **par))
-        self.register_variable(Real("initial_temperature", description="component temperature without thermal delta", **par))
+        self.register_variable(Real("initial_temperature", description="uniform temperature of the cold reference "
+                                    "state (displacement and sensor reading 0 there)", **par))
+        self.register_variable(Boolean("radial_thermal_expansion", description="grooves and balls also expand "
+                                       "radially (false: axial thermal loads only, as MTPlus)", **par))
+        self.register_variable(Boolean("ring_compliance", description="thick-ring (Lame) radial compliance of nut "
+                                       "and screw in series with each ball (false: rigid rings, as MTPlus)", **par))
         self.register_variable(String("rig", description="rig YAML file; empty: the embedded rig", **par))
 
         out = dict(causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
                    initial=Fmi2Initial.calculated)
         for name, text in (("displacement", "test nut relative to spindle, 0 at the cold preloaded unloaded state"),
+                           ("sensor_displacement", "reading of the rig's displacement sensor, 0 at the same state"),
                            ("preload_force", "force in the preload spacer"),
                            ("nut_friction_torque", "nut friction torque of the chosen friction model"),
                            ("solver_residual", "force residual of the last solve")):
@@ -129,6 +147,15 @@ class BallScrewMechanical(GuardedSlave):
                                        getter=lambda: self._scalar_int("iterations"), **discrete))
         self.register_variable(Integer("solver_status", description="0: last solve converged, 1: failed",
                                        getter=lambda: self._scalar_int("status"), **discrete))
+        for k in range(self._curve_speeds.size):
+            self.register_variable(Real(
+                f"{FRICTION_CURVE_VARIABLE}.torque[{k + 1}]", description=f"nut friction torque at the curve speed "
+                f"{k + 1} for the current contact state", getter=lambda k=k: self._curve(k), **out), nested=False)
+        for k in range(self._curve_speeds.size):
+            self.register_variable(Real(
+                f"{FRICTION_CURVE_VARIABLE}.speed[{k + 1}]", description=f"spindle speed {k + 1} of the nut friction "
+                "curve (the rig's curve speeds)", causality=Fmi2Causality.output, variability=Fmi2Variability.constant,
+                getter=lambda k=k: float(self._curve_speeds[k])), nested=False)
         for j in range(self._n_balls):
             for fmi_name, key, _, text in BALL_OUTPUTS:
                 self.register_variable(Real(f"ball[{j + 1}].{fmi_name}", description=f"ball {j + 1}: {text}",
@@ -148,7 +175,7 @@ class BallScrewMechanical(GuardedSlave):
             if not np.all(np.isfinite(arr)):
                 i = int(np.flatnonzero(~np.isfinite(arr))[0])
                 return f"input {comp}.T[{i + 1}] = {float(arr[i])!r}; allowed: a finite temperature"
-        for name in ("axial_load", "spindle_speed", "nut_position"):
+        for name in ("axial_load", "spindle_speed", "nut_position", "sensor_holder_temperature"):
             value = getattr(self, name)
             if not math.isfinite(value):
                 return f"input {name} = {value!r}; allowed: a finite number"
@@ -173,7 +200,7 @@ class BallScrewMechanical(GuardedSlave):
         for name, choices in CHOICES.items():
             if getattr(self, name) not in choices:
                 raise ValueError(f"parameter {name} = {getattr(self, name)!r}; allowed: {', '.join(choices)}")
-        for name in ("preload", "ambient_temperature", "initial_temperature"):
+        for name in ("preload", "initial_temperature"):
             if not (math.isfinite(getattr(self, name)) and getattr(self, name) > 0):
                 raise ValueError(f"parameter {name} = {getattr(self, name)!r}; allowed: a finite number > 0")
         rig = self._rig if not self.rig else load_rig(self.rig)
@@ -181,7 +208,10 @@ class BallScrewMechanical(GuardedSlave):
             rig = rig.model_copy(update={"preload": rig.preload.model_copy(update={"force_N": float(self.preload)})})
         options = MechanicalOptions(mapping=self.mapping, minimum_nodes=int(self.minimum_nodes),
                                     friction_model=self.friction_model, friction_parameters=self.friction_parameters,
-                                    load_job=self.load_job, load_steps=int(self.load_steps))
+                                    friction_scaling=self.friction_scaling, load_job=self.load_job,
+                                    load_steps=int(self.load_steps),
+                                    radial_thermal_expansion=bool(self.radial_thermal_expansion),
+                                    ring_compliance=bool(self.ring_compliance))
         rig_file = Path(self.rig) if self.rig else self._resources / "rig.yaml"
         key = (rig_file.read_bytes(), float(self.preload), options.model_dump_json())
         if key not in _PRISTINE_MODELS:
@@ -190,7 +220,7 @@ class BallScrewMechanical(GuardedSlave):
         self._model = copy.deepcopy(pristine, memo={id(pristine_rig): pristine_rig})  # the frozen rig is shared
         self._dirty = True
 
-    def do_step(self, current_time, step_size):
+    def advance(self, current_time, step_size):
         """Check the call and the inputs; the outputs are solved when they are read (direct feedthrough)."""
         if self.step_refused(step_size) or self._model is None:
             return False
@@ -204,7 +234,8 @@ class BallScrewMechanical(GuardedSlave):
     # -- solving -----------------------------------------------------------------------------
     def _empty_result(self) -> dict:
         nan = float("nan")
-        return {"displacement": 0.0, "preload_force": float(self._rig.preload.force_N), "nut_friction_torque": 0.0,
+        return {"displacement": 0.0, "sensor_displacement": 0.0, "preload_force": float(self._rig.preload.force_N),
+                "nut_friction_torque": 0.0, "nut_friction_curve": np.zeros(self._curve_speeds.size),
                 "solver_residual": 0.0, "iterations": 0, "status": 0,
                 "balls": {key: np.full(self._n_balls, nan) for _, key, _, _ in BALL_OUTPUTS}}
 
@@ -219,7 +250,8 @@ class BallScrewMechanical(GuardedSlave):
         try:
             res = self._model.solve({k: v.copy() for k, v in self._temps.items()}, float(self.axial_load),
                                     float(self.spindle_speed), float(self.nut_position),
-                                    float(self.ambient_temperature), initial_temperature_K=float(self.initial_temperature))
+                                    initial_temperature_K=float(self.initial_temperature),
+                                    sensor_holder_temperature_K=float(self.sensor_holder_temperature))
             balls = {}
             for _, key, _, _ in BALL_OUTPUTS:
                 arr = np.asarray(getattr(res.balls, key, None) if not isinstance(res.balls, dict)
@@ -227,13 +259,17 @@ class BallScrewMechanical(GuardedSlave):
                 arr = arr[:, 0] if arr.ndim == 2 else arr.ravel()
                 balls[key] = arr
             result = {"displacement": float(res.displacement_m), "preload_force": float(res.preload_force_N),
+                      "sensor_displacement": float(res.sensor_displacement_m),
                       "nut_friction_torque": float(res.nut_friction_torque_Nm),
+                      "nut_friction_curve": np.array(res.nut_friction_curve_Nm, dtype=float),
                       "solver_residual": float(res.residual_N), "iterations": int(res.iterations), "status": 0,
                       "balls": balls}
         except Exception as exc:  # noqa: BLE001
             self._fail(f"mechanical solve failed: {type(exc).__name__}: {exc}")
             return
-        if not all(math.isfinite(result[k]) for k in ("displacement", "preload_force", "nut_friction_torque")):
+        if not (all(math.isfinite(result[k]) for k in ("displacement", "sensor_displacement", "preload_force",
+                                                        "nut_friction_torque"))
+                and np.all(np.isfinite(result["nut_friction_curve"]))):
             self._fail("mechanical solve gave non-finite results")
             return
         self._failed_message = ""
@@ -243,7 +279,8 @@ class BallScrewMechanical(GuardedSlave):
         self._failed_message = message
         self.log(message, Fmi2Status.error)
         nan = float("nan")
-        self._result = {"displacement": nan, "preload_force": nan, "nut_friction_torque": nan,
+        self._result = {"displacement": nan, "sensor_displacement": nan, "preload_force": nan,
+                        "nut_friction_torque": nan, "nut_friction_curve": np.full(self._curve_speeds.size, nan),
                         "solver_residual": nan, "iterations": 0, "status": 1,
                         "balls": {key: np.full(self._n_balls, nan) for _, key, _, _ in BALL_OUTPUTS}}
 
@@ -252,14 +289,24 @@ class BallScrewMechanical(GuardedSlave):
         return super().get_real(vrs)
 
     def get_integer(self, vrs):
-        self._solve_if_needed()
+        if list(vrs) != [REFUSAL_VALUE_REFERENCE]:  # the loader reads it after every fmi2Set*: no solve
+            self._solve_if_needed()
         return super().get_integer(vrs)
+
+    def undefined_outputs_reason(self) -> str:
+        """A coupling temperature <= 0 K: refused by the solve (``solver_status = 1``, NaN outputs, the
+        error logged) but not by the step, because it is what FMPy's SSP runner connects before the
+        first exchange (docs/fmu.md, SSP)."""
+        return self._bad_inputs()
 
     def _scalar(self, name: str) -> float:
         return float(self._result[name])
 
     def _scalar_int(self, name: str) -> int:
         return int(self._result[name])
+
+    def _curve(self, k: int) -> float:
+        return float(self._result["nut_friction_curve"][k])
 
     def _ball(self, key: str, j: int) -> float:
         arr = self._result["balls"][key]

@@ -16,7 +16,15 @@ then works on a small dense system, with all balls evaluated at once.
 Sign conventions: z from the motor-side spindle end. A positive ``axial_load_N`` pushes the test nut
 towards the motor (-z): it loads the test nut's balls and unloads the counter nut's. The reported
 ``displacement_m`` is positive when the test nut moves towards the motor relative to the spindle
-point under its centre, zero at the cold, preloaded, unloaded state.
+point under its centre, zero at the cold, preloaded, unloaded state (MTPlus). ``sensor_displacement_m``
+is what the rig's displacement sensor reads (rig section ``displacement_sensor``, :meth:`sensor_reading`),
+in the same sign convention and zeroed at the same state.
+
+Temperatures: every element has the temperature mapped from the coupling nodes (thesis §6.3);
+thermal strain is alpha (T - T_assembly), T_assembly the rig's ``assembly_temperature_degC`` at which
+its dimensions and preload hold (MTPlus: its standard temperature 20 degC, §6.4.1). The cold
+reference state (displacement and sensor reading zero) is the preloaded, unloaded rig at the
+uniform ``initial_temperature_K``.
 """
 from __future__ import annotations
 
@@ -28,21 +36,22 @@ import scipy.linalg as sla
 import scipy.sparse.linalg as spla
 
 from ballscrew_rig import UserInputError
+from ballscrew_rig.friction_curve import FrictionCurve, friction_curve_speeds_rad_s, torque_on_curve_Nm
 
 from . import beams, mapping
 from .balls import SCREW, ContactCharacteristics, contact_characteristics, evaluate_balls, helical_ball_set
 from .beams import DOF_PER_NODE, RX, RY, RZ, UX, UY, UZ, BeamBody, Section
 from .hertz import reduced_compliance
 from .options import MechanicalOptions
+from .ring_compliance import ball_radial_compliance
 from .rigid_ring import rigid_body_operator
 
-REFERENCE_TEMPERATURE_K = 293.15
-"""MTPlus standard temperature, 20 degC: thermal loads are relative to it (§6.4.1)."""
 COMPONENTS = ("spindle", "nut", "counternut")
 
 
 class ConvergenceError(RuntimeError):
-    """A load step whose Newton iteration did not reach the force criterion."""
+    """A load step whose Newton iteration did not reach the force criterion, or a Static Explicit
+    result whose equilibrium residual exceeds ``explicit_residual_tolerance_N``."""
 
 
 @dataclass
@@ -81,6 +90,8 @@ class MechanicalResult:
     displacement_m: float
     preload_force_N: float
     nut_friction_torque_Nm: float
+    sensor_displacement_m: float
+    nut_friction_curve_Nm: np.ndarray  # (K,) at friction_curve_speeds_rad_s(rig)
     friction_components: dict
     balls: BallResults
     iterations: int
@@ -120,7 +131,9 @@ class _Configuration:
     spacer_overlap_m: float = 0.0
     thermal_delta: np.ndarray | None = None   # (n, 3) radial thermal groove shift (option)
     u_cold: dict = field(default_factory=dict)   # initial temperature -> u_R
+    sensor_cold: dict = field(default_factory=dict)   # initial temperature -> raw sensor reading
     u_warm: np.ndarray | None = None
+    touch_op: np.ndarray | None = None          # (len(R),) test-nut u_z at the sensor's touch point
 
 
 class MechanicalModel:
@@ -146,6 +159,10 @@ class MechanicalModel:
             raise UserInputError(f"options: value of type {type(self.options).__name__}; allowed: MechanicalOptions")
         steel = rig.steel
         self.E, self.nu, self.alpha_T = steel.youngs_modulus_Pa, steel.poisson_ratio, steel.thermal_expansion_1_K
+        self.assembly_temperature_K = rig.assembly_temperature_K
+        self.curve_speeds_rad_s = friction_curve_speeds_rad_s(rig)
+        self._measured_curve = FrictionCurve.measured(rig).torques_Nm
+        self._friction_reference: dict = {}
         self.thread = rig.spindle.thread
         self.tn, self.cn = rig.nuts.test_nut, rig.nuts.counter_nut
         self._build_bodies()
@@ -271,7 +288,23 @@ class MechanicalModel:
                               contact_angle_deg=self.tn.contact_angle_deg,
                               helix_angle_rad=self.thread.helix_angle_rad, compliance_1_Pa=self.compliance)
         nut_index = np.concatenate([np.zeros(len(z_tn), int), np.ones(len(z_cn), int)])
+        if self.options.ring_compliance:
+            bs.ring_compliance_m_N = np.where(nut_index == 0, self.ring_compliance_m_N(self.tn),
+                                              self.ring_compliance_m_N(self.cn))
         return bs, nut_index, z
+
+    def ring_compliance_m_N(self, nut) -> float:
+        """Radial compliance of the nut ring and the (solid) screw core behind one ball of ``nut``
+        [m/N] (:func:`.ring_compliance.ball_radial_compliance`): contact radii d_m/2 +- D/2 cos(alpha0),
+        the nut body's outer radius (the flange is left out: it covers a quarter of the test nut and
+        stiffens only that part), loaded length = turns x lead."""
+        th = self.thread
+        half = 0.5 * th.ball_diameter_m * math.cos(math.radians(nut.contact_angle_deg))
+        return ball_radial_compliance(balls=nut.balls, loaded_length_m=nut.turns * th.lead_m,
+                                      youngs_modulus_Pa=self.E, poisson_ratio=self.nu,
+                                      nut_contact_radius_m=0.5 * th.nominal_diameter_m + half,
+                                      nut_outer_radius_m=0.5 * nut.outer_diameter_m,
+                                      screw_contact_radius_m=0.5 * th.nominal_diameter_m - half)
 
     def _check_position(self, nut_position_m: float) -> None:
         thr = self.rig.spindle.section("thread")
@@ -374,6 +407,10 @@ class MechanicalModel:
                 T[rows, k2] = 1.0
         cfg = _Configuration(nut_position_m, bs, nut_index, R, S, S_sp, X, C, lu, coef, idx, flat_idx, T,
                              disp_op, i_tn, i_cn, load_tn)
+        touch_e, touch_w = tnb.locate([self.rig.displacement_sensor.touch_point_z_m])
+        cfg.touch_op = np.zeros(nR)
+        cfg.touch_op[g2r[tnb.dof(touch_e[0], UZ)]] += 1 - touch_w[0]
+        cfg.touch_op[g2r[tnb.dof(touch_e[0] + 1, UZ)]] += touch_w[0]
         cfg.coefT = np.ascontiguousarray(coef.transpose(0, 2, 1))
         cfg.ball_z = z_ball
         self._preprocess(cfg)
@@ -464,7 +501,7 @@ class MechanicalModel:
         return self.spacer_stiffness * (overlap_m - (u[cfg.spacer_cn] - u[cfg.spacer_tn]))
 
     def _preprocess(self, cfg: _Configuration) -> None:
-        """MTPlus Preprocessor + Static Equilibrium of the preload at 20 degC (Fig. 9, 10).
+        """MTPlus Preprocessor + Static Equilibrium of the preload at the assembly temperature (Fig. 9, 10).
 
         The spacer first acts as a pair of forces equal to the preload (force controlled); the
         spacer overlap that gives exactly this force is then frozen, and from then on the spacer is
@@ -493,7 +530,7 @@ class MechanicalModel:
         u, st, it, res = self._newton(cfg, cfg.S, f, u0, "Static Equilibrium (preload)",
                                       max(50, self.options.max_iterations))
         cfg.spacer_overlap_m = P / self.spacer_stiffness + (u[cfg.spacer_cn] - u[cfg.spacer_tn])
-        cfg.u_cold[REFERENCE_TEMPERATURE_K] = u
+        cfg.u_cold[round(self.assembly_temperature_K, 9)] = u
         cfg.u_warm = u.copy()
         # the next configuration's preload equilibrium starts from this one: a state of the same
         # problem (cold, preload only). A warm state would carry the thermal expansion of the spindle
@@ -524,13 +561,13 @@ class MechanicalModel:
             return
         bs = cfg.balls
         e_s, _ = self.spindle.locate(bs.centre_screw[:, 2])
-        dT_s = element_T["spindle"][e_s] - REFERENCE_TEMPERATURE_K
+        dT_s = element_T["spindle"][e_s] - self.assembly_temperature_K
         dT_n = np.empty(bs.n)
         for k, name in enumerate(("nut", "counternut")):
             sel = cfg.ball_nut_index == k
             centre = cfg.nut_position_m + (self.cn.center_offset_m if k else 0.0)
             e_n, _ = self.bodies[name].locate(bs.centre_nut[sel, 2] - centre)
-            dT_n[sel] = element_T[name][e_n] - REFERENCE_TEMPERATURE_K
+            dT_n[sel] = element_T[name][e_n] - self.assembly_temperature_K
         a = self.alpha_T
         # a point (x, y) of a cross-section moves radially by alpha dT (x, y)
         shift = a * (dT_s[:, None] * bs.centre_screw - dT_n[:, None] * bs.centre_nut)
@@ -543,13 +580,15 @@ class MechanicalModel:
         f = np.zeros(self.n_dofs)
         for name, b in self.bodies.items():
             f += beams.thermal_load_vector(b, element_T[name], self.E, self.alpha_T, self.n_dofs,
-                                           REFERENCE_TEMPERATURE_K)
+                                           self.assembly_temperature_K)
         fR = f[cfg.R] - cfg.X.T @ f[cfg.C]
         T_sp = 0.5 * (element_T["nut"][-1] + element_T["counternut"][0])
-        elong = self.alpha_T * (T_sp - REFERENCE_TEMPERATURE_K) * self.rig.preload.spacer_length_m
+        elong = self.alpha_T * (T_sp - self.assembly_temperature_K) * self.rig.preload.spacer_length_m
         return fR, f, elong
 
-    def _element_temperatures(self, temperatures, ambient_K, initial_K) -> dict:
+    def _element_temperatures(self, temperatures, initial_K) -> dict:
+        """Element temperature = the mapped coupling temperature (thesis §6.3) [K]; None: every
+        element at ``initial_K``."""
         out = {}
         if temperatures is None:
             for name, b in self.bodies.items():
@@ -565,7 +604,7 @@ class MechanicalModel:
             M = self.mapping_matrix(name)
             T = np.asarray(temperatures[name], float)
             mapping.check_temperatures(T, M.shape[1], f"temperatures['{name}']")
-            out[name] = initial_K + (M @ T - ambient_K)
+            out[name] = M @ T
         return out
 
     def mapping_matrix(self, component: str) -> np.ndarray:
@@ -613,9 +652,13 @@ class MechanicalModel:
                                               f"Static Implicit load step {k}/{steps} ({F:.6g} N)")
                 iters += it
             else:
+                # tangent at the step's start, no iteration; the out-of-balance force of the state
+                # reached is added to the next increment (equilibrium correction, Bathe, Finite
+                # Element Procedures, §8.4.1), so the error does not accumulate over the steps
                 st, fb, Jb = self._ball_forces(cfg, u, True)
                 J = cfg.S_spacer + Jb
-                rhs = (axial_load_N / steps) * e_load
+                F_prev = axial_load_N * (k - 1) / steps
+                rhs = (axial_load_N / steps) * e_load + (f_eq + F_prev * e_load - cfg.S_spacer @ u - fb)
                 if cfg.T is not None:
                     dq = np.linalg.solve(cfg.T.T @ J @ cfg.T, cfg.T.T @ rhs)
                     u = u + cfg.T @ dq
@@ -628,58 +671,83 @@ class MechanicalModel:
         if cfg.T is not None:
             r = cfg.T.T @ r
         res = float(np.max(np.abs(r)))
+        tol = self.options.explicit_residual_tolerance_N
+        if job == "static_explicit" and not res <= tol:
+            # no iteration: the tangent of each step's start misses the stiffness change within the
+            # step (contacts lifting off, the Hertz stiffening), and nothing corrects the drift
+            raise ConvergenceError(
+                f"mechanical model: Static Explicit with load_steps = {steps} ends {res:.4g} N out of "
+                f"equilibrium at {axial_load_N:.6g} N (explicit_residual_tolerance_N = {tol:g} N; nut position "
+                f"{cfg.nut_position_m:.4f} m); allowed: more load_steps, or load_job static_implicit")
         return u, st, iters, res, history
 
     # ------------------------------------------------------------------ public API
     def solve(self, temperatures: dict | None, axial_load_N: float = 0.0, spindle_speed_rad_s: float = 0.0,
-              nut_position_m: float | None = None, ambient_temperature_K: float = REFERENCE_TEMPERATURE_K,
-              initial_temperature_K: float = REFERENCE_TEMPERATURE_K) -> MechanicalResult:
+              nut_position_m: float | None = None, *, initial_temperature_K: float | None = None,
+              sensor_holder_temperature_K: float | None = None) -> MechanicalResult:
         """Static Equilibrium (preload + thermal loads), then the external-load job (Fig. 10).
 
         Parameters
         ----------
         temperatures
             Coupling temperatures per component [K] (order of ``coupling_nodes``), or None (cold:
-            every element at ``initial_temperature_K``).
+            every element at ``initial_temperature_K``). Element temperature = the mapped
+            temperature (§6.3); thermal strain relative to the rig's assembly temperature.
         axial_load_N
             External axial load on the test nut [N]; positive towards the motor (see module doc).
         spindle_speed_rad_s
             Spindle speed [rad/s] (signed; the friction uses |omega|).
         nut_position_m
             Test-nut centre z in the spindle frame [m]; default the middle of the travel region.
-        ambient_temperature_K, initial_temperature_K
-            Element temperature = initial + (mapped - ambient) (thesis §6.3) [K].
+        initial_temperature_K
+            Uniform temperature of the cold reference state, where displacement and sensor reading
+            are zero [K]; default the rig's assembly temperature.
+        sensor_holder_temperature_K
+            Temperature of the displacement sensor's holder [K] (the master feeds mean(T3, T4), the
+            outer support nut, thesis §3.2); default ``initial_temperature_K`` (no holder growth).
         """
         if nut_position_m is None:
-            tr = self.rig.spindle.travel_region
-            nut_position_m = 0.5 * (tr.z_start_m + tr.z_end_m)
+            nut_position_m = self.default_nut_position_m
+        initial_temperature_K = self.assembly_temperature_K if initial_temperature_K is None else initial_temperature_K
+        holder = initial_temperature_K if sensor_holder_temperature_K is None else sensor_holder_temperature_K
         for key, val in (("axial_load_N", axial_load_N), ("spindle_speed_rad_s", spindle_speed_rad_s),
-                         ("ambient_temperature_K", ambient_temperature_K),
-                         ("initial_temperature_K", initial_temperature_K), ("nut_position_m", nut_position_m)):
+                         ("initial_temperature_K", initial_temperature_K),
+                         ("sensor_holder_temperature_K", holder), ("nut_position_m", nut_position_m)):
             if not isinstance(val, (int, float, np.floating, np.integer)) or not math.isfinite(float(val)):
                 raise UserInputError(f"{key}: value {val!r}; allowed: a finite number")
-        if ambient_temperature_K <= 0 or initial_temperature_K <= 0:
-            raise UserInputError("ambient_temperature_K / initial_temperature_K: allowed: > 0 K")
-        element_T = self._element_temperatures(temperatures, float(ambient_temperature_K), float(initial_temperature_K))
+        if initial_temperature_K <= 0 or holder <= 0:
+            raise UserInputError(f"initial_temperature_K / sensor_holder_temperature_K: values "
+                                 f"{initial_temperature_K!r} / {holder!r}; allowed: > 0 K")
+        element_T = self._element_temperatures(temperatures, float(initial_temperature_K))
         return self.solve_element_temperatures(element_T, float(axial_load_N), float(spindle_speed_rad_s),
-                                               float(nut_position_m), float(initial_temperature_K))
+                                               float(nut_position_m), float(initial_temperature_K),
+                                               sensor_holder_temperature_K=float(holder))
+
+    @property
+    def default_nut_position_m(self) -> float:
+        """The middle of the travel region [m]."""
+        tr = self.rig.spindle.travel_region
+        return 0.5 * (tr.z_start_m + tr.z_end_m)
 
     def solve_element_temperatures(self, element_temperatures_K: dict, axial_load_N: float = 0.0,
                                    spindle_speed_rad_s: float = 0.0, nut_position_m: float | None = None,
-                                   initial_temperature_K: float = REFERENCE_TEMPERATURE_K,
-                                   load_job: str | None = None, load_steps: int | None = None) -> MechanicalResult:
+                                   initial_temperature_K: float | None = None,
+                                   load_job: str | None = None, load_steps: int | None = None, *,
+                                   sensor_holder_temperature_K: float | None = None) -> MechanicalResult:
         """As :meth:`solve`, with the element temperatures given directly (scalars or arrays per body)."""
         if nut_position_m is None:
-            tr = self.rig.spindle.travel_region
-            nut_position_m = 0.5 * (tr.z_start_m + tr.z_end_m)
+            nut_position_m = self.default_nut_position_m
+        T0 = self.assembly_temperature_K if initial_temperature_K is None else float(initial_temperature_K)
+        holder = T0 if sensor_holder_temperature_K is None else float(sensor_holder_temperature_K)
         element_T = {}
         for name, b in self.bodies.items():
             v = np.broadcast_to(np.asarray(element_temperatures_K[name], float), (len(b.sections),)).copy()
             element_T[name] = v
+        reference_curve = self._friction_reference_curve(T0)
         cfg = self._configuration(nut_position_m)
         job = load_job or self.options.load_job
         steps = load_steps or self.options.load_steps
-        u_ref = self._cold_reference(cfg, initial_temperature_K)
+        u_ref = self._cold_reference(cfg, T0)
         u_eq, st, it_eq, res, fR_th, elong, f_th = self._static_equilibrium(cfg, element_T, cfg.u_warm)
         cfg.u_warm = u_eq
         f_eq = fR_th + self._spacer_load(cfg, cfg.spacer_overlap_m + elong, len(cfg.R))
@@ -694,17 +762,87 @@ class MechanicalModel:
         history = [(axial_load_N * (k + 1) / steps, float(cfg.disp_op @ uu - d_ref),
                     float(self.spacer_force(cfg, uu, overlap))) for k, uu in enumerate(history_u)]
         spindle_field = self._spindle_field(cfg, u, f_th)
+        displacement = float(cfg.disp_op @ u - d_ref)
         ch = contact_characteristics(st)
         balls = BallResults(ch.normal_force_N, ch.contact_angle_rad, ch.max_pressure_Pa, ch.semi_axis_a_m,
                             ch.semi_axis_b_m, self._ball_z(cfg),
                             self._ball_theta(cfg), cfg.ball_nut_index, st.deformation_m, ch.ellipticity)
-        torque, components = self.friction(ch, spindle_speed_rad_s, element_T)
+        curve = self._friction_curve(ch, element_T, reference_curve)
+        _, components = self.friction(ch, spindle_speed_rad_s, element_T)
         return MechanicalResult(
-            displacement_m=float(cfg.disp_op @ u - d_ref), preload_force_N=float(self.spacer_force(cfg, u, overlap)),
-            nut_friction_torque_Nm=torque, friction_components=components, balls=balls, iterations=iters,
+            displacement_m=displacement, preload_force_N=float(self.spacer_force(cfg, u, overlap)),
+            nut_friction_torque_Nm=torque_on_curve_Nm(self.curve_speeds_rad_s, curve, spindle_speed_rad_s),
+            sensor_displacement_m=self.sensor_reading(cfg, u, spindle_field, T0, holder, displacement),
+            nut_friction_curve_Nm=curve, friction_components=components, balls=balls, iterations=iters,
             residual_N=res, axial_load_N=axial_load_N, nut_position_m=nut_position_m,
             spindle_speed_rad_s=spindle_speed_rad_s, job=job, load_steps=steps, element_temperatures_K=element_T,
             spindle_node_z_m=self.spindle.node_z_m.copy(), spindle_displacement_m=spindle_field, step_history=history)
+
+    # ------------------------------------------------------------------ displacement sensor
+    def _sensor_raw(self, cfg, u_R: np.ndarray, spindle_field: np.ndarray) -> float:
+        """Spindle u_z under the support nut's centre minus the test nut's u_z at the touch point [m]
+        (positive: the test nut moved towards the motor relative to the support nut). The support
+        nut is not in the mechanical model (§6.1): it rides on the spindle and follows the spindle
+        point under its centre."""
+        z_support = cfg.nut_position_m + self.rig.nuts.support_nut.center_offset_m
+        u_support = float(np.interp(z_support, self.spindle.node_z_m, spindle_field[:, UZ]))
+        return u_support - float(cfg.touch_op @ u_R)
+
+    def sensor_reading(self, cfg, u_R: np.ndarray, spindle_field: np.ndarray, initial_temperature_K: float,
+                       holder_temperature_K: float, displacement_m: float) -> float:
+        """What the rig's displacement sensor reads [m], zero at the cold unloaded reference state.
+
+        ``mount: spindle_under_nut``: the MTPlus quantity ``displacement_m``. ``mount: support_nut``
+        (the WZL LVDT, thesis §3.1-3.2): s = [u_z,spindle(z_support) - u_z,test nut(touch point)]
+        - [the same at the reference] + alpha_h (T_h - T_initial) L_h: the holder (length L_h,
+        expansion alpha_h) grows from the support nut towards the test nut by alpha_h (T_h -
+        T_assembly) L_h, which the sensor reads as the test nut moving towards the motor; at the
+        reference the holder is at the initial temperature. Same sign as ``displacement_m``.
+        """
+        sensor = self.rig.displacement_sensor
+        if sensor.mount == "spindle_under_nut":
+            return displacement_m
+        key = round(initial_temperature_K, 9)
+        holder_alpha = self.rig.materials[sensor.holder_material].thermal_expansion_1_K
+        growth = holder_alpha * (holder_temperature_K - initial_temperature_K) * sensor.holder_length_m
+        return self._sensor_raw(cfg, u_R, spindle_field) - cfg.sensor_cold[key] + growth
+
+    # ------------------------------------------------------------------ friction curve
+    def _friction_model_curve(self, ch, element_T: dict, friction_model: str) -> np.ndarray:
+        """A friction model's nut friction torque at every curve speed [N m] (K,)."""
+        from . import friction
+        return np.array([friction.nut_friction_torque(self, ch, w, element_T, friction_model=friction_model)[0]
+                         for w in self.curve_speeds_rad_s])
+
+    def _friction_reference_curve(self, initial_temperature_K: float) -> np.ndarray | None:
+        """M_model(reference, omega_k) of the scaling model (None without scaling): no external
+        load, cold preload at the initial temperature, nut at the middle of the travel (solved once
+        per initial temperature)."""
+        scaling = self.options.friction_scaling
+        if self.options.friction_model != "stribeck_table" or scaling == "none":
+            return None
+        key = round(initial_temperature_K, 9)
+        if key not in self._friction_reference:
+            cfg = self._configuration(self.default_nut_position_m)
+            u_ref = self._cold_reference(cfg, initial_temperature_K)
+            element_T = {n: np.full(len(b.sections), initial_temperature_K) for n, b in self.bodies.items()}
+            self._set_radial_expansion(cfg, element_T)
+            st, _, _ = self._ball_forces(cfg, u_ref, False)
+            self._friction_reference[key] = self._friction_model_curve(contact_characteristics(st), element_T, scaling)
+        return self._friction_reference[key]
+
+    def _friction_curve(self, ch, element_T: dict, reference_curve: np.ndarray | None) -> np.ndarray:
+        """The nut friction torque curve at ``curve_speeds_rad_s`` for this contact state [N m] (K,).
+
+        ``stribeck_table``: the measured table, times M_model(state)/M_model(reference) with
+        ``friction_scaling`` steinert | olaru; ``steinert`` / ``olaru``: the model's torque.
+        """
+        o = self.options
+        if o.friction_model != "stribeck_table":
+            return self._friction_model_curve(ch, element_T, o.friction_model)
+        if reference_curve is None:
+            return self._measured_curve.copy()
+        return self._measured_curve * self._friction_model_curve(ch, element_T, o.friction_scaling) / reference_curve
 
     def _ball_z(self, cfg):
         """Ball-centre z in the spindle frame [m]."""
@@ -725,26 +863,36 @@ class MechanicalModel:
         return full[: self.spindle.n_dofs].reshape(-1, DOF_PER_NODE)
 
     def _cold_reference(self, cfg, initial_temperature_K: float) -> np.ndarray:
+        """Preloaded, unloaded state at the uniform initial temperature (cached per temperature),
+        with its raw sensor reading."""
         key = round(initial_temperature_K, 9)
-        if key not in cfg.u_cold:
+        if key not in cfg.u_cold or key not in cfg.sensor_cold:
             element_T = {n: np.full(len(b.sections), initial_temperature_K) for n, b in self.bodies.items()}
-            u, *_ = self._static_equilibrium(cfg, element_T, cfg.u_cold[REFERENCE_TEMPERATURE_K])
+            u_start = cfg.u_cold[round(self.assembly_temperature_K, 9)]
+            if key in cfg.u_cold:
+                u, f_glob = cfg.u_cold[key], self._thermal_load_R(cfg, element_T)[1]
+            else:
+                u, *_, f_glob = self._static_equilibrium(cfg, element_T, u_start)
             cfg.u_cold[key] = u
+            cfg.sensor_cold[key] = self._sensor_raw(cfg, u, self._spindle_field(cfg, u, f_glob))
         return cfg.u_cold[key]
 
     def friction(self, ch: ContactCharacteristics, spindle_speed_rad_s: float, element_T: dict):
-        """Nut friction torque [N m] and its components for the chosen friction model."""
+        """Nut friction torque [N m] and its components of the chosen friction model at one speed
+        (the components of the result; its torque is read from the friction curve)."""
         from . import friction
         return friction.nut_friction_torque(self, ch, spindle_speed_rad_s, element_T)
 
     # ------------------------------------------------------------------ sweeps
-    def load_sweep(self, axial_loads_N, temperatures=None, nut_position_m=None, spindle_speed_rad_s=0.0,
-                   ambient_temperature_K=REFERENCE_TEMPERATURE_K, initial_temperature_K=REFERENCE_TEMPERATURE_K,
-                   load_job=None, load_steps=None) -> list[MechanicalResult]:
+    def load_sweep(self, axial_loads_N, temperatures=None, nut_position_m=None, spindle_speed_rad_s=0.0, *,
+                   initial_temperature_K=None, load_job=None, load_steps=None,
+                   sensor_holder_temperature_K=None) -> list[MechanicalResult]:
         """Displacement against axial load: one :meth:`solve` per load (each from the equilibrium)."""
+        T0 = self.assembly_temperature_K if initial_temperature_K is None else float(initial_temperature_K)
         out = []
         for F in axial_loads_N:
-            element_T = self._element_temperatures(temperatures, ambient_temperature_K, initial_temperature_K)
+            element_T = self._element_temperatures(temperatures, T0)
             out.append(self.solve_element_temperatures(element_T, float(F), spindle_speed_rad_s, nut_position_m,
-                                                       initial_temperature_K, load_job, load_steps))
+                                                       T0, load_job, load_steps,
+                                                       sensor_holder_temperature_K=sensor_holder_temperature_K))
         return out

@@ -11,7 +11,7 @@ from pydantic import ConfigDict, Field, ValidationError
 
 from ballscrew_rig import UserInputError
 from ballscrew_rig.validation import StrictModel, describe_validation_error
-from ballscrew_rig.vocabulary import FrictionModel, FrictionParameters, LoadJob, MappingMethod
+from ballscrew_rig.vocabulary import FrictionModel, FrictionParameters, FrictionScaling, LoadJob, MappingMethod
 
 BodyModel = Literal["elastic_beams", "rigid_axial"]
 
@@ -31,7 +31,7 @@ class MechanicalOptions(StrictModel):
         ``literature`` (Tables 8, 9) or ``adjusted`` (slide/Coulomb friction 0.13, Olaru mu_0 0.1; §5).
     load_job
         External-load job of Fig. 10: ``static_implicit`` (equilibrium iterated each step) or
-        ``static_explicit`` (tangent stiffness updated per step, no iteration).
+        ``static_explicit`` (tangent stiffness updated per step, no iteration, equilibrium correction).
     load_steps
         Number of partial loads of the external-load job.
     body_model
@@ -56,9 +56,24 @@ class MechanicalOptions(StrictModel):
     lubricant_temperature_K
         Oil temperature for the friction models; None = mean temperature of the test-nut elements.
     radial_thermal_expansion
-        False (default, as MTPlus, §6.4.1): temperatures act only through the axial thermal forces.
-        True: the grooves also move radially by alpha_T dT r and the ball geometry (A0) grows with
-        the mean of the two bodies' temperatures, so that a uniform temperature is exactly force free.
+        True (default): the grooves also move radially by alpha_T dT r (dT from the rig's assembly
+        temperature) and the ball geometry (A0) grows with the mean of the two bodies'
+        temperatures, so that a uniform temperature is exactly force free. False (as MTPlus,
+        §6.4.1): temperatures act only through the axial thermal forces.
+    ring_compliance
+        True (default): the thick-ring (Lame) radial compliance of the nut (internal pressure) and
+        the screw core (external pressure) in series with every ball's Hertz contact
+        (:mod:`.ring_compliance`). False (as MTPlus): rigid rings, only the Hertz contacts give.
+    friction_scaling
+        With ``friction_model`` ``stribeck_table``: ``none`` (the measured curve) or the measured
+        curve times M_model(state, omega) / M_model(reference, omega) of Steinert or Olaru, the
+        reference being no external load at the cold preload (the state the curve was measured in,
+        issue 11). Ignored by the friction models ``steinert`` / ``olaru`` themselves.
+    explicit_residual_tolerance_N
+        Static Explicit takes no equilibrium iterations (each step's out-of-balance force is
+        carried into the next); its final largest force residual must stay below this [N] or the
+        solve fails with :class:`ConvergenceError` (assumed 1 N: on the shipped rig a 1 N residual
+        leaves the displacement within 0.1 % and the preload within about 1 % of Static Implicit).
     """
 
     model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
@@ -78,7 +93,10 @@ class MechanicalOptions(StrictModel):
     ball_to_ball_force_N: float = Field(0.1, ge=0)
     limiting_shear_stress_coefficient: float = Field(0.05, gt=0)
     lubricant_temperature_K: float | None = Field(None, gt=0)
-    radial_thermal_expansion: bool = False
+    radial_thermal_expansion: bool = True
+    ring_compliance: bool = True
+    friction_scaling: FrictionScaling = "none"
+    explicit_residual_tolerance_N: float = Field(1.0, gt=0)
 
     def __init__(self, **data: Any) -> None:
         try:

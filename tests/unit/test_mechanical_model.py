@@ -71,6 +71,23 @@ def test_static_explicit_drifts_but_stays_close_to_static_implicit(rig):
     assert imp.residual_N <= 1e-3 < exp.residual_N
 
 
+def test_static_explicit_with_too_few_steps_fails_loudly(rig):
+    """Issue 13: Static Explicit with 5 load steps to 20 kN (beyond the counter nut's lift-off at
+    2^1.5 x preload = 7 kN) returned a negative preload (-960 N) with exit 0. Its final equilibrium
+    residual is now checked: a ConvergenceError names the residual, load_steps and the remedy. With
+    enough steps it agrees with Static Implicit (displacement 0.1 %, preload 1 % = the tolerance's
+    documented accuracy)."""
+    m = MechanicalModel(rig, MechanicalOptions(load_job="static_explicit", load_steps=5))
+    with pytest.raises(ConvergenceError, match=r"Static Explicit with load_steps = 5 ends .* N out of equilibrium"
+                                               r".*more load_steps, or load_job static_implicit"):
+        m.solve(None, 20000.0)
+    imp = MechanicalModel(rig, MechanicalOptions()).solve(None, 20000.0)
+    exp = MechanicalModel(rig, MechanicalOptions(load_job="static_explicit", load_steps=50)).solve(None, 20000.0)
+    assert exp.residual_N <= 1.0
+    assert exp.displacement_m == pytest.approx(imp.displacement_m, rel=1e-3)
+    assert exp.preload_force_N == pytest.approx(imp.preload_force_N, rel=0.01, abs=0.01 * rig.preload.force_N)
+
+
 def test_a_failing_step_names_step_iterations_and_residual(rig):
     m = MechanicalModel(rig, MechanicalOptions(max_iterations=1, force_tolerance_N=1e-3, load_steps=2))
     m.solve(None, 0.0)
@@ -96,25 +113,42 @@ def test_bad_inputs_raise_user_input_error(rig, model):
 
 
 def test_coupling_temperatures_are_mapped_onto_the_elements(rig):
+    """Issue 11 item 1: element temperature = the mapped coupling temperature (no initial + mapped -
+    ambient). Coupling temperatures uniformly at 25 degC, initial 25 degC, equal a run with every
+    element at 25 degC (the mapping's rows sum to 1: equal to rounding, 1e-15 m); thermal strain is
+    relative to the rig's 20 degC assembly temperature, and with the radial expansion (default) a
+    uniform 25 degC all-steel rig is force free: preload and displacement as at 20 degC (1e-5
+    relative: the 5 K growth changes the Hertz geometry by alpha dT = 6e-5)."""
     nodes = _nodes(rig)
     m = MechanicalModel(rig, MechanicalOptions(mapping="weighted_mean_v2"), nodes)
-    # uniform thermal field at ambient: element = initial temperature: identical to the cold state
-    T = {k: np.full(len(v), 298.15) for k, v in nodes.items()}
-    r = m.solve(T, 2000.0, 0.0, None, ambient_temperature_K=298.15)
-    cold = m.solve(None, 2000.0)
-    assert r.displacement_m == pytest.approx(cold.displacement_m, abs=1e-12)
-    # nut system 2 K above ambient: displacement grows (thesis §6.5, Fig. 48: warm > cold)
+    T25 = 298.15
+    T = {k: np.full(len(v), T25) for k, v in nodes.items()}
+    r = m.solve(T, 2000.0, 0.0, None, initial_temperature_K=T25)
+    const = m.solve_element_temperatures({k: T25 for k in nodes}, 2000.0, 0.0, None, T25)
+    assert r.element_temperatures_K["nut"] == pytest.approx(np.full(10, T25), abs=1e-9)
+    assert r.displacement_m == pytest.approx(const.displacement_m, abs=1e-15)
+    assert r.preload_force_N == pytest.approx(const.preload_force_N, abs=1e-6)
+    cold20 = m.solve(None, 2000.0)
+    assert rig.assembly_temperature_K == 293.15
+    assert r.preload_force_N == pytest.approx(cold20.preload_force_N, rel=1e-5)
+    assert r.displacement_m == pytest.approx(cold20.displacement_m, rel=1e-4)
+    unloaded = m.solve(T, 0.0, 0.0, None, initial_temperature_K=T25)
+    assert unloaded.preload_force_N == pytest.approx(rig.preload.force_N, rel=1e-6)
+    assert abs(unloaded.displacement_m) < 1e-12 and abs(unloaded.sensor_displacement_m) < 1e-12
+    # nut system 2 K above the rest: displacement grows (thesis §6.5, Fig. 48: warm > cold)
     T["nut"] += 2.0
     T["counternut"] += 2.0
-    warm = m.solve(T, 2000.0, 0.0, None, ambient_temperature_K=298.15)
-    assert warm.displacement_m > cold.displacement_m
-    assert warm.element_temperatures_K["nut"] == pytest.approx(np.full(10, 295.15))
+    warm = m.solve(T, 2000.0, 0.0, None, initial_temperature_K=T25)
+    assert warm.displacement_m > r.displacement_m
+    assert warm.element_temperatures_K["nut"] == pytest.approx(np.full(10, T25 + 2.0))
     with pytest.raises(UserInputError, match="temperatures\\['nut'\\]"):
         m.solve({**T, "nut": np.full(3, 300.0)}, 0.0)
 
 
-def test_nut_position_changes_which_spindle_temperatures_load_the_balls(rig, model):
-    # Figs. 51, 52: with a spindle temperature gradient the contact loads depend on the nut position
+def test_nut_position_changes_which_spindle_temperatures_load_the_balls(rig):
+    # Figs. 51, 52 (MTPlus: axial thermal loads only, rigid rings): with a spindle temperature
+    # gradient the contact loads depend on the nut position
+    model = MechanicalModel(rig, MechanicalOptions(radial_thermal_expansion=False, ring_compliance=False))
     zc = model.bodies["spindle"].element_centre_m
     T = {"spindle": 293.15 + 2.0 * (zc > 0.9), "nut": 293.15, "counternut": 293.15}
     a = model.solve_element_temperatures(T, nut_position_m=0.6)
@@ -128,16 +162,17 @@ def test_nut_position_changes_which_spindle_temperatures_load_the_balls(rig, mod
 
 
 def test_the_thermal_models_coupling_node_table_maps(rig):
-    # the real coupling nodes (ballscrew_thermal.coupling_node_table): every mapping runs, and a field
-    # at ambient gives the cold state exactly (element = initial + (mapped - ambient))
+    # the real coupling nodes (ballscrew_thermal.coupling_node_table): every mapping runs, and a
+    # uniform field gives the run with every element at that temperature (1e-15 m: rounding)
     thermal = pytest.importorskip("ballscrew_thermal")
     nodes = thermal.coupling_node_table(rig)
-    cold = MechanicalModel(rig, MechanicalOptions()).solve(None, 1000.0)
+    const = MechanicalModel(rig, MechanicalOptions()).solve_element_temperatures(
+        {k: 296.0 for k in nodes}, 1000.0, 0.0, None, 296.0)
     for method in ("interpolation", "node_average", "weighted_mean", "weighted_mean_v2"):
         m = MechanicalModel(rig, MechanicalOptions(mapping=method), nodes)
         T = {k: np.full(len(v), 296.0) for k, v in nodes.items()}
-        r = m.solve(T, 1000.0, 0.0, None, 296.0)
-        assert r.displacement_m == pytest.approx(cold.displacement_m, abs=1e-12)
+        r = m.solve(T, 1000.0, 0.0, None, initial_temperature_K=296.0)
+        assert r.displacement_m == pytest.approx(const.displacement_m, abs=1e-15)
 
 
 def test_warm_solves_along_the_travel_do_not_depend_on_the_solve_history(rig):
@@ -151,8 +186,9 @@ def test_warm_solves_along_the_travel_do_not_depend_on_the_solve_history(rig):
     warm = {k: np.full(len(v), 293.15 + (6.0 if k == "spindle" else 8.0)) for k, v in nodes.items()}
     along = MechanicalModel(rig, MechanicalOptions(), nodes)
     positions = (0.65, 0.90, 1.15)
-    sequential = [along.solve(warm, 2000.0, 52.36, z, 293.15) for z in positions]
+    sequential = [along.solve(warm, 2000.0, 52.36, z, initial_temperature_K=293.15) for z in positions]
     for z, res in zip(positions, sequential):
-        fresh = MechanicalModel(rig, MechanicalOptions(), nodes).solve(warm, 2000.0, 52.36, z, 293.15)
+        fresh = MechanicalModel(rig, MechanicalOptions(), nodes).solve(warm, 2000.0, 52.36, z,
+                                                                       initial_temperature_K=293.15)
         assert res.displacement_m == pytest.approx(fresh.displacement_m, rel=1e-6, abs=1e-12)
         assert res.preload_force_N == pytest.approx(fresh.preload_force_N, rel=1e-6)

@@ -56,14 +56,14 @@ def test_single_rigid_nut_loads_every_ball_equally_and_matches_closed_form(rig, 
 
 
 def test_double_nut_lift_off_at_2_to_the_1_5_preload(rig):
-    # test_rig.md: two identical preloaded nuts, Hertz exponent 3/2, rigid bodies: the unloaded nut
+    # test_rig.md: two identical preloaded nuts, Hertz exponent 3/2, rigid bodies and rings: the unloaded nut
     # lifts off at 2^(3/2) = 2.83 x preload. The oracle has a rigid spacer: the rig's 1e10 N/m spring
     # would add P/k to the lift-off travel (+6 %), so the spacer is made 1000 x stiffer here. Our
     # contacts also change angle with load (Jones geometry), which moves the lift-off a little above
     # 2^(3/2): the same closed form with the exact geometry, Fa(2 delta_a0) / Fa(delta_a0) with
     # Fa(delta_a0) = P, is met within 0.2 %, and 2^(3/2) within 2 %.
     stiff = rig.model_copy(update={"preload": rig.preload.model_copy(update={"spacer_stiffness_N_m": 1e13})})
-    model = MechanicalModel(stiff, MechanicalOptions(body_model="rigid_axial", load_steps=4))
+    model = MechanicalModel(stiff, MechanicalOptions(body_model="rigid_axial", load_steps=4, ring_compliance=False))
     P = rig.preload.force_N
     res0 = model.solve(None, 0.0)
     assert res0.preload_force_N == pytest.approx(P, rel=1e-9)
