@@ -1,7 +1,8 @@
 """The ``ballscrew`` command line (DESIGN.md, "Command line").
 
 Exit codes: 0 success, 1 solver failure (with its message), 2 user mistake (one message naming
-the key, the value and what is allowed; never a traceback).
+the key, the value and what is allowed; never a traceback), 130 interrupted by Ctrl-C (SIGINT) or
+SIGTERM (one line; a run leaves no partial output folder).
 """
 from __future__ import annotations
 
@@ -15,13 +16,25 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import argparse  # noqa: E402
 import json  # noqa: E402
+import signal  # noqa: E402
 import sys  # noqa: E402
 from pathlib import Path  # noqa: E402
 from typing import Sequence  # noqa: E402
 
 from ballscrew_rig import UserInputError, load_rig  # noqa: E402
 
-EXIT_OK, EXIT_SOLVER_FAILURE, EXIT_USER_ERROR = 0, 1, 2
+EXIT_OK, EXIT_SOLVER_FAILURE, EXIT_USER_ERROR, EXIT_INTERRUPTED = 0, 1, 2, 130
+
+
+def _output_file(option: str, value: str) -> Path:
+    """A file the command will write: its folder must exist and it must not be a folder."""
+    path = Path(value)
+    if path.is_dir():
+        raise UserInputError(f"{option} '{value}' is a folder; allowed: a file path")
+    if not path.parent.is_dir():
+        raise UserInputError(f"{option} '{value}': the folder '{path.parent}' does not exist; allowed: a file in "
+                             "an existing folder")
+    return path
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
@@ -42,7 +55,12 @@ def _cmd_schema(args: argparse.Namespace) -> int:
 
     text = json.dumps(Scenario.model_json_schema(), indent=2)
     if args.output:
-        Path(args.output).write_text(text + "\n", encoding="utf-8")
+        path = _output_file("-o/--output", args.output)
+        try:
+            path.write_text(text + "\n", encoding="utf-8")
+        except OSError as exc:
+            raise UserInputError(f"-o/--output '{args.output}' cannot be written ({exc.strerror}); "
+                                 "allowed: a writable file path") from None
     else:
         print(text)
     return EXIT_OK
@@ -77,21 +95,29 @@ def _cmd_build_fmus(args: argparse.Namespace) -> int:
 
     from .fmi.build import build_fmus
 
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise UserInputError(f"--out '{args.out}' is a file; allowed: a folder (created if missing)")
     rig_path = resolve_rig_reference(args.rig, Path.cwd()) if args.rig else None
     if rig_path is not None:
         load_rig(rig_path)  # a bad rig file is a user mistake (exit 2), not a build failure
-    built = build_fmus(Path(args.out), force=args.force, rig_path=rig_path)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UserInputError(f"--out '{args.out}' cannot be created ({exc.strerror}); allowed: a writable "
+                             "folder path") from None
+    built = build_fmus(out, force=args.force, rig_path=rig_path)
     for name, path in built.items():
         print(f"{name}: {path}")
     return EXIT_OK
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from .run import run_scenario
+    from .run import default_output_folder, run_scenario
     from .scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
-    out = Path(args.out) if args.out else Path("results") / scenario.name
+    out = Path(args.out) if args.out else default_output_folder(scenario.name)
     summary = run_scenario(scenario, out, backend=args.backend, progress=not args.no_progress,
                            calibration_result=args.calibration_result)
     print(f"load cases with the test nut at {summary['load_case_nut_position_m'] * 1000:.1f} mm "
@@ -252,20 +278,24 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``ballscrew``; returns the exit code."""
+    from . import interrupts
+
     args = build_parser().parse_args(argv)
+    interrupts.install()  # SIGINT and SIGTERM: KeyboardInterrupt between model calls, never inside one
     try:
         return args.func(args)
     except UserInputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_USER_ERROR
     except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return 130
+        return _interrupted()
     except Exception as exc:  # noqa: BLE001 - the boundary: one line, never a traceback
         from ballscrew_mechanical import ConvergenceError
 
         from .coupling.protocol import SolverFailure
 
+        if interrupts.interrupted():  # a failure the signal caused (e.g. inside a library call)
+            return _interrupted()
         if isinstance(exc, (SolverFailure, ConvergenceError)):
             print(f"solver failure: {exc}", file=sys.stderr)
         else:
@@ -274,6 +304,15 @@ def main(argv: Sequence[str] | None = None) -> int:
             if os.environ.get("BALLSCREW_TRACEBACK"):
                 raise
         return EXIT_SOLVER_FAILURE
+
+
+def _interrupted() -> int:
+    from . import interrupts
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C while exiting: no traceback
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    print(f"interrupted ({interrupts.interrupted() or 'SIGINT'})", file=sys.stderr)
+    return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":

@@ -186,32 +186,106 @@ def _friction(result: CouplingResult, path: Path) -> Path:
 
 
 def write_gif(scenario: Scenario, result: CouplingResult, coupling_nodes: dict[str, np.ndarray], path: Path) -> Path:
-    """Animated temperature of spindle and nuts along the axis, one frame per ``frame_interval_s``."""
-    import imageio.v2 as imageio
+    """Animated temperature of spindle and nuts along the axis, one frame per ``frame_interval_s``.
 
+    Streamed: the frames are read one at a time from the recorder's spool file and each rendered
+    image goes to the file at once (:class:`GifStream`), so memory holds one frame, not the run."""
     frames = result.recorder.frames
     rng = scenario.outputs.gif.temperature_range_degC
     if rng is None:
-        values = np.concatenate([np.concatenate([np.ravel(v) for v in f[2].values()]) for f in frames]) - KELVIN_OFFSET_K
-        rng = (float(np.min(values)), float(np.max(values)) + 1e-6)
-    images = []
-    for t, nut_position, temps in frames:
-        zs = component_axis_positions(scenario, coupling_nodes, nut_position)
-        fig, ax = plt.subplots(figsize=(8, 3))
-        for key, r0 in (("spindle", 0.0), ("nut", 1.0), ("counternut", 1.0)):
-            table = np.asarray(coupling_nodes[key], dtype=float).reshape(-1, 2)
-            if table.size == 0:
-                continue
-            r = table[:, 1] * 1000.0 + (40.0 if r0 else 0.0)
-            sc = ax.scatter(zs[key] * 1000.0, r, c=np.asarray(temps[key]) - KELVIN_OFFSET_K, cmap="inferno",
-                            vmin=rng[0], vmax=rng[1], s=6)
-        fig.colorbar(sc, ax=ax, label="degC")
-        ax.set_xlabel("z [mm]")
-        ax.set_ylabel("r [mm] (nuts lifted by 40 mm)")
-        ax.set_title(f"t = {t / 60:.0f} min")
-        fig.tight_layout()
-        fig.canvas.draw()
-        images.append(np.asarray(fig.canvas.buffer_rgba())[..., :3].copy())
-        plt.close(fig)
-    imageio.mimsave(path, images, duration=0.2, loop=0)
+        lo, hi = np.inf, -np.inf
+        for _, _, temps in frames:
+            values = np.concatenate([np.ravel(v) for v in temps.values()])
+            lo, hi = min(lo, float(np.min(values))), max(hi, float(np.max(values)))
+        rng = (lo - KELVIN_OFFSET_K, hi - KELVIN_OFFSET_K + 1e-6)
+    with GifStream(path, frame_duration_ms=200) as gif:
+        for t, nut_position, temps in frames:
+            zs = component_axis_positions(scenario, coupling_nodes, nut_position)
+            fig, ax = plt.subplots(figsize=(8, 3))
+            for key, r0 in (("spindle", 0.0), ("nut", 1.0), ("counternut", 1.0)):
+                table = np.asarray(coupling_nodes[key], dtype=float).reshape(-1, 2)
+                if table.size == 0:
+                    continue
+                r = table[:, 1] * 1000.0 + (40.0 if r0 else 0.0)
+                sc = ax.scatter(zs[key] * 1000.0, r, c=np.asarray(temps[key]) - KELVIN_OFFSET_K, cmap="inferno",
+                                vmin=rng[0], vmax=rng[1], s=6)
+            fig.colorbar(sc, ax=ax, label="degC")
+            ax.set_xlabel("z [mm]")
+            ax.set_ylabel("r [mm] (nuts lifted by 40 mm)")
+            ax.set_title(f"t = {t / 60:.0f} min")
+            fig.tight_layout()
+            fig.canvas.draw()
+            gif.append(np.asarray(fig.canvas.buffer_rgba())[..., :3])
+            plt.close(fig)
     return path
+
+
+class GifStream:
+    """An animated GIF (GIF89a) written one frame at a time.
+
+    Pillow encodes each frame as a one-frame GIF with its own adaptive palette; its image block
+    (descriptor, palette as the local colour table, LZW data) is appended to the file behind our own
+    graphic control extension (the frame delay). Pillow's and imageio's multi-frame writers keep
+    every frame until the end.
+    """
+
+    def __init__(self, path: Path, frame_duration_ms: int) -> None:
+        self._fh = open(path, "wb")
+        self._delay_cs = max(1, round(frame_duration_ms / 10))
+        self._size: tuple[int, int] | None = None
+        self.frames = 0
+
+    def __enter__(self) -> "GifStream":
+        return self
+
+    def append(self, rgb: np.ndarray) -> None:
+        """Append one RGB frame (height x width x 3, uint8); every frame must have the first one's size."""
+        import io
+        import struct
+
+        from PIL import Image
+
+        image = Image.fromarray(np.ascontiguousarray(rgb, dtype=np.uint8), "RGB")
+        if self._size is None:
+            self._size = image.size
+            self._fh.write(b"GIF89a" + struct.pack("<HHBBB", *image.size, 0, 0, 0))  # no global colour table
+            self._fh.write(b"\x21\xff\x0bNETSCAPE2.0\x03\x01\x00\x00\x00")  # loop for ever
+        elif image.size != self._size:
+            raise ValueError(f"GIF frame {self.frames} is {image.size}, the first was {self._size}")
+        buf = io.BytesIO()
+        image.quantize(256).save(buf, format="GIF")
+        self._fh.write(b"\x21\xf9\x04\x00" + struct.pack("<H", self._delay_cs) + b"\x00\x00")
+        self._fh.write(_gif_image_block(buf.getvalue()))
+        self.frames += 1
+
+    def __exit__(self, exc_type, exc, tb) -> None:  # noqa: ANN001
+        if self._size is not None:
+            self._fh.write(b"\x3b")
+        self._fh.close()
+
+
+def _gif_image_block(data: bytes) -> bytes:
+    """The first image of a GIF file as a block with a local colour table (the global one moved there)."""
+    packed = data[10]
+    table = 3 * 2 ** ((packed & 7) + 1) if packed & 0x80 else 0
+    global_table, at = data[13:13 + table], 13 + table
+    while data[at] == 0x21:  # extensions of the one-frame file: skipped (we write our own)
+        at += 2
+        while data[at]:
+            at += data[at] + 1
+        at += 1
+    if data[at] != 0x2C:
+        raise ValueError("Pillow wrote a GIF without an image descriptor")
+    descriptor, at = bytearray(data[at:at + 10]), at + 10
+    if descriptor[9] & 0x80:
+        local = 3 * 2 ** ((descriptor[9] & 7) + 1)
+        colour_table, at = data[at:at + local], at + local
+    elif global_table:
+        colour_table = global_table
+        descriptor[9] = (descriptor[9] & 0x40) | 0x80 | (packed & 7)
+    else:
+        raise ValueError("Pillow wrote a GIF frame without a colour table")
+    end = at + 1  # LZW minimum code size, then sub-blocks up to the empty one
+    while data[end]:
+        end += data[end] + 1
+    return bytes(descriptor) + colour_table + data[at:end + 1]

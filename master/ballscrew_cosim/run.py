@@ -1,17 +1,17 @@
 """``ballscrew run``: one scenario end to end, with its result files.
 
 Writes to ``out_dir``: ``timeseries.csv``, ``exchanges.csv``, ``scenario.resolved.yaml``,
-``plots/*.png`` (and ``plots/temperature_field.gif`` when asked), and last, atomically,
-``summary.json`` (DESIGN.md lists its keys). An interrupted run leaves no ``summary.json``.
+``plots/*.png`` (and ``plots/temperature_field.gif`` when asked) and ``summary.json`` (DESIGN.md
+lists its keys), all into a staging folder beside ``out_dir`` that replaces it at the end
+(:mod:`.output_folder`): ``out_dir`` holds one run's complete files or the previous run's; an
+interrupted or failed run leaves nothing.
 """
 from __future__ import annotations
 
 import json
 import math
-import os
 import platform
 import sys
-import tempfile
 import time
 from pathlib import Path
 from typing import Any, Literal
@@ -25,10 +25,13 @@ from ballscrew_rig.units import KELVIN_OFFSET_K
 from . import __version__
 from .coupling.master import CouplingResult, run_coupling
 from .coupling.protocol import HEAT_FLOW_NAMES, SENSOR_NAMES, SolverFailure
+from .coupling.recorder import FRAME_SPOOL_DIR
+from .interrupts import guard_calls
+from .output_folder import OutputFolder, write_text_umask
 from .scenario import Scenario
 from .coupling.sides import make_sides
 
-__all__ = ["SolverFailure", "run_scenario", "summary_dict"]
+__all__ = ["SolverFailure", "check_before_run", "default_output_folder", "run_scenario", "summary_dict"]
 
 
 
@@ -41,7 +44,9 @@ def run_scenario(scenario: Scenario, out_dir: Path, backend: Literal["fmu", "inp
     scenario
         A validated scenario (:func:`ballscrew_cosim.scenario.load_scenario`).
     out_dir
-        Result folder (created).
+        Result folder: created, or replaced as a whole if it holds a previous run's files
+        (:class:`~ballscrew_cosim.output_folder.OutputFolder`: checked and locked before the
+        simulation, written beside it and renamed into place at the end).
     backend
         ``"fmu"``: the two FMUs through FMPy (built if missing or stale); ``"inprocess"``: the model
         objects directly. Both give the same numbers.
@@ -66,14 +71,7 @@ def run_scenario(scenario: Scenario, out_dir: Path, backend: Literal["fmu", "inp
     """
     if backend not in ("fmu", "inprocess"):
         raise UserInputError(f"backend '{backend}'; allowed: 'fmu' or 'inprocess'")
-    out_dir = Path(out_dir)
-    try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise UserInputError(f"output folder '{out_dir}' cannot be created ({exc.strerror}); "
-                             "allowed: a writable folder path") from None
-    summary_path = out_dir / "summary.json"
-    summary_path.unlink(missing_ok=True)
+    check_before_run(scenario)
     calibration = None
     if calibration_result is not None:  # checked before the run: a mistake costs no run time
         from .coupling.sides import mechanical_rig
@@ -82,41 +80,50 @@ def run_scenario(scenario: Scenario, out_dir: Path, backend: Literal["fmu", "inp
         calibration = load_calibration_result(calibration_result)
         check_rig_carries_calibration(mechanical_rig(scenario), calibration, f"scenario '{scenario.name}'")
 
-    start = time.perf_counter()
-    thermal, mechanical, info = make_sides(scenario, backend)
-    bar = _progress_bar(scenario, progress)
-    try:
-        result = run_coupling(scenario, thermal, mechanical, bar.update if bar is not None else None)
-    except (SolverFailure, UserInputError):
-        raise
-    except (ArithmeticError, RuntimeError, ValueError, np.linalg.LinAlgError) as exc:
-        raise SolverFailure(f"{type(exc).__name__}: {exc}") from exc
-    finally:
-        if bar is not None:
-            bar.close()
-        thermal.close()
-        mechanical.close()
-    bands = None
-    if calibration is not None:
-        from .uncertainty import prediction_bands
-
+    with OutputFolder(out_dir) as folder:  # locked, checked and staged before the simulation
+        stage = folder.staging
+        start = time.perf_counter()
+        thermal, mechanical, info = make_sides(scenario, backend)
+        bars = _ProgressBars(scenario, progress)
+        guard_calls(thermal)  # a signal inside a model call is raised when the call has returned
+        guard_calls(mechanical, {"solve": bars.solved})
+        spool = FRAME_SPOOL_DIR.set(stage)
         try:
-            bands = prediction_bands(scenario, result, info["coupling_nodes"], calibration)
+            result = run_coupling(scenario, thermal, mechanical, bars.advanced)
+        except (SolverFailure, UserInputError):
+            raise
         except (ArithmeticError, RuntimeError, ValueError, np.linalg.LinAlgError) as exc:
-            raise SolverFailure(f"uncertainty band: {type(exc).__name__}: {exc}") from exc
-    wall = time.perf_counter() - start
+            raise SolverFailure(f"{type(exc).__name__}: {exc}") from exc
+        finally:
+            FRAME_SPOOL_DIR.reset(spool)
+            bars.close()
+            thermal.close()
+            mechanical.close()
+        try:
+            bands = None
+            if calibration is not None:
+                from .uncertainty import prediction_bands
 
-    result.recorder.timeseries_frame().to_csv(out_dir / "timeseries.csv", index=False, float_format="%.10g")
-    result.recorder.exchanges_frame().to_csv(out_dir / "exchanges.csv", index=False, float_format="%.10g")
-    resolved = scenario.resolved_dict()
-    resolved["versions"] = versions(info)
-    (out_dir / "scenario.resolved.yaml").write_text(yaml.safe_dump(resolved, sort_keys=False), encoding="utf-8")
-    if scenario.outputs.plots or scenario.outputs.gif.enabled:
-        from .plots import write_plots
+                try:
+                    bands = prediction_bands(scenario, result, info["coupling_nodes"], calibration)
+                except (ArithmeticError, RuntimeError, ValueError, np.linalg.LinAlgError) as exc:
+                    raise SolverFailure(f"uncertainty band: {type(exc).__name__}: {exc}") from exc
+            wall = time.perf_counter() - start
 
-        write_plots(scenario, result, info["coupling_nodes"], out_dir / "plots", bands=bands)
-    summary = summary_dict(scenario, result, wall, backend, bands)
-    write_json_atomically(summary_path, summary)
+            result.recorder.timeseries_frame().to_csv(stage / "timeseries.csv", index=False, float_format="%.10g")
+            result.recorder.exchanges_frame().to_csv(stage / "exchanges.csv", index=False, float_format="%.10g")
+            resolved = scenario.resolved_dict()
+            resolved["versions"] = versions(info)
+            (stage / "scenario.resolved.yaml").write_text(yaml.safe_dump(resolved, sort_keys=False), encoding="utf-8")
+            if scenario.outputs.plots or scenario.outputs.gif.enabled:
+                from .plots import write_plots
+
+                write_plots(scenario, result, info["coupling_nodes"], stage / "plots", bands=bands)
+        finally:
+            result.recorder.frames.close()
+        summary = summary_dict(scenario, result, wall, backend, bands)
+        write_json_atomically(stage / "summary.json", summary)
+        folder.commit()
     return summary
 
 
@@ -179,28 +186,59 @@ def versions(info: dict[str, Any]) -> dict[str, str]:
 
 
 def write_json_atomically(path: Path, data: dict) -> None:
-    """Write JSON to a temporary file in the same folder, then rename it over ``path``."""
-    fd, tmp = tempfile.mkstemp(prefix=".summary-", suffix=".json", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            json.dump(data, fh, indent=2, allow_nan=False)
-            fh.write("\n")
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    """Write JSON to a new file in the same folder, then rename it over ``path`` (mode from the umask;
+    ``mkstemp`` made summary.json 0600 while the other outputs were 0644)."""
+    write_text_umask(path, json.dumps(data, indent=2, allow_nan=False) + "\n")
+
+
+def default_output_folder(scenario_name: str) -> Path:
+    """``results/<scenario name>``; a name that is not one folder name inside ``results/`` is refused
+    (the name pattern allows ``..``, which wrote into the current directory)."""
+    if scenario_name in (".", "..") or Path(scenario_name).name != scenario_name:
+        raise UserInputError(f"name '{scenario_name}': the default output folder results/{scenario_name} is not "
+                             "a folder inside results/; allowed: a name other than '.' and '..', or --out")
+    return Path("results") / scenario_name
+
+
+def check_before_run(scenario: Scenario) -> None:
+    """Mistakes that would otherwise show only after the simulation (raises UserInputError)."""
+    rng = scenario.outputs.gif.temperature_range_degC
+    if rng is not None and not rng[0] < rng[1]:
+        raise UserInputError(f"outputs.gif.temperature_range_degC {list(rng)}; allowed: [low, high] with low < high")
 
 
 def _finite(value: float) -> float | None:
     return float(value) if math.isfinite(value) else None
 
 
-def _progress_bar(scenario: Scenario, enabled: bool):
-    if not enabled:
-        return None
-    from tqdm import tqdm
+class _ProgressBars:
+    """Two tqdm bars on stderr: simulated time, and mechanical solves (the load cases cold and warm,
+    one per exchange, the travel positions), so a run with many load cases shows its progress too."""
 
-    return tqdm(total=scenario.duration_s, unit="s", desc=f"{scenario.name} ({scenario.coupling.method})",
-                file=sys.stderr, leave=False, bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} s [{elapsed}<{remaining}]")
+    def __init__(self, scenario: Scenario, enabled: bool) -> None:
+        self.time = self.solves = None
+        if not enabled:
+            return
+        from tqdm import tqdm
+
+        cases = len(scenario.load_cases.axial_loads_N) + 1  # the load cases and the friction load case
+        self.time = tqdm(total=scenario.duration_s, unit="s", desc=f"{scenario.name} ({scenario.coupling.method})",
+                         file=sys.stderr, leave=False, position=0,
+                         bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} s [{elapsed}<{remaining}]")
+        self.solves = tqdm(total=2 * cases + scenario.exchange_steps + 2, unit="solve", desc="mechanical solves",
+                           file=sys.stderr, leave=False, position=1)
+
+    def advanced(self, seconds: float) -> None:
+        if self.time is not None:
+            self.time.update(seconds)
+
+    def solved(self) -> None:
+        if self.solves is not None:
+            if self.solves.n + 1 > self.solves.total:  # iterations beyond the estimate
+                self.solves.total = self.solves.n + 1
+            self.solves.update(1)
+
+    def close(self) -> None:
+        for bar in (self.solves, self.time):
+            if bar is not None:
+                bar.close()

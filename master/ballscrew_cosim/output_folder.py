@@ -1,0 +1,202 @@
+"""The result folder of a run: checked before the run, filled beside it, moved into place at the end.
+
+``out`` always holds one run's complete files, or the previous run's, or does not exist:
+
+- before the simulation, :class:`OutputFolder` takes an exclusive lock (``fcntl.flock``) on the file
+  ``.<name>.lock`` beside ``out`` (a second run into the same folder fails at once with one message;
+  it does not wait), checks that ``out`` is new, empty or a previous run's folder (only the files a
+  run writes; anything else is refused rather than deleted) and creates the staging folder
+  ``.<name>.partial-<pid>-<hex>`` beside ``out`` (same file system, so the final move is a rename);
+  a folder that cannot be written fails here, before any simulation;
+- the run writes into the staging folder; :meth:`OutputFolder.commit` exchanges it with the previous
+  folder in one atomic rename (Linux ``renameat2(RENAME_EXCHANGE)``; elsewhere two renames) and
+  removes the previous files, so a rerun leaves no stale plots;
+- an interrupted or failed run removes its staging folder; one killed with SIGKILL leaves it, and
+  the next run into ``out`` removes it (under the lock, so it is not another run's).
+
+Folders and files are created with the modes the umask gives (no ``mkdtemp``/``mkstemp``, which
+make 0700/0600).
+"""
+from __future__ import annotations
+
+import ctypes
+import ctypes.util
+import errno
+import fcntl
+import os
+import secrets
+import shutil
+from pathlib import Path
+
+from ballscrew_rig import UserInputError
+
+RUN_FILES = frozenset({"timeseries.csv", "exchanges.csv", "scenario.resolved.yaml", "summary.json"})
+"""The files ``ballscrew run`` writes at the top of its folder."""
+RUN_PLOT_DIR, RUN_PLOT_SUFFIXES = "plots", (".png", ".gif")
+
+
+def _kind(path: Path) -> str:
+    if path.is_symlink():
+        return "a symbolic link"
+    if path.is_dir():
+        return "a folder"
+    return "a file" if path.is_file() else "a special file"
+
+
+def _foreign_entry(out: Path) -> tuple[Path, str] | None:
+    """The first entry of ``out`` no run writes (name or kind), or None."""
+    for entry in sorted(out.iterdir()):
+        if entry.name.startswith(".nfs"):
+            continue
+        kind = _kind(entry)
+        if entry.name in RUN_FILES and kind == "a file":
+            continue
+        if entry.name == RUN_PLOT_DIR and kind == "a folder":
+            for plot in sorted(entry.iterdir()):
+                if not (plot.suffix in RUN_PLOT_SUFFIXES and _kind(plot) == "a file"):
+                    return plot, _kind(plot)
+            continue
+        return entry, kind
+    return None
+
+
+def _exchange(a: Path, b: Path) -> bool:
+    """Swap the two paths atomically (Linux renameat2 RENAME_EXCHANGE); False where unsupported."""
+    name = ctypes.util.find_library("c")
+    try:
+        libc = ctypes.CDLL(name, use_errno=True)
+        renameat2 = libc.renameat2
+    except (OSError, AttributeError, TypeError):
+        return False
+    at_fdcwd, rename_exchange = -100, 2
+    if renameat2(at_fdcwd, os.fsencode(a), at_fdcwd, os.fsencode(b), rename_exchange) == 0:
+        return True
+    err = ctypes.get_errno()
+    if err in (errno.EINVAL, errno.ENOSYS, errno.ENOTSUP):  # file system without the exchange
+        return False
+    raise OSError(err, os.strerror(err), str(b))
+
+
+class OutputFolder:
+    """Lock, check and stage the result folder ``out`` (see the module docstring).
+
+    Use as a context manager: ``with OutputFolder(out) as folder: write into folder.staging; folder.commit()``.
+    Leaving the block without :meth:`commit` (an exception, Ctrl-C) removes the staging folder.
+    """
+
+    def __init__(self, out: Path | str) -> None:
+        out = Path(out)
+        self.out = out.resolve() if out.is_symlink() else Path(os.path.abspath(out))
+        self.parent = self.out.parent
+        self.staging: Path | None = None
+        self._lock_fd: int | None = None
+        self._committed = False
+
+    def _refuse(self, what: str) -> UserInputError:
+        return UserInputError(f"output folder '{self.out}' {what}; allowed: a new folder, an empty one or "
+                              "a previous run's folder (it is replaced as a whole) that you can write to")
+
+    def __enter__(self) -> "OutputFolder":
+        if self.out.exists() and not self.out.is_dir():
+            raise self._refuse(f"is {_kind(self.out)}, not a folder")
+        try:
+            self.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise self._refuse(f"cannot be created ({exc.strerror} at '{exc.filename or self.parent}')") from None
+        self._lock()
+        try:
+            self._check_and_stage()
+        except BaseException:
+            self._unlock()
+            raise
+        return self
+
+    def _lock(self) -> None:
+        lock_path = self.parent / f".{self.out.name}.lock"
+        try:
+            fd = os.open(lock_path, os.O_RDWR | os.O_CREAT, 0o666)
+        except OSError as exc:
+            raise self._refuse(f"cannot be written ({exc.strerror}: '{lock_path}')") from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 32, 0).decode("ascii", "replace").strip() or "unknown"
+            os.close(fd)
+            raise UserInputError(f"output folder '{self.out}' is being written by another run (process "
+                                 f"{holder}); allowed: wait for it to finish, or choose another --out") from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode("ascii"), 0)
+        self._lock_fd = fd
+
+    def _unlock(self) -> None:
+        if self._lock_fd is not None:
+            os.close(self._lock_fd)  # closing releases the flock; the lock file stays (removing it would race)
+            self._lock_fd = None
+
+    def _check_and_stage(self) -> None:
+        if self.out.is_dir():
+            foreign = _foreign_entry(self.out)
+            if foreign is not None:
+                path, kind = foreign
+                raise self._refuse(f"holds '{path.relative_to(self.out)}' ({kind}), which no run writes")
+            if not os.access(self.out, os.W_OK | os.X_OK):
+                raise self._refuse("is not writable")
+        for stale in self.parent.glob(f".{self.out.name}.partial-*"):  # a killed run's (we hold the lock)
+            shutil.rmtree(stale, ignore_errors=True)
+        staging = self.parent / f".{self.out.name}.partial-{os.getpid()}-{secrets.token_hex(4)}"
+        try:
+            staging.mkdir()  # mode from the umask
+            probe = staging / ".probe"
+            probe.write_bytes(b"")
+            probe.unlink()
+        except OSError as exc:
+            shutil.rmtree(staging, ignore_errors=True)
+            raise self._refuse(f"cannot be written ({exc.strerror} in '{self.parent}')") from None
+        self.staging = staging
+
+    def commit(self) -> Path:
+        """Move the staging folder into place (replacing a previous run's folder as a whole)."""
+        from .interrupts import deferred
+
+        assert self.staging is not None, "commit() outside the with block"
+        with deferred():  # a signal now lands after the move, not between the renames
+            self._move_into_place()
+        return self.out
+
+    def _move_into_place(self) -> None:
+        if self.out.exists():
+            if _exchange(self.staging, self.out):
+                shutil.rmtree(self.staging)  # now the previous run's files
+            else:
+                old = self.parent / f".{self.out.name}.old-{os.getpid()}-{secrets.token_hex(4)}"
+                os.rename(self.out, old)
+                os.rename(self.staging, self.out)
+                shutil.rmtree(old)
+        else:
+            os.rename(self.staging, self.out)
+        self._committed = True
+
+    def __exit__(self, exc_type, exc, tb) -> None:  # noqa: ANN001
+        from .interrupts import deferred
+
+        try:
+            with deferred():  # a second Ctrl-C does not leave half a staging folder
+                if not self._committed and self.staging is not None:
+                    shutil.rmtree(self.staging, ignore_errors=True)
+        finally:
+            self._unlock()
+
+
+def write_text_umask(path: Path, text: str) -> None:
+    """Write ``text`` to a new file beside ``path``, fsync it and rename it over ``path`` (mode from the umask)."""
+    tmp = path.parent / f".{path.name}.{os.getpid()}-{secrets.token_hex(4)}.tmp"
+    try:
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
