@@ -550,6 +550,8 @@ def load_rig(path: Path | str, overlay: Path | str | None = None) -> Rig:
         raw = apply_overlay(raw, overlay)
     plain, sources = strip_sources(raw)
     rig = validate_or_raise(Rig, plain, f"rig file '{path}'")
+    from .rig_checks import check_rig  # geometry across sections (issue 13)
+    check_rig(rig, f"rig file '{path}'")
     rig._sources = sources
     rig._path = path.resolve()
     return rig

@@ -138,3 +138,96 @@ def test_every_assumed_value_gives_its_reason(rig):
     bare = sorted(k for k, v in rig.sources.items()
                   if v.startswith("assumed") and len(v.partition(":")[2].strip()) < 8)
     assert bare == []
+
+
+# -- impossible rigs (issue 13): ballscrew_rig.rig_checks ------------------------------------------
+def _rig_with(tmp_path, rig_path, edits) -> "Path":
+    """A copy of the shipped rig with ``edits`` (dotted key -> new value) applied to {value, source} leaves."""
+    raw = yaml.safe_load(rig_path.read_text())
+    for key, value in edits.items():
+        node = raw
+        *parents, last = key.split(".")
+        for part in parents:
+            node = node[part]
+        node[last]["value"] = value
+    path = tmp_path / "rig.yaml"
+    path.write_text(yaml.safe_dump(raw, sort_keys=False))
+    return path
+
+
+@pytest.mark.parametrize("edits, key, words", [
+    # root 41 mm > nominal 40 mm: the groove bottom outside the ball pitch circle
+    ({"spindle.thread.root_diameter_m": 0.041}, "spindle.thread.root_diameter_m", "less than spindle.thread.nominal"),
+    # a 30 mm bore around the 40 mm screw
+    ({"nuts.test_nut.inner_diameter_m": 0.030}, "nuts.test_nut.inner_diameter_m", "at least the screw's outer diameter 40"),
+    # counter nut centre 30 mm from the test nut's: two 50 mm nuts overlap by 20 mm
+    ({"nuts.counter_nut.center_offset_m": 0.030}, "nuts.counter_nut.center_offset_m", "overlap test_nut by 20 mm"),
+    # a sensor 100 m away from its nut
+    ({"sensors.T1.z_m": 100.0}, "sensors.T1.z_m", "on or inside test_nut"),
+    ({"sensors.T17.r_m": 0.5}, "sensors.T17.r_m", "on or inside the spindle"),
+    ({"sensors.T5.x_m": -100.0}, "sensors.T5.x_m", "on or inside test_nut_table"),
+    # a 1 m test nut in the 0.78 m travel region
+    ({"nuts.test_nut.length_m": 1.0, "nuts.counter_nut.center_offset_m": 0.6, "nuts.support_nut.center_offset_m": -0.6},
+     "spindle.travel_region", "at least as long as the nut system"),
+    # a 1e-6 m element: MemoryError before the fix; the bound has its reason
+    ({"thermal_mesh.spindle_axial_element_m": 1e-6}, "thermal_mesh.spindle_axial_element_m", "at least 0.0001 m"),
+    # 0.2 mm x 0.3 mm spindle elements: 100 radial x (156 + 2467) axial = 262 300 elements
+    ({"thermal_mesh.spindle_radial_element_m": 2e-4, "thermal_mesh.spindle_axial_element_m": 3e-4},
+     "thermal_mesh.spindle_radial_element_m", "at most 200000 elements"),
+    # bore of an 80 mm support wider than the 150 mm block is impossible (negative volume)
+    ({"supports.fixed_bearing_support.bore_diameter_m": 0.2}, "supports.fixed_bearing_support.bore_diameter_m",
+     "the bore lies inside the block"),
+])
+def test_impossible_rig_is_refused_naming_the_key(tmp_path, rig_path, edits, key, words):
+    with pytest.raises(UserInputError) as info:
+        load_rig(_rig_with(tmp_path, rig_path, edits))
+    message = str(info.value)
+    assert f"key '{key}'" in message and words in message and "allowed:" in message and "\n" not in message
+
+
+def test_nut_longer_than_travel_no_inverted_range(tmp_path, rig_path):
+    """Before the fix: 'allowed: within 1480.0 to 260.0 mm' (an inverted range); now the rig itself is refused."""
+    path = _rig_with(tmp_path, rig_path, {"nuts.test_nut.length_m": 1.0, "nuts.counter_nut.center_offset_m": 0.6,
+                                          "nuts.support_nut.center_offset_m": -0.6})
+    with pytest.raises(UserInputError, match=r"nut system \(1250 mm.*here 780 mm") as info:
+        load_rig(path)  # from -0.6 - 0.025 to 0.6 + 0.025 m (the two 50 mm nuts' ends); travel 480..1260 mm
+    assert "within" not in str(info.value)
+
+
+def test_sensor_on_the_surface_is_accepted(rig):
+    """T1 lies exactly on the test nut's outer surface (r = 31.5 mm = 63 mm / 2): on a body counts as inside."""
+    assert rig.sensors["T1"].r_m == pytest.approx(rig.nuts.test_nut.outer_diameter_m / 2, abs=1e-12)
+
+
+def test_sensor_within_tolerance_outside_is_accepted(tmp_path, rig_path):
+    from ballscrew_rig.rig_checks import SENSOR_TOLERANCE_M
+
+    r = 0.020 + 0.9 * SENSOR_TOLERANCE_M   # just outside the 40 mm thread (T17 at z = 0.87 m), within tolerance
+    assert load_rig(_rig_with(tmp_path, rig_path, {"sensors.T17.r_m": r})).sensors["T17"].r_m == r
+    with pytest.raises(UserInputError, match="sensors.T17.r_m.*on or inside the spindle"):
+        load_rig(_rig_with(tmp_path, rig_path, {"sensors.T17.r_m": 0.020 + 1.1 * SENSOR_TOLERANCE_M}))
+
+
+def test_element_estimate_is_a_close_lower_bound_of_the_real_mesh(rig):
+    """The bound on the mesh uses an estimate; the thermal model's own mesh (ballscrew_thermal.geometry)
+    is the independent reference: never below the estimate, and within 10 % of it."""
+    from ballscrew_rig.rig_checks import estimated_thermal_elements
+    from ballscrew_thermal.geometry import build_bodies
+
+    for refinement in (1, 3):
+        r = rig.model_copy(update={"thermal_mesh": rig.thermal_mesh.model_copy(update={"refinement": refinement})})
+        real = sum((b.r_grid.size - 1) * (b.z_grid.size - 1) for b in build_bodies(r).values())
+        est = estimated_thermal_elements(r)
+        assert est <= real <= 1.1 * est, (refinement, est, real)
+
+
+def test_impossible_rig_via_cli_one_line_exit_2(tmp_path, rig_path):
+    import subprocess
+    import sys
+
+    bad = _rig_with(tmp_path, rig_path, {"spindle.thread.root_diameter_m": 0.041})
+    proc = subprocess.run([sys.executable, "-m", "ballscrew_cosim.cli", "rig-info", str(bad)],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1 and "spindle.thread.root_diameter_m" in proc.stderr
+    assert "0.041" in proc.stderr
