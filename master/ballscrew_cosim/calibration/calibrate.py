@@ -2,19 +2,21 @@
 
 ``calibrate_from_file(path)`` reads a calibration file (:mod:`.config`), loads and
 post-processes the measured logs (:mod:`.measured_data`, thesis §3.2), minimises the cost of
-Eq. 49 (sum over sensors and speeds of the MSPE of Eq. 50, temperatures in degC) with the swarm of
+Eq. 49 (sum over sensors and speeds of the MSPE of Eq. 50, divided by the absolute temperature in K,
+see :mod:`.indices`) with the swarm of
 :mod:`.pso`, evaluating one task per particle and speed (:mod:`.executors`), checkpoints
 after every iteration (:mod:`.checkpoint`) and writes, in the output folder:
 
 - ``result.json``: best parameters, best and start cost, cost history, settings, wall time;
-- ``index_table.csv`` / ``index_table.png``: MSPE, Error %, R^2 per sensor and speed, start
+- ``index_table.csv`` / ``index_table.png``: MSPE, Error %, Error K, RMSE K, R^2 per sensor and speed, start
   ("literature") against calibrated, like thesis Figs. 30/31 (the table is printed too);
 - ``cost_history.csv`` / ``cost_history.png``; ``temperatures_<experiment>.png``;
 - ``checkpoint.json``: the swarm after the last completed iteration (resume).
 
 Choices where the thesis is silent or that deviate from it (each visible in the calibration file):
 
-- Eq. 50 on absolute temperatures in degC (the thesis' unit), i = 1..n the compared model steps;
+- Eq. 50 and Eq. 52 divide by the absolute temperature in K (the thesis divides by degC, which is
+  infinite at 0 degC, see :mod:`.indices`), i = 1..n the compared model steps;
   ``compare_every_s`` (60 s in the shipped files) compares every 10th / 15th step instead of every
   step: the logs are low-pass filtered at 120 s, the MSPE changes by < 0.5 %, the model runs ~3x
   faster in blocks between records.
@@ -37,6 +39,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ballscrew_rig import UserInputError
 from ballscrew_rig.units import KELVIN_OFFSET_K
 
 from . import checkpoint as ckpt
@@ -44,7 +47,7 @@ from . import report
 from .config import CalibrationFile, cycle_of, load_calibration
 from .executors import DaskEvaluator, SerialEvaluator, dask_client
 from .models import ExperimentCase, simulate_case
-from .indices import cost, format_index_table, index_table
+from .indices import cost, format_index_table, index_table, mspe
 from .measured_data import load_measured, read_log
 from .pso import BoxMapping, ParticleSwarm, PsoOptions, SwarmState, swarm_size
 
@@ -97,6 +100,10 @@ def build_problem(cal: CalibrationFile) -> Problem:
             duration = e.duration_s
         probe = ExperimentCase(e.name, cal.model, str(cal.rig_path), cycle_of(cal, e), e.time_increment_s,
                                duration, cal.friction_torque_Nm(e), 0.0, tuple(cal.sensors), e.compare_every_s)
+        if probe.times_s.size == 0:
+            raise UserInputError(f"calibration '{cal.name}': experiment '{e.name}' compares no instant: duration "
+                                 f"{duration:g} s (log '{path}') is shorter than one compare step of "
+                                 f"{probe.record_every_s:g} s; allowed: a log and duration_s of at least one step")
         log, target = load_measured(path, cal.sensors, probe.times_s, pp.offset_window_s, cutoff, pp.filter.order)
         cases.append(ExperimentCase(e.name, cal.model, str(cal.rig_path), probe.cycle, e.time_increment_s, duration,
                                     probe.nut_friction_torque_Nm, log.ambient_degC + KELVIN_OFFSET_K, tuple(cal.sensors),
@@ -125,7 +132,9 @@ def run_swarm(problem: Problem, evaluate: Callable[[list[dict[str, float]]], np.
     """
     d = len(problem.names)
     print_ = problem.fingerprint()
-    state = ckpt.load(checkpoint_path, print_) if (checkpoint_path is not None and resume) else None
+    o = problem.options
+    state = (ckpt.load(checkpoint_path, print_, o.particles, d, o.max_velocity)
+             if (checkpoint_path is not None and resume) else None)
     if state is not None:
         swarm = ParticleSwarm.from_state(d, problem.options, state)
         log(f"resuming from checkpoint '{checkpoint_path}' after iteration {state.iteration}")
@@ -151,14 +160,20 @@ def run_swarm(problem: Problem, evaluate: Callable[[list[dict[str, float]]], np.
 
 
 def _raise_model_message(problem: Problem, position: np.ndarray) -> None:
-    """Every particle was infeasible: run one in this process to show the model's own message."""
-    from ballscrew_rig import UserInputError
-
+    """Every particle was infeasible: run particle 0 in this process and name the actual cause (the
+    model's own UserInputError, non-finite temperatures, or an infinite cost of finite ones)."""
     params = problem.parameters(position[None, :])[0]
-    for case in problem.cases:
-        simulate_case(case, params)           # raises the model's UserInputError, if that is the cause
-    raise UserInputError(f"calibration '{problem.cal.name}': every particle of an iteration failed to simulate "
-                         "(non-finite temperatures); allowed: bounds within which the model runs")
+    for case, target in zip(problem.cases, problem.targets):
+        sim = simulate_case(case, params)           # raises the model's UserInputError, if that is the cause
+        if not np.all(np.isfinite(sim)):
+            raise UserInputError(f"calibration '{problem.cal.name}': every particle of an iteration failed to "
+                                 f"simulate (experiment '{case.name}': non-finite temperatures); allowed: bounds "
+                                 "within which the model runs")
+        if not math.isfinite(cost([mspe(target, sim)])):
+            raise UserInputError(f"calibration '{problem.cal.name}': experiment '{case.name}': the cost (Eq. 49) "
+                                 "of finite model temperatures is not finite; allowed: finite measured temperatures")
+    raise UserInputError(f"calibration '{problem.cal.name}': every particle of an iteration failed on the workers "
+                         "but particle 0 runs in this process; allowed: workers with the same installation")
 
 
 def simulate_all(problem: Problem, values: np.ndarray) -> dict[str, np.ndarray]:
@@ -171,7 +186,16 @@ def calibrate(cal: CalibrationFile, scheduler: str | None = None, out_dir: Path 
               executor: str | None = None, workers: int | None = None,
               on_iteration: Callable[[SwarmState], None] | None = None, report_outputs: bool = True,
               log: Callable[[str], None] = print) -> dict:
-    """Run one calibration stage (see the module docstring); ``executor`` / ``workers`` override the file."""
+    """Run one calibration stage (see the module docstring); ``executor`` / ``workers`` override the file.
+
+    A KeyboardInterrupt (Ctrl-C; the CLI makes SIGTERM one too) stops the local cluster's workers
+    and leaves the checkpoint of the last completed iteration (written atomically).
+    """
+    return _calibrate(cal, scheduler, out_dir, resume, executor, workers, on_iteration, report_outputs, log)
+
+
+def _calibrate(cal: CalibrationFile, scheduler, out_dir, resume, executor, workers, on_iteration, report_outputs,
+               log) -> dict:
     t_start = time.perf_counter()
     out = Path(out_dir) if out_dir is not None else cal.output_path()
     out.mkdir(parents=True, exist_ok=True)
@@ -232,8 +256,7 @@ def write_outputs(problem: Problem, start: np.ndarray, best: np.ndarray, history
         calc = {label: sims[label][c.name] for label in sims}
         plots.append(str(report.plot_temperatures(c.times_s, t, calc, problem.cal.sensors, f"{c.name}",
                                                   out / f"temperatures_{c.name}.png")))
-    start_cost = cost([np.mean((t - sims["literature"][c.name]) ** 2 / t ** 2, axis=0)
-                       for c, t in zip(problem.cases, problem.targets)])
+    start_cost = cost([mspe(t, sims["literature"][c.name]) for c, t in zip(problem.cases, problem.targets)])
     return {"index_table": str(csv), "plots": plots, "start_cost": start_cost}
 
 

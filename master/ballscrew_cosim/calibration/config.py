@@ -90,7 +90,7 @@ class PostProcessing(StrictModel):
 
 class PsoSettings(StrictModel):
     seed: int = Field(default=0, ge=0, le=2 ** 63 - 1)
-    iterations: int = Field(default=100, ge=1, le=100000, description="swarm evaluations (thesis: 100)")
+    iterations: int = Field(default=100, ge=1, le=pso.MAX_ITERATIONS, description="swarm evaluations (thesis: 100)")
     swarm_size: int | None = Field(default=None, ge=2, le=10000, description="default: Eq. 51")
     inertia: float = Field(default=pso.DEFAULT_INERTIA, ge=0, lt=1)
     cognitive: float = Field(default=pso.DEFAULT_COGNITIVE, ge=0, le=4)

@@ -68,20 +68,95 @@ class DaskEvaluator:
         return np.array([results[i * n_cases:(i + 1) * n_cases] for i in range(len(params))])
 
 
-@contextlib.contextmanager
-def dask_client(scheduler: str | None = None, workers: int | None = None) -> Iterator[object]:
-    """A client to ``scheduler``, or to a new LocalCluster (one single-threaded worker process per core).
+CONNECT_TIMEOUT_S = 10.0
+"""Bound on reaching a scheduler and getting its identity [s] (connect plus one request-reply)."""
+
+
+def check_scheduler(address: str, timeout_s: float = CONNECT_TIMEOUT_S) -> dict:
+    """Ask ``address`` for its identity, all within ``timeout_s``; the reply must be a Dask scheduler's.
+
+    ``distributed.Client(address, timeout=...)`` bounds the TCP connect only: against a port where
+    another server listens (an HTTP server, say) its handshake waits for a reply for ever. This
+    probe bounds the whole exchange.
+
+    Returns
+    -------
+    dict
+        The scheduler's identity (``type``, ``id``, ``workers``, ...).
 
     Raises
     ------
     UserInputError
-        The scheduler address cannot be reached.
+        Nothing answers, or something that is not a Dask scheduler (named in the message).
+    """
+    import asyncio
+
+    from distributed.comm import connect
+    from distributed.comm.addressing import parse_address
+
+    async def identity() -> object:
+        comm = await connect(address, timeout=timeout_s)
+        try:
+            await comm.write({"op": "identity", "reply": True})
+            return await comm.read()
+        finally:
+            comm.abort()
+
+    allowed = "the address of a running Dask scheduler, e.g. tcp://127.0.0.1:8786"
+    try:
+        parse_address(address, strict=True)
+        reply = asyncio.run(asyncio.wait_for(identity(), timeout_s))
+    except (OSError, TimeoutError, ValueError, TypeError) as exc:
+        cause = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        if isinstance(exc, TimeoutError) and not str(exc):
+            cause = (f"something accepted the connection but gave no Dask scheduler reply within {timeout_s:g} s "
+                     "(another kind of server?)")
+        raise UserInputError(f"--scheduler '{address}': cannot reach a Dask scheduler ({cause}); "
+                             f"allowed: {allowed}") from None
+    if not (isinstance(reply, dict) and reply.get("type") == "Scheduler"):
+        kind = reply.get("type") if isinstance(reply, dict) else type(reply).__name__
+        raise UserInputError(f"--scheduler '{address}': answers as {kind!r}, not as a Dask scheduler; "
+                             f"allowed: {allowed}")
+    return reply
+
+
+@contextlib.contextmanager
+def _children_ignore_sigint() -> Iterator[None]:
+    """SIGINT ignored while the local cluster spawns its workers: they inherit the ignored signal
+    (and Python and asyncio then install no KeyboardInterrupt handler in them), so a Ctrl-C at the
+    terminal, sent to the whole process group, interrupts only this process, which then stops the
+    workers itself, without a traceback from each of them. Only in the main thread."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+@contextlib.contextmanager
+def dask_client(scheduler: str | None = None, workers: int | None = None) -> Iterator[object]:
+    """A client to ``scheduler``, or to a new LocalCluster (one single-threaded worker process per core).
+
+    The local cluster logs only CRITICAL records: its workers' errors while it shuts down (after a
+    Ctrl-C, say) are not the user's concern, and a task's own exception reaches the caller anyway.
+
+    Raises
+    ------
+    UserInputError
+        The scheduler address cannot be reached, or what answers there is not a Dask scheduler.
     """
     from distributed import Client, LocalCluster
 
     if scheduler:
+        check_scheduler(scheduler)
         try:
-            client = Client(scheduler, timeout="10s")
+            client = Client(scheduler, timeout=f"{CONNECT_TIMEOUT_S}s")
         except (OSError, TimeoutError, ValueError) as exc:
             raise UserInputError(f"--scheduler '{scheduler}': cannot connect ({exc}); allowed: the address of a "
                                  "running Dask scheduler, e.g. tcp://127.0.0.1:8786") from None
@@ -91,7 +166,8 @@ def dask_client(scheduler: str | None = None, workers: int | None = None) -> Ite
             client.close()
         return
     n = workers or os.cpu_count() or 1
-    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
-                      host="127.0.0.1", env=dict(SINGLE_THREAD_ENV), silence_logs=logging.ERROR) as cluster, \
-            Client(cluster) as client:
+    with _children_ignore_sigint():
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
+                               host="127.0.0.1", env=dict(SINGLE_THREAD_ENV), silence_logs=logging.CRITICAL)
+    with cluster, Client(cluster) as client:
         yield client

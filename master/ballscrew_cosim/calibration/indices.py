@@ -1,9 +1,16 @@
 """Cost function and performance indices of the thermal calibration (thesis §4.4, Eq. 49, 50, 52, 53).
 
-All functions take temperatures in degC, the unit of the thesis' figures and tables: Eq. 50 and
-Eq. 52 divide by the measured value y, so the indices depend on the temperature scale. With degC
-an MSPE of 0.0021 at -6 % final error (thesis Fig. 31, T1, 500 rpm) is what a 25-30 degC nut gives;
-in kelvin the same deviation would be about 100 times smaller.
+The functions take temperatures in degC (the unit of the logs and of the thesis' figures), but
+Eq. 50 and Eq. 52 divide by the measured value y, and a division by a temperature in degC is not
+well defined: the measure depends on the zero of the scale, it explodes near 0 degC (a model 1 K colder
+at 1.7 degC is "-60 %") and is infinite at exactly 0 degC. Here y is therefore the absolute
+(thermodynamic) temperature in K, y = T [degC] + 273.15 K, which is positive for every log that
+:func:`ballscrew_cosim.calibration.measured_data.read_log` accepts (it bounds temperatures to the
+PT100 range, >= 73 K): the divisor can never be zero. Deviation from the thesis, which used degC:
+with K the MSPE is about (T_K / T_degC)^2 ~ 140 times smaller and Error % about 12 times smaller
+than the thesis' numbers of Figs. 30/31 at 25 degC; every sensor is weighted almost equally
+(1/T_K^2 varies by about 20 % over 20..50 degC). The deviations themselves are reported in K too
+(``Error K`` at the last instant, ``RMSE K``), independent of any scale's zero.
 """
 from __future__ import annotations
 
@@ -12,7 +19,9 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 import pandas as pd
 
-INDEX_NAMES = ("MSPE", "Error %", "R^2")
+from ballscrew_rig.units import KELVIN_OFFSET_K
+
+INDEX_NAMES = ("MSPE", "Error %", "Error K", "RMSE K", "R^2")
 
 
 def _pair(measured: np.ndarray, calculated: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -25,17 +34,22 @@ def _pair(measured: np.ndarray, calculated: np.ndarray) -> tuple[np.ndarray, np.
     return y, yhat
 
 
-def mspe(measured: np.ndarray, calculated: np.ndarray) -> np.ndarray | float:
-    """Mean square percentage error, thesis Eq. 50.
+def _kelvin(temperature_degC: np.ndarray) -> np.ndarray:
+    """Absolute temperature [K] of a temperature [degC]: the divisor of Eq. 50 and Eq. 52."""
+    return temperature_degC + KELVIN_OFFSET_K
 
-    MSPE = 1/n * sum_i [y(i) - yhat(i)]^2 / y(i)^2
+
+def mspe(measured: np.ndarray, calculated: np.ndarray) -> np.ndarray | float:
+    """Mean square percentage error, thesis Eq. 50, on absolute temperatures.
+
+    MSPE = 1/n * sum_i [y(i) - yhat(i)]^2 / y(i)^2,  y in K (see the module docstring)
 
     Parameters
     ----------
     measured
-        y, measured temperatures [degC], shape (n,) or (n, sensors); i runs over axis 0.
+        Measured temperatures [degC], shape (n,) or (n, sensors); i runs over axis 0.
     calculated
-        yhat, model temperatures at the same instants [degC].
+        Model temperatures at the same instants [degC].
 
     Returns
     -------
@@ -43,13 +57,13 @@ def mspe(measured: np.ndarray, calculated: np.ndarray) -> np.ndarray | float:
         MSPE [-] (a fraction, not per cent), one per column.
     """
     y, yhat = _pair(measured, calculated)
-    return np.mean((y - yhat) ** 2 / y ** 2, axis=0)
+    return np.mean((y - yhat) ** 2 / _kelvin(y) ** 2, axis=0)
 
 
 def error_percent(measured: np.ndarray, calculated: np.ndarray) -> np.ndarray | float:
-    """Percentage error at the last instant, thesis Eq. 52.
+    """Percentage error at the last instant, thesis Eq. 52, on absolute temperatures.
 
-    Error % = (yhat(n) - y(n)) / y(n) * 100 %
+    Error % = (yhat(n) - y(n)) / y(n) * 100 %,  y in K
 
     Parameters
     ----------
@@ -62,7 +76,41 @@ def error_percent(measured: np.ndarray, calculated: np.ndarray) -> np.ndarray | 
         Error [%] (negative: the model is colder than the measurement).
     """
     y, yhat = _pair(measured, calculated)
-    return (yhat[-1] - y[-1]) / y[-1] * 100.0
+    return (yhat[-1] - y[-1]) / _kelvin(y[-1]) * 100.0
+
+
+def error_kelvin(measured: np.ndarray, calculated: np.ndarray) -> np.ndarray | float:
+    """Deviation at the last instant, yhat(n) - y(n) [K] (the numerator of Eq. 52).
+
+    Parameters
+    ----------
+    measured, calculated
+        As in :func:`mspe` [degC].
+
+    Returns
+    -------
+    float or numpy.ndarray
+        [K] (negative: the model is colder than the measurement).
+    """
+    y, yhat = _pair(measured, calculated)
+    return yhat[-1] - y[-1]
+
+
+def rmse_kelvin(measured: np.ndarray, calculated: np.ndarray) -> np.ndarray | float:
+    """Root mean square deviation over the compared instants, sqrt(1/n sum_i [y(i) - yhat(i)]^2) [K].
+
+    Parameters
+    ----------
+    measured, calculated
+        As in :func:`mspe` [degC].
+
+    Returns
+    -------
+    float or numpy.ndarray
+        [K], one per column.
+    """
+    y, yhat = _pair(measured, calculated)
+    return np.sqrt(np.mean((y - yhat) ** 2, axis=0))
 
 
 def r_squared(measured: np.ndarray, calculated: np.ndarray) -> np.ndarray | float:
@@ -73,7 +121,7 @@ def r_squared(measured: np.ndarray, calculated: np.ndarray) -> np.ndarray | floa
     Parameters
     ----------
     measured, calculated
-        As in :func:`mspe` [degC].
+        As in :func:`mspe` [degC] (R^2 does not depend on the scale's zero).
 
     Returns
     -------
@@ -108,16 +156,16 @@ def cost(per_sensor_mspe: Sequence[np.ndarray] | np.ndarray) -> float:
 
 
 def index_frame(measured: np.ndarray, calculated: np.ndarray, sensors: Sequence[str]) -> pd.DataFrame:
-    """MSPE (Eq. 50), Error % (Eq. 52) and R^2 (Eq. 53) per sensor of one run.
+    """MSPE (Eq. 50), Error % (Eq. 52), Error K, RMSE K and R^2 (Eq. 53) per sensor of one run.
 
     Returns
     -------
     pandas.DataFrame
-        Index: sensors; columns ``MSPE``, ``Error %``, ``R^2``.
+        Index: sensors; columns :data:`INDEX_NAMES`.
     """
-    return pd.DataFrame({"MSPE": mspe(measured, calculated),
-                         "Error %": error_percent(measured, calculated),
-                         "R^2": r_squared(measured, calculated)}, index=list(sensors))
+    functions = (mspe, error_percent, error_kelvin, rmse_kelvin, r_squared)
+    return pd.DataFrame({name: f(measured, calculated) for name, f in zip(INDEX_NAMES, functions)},
+                        index=list(sensors))
 
 
 def index_table(runs: Mapping[str, Mapping[str, tuple[np.ndarray, np.ndarray]]],
@@ -149,16 +197,10 @@ def index_table(runs: Mapping[str, Mapping[str, tuple[np.ndarray, np.ndarray]]],
 
 
 def format_index_table(table: pd.DataFrame) -> str:
-    """Text rendering like thesis Figs. 30/31 (MSPE 5 significant digits, Error % 2 decimals, R^2 4)."""
+    """Text rendering like thesis Figs. 30/31 (MSPE 3 significant digits, Error % 3 decimals, K 2, R^2 4)."""
+    formats = {"MSPE": "{:.3g}", "Error %": "{:.3f}%", "Error K": "{:+.2f}", "RMSE K": "{:.2f}", "R^2": "{:.4f}"}
     shown = pd.DataFrame(index=table.index)
     for col in table.columns:
-        kind = col[-1]
-        values = table[col]
-        if kind == "MSPE":
-            shown[col] = values.map(lambda v: f"{v:.5f}")
-        elif kind == "Error %":
-            shown[col] = values.map(lambda v: f"{v:.2f}%")
-        else:
-            shown[col] = values.map(lambda v: f"{v:.4f}")
+        shown[col] = table[col].map(formats[col[-1]].format)
     shown.columns = pd.MultiIndex.from_tuples(shown.columns)
     return shown.to_string()

@@ -8,6 +8,7 @@ line numbers of the file, the header being line 1).
 """
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,6 +23,11 @@ from ballscrew_rig.vocabulary import AMBIENT_SENSORS, SENSOR_NAMES
 TIME_COLUMN = "time_s"
 MAX_LOG_BYTES = 200_000_000
 """Largest log accepted [bytes] (a 3 h log at 1 Hz with 19 columns is about 1.5 MB)."""
+PT100_RANGE_DEGC = (-200.0, 850.0)
+"""Temperatures a PT100 measures [degC] (IEC 60751 range); above 73 K, so Eq. 50 never divides by 0 K."""
+MAX_UNIFORM_SAMPLES = 2_000_000
+"""Most samples of the low-pass filter's uniform grid (log span / median sample step): 23 days at
+1 Hz, against 10800 for the rig's 3 h tests; bounds its memory (about 16 MB per sensor)."""
 
 
 def _rows(index: np.ndarray, limit: int = 8) -> str:
@@ -77,7 +83,9 @@ def read_log(path: Path | str, sensors: Sequence[str]) -> pd.DataFrame:
     Raises
     ------
     UserInputError
-        Missing file or column, text in a number column, NaN, non-monotonic time, too few rows.
+        Missing file or column, text in a number column, NaN or infinite values, temperatures outside
+    :data:`PT100_RANGE_DEGC`, non-monotonic time, unbounded sampling (:data:`MAX_UNIFORM_SAMPLES`),
+    too few rows.
     """
     p = Path(path)
     if not p.is_file():
@@ -109,15 +117,44 @@ def read_log(path: Path | str, sensors: Sequence[str]) -> pd.DataFrame:
                 f"measured log '{p}': column '{col}' has no finite number (NaN, empty or text, first "
                 f"{shown!r}) in line(s) {_rows(bad)}; allowed: a finite number in every row "
                 "(drop or repair those rows)")
+        if col != TIME_COLUMN:
+            _check_range(p, col, values)
         out[col] = values
     t = out[TIME_COLUMN]
-    back = np.flatnonzero(np.diff(t) <= 0) + 1
+    with np.errstate(over="ignore", invalid="ignore"):
+        step = np.diff(t)
+    back = np.flatnonzero(~(step > 0)) + 1
     if back.size:
         raise UserInputError(
             f"measured log '{p}': column '{TIME_COLUMN}' is not strictly increasing at line(s) {_rows(back)} "
-            f"(e.g. {t[back[0] - 1]!r} then {t[back[0]]!r}); allowed: strictly increasing times [s]")
+            f"(e.g. {float(t[back[0] - 1])!r} then {float(t[back[0]])!r}); allowed: strictly increasing times [s]")
+    _check_sampling(p, t, step)
     out[TIME_COLUMN] = t - t[0]
     return pd.DataFrame(out)
+
+
+def _check_range(path: Path, column: str, values: np.ndarray) -> None:
+    """Temperatures within :data:`PT100_RANGE_DEGC`, else one message naming the column and lines."""
+    lo, hi = PT100_RANGE_DEGC
+    bad = np.flatnonzero((values < lo) | (values > hi))
+    if bad.size:
+        raise UserInputError(f"measured log '{path}': column '{column}' has {float(values[bad[0]])!r} degC in "
+                             f"line(s) {_rows(bad)}; allowed: temperatures a PT100 measures, {lo:g} to {hi:g} degC")
+
+
+def _check_sampling(path: Path, time_s: np.ndarray, step_s: np.ndarray) -> None:
+    """Bounded sampling: the span over the median step at most :data:`MAX_UNIFORM_SAMPLES` (the
+    low-pass filter works on that uniform grid), else one message naming the largest step's line."""
+    median = float(np.median(step_s))
+    span = float(time_s[-1] - time_s[0])
+    if math.isfinite(span) and span / median <= MAX_UNIFORM_SAMPLES:
+        return
+    worst = int(np.argmax(step_s))
+    raise UserInputError(
+        f"measured log '{path}': column '{TIME_COLUMN}' spans {span:.6g} s at a median step of {median:.6g} s "
+        f"({span / median:.3g} samples), largest step {float(step_s[worst]):.6g} s at line {worst + 3} "
+        f"({float(time_s[worst])!r} then {float(time_s[worst + 1])!r}); allowed: bounded sampling, at most "
+        f"{MAX_UNIFORM_SAMPLES} median steps over the log (times in s; repair or drop that row)")
 
 
 def post_process(frame: pd.DataFrame, sensors: Sequence[str], offset_window_s: float = 0.0,

@@ -41,6 +41,8 @@ DEFAULT_COGNITIVE = 1.49618
 DEFAULT_SOCIAL = 1.49618
 DEFAULT_MAX_VELOCITY = 0.2
 DEFAULT_REFRESH_AFTER = 10
+MAX_ITERATIONS = 100_000
+"""Most iterations a calibration file may ask for (and a checkpoint may hold)."""
 
 
 def swarm_size(dimensions: int) -> int:

@@ -29,12 +29,12 @@ def read_index_table(path: Path) -> pd.DataFrame:
 
 
 def plot_index_table(table: pd.DataFrame, path: Path) -> Path:
-    """Grouped bars of MSPE, Error % and R^2 per sensor: literature against calibrated, per experiment."""
+    """Grouped bars of MSPE, Error %, Error K and R^2 per sensor: literature against calibrated, per experiment."""
     plt = _pyplot()
-    kinds = ["MSPE", "Error %", "R^2"]
+    kinds = ["MSPE", "Error %", "Error K", "R^2"]
     groups = [c[:2] for c in table.columns if c[2] == "MSPE"]
     sensors = list(table.index)
-    fig, axes = plt.subplots(1, 3, figsize=(14, 4.2))
+    fig, axes = plt.subplots(1, len(kinds), figsize=(18, 4.2))
     width = 0.8 / max(1, len(groups))
     x = np.arange(len(sensors))
     for ax, kind in zip(axes, kinds):
@@ -53,7 +53,7 @@ def plot_index_table(table: pd.DataFrame, path: Path) -> Path:
     if positive.size:
         axes[0].set_ylim(positive.min() / 3.0, positive.max() * 3.0)
     axes[0].legend(fontsize=7)
-    fig.suptitle("Performance indices (thesis Eq. 50, 52, 53)")
+    fig.suptitle("Performance indices (thesis Eq. 50, 52 on T in K; 53)")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
