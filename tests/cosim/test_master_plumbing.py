@@ -242,17 +242,21 @@ def test_run_scenario_writes_every_result_file(quick, tmp_path, fake_run):
     assert resolved["name"] == "quick" and "ballscrew_cosim" in resolved["versions"]
 
 
-def test_interrupted_run_leaves_no_summary(quick, tmp_path, fake_run, monkeypatch):
-    (tmp_path / "summary.json").write_text('{"stale": true}')
+def test_interrupted_run_leaves_the_previous_folder(quick, tmp_path, fake_run, monkeypatch):
+    """An interrupted run writes nothing into ``out``: it keeps the previous run's files (issue 13)."""
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "summary.json").write_text('{"previous": true}')
 
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
     monkeypatch.setattr(run_module.Path, "write_text", interrupted)
     with pytest.raises(KeyboardInterrupt):
-        run_module.run_scenario(quick, tmp_path, backend="inprocess", progress=False)
-    assert not (tmp_path / "summary.json").exists()
-    assert not list(tmp_path.glob(".summary-*"))
+        run_module.run_scenario(quick, out, backend="inprocess", progress=False)
+    assert [p.name for p in out.iterdir()] == ["summary.json"]
+    assert (out / "summary.json").read_text() == '{"previous": true}'
+    assert not [p for p in tmp_path.iterdir() if ".partial-" in p.name]  # the staging folder is gone
 
 
 def test_solver_failure_is_reported(quick, tmp_path, monkeypatch):
