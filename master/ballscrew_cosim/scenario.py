@@ -30,10 +30,11 @@ Finite = Field(allow_inf_nan=False)
 # Bounds that `run` would otherwise find only after the models start (issue 13: validate runs every check).
 THERMAL_MODEL_MAX_K = 400.0
 """Highest initial temperature the thermal model accepts [K] (``ballscrew_thermal.inputs.check_settings``)."""
-MIN_TEMPERATURE_DEGC = round(TABLE_T_MIN_K - KELVIN_OFFSET_K, 9)
+MIN_TEMPERATURE_DEGC = float(math.ceil(TABLE_T_MIN_K - KELVIN_OFFSET_K))
 """Lowest ambient and initial temperature [degC]: the air property table of the convection
-correlations starts at 230 K; with air and bodies at or above it every film temperature (their mean)
-is inside the table."""
+correlations starts at 230 K (-43.15 degC); with air and bodies above it every film temperature
+(their mean) is inside the table. Rounded up to -43 degC: at exactly 230 K the film temperature
+undershoots the table by rounding (-43.15 + 273.15 = 229.99999999999997)."""
 MAX_INITIAL_TEMPERATURE_DEGC = round(min(TABLE_T_MAX_K, THERMAL_MODEL_MAX_K) - KELVIN_OFFSET_K, 9)
 """Highest initial body temperature [degC] (the thermal model's bound, inside the air table)."""
 MIN_TIME_INCREMENT_S = 1e-6
@@ -286,10 +287,10 @@ class Scenario(InputFileWithRig):
     duration_s: float = Field(gt=0, le=30 * 86400, allow_inf_nan=False, description="simulated time [s]")
     ambient_degC: float = Field(
         default=20.0, ge=MIN_TEMPERATURE_DEGC, le=100, allow_inf_nan=False,
-        description="air and ground [degC]; from -43.15 degC: the air property table starts at 230 K")
+        description="air and ground [degC]; from -43 degC: the air property table starts at 230 K")
     initial_temperature_degC: float | None = Field(
         default=None, ge=MIN_TEMPERATURE_DEGC, le=MAX_INITIAL_TEMPERATURE_DEGC, allow_inf_nan=False,
-        description="all bodies at t = 0 [degC]; default: ambient; from -43.15 degC (the air table starts at 230 K) "
+        description="all bodies at t = 0 [degC]; default: ambient; from -43 degC (the air table starts at 230 K) "
                     "to 126.85 degC (the thermal model accepts up to 400 K)")
     operating_cycle: OperatingCycle
     thermal: ThermalSettings = Field(default_factory=ThermalSettings)

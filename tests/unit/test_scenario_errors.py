@@ -184,3 +184,190 @@ def test_console_script_exit_code_and_no_traceback(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "ballscrew_cosim.cli", "validate", str(path)],
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2 and "Traceback" not in proc.stderr and "top level" in proc.stderr
+
+
+# -- issue 13: what a user sees, through the console script in a subprocess ------------------------
+def _cli(*args: str) -> tuple[int, str]:
+    """``ballscrew <args>`` in a subprocess: exit code and stderr (never a traceback, one line)."""
+    proc = subprocess.run([sys.executable, "-m", "ballscrew_cosim.cli", *args], capture_output=True, text=True,
+                          timeout=300)
+    assert "Traceback" not in proc.stderr
+    return proc.returncode, proc.stderr
+
+
+def _one_line_error(code: int, err: str, *words: str) -> None:
+    """Exit 2, exactly one line on stderr, naming every one of ``words`` and what is allowed."""
+    assert code == 2, err
+    assert len(err.strip().splitlines()) == 1, err
+    assert "allowed" in err, err
+    for word in words:
+        assert word in err, (word, err)
+
+
+@pytest.mark.parametrize("extra, words", [
+    # the air property table starts at 230 K (ballscrew_thermal.air.TABLE_T_MIN_K); run crashed with
+    # "film temperature outside the air table" before the fix
+    ("ambient_degC: -45\n", ["'ambient_degC'", "-45", "at least -43", "230 K"]),
+    ("ambient_degC: -50\n", ["'ambient_degC'", "-50", "at least -43"]),
+    # the thermal model accepts initial temperatures up to 400 K = 126.85 degC (inputs.check_settings)
+    ("initial_temperature_degC: 200\n", ["'initial_temperature_degC'", "200", "at most 126.85", "400 K"]),
+    # thermal model: time_increment_s >= 1e-6 (inputs.check_settings); run named 'thermal model ...' before
+    ("thermal:\n  time_increment_s: 1e-300\n", ["'thermal.time_increment_s'", "1e-300", "at least 1e-06"]),
+    ("friction:\n  load_case: .nan\n", ["'friction.load_case'", "nan", "finite axial load"]),
+    # record_every_s 1e-9 hung the recorder: rows are taken at the ends of increments (1 s here)
+    ("outputs:\n  record_every_s: 1e-9\n", ["'outputs.record_every_s'", "1e-09", "at least thermal.time_increment_s = 1 s"]),
+    ("outputs:\n  gif:\n    enabled: true\n    frame_interval_s: 1e-6\n",
+     ["'outputs.gif.frame_interval_s'", "1e-06", "at most 1000 frames"]),
+    # 600 s / 0.3 s = 2000 frames > 1000
+    ("thermal:\n  time_increment_s: 0.3\noutputs:\n  record_every_s: 1\n  gif:\n    enabled: true\n    frame_interval_s: 0.3\n",
+     ["'outputs.gif.frame_interval_s'", "0.3", "at least duration_s / 1000 = 0.6 s"]),
+    ("outputs:\n  gif:\n    enabled: true\n    temperature_range_degC: [30, 20]\n",
+     ["'outputs.gif.temperature_range_degC'", "[30.0, 20.0]", "low < high"]),
+    ("load_cases:\n  axial_loads_N: [" + ", ".join(["1000"] * 100000) + "]\n",
+     ["'load_cases.axial_loads_N'", "100000 loads", "1 to 1000 axial loads"]),
+    ("load_cases:\n  axial_loads_N: [1000, '2000']\n", ["'load_cases.axial_loads_N[1]'", "'2000'", "a number, not text"]),
+])
+def test_validate_refuses_what_run_refused_or_hung_on(tmp_path, rig_path, extra, words):
+    _one_line_error(*_cli("validate", str(_write(tmp_path, _good(rig_path, extra)))), *words)
+
+
+@pytest.mark.parametrize("old, new, words", [
+    ("duration_s: 600", "duration_s: true", ["'duration_s'", "True", "not true/false"]),     # ran 1 s before
+    ("duration_s: 600", 'duration_s: "3_0_0"', ["'duration_s'", "'3_0_0'", "not text"]),   # ran 300 s before
+    ("duration_s: 600", "duration_s: 3_0_0", ["'duration_s'", "'3_0_0'", "not text"]),     # YAML 1.1 int 300
+    ("duration_s: 600", "duration_s: 0x258", ["'duration_s'", "'0x258'", "not text"]),     # YAML 1.1 hex 600
+    ("name: t", "name: '..'", ["'name'", "'..'", "'.' and '..' would write into another folder"]),
+    ("name: t", "name: '.'", ["'name'", "'.'", "starting with a letter"]),
+    ("name: t", "name: .hidden", ["'name'", "'.hidden'", "starting with a letter"]),
+    # several keys: the message names the key, not the whole file as the value of <top level>
+    ("duration_s: 600", "duration_s: 60\nthermal:\n  time_increment_s: 100", ["'thermal.time_increment_s'", "100",
+                                                                            "at most duration_s = 60"]),
+])
+def test_strict_types_names_and_cross_key_messages(tmp_path, rig_path, old, new, words):
+    code, err = _cli("validate", str(_write(tmp_path, _good(rig_path).replace(old, new))))
+    _one_line_error(code, err, *words)
+    assert "<top level>" not in err and "{'name'" not in err
+
+
+def test_yaml_12_numbers_are_numbers(tmp_path, rig_path):
+    """YAML 1.2: 2e1 is the number 20 (PyYAML's YAML 1.1 reads it as text), 010 is ten (1.1: octal 8)."""
+    from ballscrew_cosim.scenario import load_scenario
+
+    s = load_scenario(_write(tmp_path, _good(rig_path, "ambient_degC: 2e1\nmapping:\n  minimum_nodes: 010\n")))
+    assert s.ambient_degC == 20.0 and s.mapping.minimum_nodes == 10
+
+
+@pytest.mark.parametrize("junk, words", [("\x00", ["U+0000", "line 1"]), ("\x07", ["U+0007"]), ("\x1b", ["U+001B"])])
+def test_control_character_in_scenario(tmp_path, rig_path, junk, words):
+    path = tmp_path / "s.yaml"
+    path.write_text(_good(rig_path).replace("name: t", f"name: t{junk}"), encoding="utf-8")
+    _one_line_error(*_cli("validate", str(path)), "control character", *words)
+
+
+def test_escaped_control_character_in_scenario(tmp_path, rig_path):
+    """'\\0' as a YAML escape is a NUL inside the value (the rig path then crashed with 'embedded null byte')."""
+    text = _good(rig_path).replace(f"rig: {rig_path}", 'rig: "a\\0b.yaml"')
+    _one_line_error(*_cli("validate", str(_write(tmp_path, text))), "U+0000", "line 2")
+
+
+def test_control_character_in_rig(tmp_path, rig_path):
+    rig = tmp_path / "rig.yaml"
+    rig.write_text(rig_path.read_text().replace("name: WZL", "name: W\x07ZL", 1), encoding="utf-8")
+    _one_line_error(*_cli("validate", str(_write(tmp_path, _good(rig)))), "rig file", "U+0007")
+
+
+def test_rig_symlink_loop(tmp_path, rig_path):
+    (tmp_path / "a.yaml").symlink_to(tmp_path / "b.yaml")
+    (tmp_path / "b.yaml").symlink_to(tmp_path / "a.yaml")
+    text = _good(rig_path).replace(str(rig_path), "a.yaml")
+    _one_line_error(*_cli("validate", str(_write(tmp_path, text))), "'rig'", "a.yaml", "symlink loop")
+    _one_line_error(*_cli("rig-info", str(tmp_path / "a.yaml")), "a.yaml", "symlink loop")
+
+
+def test_directory_as_rig_or_scenario(tmp_path, rig_path):
+    (tmp_path / "rigdir.yaml").mkdir()
+    text = _good(rig_path).replace(str(rig_path), "rigdir.yaml")
+    _one_line_error(*_cli("validate", str(_write(tmp_path, text))), "'rig'", "is a directory")
+    _one_line_error(*_cli("validate", str(tmp_path)), "is a directory")
+    _one_line_error(*_cli("rig-info", str(tmp_path / "rigdir.yaml")), "is a directory")
+
+
+def test_unreadable_rig(tmp_path, rig_path, capsys, monkeypatch):
+    """Permission denied (simulated: the tests may run as root, who reads every file)."""
+    import ballscrew_rig.safe_yaml as safe_yaml
+
+    rig = tmp_path / "rig.yaml"
+    rig.write_text(rig_path.read_text())
+    path = _write(tmp_path, _good(rig))
+    monkeypatch.setattr(safe_yaml.os, "access", lambda p, mode: Path(p) != rig)
+    code, err = _validate(path, capsys)
+    assert code == 2 and "cannot be read (permission denied)" in err and str(rig) in err
+    monkeypatch.undo()
+
+    real_open = Path.open
+
+    def failing_open(self, *args, **kwargs):  # readable by its mode bits, failing when read (e.g. NFS, EIO)
+        if self == rig:
+            raise PermissionError(13, "Permission denied")
+        return real_open(self, *args, **kwargs)
+
+    monkeypatch.setattr(Path, "open", failing_open)
+    code, err = _validate(path, capsys)
+    assert code == 2 and "cannot be read (Permission denied)" in err
+
+
+def test_numpy_numbers_in_messages_are_plain(capsys):
+    """A value computed with NumPy (a sweep, a calibration) reads 144.0 in a message, not np.float64(144.0)."""
+    import numpy as np
+
+    from ballscrew_cosim.scenario import OperatingCycle
+    from ballscrew_rig import UserInputError
+    from ballscrew_rig.validation import validate_or_raise
+
+    with pytest.raises(UserInputError) as info:
+        validate_or_raise(OperatingCycle, {"travel_length_mm": np.float64(-144.0), "max_speed_rpm": 500}, "sweep")
+    assert "value -144.0;" in str(info.value) and "np." not in str(info.value)
+
+
+def test_scenario_bounds_are_the_thermal_models():
+    """The bounds validate applies are those the thermal model checks at run time (independent
+    reference: ballscrew_thermal.inputs.check_settings and the air table of the convection)."""
+    import numpy as np
+
+    from ballscrew_cosim import scenario as sc
+    from ballscrew_rig import UserInputError
+    from ballscrew_rig.units import KELVIN_OFFSET_K
+    from ballscrew_thermal.air import TABLE_T_MIN_K, air_property_rows
+    from ballscrew_thermal.convection import film_air
+    from ballscrew_thermal.inputs import check_settings
+
+    check_settings(sc.MIN_TIME_INCREMENT_S, sc.MAX_INITIAL_TEMPERATURE_DEGC + KELVIN_OFFSET_K, 1.0, 4)
+    with pytest.raises(UserInputError, match="time_increment_s"):
+        check_settings(sc.MIN_TIME_INCREMENT_S * 0.99, 293.15, 1.0, 4)
+    with pytest.raises(UserInputError, match="initial_temperature_K"):
+        check_settings(1.0, sc.MAX_INITIAL_TEMPERATURE_DEGC + KELVIN_OFFSET_K + 1e-9, 1.0, 4)
+    lowest_K = sc.MIN_TEMPERATURE_DEGC + KELVIN_OFFSET_K
+    assert TABLE_T_MIN_K <= lowest_K <= TABLE_T_MIN_K + 1.0  # the table's start, rounded up to whole degC
+    film_air(lowest_K, air_property_rows(), np.zeros(4))  # air and bodies at the lowest: inside the table
+
+
+def test_run_at_the_temperature_bounds_is_finite(tmp_path, rig_path):
+    """A short run at the lowest ambient and the highest initial temperature validate allows: exit 0
+    and finite numbers (before the fix -45 degC crashed; the bounds are now exactly what runs)."""
+    import json
+    import math
+
+    from ballscrew_cosim.scenario import MAX_INITIAL_TEMPERATURE_DEGC, MIN_TEMPERATURE_DEGC
+
+    text = _good(rig_path).replace("duration_s: 600", "duration_s: 10") + (
+        f"ambient_degC: {MIN_TEMPERATURE_DEGC}\ninitial_temperature_degC: {MAX_INITIAL_TEMPERATURE_DEGC}\n"
+        "load_cases:\n  axial_loads_N: [1000]\noutputs:\n  plots: false\n  record_every_s: 5\n")
+    code, err = _cli("run", str(_write(tmp_path, text)), "--backend", "inprocess", "--no-progress",
+                     "--out", str(tmp_path / "out"))
+    assert code == 0, err
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert all(math.isfinite(v) for v in summary["sensors_degC"].values())
+    # the bodies cool from 126.85 degC towards -43 degC air; the friction heat of 10 s adds < 1 K (nut:
+    # about 0.5 N m x 52 rad/s = 26 W into about 1 kg x 470 J/(kg K): 0.55 K), so every sensor lies between
+    # the air and the initial temperature + 1 K
+    assert all(MIN_TEMPERATURE_DEGC <= v <= MAX_INITIAL_TEMPERATURE_DEGC + 1.0 for v in summary["sensors_degC"].values())
