@@ -67,6 +67,10 @@ class FrictionCurve:
         """M_rn [N m] at |speed| [rad/s] (float or array), see :func:`torque_on_curve_Nm`."""
         return torque_on_curve_Nm(self.speeds_rad_s, self.torques_Nm, spindle_speed_rad_s)
 
+    __call__ = torque_Nm_at
+    """A curve is a torque function of |speed| too (for a model that takes any such function;
+    ``ThermalModel.simulate`` also uses its speeds as the breakpoints of its quadrature)."""
+
     @classmethod
     def measured(cls, rig) -> "FrictionCurve":
         """The rig's measured Stribeck table sampled at its curve speeds (exactly the table)."""

@@ -27,7 +27,7 @@ from ballscrew_rig.units import KELVIN_OFFSET_K
 from ballscrew_rig.vocabulary import SENSOR_NAMES
 
 from .config import CalibrationFile, cycle_of, load_calibration, targets
-from .models import ExperimentCase, cached_rig, make_model
+from .models import ExperimentCase, cached_rig, make_model, simulated_torque
 from .measured_data import write_log
 
 DEFAULT_NOISE_K = 0.1
@@ -50,8 +50,8 @@ def simulate_all_sensors(cal: CalibrationFile, values: np.ndarray, experiment, a
     params = ThermalParameterSet(**cal.full_parameters(values))
     t0 = ambient_degC + KELVIN_OFFSET_K
     model = make_model(cal.model, rig, params, experiment.time_increment_s, t0)
-    frame = model.simulate(cycle_of(cal, experiment), duration_s, cal.friction_torque_Nm(experiment), t0,
-                           experiment.time_increment_s)
+    torque = simulated_torque(cal.friction_torque_Nm(experiment))
+    frame = model.simulate(cycle_of(cal, experiment), duration_s, torque, t0, experiment.time_increment_s)
     t = frame["time_s"].to_numpy(dtype=float)
     return t, {s: frame[s].to_numpy(dtype=float) - KELVIN_OFFSET_K for s in SENSOR_NAMES}
 
