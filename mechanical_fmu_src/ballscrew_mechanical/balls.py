@@ -153,7 +153,8 @@ def evaluate_balls(bs: BallSet, relative_displacement) -> BallState:
     bs
         Ball geometry.
     relative_displacement
-        (n, 3) Delta = u_screw(centre_s) - u_nut(centre_n) [m].
+        (n, 3) Delta = u_screw(centre_s) - u_nut(centre_n) [m]; its component along the groove
+        (helix) direction does not load the ball.
 
     Returns
     -------
@@ -163,7 +164,12 @@ def evaluate_balls(bs: BallSet, relative_displacement) -> BallState:
         Newton iteration slightly; the residual is exact).
     """
     A0 = bs.centre_distance0_m
-    A = (A0 - 0.5 * bs.clearance_m) * bs.normal0 + relative_displacement
+    # the curvature-centre locus of a groove is the helix (a circle in a bearing, Jones' torus): a
+    # relative displacement along the groove direction t = e_a x e_r moves a centre along its own
+    # locus and leaves the contact unchanged, so only the part in the groove's normal plane counts
+    t = np.cross(bs.axial_dir, bs.radial_dir)
+    normal_plane = relative_displacement - np.einsum("ij,ij->i", relative_displacement, t)[:, None] * t
+    A = (A0 - 0.5 * bs.clearance_m) * bs.normal0 + normal_plane
     s = A0 * bs.centre_distance_scale
     c = np.broadcast_to(np.asarray(bs.ring_compliance_m_N, float), (bs.n,))
     ring = bool(np.any(c > 0))
@@ -189,6 +195,8 @@ def evaluate_balls(bs: BallSet, relative_displacement) -> BallState:
     eye = np.eye(3)[None]
     tangent = dQ[:, None, None] * eeT + (Q / L)[:, None, None] * (eye - eeT)
     # (the exact-geometry K changes with alpha; its derivative is left out of the tangent)
+    # d/dDelta of the normal-plane projection: T0 (I - t t^T) = T0 - (Q/L) t t^T (e is normal to t)
+    tangent = tangent - (Q / L)[:, None, None] * t[:, :, None] * t[:, None, :]
     if ring:
         # d(Qe)/dDelta with A = A_lin(Delta) - c e_r e_r.(Qe): T0 (I + c e_r e_r^T T0)^-1, by
         # Sherman-Morrison T0 - c (T0 e_r)(T0 e_r)^T / (1 + c e_r.T0 e_r) (T0 symmetric)

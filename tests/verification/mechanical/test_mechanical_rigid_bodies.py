@@ -22,9 +22,13 @@ def _test_nut_balls(rig):
 
 
 def _closed_form_force(bs, delta_a):
-    """Axial force of Z identical balls for an axial groove shift delta_a (exact Jones geometry)."""
+    """Axial force of Z identical balls for an axial groove shift delta_a (exact Jones geometry).
+
+    The part delta_a sin(lambda) of the shift along the helix moves the curvature centres along
+    their own locus (the groove) and does not load the ball: the ball sees delta_a cos(lambda)
+    along the axial direction e_a of the groove's normal plane."""
     A0 = bs.centre_distance0_m
-    A = A0 * bs.normal0[0] + np.array([0.0, 0.0, delta_a])
+    A = A0 * bs.normal0[0] + delta_a * bs.axial_dir[0] @ np.array([0.0, 0.0, 1.0]) * bs.axial_dir[0]
     L = np.linalg.norm(A)
     alpha = math.atan2(abs(A @ bs.axial_dir[0]), A @ bs.radial_dir[0])
     *_, K = bs.contact_constants(np.array([alpha]))
