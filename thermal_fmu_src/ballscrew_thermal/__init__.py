@@ -8,7 +8,8 @@ Modules (geometry -> mesh -> matrices -> heat sources -> time stepping):
 ``network`` contacts (PINs), gaps, convection surfaces, sources, sensors; ``convection`` the Table 1
 correlations (compiled, their one implementation); ``air`` CoolProp air data; ``heat_sources``
 bearings and nut-screw; ``solver`` banded Cholesky; ``system`` the immutable assembled system;
-``state`` what evolves; ``schedule`` per-increment sources; ``stepper`` the implicit time stepping;
+``state`` what evolves; ``cycle_heat`` the heat of an increment of the operating cycle (the time
+integral of the speed-dependent sources); ``schedule`` per-increment sources; ``stepper`` the implicit time stepping;
 ``kernel`` its compiled (numba) loop; ``simulate`` a cycle run; ``outputs`` sensors and accounts;
 ``inputs`` inputs and checks; ``model`` the facade ``ThermalModel``; ``reference`` a slow fully
 implicit stepper for verification; ``sensors`` the §3.2 post-processing.
@@ -43,7 +44,10 @@ Modelling assumptions (each also stated where it is implemented):
    nut bores, half into the spindle segments under the nuts (overlap-weighted); the torque is the
    test nut + counter nut system (Table 9, 168 balls) and is split between them by loaded ball count
    (84/84). The support nut is not in the measured torque: no friction heat, it only conducts
-   (alpha_nut_screw to the spindle, alpha_nut_socket to its socket) and convects.
+   (alpha_nut_screw to the spindle, alpha_nut_socket to its socket) and convects. Along an
+   operating cycle (``simulate``) every source of an increment is its time mean over the cycle's
+   speed within the increment (exact for the pendulum profile and a piecewise-linear torque curve,
+   :mod:`ballscrew_thermal.cycle_heat`); ``step`` holds speed and torque.
 8. The moving contact uses the time-mean overlap of each nut with each segment along the nut's path
    in the increment (``nut_path_samples`` sub-intervals of constant speed); ``step`` holds the
    position. The nut-screw conductance and the differences of convection and gap coefficients to

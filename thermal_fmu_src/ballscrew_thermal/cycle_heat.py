@@ -104,28 +104,43 @@ class SpeedPieces:
             Increasing speeds [rad/s] where P has a kink or a jump (step 2 of the module docstring).
         """
         w0, w1, dur = self.start_speed, self.end_speed, self.duration_s
-        piece, f0, f1 = self._sub_pieces(np.asarray(breakpoints_rad_s, dtype=float))
+        # pieces at constant speed (cruise, dwell): P(omega) times the length
+        flat = np.flatnonzero(w0 == w1)
+        n = self.increment_s.size
+        energy = np.zeros(n)
+        energy += np.bincount(self.increment[flat], np.asarray(power_W(w0[flat]), dtype=float) * dur[flat], minlength=n)
+        # ramps: Gauss-Legendre on the sub-pieces between the breakpoints
+        piece, f0, f1 = self._ramp_sub_pieces(np.asarray(breakpoints_rad_s, dtype=float))
         frac = f0[:, None] + (f1 - f0)[:, None] * GAUSS_NODES[None, :]
         speed = w0[piece, None] + (w1 - w0)[piece, None] * frac
-        energy = (np.asarray(power_W(speed), dtype=float) @ GAUSS_WEIGHTS) * (f1 - f0) * dur[piece]
-        return np.bincount(self.increment[piece], energy, minlength=self.increment_s.size) / self.increment_s
+        ramp = (np.asarray(power_W(speed), dtype=float) @ GAUSS_WEIGHTS) * np.abs(f1 - f0) * dur[piece]
+        energy += np.bincount(self.increment[piece], ramp, minlength=n)
+        return energy / self.increment_s
 
-    def _sub_pieces(self, breaks: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(piece index, start fraction, end fraction) of the sub-pieces between the breakpoints
-        that |omega| crosses within each piece (fractions of the piece's length)."""
-        w0, w1 = self.start_speed, self.end_speed
-        n = w0.size
-        if breaks.size == 0:
-            return np.arange(n), np.zeros(n), np.ones(n)
+    def _ramp_sub_pieces(self, breaks: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(piece index, start fraction, end fraction) of the sub-pieces of the pieces of changing
+        speed, cut where |omega| crosses a breakpoint (fractions of the piece's length; a sub-piece
+        of a decelerating piece runs from the larger fraction to the smaller, which the symmetric
+        Gauss rule does not mind: ``mean_power_W`` takes the length's magnitude)."""
+        ramps = np.flatnonzero(self.start_speed != self.end_speed)
+        w0, w1 = self.start_speed[ramps], self.end_speed[ramps]
         lo = np.searchsorted(breaks, np.minimum(w0, w1), side="right")
         count = np.maximum(np.searchsorted(breaks, np.maximum(w0, w1), side="left") - lo, 0)
-        crossing_piece = np.repeat(np.arange(n), count)
-        first = np.cumsum(count) - count
-        j = np.arange(crossing_piece.size) - first[crossing_piece] + lo[crossing_piece]
-        frac = (breaks[j] - w0[crossing_piece]) / (w1 - w0)[crossing_piece]
-        pid = np.concatenate([np.arange(n), np.arange(n), crossing_piece])
-        fr = np.concatenate([np.zeros(n), np.ones(n), frac])
-        order = np.lexsort((fr, pid))
-        pid, fr = pid[order], fr[order]
-        same = pid[1:] == pid[:-1]
-        return pid[:-1][same], fr[:-1][same], fr[1:][same]
+        whole = count == 0
+        cut = np.flatnonzero(~whole)
+        # each cut piece: the nodes 0, its crossings in increasing speed, 1 (reversed: 1 ... 0 when
+        # decelerating); consecutive nodes bound a sub-piece
+        size = count[cut] + 2
+        first = np.cumsum(size) - size
+        owner = np.repeat(np.arange(cut.size), size)
+        k = np.arange(size.sum()) - first[owner]                     # 0 .. count + 1 within a piece
+        # breakpoint of the crossing node k (k = 1 .. count; clipped at the end nodes, whose value is not used)
+        j = np.minimum(lo[cut][owner] + np.clip(k - 1, 0, None), max(breaks.size - 1, 0))
+        a, b = w0[cut][owner], w1[cut][owner]
+        start = np.where(b > a, 0.0, 1.0)
+        node = np.where(k == 0, start, np.where(k == size[owner] - 1, 1.0 - start, (breaks[j] - a) / (b - a)))
+        same = owner[1:] == owner[:-1]
+        n_whole = int(whole.sum())
+        return (np.concatenate([ramps[whole], ramps[cut][owner[:-1][same]]]),
+                np.concatenate([np.zeros(n_whole), node[:-1][same]]),
+                np.concatenate([np.ones(n_whole), node[1:][same]]))
