@@ -365,7 +365,7 @@ def _parse_axis(value: Any, model: type[StrictModel], key: str, where: str) -> A
         sub = ".".join(str(p) for p in err.get("loc", ()))
         full = key + (f".{sub}" if sub else "")
         if err.get("type") == "extra_forbidden":
-            raise UserInputError(f"{where}: unknown key '{full}'. Allowed keys here: "
+            raise UserInputError(f"{where}: unknown key '{full}'. allowed keys here: "
                                  f"{', '.join(model.model_fields)}") from None
         msg = str(err.get("msg", "invalid value")).removeprefix("Value error, ")
         raise UserInputError(f"{where}: key '{full}' has value {_short(err.get('input'))}; {msg}") from None
@@ -429,7 +429,7 @@ def _check_key(key: str, rig_raw: dict, where: str) -> None:
             close = difflib.get_close_matches(str(part), list(fields), n=1, cutoff=0.6)
             hint = f" Did you mean '{'.'.join(map(str, parts[:depth] + [close[0]]))}'?" if close else ""
             raise UserInputError(f"{where}: unknown scenario key '{part}' in '{key}'.{hint} "
-                                 f"Allowed keys here: {', '.join(fields)}; rig values as rig.<key>")
+                                 f"allowed keys here: {', '.join(fields)}; rig values as rig.<key>")
         model = model_in(fields[part].annotation)
         nxt = parts[depth + 1] if depth < len(parts) - 1 else None
         if model is None and isinstance(nxt, str) and not _is_mapping(fields[part].annotation):
@@ -455,7 +455,7 @@ def _check_rig_key(parts: list[str | int], rig_raw: dict, key: str, where: str) 
             close = difflib.get_close_matches(str(part), allowed, n=1, cutoff=0.6)
             hint = f" Did you mean '{close[0]}'?" if close else ""
             raise UserInputError(f"{where}: the base rig has no key '{part}' in '{key}'.{hint} "
-                                 f"Allowed keys here: {', '.join(map(str, allowed)) or '(none: a list, use [i])'}")
+                                 f"allowed keys here: {', '.join(map(str, allowed)) or '(none: a list, use [i])'}")
         node = node[part]
     if isinstance(node, dict) and set(node) != {"value", "source"}:
         raise UserInputError(f"{where}: '{key}' is a group of rig values; allowed: one of its values, e.g. "

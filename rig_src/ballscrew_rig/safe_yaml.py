@@ -28,12 +28,20 @@ MAX_NODES = 200_000
 """Most YAML nodes accepted (bounds alias expansion, 'billion laughs')."""
 
 
-class UserInputError(ValueError):
-    """A mistake in a file or argument a user gave: one clear message, exit code 2."""
-
-
 _CONTROL_CHARACTER = re.compile(r"[\x00-\x08\x0b\x0c\x0e-\x1f\x7f-\x9f]")
 """C0 and C1 control characters and DEL; tab, newline and carriage return are text."""
+_NOT_ON_ONE_LINE = re.compile(r"[\x00-\x1f\x7f-\x9f\u2028\u2029]")
+
+
+class UserInputError(ValueError):
+    """A mistake in a file or argument a user gave: one clear message, exit code 2.
+
+    The message is kept on one line: a newline or control character that came with the user's
+    input (a key, a file name) is shown escaped (``\\n``, ``\\x07``)."""
+
+    def __init__(self, message: object = "") -> None:
+        text = str(message)
+        super().__init__(_NOT_ON_ONE_LINE.sub(lambda m: repr(m.group())[1:-1], text))
 _INT_TAG, _FLOAT_TAG = "tag:yaml.org,2002:int", "tag:yaml.org,2002:float"
 _YAML12_INT = re.compile(r"^[-+]?[0-9]+$")
 _YAML12_FLOAT = re.compile(r"""^(?:[-+]?(?:[0-9]+\.[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?
@@ -54,13 +62,14 @@ class _StrictLoader(yaml.SafeLoader):
         self._check_tree(node, 0, set())
         return super().construct_document(node)
 
-    def _check_tree(self, node: yaml.Node, depth: int, seen: set[int]) -> None:
+    def _check_tree(self, node: yaml.Node, depth: int, seen: set[int], key: str = "") -> None:
         if isinstance(node, yaml.ScalarNode) and isinstance(node.value, str):
             bad = _CONTROL_CHARACTER.search(node.value)
             if bad:
                 raise UserInputError(
-                    f"{self._path}: line {node.start_mark.line + 1}: value {_short(node.value)} holds the control "
-                    f"character U+{ord(bad.group()):04X}; allowed: printable text (tab and newline are fine)")
+                    f"{self._path}: line {node.start_mark.line + 1}: key '{key or '<top level>'}' has value "
+                    f"{_short(node.value)} with the control character U+{ord(bad.group()):04X}; allowed: printable "
+                    "text (tab and newline are fine)")
         if depth > MAX_DEPTH:
             raise UserInputError(
                 f"{self._path}: line {node.start_mark.line + 1}: nesting deeper than {MAX_DEPTH} levels; "
@@ -69,6 +78,7 @@ class _StrictLoader(yaml.SafeLoader):
         if self._nodes > MAX_NODES:
             raise UserInputError(
                 f"{self._path}: more than {MAX_NODES} YAML nodes (aliases expanded); allowed: a scenario-sized file")
+        path = key
         if isinstance(node, yaml.MappingNode):
             keys: dict[Any, int] = {}
             for key_node, value_node in node.value:
@@ -78,11 +88,12 @@ class _StrictLoader(yaml.SafeLoader):
                         f"{self._path}: line {key_node.start_mark.line + 1}: duplicate key '{key}' "
                         f"(first on line {keys[key]}); allowed: each key once per mapping")
                 keys[key] = key_node.start_mark.line + 1
-                self._check_tree(key_node, depth + 1, seen)
-                self._check_tree(value_node, depth + 1, seen)
+                here = f"{path}.{key}" if path else str(key)
+                self._check_tree(key_node, depth + 1, seen, here)
+                self._check_tree(value_node, depth + 1, seen, here)
         elif isinstance(node, yaml.SequenceNode):
-            for item in node.value:
-                self._check_tree(item, depth + 1, seen)
+            for i, item in enumerate(node.value):
+                self._check_tree(item, depth + 1, seen, f"{path}[{i}]")
 
 
 def _refuse_tag(loader: yaml.SafeLoader, tag_suffix: str, node: yaml.Node) -> Any:

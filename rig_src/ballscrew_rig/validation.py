@@ -198,7 +198,7 @@ def describe_validation_error(exc: ValidationError, model: type[BaseModel], wher
         name = str(loc[-1]) if loc else ""
         close = difflib.get_close_matches(name, allowed, n=1, cutoff=0.6)
         hint = f" Did you mean '{close[0]}'?" if close else ""
-        return (f"{where}: unknown key '{key}'.{hint} Allowed keys here: {', '.join(allowed) or '(none)'}")
+        return (f"{where}: unknown key '{key}'.{hint} allowed keys here: {', '.join(allowed) or '(none)'}")
     if kind == "missing":
         return f"{where}: missing key '{key}'; allowed: it is required"
     msg = err.get("msg", "invalid value")
@@ -217,6 +217,8 @@ def describe_validation_error(exc: ValidationError, model: type[BaseModel], wher
         return f"{where}: key '{key}' has value {_short(value)}; allowed: {expected}"
     if msg.startswith("Value error, "):
         msg = msg[len("Value error, "):]
+    if "allowed" not in msg:  # pydantic's own words: "Input should be a valid string" -> "allowed: a valid string"
+        msg = "allowed: " + (msg[len("Input should be "):] if msg.startswith("Input should be ") else msg)
     if isinstance(value, dict) and kind == "value_error":  # a check over a mapping: its message names the keys
         return f"{where}: {msg}" if not loc else f"{where}: key '{key}': {msg}"
     return f"{where}: key '{key}' has value {_short(value)}; {msg}"
