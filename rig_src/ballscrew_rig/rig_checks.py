@@ -3,7 +3,8 @@
 The schema of :mod:`ballscrew_rig.rig` checks each value (positive lengths, angles in range) and each
 section (spindle sections tile the spindle, a nut's bore is inside its body). These checks relate the
 sections to each other, so that an impossible rig is a user mistake (exit 2) before any model runs:
-the thread's root inside its nominal diameter, the nut bores around the screw, the nuts side by side
+the thread's root inside its nominal diameter, the nut bores around the screw, the balls on their
+helix turns, the test and counter nut one ball set (as the mechanical model requires), the nuts side by side
 without overlap and together shorter than the travel region, the sockets around their nuts, the
 bearing dummies on the spindle and in their supports, every sensor on or inside its body, and a
 thermal mesh of bounded size. Each message names the rig key, its value and what is allowed.
@@ -45,7 +46,7 @@ def check_rig(rig: Any, where: str) -> None:
     UserInputError
         The first inconsistency, naming the rig key, its value and what is allowed.
     """
-    for check in (_thread, _nut_bores, _nuts_side_by_side, _nut_system_fits_travel, _sockets, _bearing_seats,
+    for check in (_thread, _nut_bores, _ball_tracks, _nut_pair, _nuts_side_by_side, _nut_system_fits_travel, _sockets, _bearing_seats,
                   _blocks, _sensors, _mesh):
         problem = check(rig)
         if problem is not None:
@@ -89,6 +90,30 @@ def _nut_bores(rig: Any):
             return (f"nuts.{name}.inner_diameter_m", nut.inner_diameter_m,
                     f"at least the screw's outer diameter {_mm(screw)} (spindle.sections 'thread'): the nut bore "
                     "surrounds the screw")
+    return None
+
+
+def _ball_tracks(rig: Any):
+    th = rig.spindle.thread
+    for name, nut in _nuts(rig).items():
+        if nut.balls_per_turn * th.ball_diameter_m > th.helix_length_per_turn_m * (1 + 1e-9):
+            return (f"nuts.{name}.balls_per_turn", nut.balls_per_turn,
+                    f"at most {int(th.helix_length_per_turn_m / th.ball_diameter_m)}: balls of "
+                    f"{_mm(th.ball_diameter_m)} side by side on one helix turn of {_mm(th.helix_length_per_turn_m)}")
+        if nut.turns * th.lead_m > nut.length_m * (1 + 1e-9):
+            return (f"nuts.{name}.turns", nut.turns,
+                    f"at most length_m / spindle.thread.lead_m = {int(nut.length_m / th.lead_m + 1e-9)}: the loaded "
+                    "turns lie inside the nut body")
+    return None
+
+
+def _nut_pair(rig: Any):
+    """The mechanical model's one ball-set geometry for the preloaded pair (ballscrew_mechanical.model)."""
+    tn, cn = rig.nuts.test_nut, rig.nuts.counter_nut
+    for key in ("groove_conformity", "contact_angle_deg"):
+        if getattr(cn, key) != getattr(tn, key):
+            return (f"nuts.counter_nut.{key}", getattr(cn, key),
+                    f"the test nut's value {getattr(tn, key):g} (the preloaded pair is one ball set)")
     return None
 
 

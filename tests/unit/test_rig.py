@@ -174,6 +174,12 @@ def _rig_with(tmp_path, rig_path, edits) -> "Path":
     # 0.2 mm x 0.3 mm spindle elements: 100 radial x (156 + 2467) axial = 262 300 elements
     ({"thermal_mesh.spindle_radial_element_m": 2e-4, "thermal_mesh.spindle_axial_element_m": 3e-4},
      "thermal_mesh.spindle_radial_element_m", "at most 200000 elements"),
+    # 22 balls of 6 mm need 132 mm, one helix turn at d_m = 40 mm, lead 10 mm is 126.1 mm
+    ({"nuts.test_nut.balls_per_turn": 22}, "nuts.test_nut.balls_per_turn", "at most 21"),
+    # 6 turns of 10 mm lead in a 50 mm nut
+    ({"nuts.counter_nut.turns": 6}, "nuts.counter_nut.turns", "at most length_m / spindle.thread.lead_m = 5"),
+    # the mechanical model refused this only at run time (ballscrew_mechanical.model._ball_set)
+    ({"nuts.counter_nut.contact_angle_deg": 40.0}, "nuts.counter_nut.contact_angle_deg", "the test nut's value 45"),
     # bore of an 80 mm support wider than the 150 mm block is impossible (negative volume)
     ({"supports.fixed_bearing_support.bore_diameter_m": 0.2}, "supports.fixed_bearing_support.bore_diameter_m",
      "the bore lies inside the block"),
