@@ -171,3 +171,14 @@ def test_chunked_simulate_equals_one_simulate(rig, increment_s):
     assert np.abs(whole.state.temperatures_K - chunked.state.temperatures_K).max() < 1e-9
     assert chunked.outputs()["heat_in_J"] == pytest.approx(whole.outputs()["heat_in_J"], rel=1e-9)
     assert np.ptp(_sensors(log.iloc[-1])) > 0.1      # the run heated the rig: the comparison means something
+
+
+@pytest.mark.parametrize("torque", [-0.1, float("nan"), lambda w: 0.4 - 0.01 * w])
+def test_negative_or_non_finite_torque_is_refused_with_its_value(rig, torque):
+    """A torque < 0 or NaN where the cycle evaluates it: UserInputError naming the key and the value
+    (the function turns negative above 40 rad/s, inside the 500 rpm cycle)."""
+    from ballscrew_rig import UserInputError
+
+    model = ThermalModel(rig, rig.thermal_parameters.calibrated)
+    with pytest.raises(UserInputError, match=r"'nut_friction_torque_Nm' = (-|nan).*allowed: finite torques >= 0"):
+        model.simulate(reference_cycle(rig), 60.0, torque, 293.15, 60.0)

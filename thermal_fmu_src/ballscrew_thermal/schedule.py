@@ -58,8 +58,10 @@ def cycle_sources_W(system, pieces: SpeedPieces, nut_torque_Nm, torque_breaks_ra
 
     def nut_power(w):
         m = np.asarray(nut_torque_Nm(w), dtype=float)
-        if not (np.all(np.isfinite(m)) and np.all(m >= 0)):
-            raise UserInputError("simulate 'nut_friction_torque_Nm': allowed: finite torques >= 0")
+        bad = ~(np.isfinite(m) & (m >= 0))
+        if bad.any():
+            raise UserInputError(f"simulate 'nut_friction_torque_Nm' = {float(m[bad].flat[0])!r} N m at |omega| = "
+                                 f"{np.broadcast_to(w, m.shape)[bad].flat[0]:.6g} rad/s; allowed: finite torques >= 0")
         return m * w * p.nut_screw_factor                                            # Eq. 33
 
     return np.column_stack([
