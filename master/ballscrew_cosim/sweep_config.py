@@ -45,6 +45,8 @@ import yaml
 from pydantic import Field, ValidationError, ValidationInfo, field_validator, model_validator
 
 from ballscrew_rig import Rig, UserInputError, load_rig, load_yaml_mapping
+from ballscrew_rig.paths import resolve_path
+from ballscrew_rig.safe_yaml import check_input_path
 from ballscrew_rig.validation import StrictModel, model_in, validate_or_raise
 
 from . import __version__
@@ -241,10 +243,11 @@ def load_sweep(path: Path | str) -> Sweep:
     where = f"sweep '{path}'"
     raw = load_yaml_mapping(path, "sweep")
     spec: SweepFile = validate_or_raise(SweepFile, raw, where)
-    base_path = (path.resolve().parent / spec.base).resolve()
-    if not base_path.is_file():
-        raise UserInputError(f"{where}: key 'base' has value '{spec.base}', but '{base_path}' does not exist; "
-                             "allowed: a scenario YAML file path relative to the sweep file")
+    base_path = resolve_path(path.resolve().parent, spec.base)
+    try:
+        check_input_path(base_path, "scenario", "a scenario YAML file path relative to the sweep file")
+    except UserInputError as exc:
+        raise UserInputError(f"{where}: key 'base' has value '{spec.base}', but {exc}") from None
     base_scn = load_scenario(base_path)
     base_raw = load_yaml_mapping(base_path, "scenario")
     rig_path = base_scn.rig_path

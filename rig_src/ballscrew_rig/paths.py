@@ -52,8 +52,12 @@ def resolve_rig_reference(reference: str, base_dir: Path) -> Path:
     relative to ``base_dir`` (the scenario's folder). Existence is not checked here (a symlink loop
     or a NUL character gives the absolute, unresolved path; reading it reports the problem)."""
     shipped = shipped_rigs() if is_rig_name(reference) else {}
-    if reference in shipped:
-        return shipped[reference]
+    return shipped[reference] if reference in shipped else resolve_path(base_dir, reference)
+
+
+def resolve_path(base_dir: Path, reference: str) -> Path:
+    """``base_dir / reference`` resolved; the absolute, unresolved path if it cannot be resolved (a
+    symlink loop, a NUL character): reading it then reports the problem in one message."""
     try:
         return (base_dir / reference).resolve()
     except (OSError, RuntimeError, ValueError):  # RuntimeError: a symlink loop (Python < 3.13)

@@ -371,3 +371,10 @@ def test_run_at_the_temperature_bounds_is_finite(tmp_path, rig_path):
     # about 0.5 N m x 52 rad/s = 26 W into about 1 kg x 470 J/(kg K): 0.55 K), so every sensor lies between
     # the air and the initial temperature + 1 K
     assert all(MIN_TEMPERATURE_DEGC <= v <= MAX_INITIAL_TEMPERATURE_DEGC + 1.0 for v in summary["sensors_degC"].values())
+
+
+def test_sweep_base_that_is_a_directory(tmp_path):
+    (tmp_path / "base.yaml").mkdir()
+    sweep = tmp_path / "s.yaml"
+    sweep.write_text("name: s\nbase: base.yaml\ngrid:\n  duration_s: [300, 600]\n", encoding="utf-8")
+    _one_line_error(*_cli("sweep", str(sweep), "--dry-run", "--out", str(tmp_path / "out")), "'base'", "is a directory")
