@@ -35,8 +35,8 @@ def _set_thermal_inputs(inst, speed=52.0, position=0.8, torque=0.4, ambient=293.
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
 def test_thermal_non_finite_input_is_an_error_and_instance_survives(thermal, bad):
     thermal.initialize()
-    _set_thermal_inputs(thermal, speed=bad)
-    with pytest.raises(SolverFailure, match="spindle_speed.*allowed: a finite number"):
+    _set_thermal_inputs(thermal, ambient=bad)  # internal-cycle mode (thermal_parameters_fmi): ambient is read
+    with pytest.raises(SolverFailure, match="ambient_temperature.*allowed: a finite number"):
         thermal.do_step(0.0, 1.0)
     _set_thermal_inputs(thermal)
     thermal.do_step(0.0, 1.0)  # usable again
@@ -76,7 +76,7 @@ def test_mechanical_non_finite_temperature_is_an_error(mechanical):
     assert math.isnan(mechanical.real_getter(["displacement"])()[0])
     assert mechanical.get_integer(["solver_status"]) == [1]
     setter([293.15])
-    mechanical.do_step(1.0, 1.0)
+    mechanical.do_step(0.0, 1.0)  # the discarded step did not advance the FMU's time
     assert mechanical.get_integer(["solver_status"]) == [0]
     assert abs(mechanical.real_getter(["displacement"])()[0]) < 1e-9  # cold, unloaded: zero
 

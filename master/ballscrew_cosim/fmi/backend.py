@@ -98,12 +98,30 @@ class FmuInstance:
         self._fn = self.fmu._functions
         self._raw_do_step = self._fn["fmi2DoStep"]
         self.time_s = 0.0
+        self.failure = ""
+        """Set by the first fmi2Error / fmi2Fatal: the message; every later call is refused (FMI 2.0
+        allows only fmi2FreeInstance after fmi2Error, and no call at all after fmi2Fatal)."""
+        self._fatal = False
 
     # -- checked raw calls ---------------------------------------------------------------------
     def check(self, status: int, what: str) -> None:
         if status > 1:
-            raise FmuCallError(f"{self.md.modelName}: {what} returned {STATUS.get(status, status)}: "
+            self._fail(status, f"{what} returned {STATUS.get(status, status)}: "
                                f"{self.log.last_error() or 'no log message'}")
+
+    def _fail(self, status: int, text: str) -> None:
+        """Raise FmuCallError with one line; after Error or Fatal the instance takes no more calls."""
+        message = f"{self.md.modelName}: {' '.join(str(text).split())}"
+        if status >= 3 and not self.failure:
+            self.failure, self._fatal = message, status >= 4
+        raise FmuCallError(message)
+
+    def usable(self, what: str) -> None:
+        """Raise FmuCallError instead of calling ``what`` on a freed or failed instance."""
+        if self.fmu is None:
+            raise FmuCallError(f"{self.md.modelName}: {what} refused: the instance was freed")
+        if self.failure:
+            raise FmuCallError(f"{self.md.modelName}: {what} refused: the instance failed earlier ({self.failure})")
 
     def set_parameters(self, values: dict[str, Any]) -> None:
         """Set start values of parameters (before initialisation), by FMI name and declared type."""
@@ -122,19 +140,20 @@ class FmuInstance:
                 else:
                     self.fmu.setString(vr, [str(value)])
             except Exception as exc:  # FMICallException
-                raise FmuCallError(f"{self.md.modelName}: setting {name} = {value!r} failed: {exc}") from None
+                self._fail(getattr(exc, "status", 3), f"setting {name} = {value!r} failed: {exc}; "
+                                                      f"{self.log.last_error()}")
 
     def initialize(self, start_time_s: float = 0.0, stop_time_s: float | None = None) -> None:
+        self.usable("initialisation")
         try:
             self.fmu.setupExperiment(startTime=start_time_s, stopTime=stop_time_s)
             self.fmu.enterInitializationMode()
             self.fmu.exitInitializationMode()
         except Exception as exc:  # noqa: BLE001
-            raise FmuCallError(f"{self.md.modelName}: initialisation failed: {exc}; "
-                               f"{self.log.last_error()}") from None
+            self._fail(getattr(exc, "status", 3), f"initialisation failed: {exc}; {self.log.last_error()}")
         errors = [text for status, text in self.log.messages if status >= 3]
         if errors:
-            raise FmuCallError(f"{self.md.modelName}: {errors[-1]}")
+            self._fail(3, errors[-1])
         self.time_s = start_time_s
 
     def real_setter(self, names: list[str]) -> Callable[[Any], None]:
@@ -146,6 +165,7 @@ class FmuInstance:
         component = self.fmu.component
 
         def setter(values: Any) -> None:
+            self.usable("fmi2SetReal")
             buf[:] = values
             self.check(fn(component, vr, n, buf), "fmi2SetReal")
 
@@ -160,52 +180,67 @@ class FmuInstance:
         component = self.fmu.component
 
         def getter() -> np.ndarray:
+            self.usable("fmi2GetReal")
             self.check(fn(component, vr, n, buf), "fmi2GetReal")
             return np.frombuffer(buf, dtype=np.float64, count=n).copy()
 
         return getter
 
     def get_integer(self, names: list[str]) -> list[int]:
-        return self.fmu.getInteger([self.vr[n] for n in names])
+        self.usable("fmi2GetInteger")
+        try:
+            return self.fmu.getInteger([self.vr[n] for n in names])
+        except Exception as exc:  # noqa: BLE001 - FMICallException
+            self._fail(getattr(exc, "status", 3), f"fmi2GetInteger failed: {exc}; {self.log.last_error()}")
 
     def do_step(self, time_s: float, step_s: float) -> None:
+        self.usable("fmi2DoStep")
         self.check(self._raw_do_step(self.fmu.component, time_s, step_s, 1), f"fmi2DoStep(t = {time_s:g}, h = {step_s:g})")
         self.time_s = time_s + step_s
 
     def get_state(self) -> Any:
         """``fmi2GetFMUstate``: the FMU's whole state (free it with :meth:`free_state`)."""
+        self.usable("fmi2GetFMUstate")
         try:
             return self.fmu.getFMUstate()
         except Exception as exc:  # noqa: BLE001 - FMICallException
-            raise FmuCallError(f"{self.md.modelName}: fmi2GetFMUstate failed: {exc}; {self.log.last_error()}") from None
+            self._fail(getattr(exc, "status", 3), f"fmi2GetFMUstate failed: {exc}; {self.log.last_error()}")
 
     def set_state(self, state: Any) -> None:
         """``fmi2SetFMUstate``."""
+        self.usable("fmi2SetFMUstate")
         try:
             self.fmu.setFMUstate(state)
         except Exception as exc:  # noqa: BLE001
-            raise FmuCallError(f"{self.md.modelName}: fmi2SetFMUstate failed: {exc}; {self.log.last_error()}") from None
+            self._fail(getattr(exc, "status", 3), f"fmi2SetFMUstate failed: {exc}; {self.log.last_error()}")
 
     def free_state(self, state: Any) -> None:
-        if self.fmu is not None and state is not None:
+        """``fmi2FreeFMUstate``; nothing on a freed or failed instance (its states went with it)."""
+        if self.fmu is not None and not self.failure and state is not None:
             self.fmu.freeFMUstate(state)
 
     def serialize_state(self, state: Any) -> bytes:
         """``fmi2SerializedFMUstateSize`` + ``fmi2SerializeFMUstate``."""
+        self.usable("fmi2SerializeFMUstate")
         return bytes(self.fmu.serializeFMUstate(state))
 
     def deserialize_state(self, data: bytes) -> Any:
         """``fmi2DeSerializeFMUstate``: a state to pass to :meth:`set_state` (free it with :meth:`free_state`)."""
+        self.usable("fmi2DeSerializeFMUstate")
         return self.fmu.deSerializeFMUstate(bytes(data))
 
     def close(self) -> None:
+        """fmi2Terminate and fmi2FreeInstance; after fmi2Error only the free, after fmi2Fatal neither
+        (the instance is leaked: FMI 2.0 allows no call on it)."""
         if self.fmu is None:
             return
-        try:
-            self.fmu.terminate()
-        except Exception:  # noqa: BLE001 - a failed instance may refuse; free it anyway
-            pass
-        self.fmu.freeInstance()
+        if not self.failure:
+            try:
+                self.fmu.terminate()
+            except Exception:  # noqa: BLE001 - a failed instance may refuse; free it anyway
+                pass
+        if not self._fatal:
+            self.fmu.freeInstance()
         self.fmu = None
         if self._own_dir:
             shutil.rmtree(self.unzip_dir, ignore_errors=True)

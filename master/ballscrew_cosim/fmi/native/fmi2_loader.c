@@ -29,8 +29,15 @@
  *     messages only with loggingOn / fmi2SetDebugLogging(on). pythonfmu passes each message as the
  *     format string, so a '%' in it broke printf-style loggers: the loader doubles every '%'.
  *   - A refused call (the slave sets the Integer REFUSAL_VALUE_REFERENCE, see
- *     ballscrew_rig/fmi2_guard.py) returns fmi2Error: read after fmi2ExitInitializationMode and
- *     fmi2Set*, the calls a slave can refuse.
+ *     ballscrew_rig/fmi2_guard.py) returns fmi2Error: read after fmi2ExitInitializationMode,
+ *     fmi2Set*, fmi2Get* and fmi2DoStep, the calls a slave can refuse (an unknown value reference
+ *     or a variable of another type, a step at the wrong time, a step with non-finite outputs...).
+ *   - fmi2Instantiate checks the GUID against the one in the FMU's modelDescription.xml (read once,
+ *     from ../../modelDescription.xml beside this library): another GUID, or NULL, is logged with
+ *     both GUIDs and returns NULL.
+ *   - Arguments pythonfmu would dereference unchecked (a NULL array for n > 0 values, a NULL
+ *     string in fmi2SetString, a NULL FMU state or size pointer) make the call return fmi2Error
+ *     with a message, before pythonfmu sees them; the instance stays usable.
  *   - pythonfmu answers a Python exception with fmi2Fatal, but it has then already released the
  *     slave object it will release again in fmi2FreeInstance / fmi2Reset and call into on the next
  *     call (a crash of the host). Such an instance is reported as fmi2Error (other instances are
@@ -80,72 +87,91 @@ typedef struct {
 #error "compile with -DREFUSAL_VALUE_REFERENCE=<vr> (ballscrew_rig.fmi2_guard.REFUSAL_VALUE_REFERENCE)"
 #endif
 
-/* The fmi2* functions of FMI 2.0 CS a slave can refuse: (name, parameters, arguments). */
+/* Argument checks of the forwarders: a message if pythonfmu must not get these arguments, else NULL. */
+#define NO_CHECK NULL
+#define ARRAYS(n, a, b) ((n) && (!(a) || !(b)) ? "a NULL value-reference or value array for n > 0" : NULL)
+#define POINTERS(a, b) (!(a) || !(b) ? "a NULL FMU state, size or buffer pointer" : NULL)
+
+/* The fmi2* functions of FMI 2.0 CS a slave can refuse: (name, parameters, arguments, check). */
 #define FMI2_REFUSABLE_FUNCTIONS(X)                                                                 \
-    X(fmi2ExitInitializationMode, (fmi2Component c), (c))                                          \
+    X(fmi2ExitInitializationMode, (fmi2Component c), (c), NO_CHECK)                                \
     X(fmi2SetReal, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real v[]), \
-      (c, vr, n, v))                                                                                \
+      (c, vr, n, v), ARRAYS(n, vr, v))                                                              \
     X(fmi2SetInteger,                                                                               \
       (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer v[]),            \
-      (c, vr, n, v))                                                                                \
+      (c, vr, n, v), ARRAYS(n, vr, v))                                                              \
     X(fmi2SetBoolean,                                                                               \
       (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean v[]),            \
-      (c, vr, n, v))                                                                                \
+      (c, vr, n, v), ARRAYS(n, vr, v))                                                              \
     X(fmi2SetString,                                                                                \
       (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String v[]),             \
-      (c, vr, n, v))
+      (c, vr, n, v), null_string(n, vr, v))                                                         \
+    X(fmi2GetReal, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]),      \
+      (c, vr, n, v), ARRAYS(n, vr, v))                                                              \
+    X(fmi2GetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[]), \
+      (c, vr, n, v), ARRAYS(n, vr, v))                                                              \
+    X(fmi2GetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[]), \
+      (c, vr, n, v), ARRAYS(n, vr, v))                                                              \
+    X(fmi2GetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[]),   \
+      (c, vr, n, v), ARRAYS(n, vr, v))                                                              \
+    X(fmi2DoStep, (fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior), (c, t, h, noSetPrior), \
+      NO_CHECK)
 
-/* The other fmi2* functions that take an instance (fmi2SetDebugLogging is handled on its own). */
+/* The other fmi2* functions that take an instance (fmi2SetDebugLogging and fmi2FreeFMUstate are
+ * handled on their own). */
 #define FMI2_PLAIN_FUNCTIONS(X)                                                                     \
     X(fmi2SetupExperiment, (fmi2Component c, fmi2Boolean tolDefined, fmi2Real tol, fmi2Real start, \
                             fmi2Boolean stopDefined, fmi2Real stop),                                \
-      (c, tolDefined, tol, start, stopDefined, stop))                                               \
-    X(fmi2EnterInitializationMode, (fmi2Component c), (c))                                         \
-    X(fmi2Terminate, (fmi2Component c), (c))                                                       \
-    X(fmi2Reset, (fmi2Component c), (c))                                                           \
-    X(fmi2GetReal, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]),      \
-      (c, vr, n, v))                                                                                \
-    X(fmi2GetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[]), \
-      (c, vr, n, v))                                                                                \
-    X(fmi2GetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[]), \
-      (c, vr, n, v))                                                                                \
-    X(fmi2GetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[]),   \
-      (c, vr, n, v))                                                                                \
-    X(fmi2GetFMUstate, (fmi2Component c, fmi2FMUstate *s), (c, s))                                 \
-    X(fmi2SetFMUstate, (fmi2Component c, fmi2FMUstate s), (c, s))                                  \
-    X(fmi2FreeFMUstate, (fmi2Component c, fmi2FMUstate *s), (c, s))                                \
-    X(fmi2SerializedFMUstateSize, (fmi2Component c, fmi2FMUstate s, size_t *size), (c, s, size))   \
+      (c, tolDefined, tol, start, stopDefined, stop), NO_CHECK)                                     \
+    X(fmi2EnterInitializationMode, (fmi2Component c), (c), NO_CHECK)                               \
+    X(fmi2Terminate, (fmi2Component c), (c), NO_CHECK)                                             \
+    X(fmi2Reset, (fmi2Component c), (c), NO_CHECK)                                                 \
+    X(fmi2GetFMUstate, (fmi2Component c, fmi2FMUstate *s), (c, s), POINTERS(s, s))                 \
+    X(fmi2SetFMUstate, (fmi2Component c, fmi2FMUstate s), (c, s), POINTERS(s, s))                  \
+    X(fmi2SerializedFMUstateSize, (fmi2Component c, fmi2FMUstate s, size_t *size), (c, s, size),   \
+      POINTERS(s, size))                                                                            \
     X(fmi2SerializeFMUstate, (fmi2Component c, fmi2FMUstate s, fmi2Byte b[], size_t size),          \
-      (c, s, b, size))                                                                              \
+      (c, s, b, size), POINTERS(s, b))                                                              \
     X(fmi2DeSerializeFMUstate, (fmi2Component c, const fmi2Byte b[], size_t size, fmi2FMUstate *s), \
-      (c, b, size, s))                                                                              \
+      (c, b, size, s), POINTERS(b, s))                                                              \
     X(fmi2GetDirectionalDerivative,                                                                 \
       (fmi2Component c, const fmi2ValueReference u[], size_t nu, const fmi2ValueReference z[],      \
        size_t nz, const fmi2Real du[], fmi2Real dz[]),                                              \
-      (c, u, nu, z, nz, du, dz))                                                                    \
+      (c, u, nu, z, nz, du, dz), NO_CHECK)                                                          \
     X(fmi2SetRealInputDerivatives,                                                                  \
       (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer order[],         \
        const fmi2Real v[]),                                                                         \
-      (c, vr, n, order, v))                                                                         \
+      (c, vr, n, order, v), NO_CHECK)                                                               \
     X(fmi2GetRealOutputDerivatives,                                                                 \
       (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer order[],         \
        fmi2Real v[]),                                                                               \
-      (c, vr, n, order, v))                                                                         \
-    X(fmi2DoStep, (fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior), (c, t, h, noSetPrior)) \
-    X(fmi2CancelStep, (fmi2Component c), (c))                                                      \
-    X(fmi2GetStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Status *v), (c, k, v))          \
-    X(fmi2GetRealStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Real *v), (c, k, v))        \
-    X(fmi2GetIntegerStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Integer *v), (c, k, v))  \
-    X(fmi2GetBooleanStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Boolean *v), (c, k, v))  \
-    X(fmi2GetStringStatus, (fmi2Component c, const fmi2StatusKind k, fmi2String *v), (c, k, v))
+      (c, vr, n, order, v), NO_CHECK)                                                               \
+    X(fmi2CancelStep, (fmi2Component c), (c), NO_CHECK)                                            \
+    X(fmi2GetStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Status *v), (c, k, v), NO_CHECK) \
+    X(fmi2GetRealStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Real *v), (c, k, v), NO_CHECK) \
+    X(fmi2GetIntegerStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Integer *v), (c, k, v),  \
+      NO_CHECK)                                                                                     \
+    X(fmi2GetBooleanStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Boolean *v), (c, k, v),  \
+      NO_CHECK)                                                                                     \
+    X(fmi2GetStringStatus, (fmi2Component c, const fmi2StatusKind k, fmi2String *v), (c, k, v),    \
+      NO_CHECK)
 
 /* pythonfmu's functions, resolved once by load_pythonfmu(). */
-#define DECLARE_POINTER(name, params, args) static fmi2Status (*p_##name) params;
+#define DECLARE_POINTER(name, params, args, check) static fmi2Status (*p_##name) params;
 FMI2_REFUSABLE_FUNCTIONS(DECLARE_POINTER)
 FMI2_PLAIN_FUNCTIONS(DECLARE_POINTER)
 static fmi2Component (*p_fmi2Instantiate)(fmi2String, fmi2Type, fmi2String, fmi2String,
                                           const fmi2CallbackFunctions *, fmi2Boolean, fmi2Boolean);
 static void (*p_fmi2FreeInstance)(fmi2Component);
+static fmi2Status (*p_fmi2FreeFMUstate)(fmi2Component, fmi2FMUstate *);
+
+/* "a NULL string" if fmi2SetString got one (pythonfmu would read it), else the array check. */
+static const char *null_string(size_t n, const fmi2ValueReference vr[], const fmi2String v[]) {
+    if (ARRAYS(n, vr, v)) return ARRAYS(n, vr, v);
+    for (size_t i = 0; i < n; i++)
+        if (!v[i]) return "a NULL string value";
+    return NULL;
+}
 
 /* The Python environment file: libpython, home (sys.base_prefix), executable, module search path. */
 typedef struct {
@@ -157,6 +183,8 @@ typedef struct {
 static pthread_mutex_t load_mutex = PTHREAD_MUTEX_INITIALIZER;
 static int load_state; /* 0: not tried, 1: loaded, -1: failed (error holds the reason) */
 static char error[2 * PATH_MAX + 512];
+static char model_guid[256];       /* the guid attribute of this FMU's modelDescription.xml */
+static char model_description[PATH_MAX + 32]; /* its path, for messages */
 
 /* Record why loading failed; returns -1. */
 static int fail(const char *format, ...) {
@@ -173,6 +201,32 @@ static int own_folder(char *out) {
     if (!dladdr((void *)own_folder, &info) || !info.dli_fname || !realpath(info.dli_fname, out))
         return fail("cannot determine the location of this FMU's binary (dladdr)");
     *strrchr(out, '/') = '\0';
+    return 0;
+}
+
+/* The guid attribute of the fmiModelDescription element of the FMU's modelDescription.xml (the
+ * FMU's root folder is two levels above this library) into model_guid. */
+static int read_guid(const char *folder) {
+    char file[PATH_MAX + 32];
+    snprintf(file, sizeof file, "%s/../../modelDescription.xml", folder);
+    if (!realpath(file, model_description)) snprintf(model_description, sizeof model_description, "%s", file);
+    FILE *f = fopen(model_description, "r");
+    if (!f) return fail("cannot read %s (to check the GUID given to fmi2Instantiate)", model_description);
+    static char head[65536]; /* the root element's start tag is at the top; load() runs once */
+    size_t n = fread(head, 1, sizeof head - 1, f);
+    fclose(f);
+    head[n] = '\0';
+    const char *root = strstr(head, "<fmiModelDescription");
+    const char *end = root ? strchr(root, '>') : NULL;
+    const char *attr = root;
+    while (attr && (attr = strstr(attr + 1, "guid=\"")) && attr < end && !strchr(" \t\r\n", attr[-1])) {
+    }
+    const char *value = attr && attr < end ? attr + 6 : NULL;
+    const char *close = value ? strchr(value, '"') : NULL;
+    if (!close || (size_t)(close - value) >= sizeof model_guid)
+        return fail("%s has no guid attribute in its fmiModelDescription element", model_description);
+    memcpy(model_guid, value, (size_t)(close - value));
+    model_guid[close - value] = '\0';
     return 0;
 }
 
@@ -327,13 +381,14 @@ static int load_pythonfmu(const char *folder) {
     snprintf(file, sizeof file, "%s/%s", folder, PYTHONFMU_LIBRARY);
     void *lib = dlopen(file, RTLD_NOW | RTLD_LOCAL | RTLD_NODELETE);
     if (!lib) return fail("cannot load pythonfmu's library %s: %s", file, dlerror());
-#define RESOLVE(name, params, args) \
+#define RESOLVE(name, params, args, check) \
     if (!(p_##name = (fmi2Status(*) params)dlsym(lib, #name))) return fail("%s lacks " #name, file);
     FMI2_REFUSABLE_FUNCTIONS(RESOLVE)
     FMI2_PLAIN_FUNCTIONS(RESOLVE)
     if (!(p_fmi2Instantiate = dlsym(lib, "fmi2Instantiate")) ||
-        !(p_fmi2FreeInstance = dlsym(lib, "fmi2FreeInstance")))
-        return fail("%s lacks fmi2Instantiate or fmi2FreeInstance", file);
+        !(p_fmi2FreeInstance = dlsym(lib, "fmi2FreeInstance")) ||
+        !(p_fmi2FreeFMUstate = (fmi2Status(*)(fmi2Component, fmi2FMUstate *))dlsym(lib, "fmi2FreeFMUstate")))
+        return fail("%s lacks fmi2Instantiate, fmi2FreeInstance or fmi2FreeFMUstate", file);
     void (*release_state)(void) = (void (*)(void))dlsym(lib, "finalizePythonInterpreter");
     if (!release_state || atexit(release_state))
         return fail("%s lacks finalizePythonInterpreter (not pythonfmu 0.7?)", file);
@@ -345,7 +400,7 @@ static int load(void) {
     pthread_mutex_lock(&load_mutex);
     if (!load_state) {
         char folder[PATH_MAX];
-        int failed = own_folder(folder) || load_python(folder) || load_pythonfmu(folder);
+        int failed = own_folder(folder) || read_guid(folder) || load_python(folder) || load_pythonfmu(folder);
         load_state = failed ? -1 : 1;
     }
     pthread_mutex_unlock(&load_mutex);
@@ -404,14 +459,15 @@ static fmi2Status checked(instance *w, fmi2Status s) {
     return fmi2Error;
 }
 
-/* After a refusable call returned OK: fmi2Error if the slave refused it (it logged why). */
+/* After a refusable call returned OK, Warning or Discard (pythonfmu's status of a step the slave
+ * did not make): fmi2Error if the slave refused it (it logged why). */
 static fmi2Status refusal(instance *w, fmi2Status s) {
     s = checked(w, s);
-    if (s != fmi2OK) return s;
+    if (s > fmi2Discard) return s;
     const fmi2ValueReference vr = REFUSAL_VALUE_REFERENCE;
     fmi2Integer refused = 0;
     fmi2Status read = checked(w, p_fmi2GetInteger(w->inner, &vr, 1, &refused));
-    return read != fmi2OK ? read : refused ? fmi2Error : fmi2OK;
+    return read != fmi2OK ? read : refused ? fmi2Error : s;
 }
 
 /* fmi2Error for a call on an instance that cannot take it. */
@@ -432,6 +488,18 @@ EXPORT fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String 
             emit(functions, name, fmi2Error, "logStatusError", error);
         else
             fprintf(stderr, "fmi2Instantiate: %s\n", error);
+        return NULL;
+    }
+    if (!guid || strcmp(guid, model_guid)) {
+        char message[sizeof model_guid + sizeof model_description + 512];
+        snprintf(message, sizeof message, "fmi2Instantiate: the GUID %s%.256s%s does not match this FMU's "
+                 "GUID \"%s\" (%s); allowed: the guid of the modelDescription.xml of the unpacked FMU (an "
+                 "FMU of another build?)", guid ? "\"" : "", guid ? guid : "NULL", guid ? "\"" : "",
+                 model_guid, model_description);
+        if (functions && functions->logger)
+            emit(functions, name, fmi2Error, "logStatusError", message);
+        else
+            fprintf(stderr, "%s\n", message);
         return NULL;
     }
     instance *w = calloc(1, sizeof *w);
@@ -466,16 +534,35 @@ EXPORT fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n,
     return fmi2OK;
 }
 
+/* fmi2Error for arguments pythonfmu must not get (why: a check's message). */
+static fmi2Status refuse_arguments(const instance *w, const char *function, const char *why) {
+    char message[512];
+    snprintf(message, sizeof message, "%s refused: %s; nothing was done", function, why);
+    log_error(w, message);
+    return fmi2Error;
+}
+
+/* FMI 2.0: a NULL *s is ignored. */
+EXPORT fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *s) {
+    instance *w = (instance *)c;
+    if (!w) return fmi2Error;
+    if (!s || !*s) return fmi2OK;
+    if (w->unusable) return refuse_unusable(w, "fmi2FreeFMUstate");
+    return checked(w, p_fmi2FreeFMUstate(w->inner, s));
+}
+
 /* The forwarders: unwrap the instance (parameter c is rebound to pythonfmu's instance). */
-#define FORWARD(name, params, args, after)              \
-    EXPORT fmi2Status name params {                     \
-        instance *w = (instance *)c;                    \
-        if (!w) return fmi2Error;                       \
-        if (w->unusable) return refuse_unusable(w, #name); \
-        c = w->inner;                                   \
-        return after(w, p_##name args);                 \
+#define FORWARD(name, params, args, check, after)                     \
+    EXPORT fmi2Status name params {                                   \
+        instance *w = (instance *)c;                                  \
+        if (!w) return fmi2Error;                                     \
+        if (w->unusable) return refuse_unusable(w, #name);            \
+        const char *why = check;                                      \
+        if (why) return refuse_arguments(w, #name, why);              \
+        c = w->inner;                                                 \
+        return after(w, p_##name args);                               \
     }
-#define FORWARD_REFUSABLE(name, params, args) FORWARD(name, params, args, refusal)
-#define FORWARD_PLAIN(name, params, args) FORWARD(name, params, args, checked)
+#define FORWARD_REFUSABLE(name, params, args, check) FORWARD(name, params, args, check, refusal)
+#define FORWARD_PLAIN(name, params, args, check) FORWARD(name, params, args, check, checked)
 FMI2_REFUSABLE_FUNCTIONS(FORWARD_REFUSABLE)
 FMI2_PLAIN_FUNCTIONS(FORWARD_PLAIN)
