@@ -4,6 +4,7 @@ Stribeck table) at the constant outputs ``nut_friction_curve.speed[k]``."""
 from __future__ import annotations
 
 import math
+import zipfile
 
 import numpy as np
 import pytest
@@ -48,11 +49,13 @@ def test_curve_variables_are_the_rig_curve(built_fmus, rig):
 
 
 @pytest.mark.parametrize("scale", [None, "steep"])
-def test_internal_cycle_mode_equals_simulate(built_fmus, rig, scale):
+def test_internal_cycle_mode_equals_simulate(built_fmus, rig, scale, tmp_path):
     """fmpy simulate_fmu in internal-cycle mode (7 s communication steps, 210 s) against one
     ThermalModel.simulate of the same cycle and curve: every sensor at every communication point to
     1e-9 K. scale None: the start values (the measured curve); "steep": curve inputs set to a torque
-    rising 4x over the curve speeds (the FMU follows its inputs, not the rig's table)."""
+    rising 4x over the curve speeds (the FMU follows its inputs, not the rig's table). The FMU is
+    unpacked whole (simulate_fmu of the .fmu file unpacks only binaries and resources, and the
+    loader reads modelDescription.xml for the GUID)."""
     cycle = _cycle(rig)
     measured = FrictionCurve.measured(rig)
     curve = measured if scale is None else \
@@ -61,7 +64,8 @@ def test_internal_cycle_mode_equals_simulate(built_fmus, rig, scale):
     if scale is not None:
         start.update({f"{FRICTION_CURVE_VARIABLE}.torque[{k + 1}]": float(v) for k, v in enumerate(curve.torques_Nm)})
     duration = 30 * STEP_S
-    res = simulate_fmu(str(built_fmus["BallScrewThermal"]), start_time=0.0, stop_time=duration, output_interval=STEP_S,
+    zipfile.ZipFile(built_fmus["BallScrewThermal"]).extractall(tmp_path)
+    res = simulate_fmu(str(tmp_path), start_time=0.0, stop_time=duration, output_interval=STEP_S,
                        start_values=start, output=list(SENSOR_NAMES), fmi_type="CoSimulation")
     model = ThermalModel(rig, rig.thermal_parameters.calibrated, time_increment_s=1.0)
     log = model.simulate(cycle, duration, curve, 293.15, record_every_s=STEP_S)
