@@ -25,8 +25,10 @@ def implicit_reference_run(model: ThermalModel, cycle, duration_s: float, dt_s: 
                            ambient_temperature_K: float, record_every_s: float) -> pd.DataFrame:
     """Run ``cycle`` from the model's initial state with the fully implicit reference scheme.
 
-    Inputs per increment as in :meth:`ThermalModel.simulate` (mean |omega|, time-mean overlap of the
-    nut's path within the increment).
+    Inputs per increment: the sources at the increment's mean |omega| (an independent, first-order
+    quadrature of the cycle's heat, which approaches the time integral ``ThermalModel.simulate``
+    takes as the increment shrinks: at 0.1 s only increments with a ramp or dwell boundary differ)
+    and the time-mean overlap of the nut's path within the increment.
     Returns time_s and T1..T18 [K] every ``record_every_s``.
     """
     s = model.system
