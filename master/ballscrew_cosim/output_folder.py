@@ -77,6 +77,42 @@ def _exchange(a: Path, b: Path) -> bool:
     raise OSError(err, os.strerror(err), str(b))
 
 
+class FolderLock:
+    """An exclusive ``fcntl.flock`` on ``.<name>.lock`` beside ``folder``; a second holder fails at once.
+
+    The lock file stays (removing it would let a third process lock a new file while the second
+    still waits on the old one); closing the descriptor, or the process ending, releases the lock.
+    """
+
+    def __init__(self, folder: Path, what: str = "run") -> None:
+        self.folder, self.what = folder, what
+        self._fd: int | None = None
+
+    def __enter__(self) -> "FolderLock":
+        lock_path = self.folder.parent / f".{self.folder.name}.lock"
+        try:
+            fd = os.open(lock_path, os.O_RDWR | os.O_CREAT, 0o666)
+        except OSError as exc:
+            raise UserInputError(f"output folder '{self.folder}' cannot be written ({exc.strerror}: "
+                                 f"'{lock_path}'); allowed: a folder you can write to") from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 32, 0).decode("ascii", "replace").strip() or "unknown"
+            os.close(fd)
+            raise UserInputError(f"output folder '{self.folder}' is being written by another {self.what} (process "
+                                 f"{holder}); allowed: wait for it to finish, or choose another --out") from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode("ascii"), 0)
+        self._fd = fd
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
+
+
 class OutputFolder:
     """Lock, check and stage the result folder ``out`` (see the module docstring).
 
@@ -89,7 +125,7 @@ class OutputFolder:
         self.out = out.resolve() if out.is_symlink() else Path(os.path.abspath(out))
         self.parent = self.out.parent
         self.staging: Path | None = None
-        self._lock_fd: int | None = None
+        self._lock = FolderLock(self.out)
         self._committed = False
 
     def _refuse(self, what: str) -> UserInputError:
@@ -103,35 +139,13 @@ class OutputFolder:
             self.parent.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             raise self._refuse(f"cannot be created ({exc.strerror} at '{exc.filename or self.parent}')") from None
-        self._lock()
+        self._lock.__enter__()
         try:
             self._check_and_stage()
         except BaseException:
-            self._unlock()
+            self._lock.__exit__()
             raise
         return self
-
-    def _lock(self) -> None:
-        lock_path = self.parent / f".{self.out.name}.lock"
-        try:
-            fd = os.open(lock_path, os.O_RDWR | os.O_CREAT, 0o666)
-        except OSError as exc:
-            raise self._refuse(f"cannot be written ({exc.strerror}: '{lock_path}')") from None
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            holder = os.pread(fd, 32, 0).decode("ascii", "replace").strip() or "unknown"
-            os.close(fd)
-            raise UserInputError(f"output folder '{self.out}' is being written by another run (process "
-                                 f"{holder}); allowed: wait for it to finish, or choose another --out") from None
-        os.ftruncate(fd, 0)
-        os.pwrite(fd, f"{os.getpid()}\n".encode("ascii"), 0)
-        self._lock_fd = fd
-
-    def _unlock(self) -> None:
-        if self._lock_fd is not None:
-            os.close(self._lock_fd)  # closing releases the flock; the lock file stays (removing it would race)
-            self._lock_fd = None
 
     def _check_and_stage(self) -> None:
         if self.out.is_dir():
@@ -184,7 +198,7 @@ class OutputFolder:
                 if not self._committed and self.staging is not None:
                     shutil.rmtree(self.staging, ignore_errors=True)
         finally:
-            self._unlock()
+            self._lock.__exit__()
 
 
 def write_text_umask(path: Path, text: str) -> None:

@@ -147,7 +147,7 @@ def run_sweep(sweep: Sweep, out_dir: Path | str, *, scheduler: str | None = None
     dict
         What ``sweep_summary.json`` holds: counts, paths, wall time, workers.
     """
-    from .sweep_report import build_table, write_plots, write_table
+    from .output_folder import FolderLock
 
     out_dir = Path(out_dir)
     try:
@@ -155,6 +155,16 @@ def run_sweep(sweep: Sweep, out_dir: Path | str, *, scheduler: str | None = None
     except OSError as exc:
         raise UserInputError(f"output folder '{out_dir}' cannot be created ({exc.strerror}); "
                              "allowed: a writable folder path") from None
+    with FolderLock(out_dir, "sweep"):  # two sweeps into one folder would mix their runs and table
+        return _run_sweep_locked(sweep, out_dir, scheduler=scheduler, workers=workers, client=client,
+                                 executor=executor, progress=progress, resume=resume, on_result=on_result)
+
+
+def _run_sweep_locked(sweep: Sweep, out_dir: Path, *, scheduler: str | None, workers: int | None, client: Any,
+                      executor: str, progress: bool, resume: bool,
+                      on_result: Callable[[dict], None] | None) -> dict[str, Any]:
+    from .sweep_report import build_table, write_plots, write_table
+
     if executor not in ("dask", "serial"):
         raise UserInputError(f"executor '{executor}'; allowed: 'dask' or 'serial'")
     t0 = time.perf_counter()

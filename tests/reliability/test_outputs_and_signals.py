@@ -215,11 +215,11 @@ def test_signal_during_run_exits_130_and_leaves_nothing(tmp_path, backend, sig, 
     children = run.tagged_processes()
     os.kill(run.proc.pid, sig)
     code = run.finish()
-    done = subprocess.CompletedProcess([], code, "", run.stderr)
-    assert_one_message(done, 130, f"interrupted ({signal.Signals(sig).name})")
-    assert "fmi2" not in run.stderr and "solver failure" not in run.stderr
-    assert not out.exists()
+    assert not out.exists()  # no partial folder (before issue 13: an empty out/ was created at the start)
     assert not [p for p in tmp_path.iterdir() if ".partial-" in p.name]
+    done = subprocess.CompletedProcess([], code, "", run.stderr)
+    assert "fmi2" not in run.stderr and "solver failure" not in run.stderr  # was: fmi2DoStep ... KeyboardInterrupt
+    assert_one_message(done, 130, f"interrupted ({signal.Signals(sig).name})")
     assert [p for p in children if p.pid != run.proc.pid and p.is_running()] == []
     assert run.tagged_processes() == []
 
@@ -326,3 +326,14 @@ def test_build_fmus_out_an_existing_file(tmp_path):
     proc = ballscrew("build-fmus", "--out", str(target))
     assert_one_message(proc, 2, "--out", "is a file")
     assert target.read_text() == "x"
+
+
+def test_second_sweep_into_the_same_folder_is_refused(tmp_path):
+    from ballscrew_cosim.output_folder import FolderLock
+
+    out = tmp_path / "sweep"
+    with FolderLock(out, "sweep"):  # as a running sweep holds it
+        proc = ballscrew("sweep", str(ROOT / "scenarios" / "sweep_speed_duration.yaml"), "--out", str(out),
+                         "--no-progress", "--workers", "1")
+    assert_one_message(proc, 2, "another sweep", str(os.getpid()))
+    assert not (out / "runs").exists() or list((out / "runs").iterdir()) == []
