@@ -65,7 +65,8 @@ NASTY_TEXT = st.sampled_from(["nan", "NaN", "inf", "-inf", "1e12", "-1e12", "1e3
                               "true", "null", "[1]"])
 NASTY_VALUES = st.one_of(
     st.none(), st.booleans(), st.integers(-10 ** 20, 10 ** 20), st.floats(allow_nan=True, allow_infinity=True),
-    st.text(max_size=8), NASTY_TEXT, st.lists(st.integers(-3, 3), max_size=3), st.just({}), st.just({"x": 1}))
+    st.text(max_size=8), NASTY_TEXT, st.lists(st.integers(-3, 3), max_size=3),
+    st.builds(dict), st.builds(lambda: {"x": 1}))   # fresh objects: st.just would share one that a later edit mutates
 SCALES = st.sampled_from([0.0, -1.0, 1e-9, 1e-3, 0.5, 1.5, 10.0, 1e9, float("nan")])
 
 

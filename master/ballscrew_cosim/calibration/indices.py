@@ -39,6 +39,17 @@ def _kelvin(temperature_degC: np.ndarray) -> np.ndarray:
     return temperature_degC + KELVIN_OFFSET_K
 
 
+def mspe_weights(measured: np.ndarray) -> np.ndarray:
+    """The weights 1 / y(i)^2 of Eq. 50 (y in K, see the module docstring) [1/K^2].
+
+    Parameters
+    ----------
+    measured
+        Measured temperatures [degC].
+    """
+    return 1.0 / _kelvin(np.asarray(measured, dtype=float)) ** 2
+
+
 def mspe(measured: np.ndarray, calculated: np.ndarray) -> np.ndarray | float:
     """Mean square percentage error, thesis Eq. 50, on absolute temperatures.
 
@@ -57,7 +68,7 @@ def mspe(measured: np.ndarray, calculated: np.ndarray) -> np.ndarray | float:
         MSPE [-] (a fraction, not per cent), one per column.
     """
     y, yhat = _pair(measured, calculated)
-    return np.mean((y - yhat) ** 2 / _kelvin(y) ** 2, axis=0)
+    return np.mean((y - yhat) ** 2 * mspe_weights(y), axis=0)
 
 
 def error_percent(measured: np.ndarray, calculated: np.ndarray) -> np.ndarray | float:

@@ -28,6 +28,7 @@ from ballscrew_rig.vocabulary import SENSOR_NAMES
 
 from .config import CalibrationFile, cycle_of, load_calibration, targets
 from .models import ExperimentCase, cached_rig, make_model, simulated_torque
+from .indices import mspe_weights
 from .measured_data import write_log
 
 DEFAULT_NOISE_K = 0.1
@@ -124,7 +125,7 @@ def identifiability(cal: CalibrationFile, cases: list[ExperimentCase], targets_d
         cols.append(np.concatenate([x.ravel() for x in d]))
     J = np.column_stack(cols)                                  # d T / d ln p [K]
     y = np.concatenate([t.ravel() for t in targets_degC])
-    w = 1.0 / y ** 2                                           # the MSPE weights of Eq. 50
+    w = mspe_weights(y)                                        # the MSPE weights of Eq. 50 (y in K)
     A = J.T @ (w[:, None] * J)                                 # Gauss-Newton matrix of the cost
     A_inv = np.linalg.inv(A)
     # white noise sigma on every sample: sandwich covariance of the weighted least-squares estimate
@@ -147,7 +148,7 @@ def identifiability(cal: CalibrationFile, cases: list[ExperimentCase], targets_d
     else:
         bias = np.zeros(len(names))
     b = np.concatenate([x.ravel() for x in base])
-    s = np.linalg.svd(J * np.sqrt(w)[:, None] / noise_K * float(np.mean(y)), compute_uv=False)
+    s = np.linalg.svd(J * np.sqrt(w)[:, None] / noise_K * float(np.mean(1.0 / np.sqrt(w))), compute_uv=False)
     vt = np.linalg.svd(J * np.sqrt(w)[:, None], full_matrices=False)[2]
     curvature = np.diag(A) / y.size
     tol = np.maximum(np.abs(np.expm1(bias)) + np.expm1(3.0 * se), 0.02)
