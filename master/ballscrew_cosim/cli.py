@@ -38,10 +38,12 @@ def _output_file(option: str, value: str) -> Path:
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
+    from .run import check_before_run
     from .scenario import load_scenario
 
     for path in args.files:
         scenario = load_scenario(path)
+        check_before_run(scenario)  # validate runs every check run runs
         cyc = scenario.cycle()
         lo, hi = cyc.position_range_m()
         print(f"{path}: OK  scenario '{scenario.name}', {scenario.duration_s:g} s, coupling "
@@ -169,7 +171,7 @@ def _cmd_export_ssp(args: argparse.Namespace) -> int:
     from .scenario import load_scenario
     from .fmi.ssp import export_ssp
 
-    path = export_ssp(load_scenario(args.scenario), Path(args.output))
+    path = export_ssp(load_scenario(args.scenario), _output_file("-o/--output", args.output))
     print(f"wrote {path}")
     return EXIT_OK
 

@@ -133,6 +133,8 @@ class OutputFolder:
                               "a previous run's folder (it is replaced as a whole) that you can write to")
 
     def __enter__(self) -> "OutputFolder":
+        if not self.out.name or self.out == self.parent:
+            raise self._refuse("is the root folder")
         if self.out.exists() and not self.out.is_dir():
             raise self._refuse(f"is {_kind(self.out)}, not a folder")
         try:

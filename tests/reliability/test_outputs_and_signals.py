@@ -295,6 +295,7 @@ def test_gif_has_one_frame_per_interval(tmp_path):
 
 def test_inverted_gif_range_is_refused_before_the_simulation(tmp_path):
     scenario = scenario_file(tmp_path, outputs={"gif": {"enabled": True, "temperature_range_degC": [30, 20]}})
+    assert_one_message(ballscrew("validate", str(scenario)), 2, "temperature_range_degC")
     proc = ballscrew("run", str(scenario), "--backend", "inprocess", "--out", str(tmp_path / "out"))
     assert_one_message(proc, 2, "temperature_range_degC")
     assert "mechanical solves" not in proc.stderr
@@ -315,9 +316,11 @@ def test_load_case_phase_shows_progress(tmp_path):
 
 # -- other commands --------------------------------------------------------------------------------
 
-def test_schema_into_a_missing_folder(tmp_path):
-    proc = ballscrew("schema", "-o", str(tmp_path / "missing" / "schema.json"))
-    assert_one_message(proc, 2, "does not exist")
+@pytest.mark.parametrize("command", [["schema"], ["export-ssp", str(QUICK)]])
+def test_file_output_into_a_missing_folder(tmp_path, command):
+    proc = ballscrew(*command, "-o", str(tmp_path / "missing" / "out.file"))
+    assert_one_message(proc, 2, "-o/--output", "does not exist")
+    assert not (tmp_path / "missing").exists()
 
 
 def test_build_fmus_out_an_existing_file(tmp_path):
