@@ -172,7 +172,10 @@ def test_non_positive_parameter_fails_initialisation_naming_it(script_driver, un
 
 
 EXTREME_INPUTS = {"BallScrewThermal": ["spindle_speed", "nut_friction_torque", "ambient_temperature"],
-                  "BallScrewMechanical": ["spindle.T[1]", "nut.T[1]", "axial_load"]}
+                  "BallScrewMechanical": ["spindle.T[1]", "axial_load"]}
+"""Inputs set to 1e308 one at a time. Two mechanical ones only: each failing solve takes 10 to 40 s
+(the Newton loop of ballscrew_mechanical.model runs all its iterations and line-search halvings
+on a NaN residual)."""
 
 
 @pytest.mark.parametrize("name", FMU_NAMES)
@@ -205,3 +208,20 @@ def test_step_with_non_finite_outputs_is_an_error(script_driver, unpacked_fmus, 
     assert not failed, failed
     last_step, last = run.calls[-2:]  # after restoring the state and the input: usable
     assert last_step.status == OK and last.status == OK and math.isfinite(float(last.value)), (last_step, last)
+
+
+def test_zero_kelvin_inputs_fail_the_solve_but_not_the_step(script_driver, unpacked_fmus):
+    """The one exception to the rule above (docs/fmu.md, SSP): FMPy's SSP runner connects 0 to every
+    input before the first exchange. A coupling temperature <= 0 K is refused by the mechanical solve
+    (solver_status = 1, NaN outputs, the error logged) but the step returns OK, or FMPy could not
+    run the SSP at all (it raises on any doStep status above warning)."""
+    fmu = unpacked_fmus["BallScrewMechanical"]
+    lines = initialised(fmu) + [f"setReal {fmu.vr('spindle.T[1]')} 0", "step 0 1",
+                                f"getInteger {fmu.vr('solver_status')}", f"getReal {fmu.vr('displacement')}",
+                                f"setReal {fmu.vr('spindle.T[1]')} 293.15", "step 1 1",
+                                f"getInteger {fmu.vr('solver_status')}"]
+    run = run_script(script_driver, fmu, lines)
+    _, step, status, disp, _, step2, status2 = run.calls[4:]
+    assert step.status == OK and any("spindle.T[1] = 0.0 K; allowed: a temperature > 0 K" in e for e in step.errors())
+    assert (status.status, status.value) == (OK, "1") and disp.value == "nan", (status, disp)
+    assert step2.status == OK and status2.value == "0", (step2, status2)

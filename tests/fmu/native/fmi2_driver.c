@@ -16,10 +16,12 @@
  * on one instance at a time, whatever the status of the calls before it:
  *   instantiate GUID|NULL     setup START      enter      exit      terminate      reset      free
  *   setReal|setInteger|setBoolean|setString VR VALUE (VALUE NULL: a NULL string)
- *   getReal|getInteger|getBoolean|getString VR      step T H
+ *   getReal|getInteger|getBoolean|getString VR      step T|now H
  *   getState  setState  freeState  serialize  deserialize (one FMU state slot, one byte buffer)
  * Every log message is printed as "log STATUS MESSAGE" (newlines as spaces) when it arrives, every
- * call as "= COMMAND STATUS [VALUE]" after it returned (instantiate: 0, or 3 for NULL). Exit 0 at
+ * call as "= COMMAND STATUS [VALUE]" after it returned (instantiate: 0, or 3 for NULL). "step now H"
+ * steps from the driver's idea of the FMU's time: the last setup's START plus the H of every step
+ * since that returned fmi2OK or fmi2Warning. Exit 0 at
  * the end of the script, 1 for a line it cannot parse; a crash shows as death by a signal.
  */
 #include <dlfcn.h>
@@ -199,6 +201,7 @@ static int run_script(const char *dir, const char *id) {
     void *state = NULL;
     char *bytes = NULL;
     size_t n_bytes = 0;
+    double now = 0.0;
     while (fgets(line, sizeof line, stdin)) {
         char call[64] = "", a[4096] = "", b[4096] = "";
         int n = sscanf(line, "%63s %4095s %4095s", call, a, b);
@@ -216,12 +219,19 @@ static int run_script(const char *dir, const char *id) {
             state = NULL; /* freed with the instance */
             report(call, fmi2OK);
             continue;
-        } else if (!strcmp(call, "setup")) s = setup(c, 0, 0.0, strtod(a, NULL), 0, 0.0);
+        } else if (!strcmp(call, "setup")) {
+            now = strtod(a, NULL);
+            s = setup(c, 0, 0.0, now, 0, 0.0);
+        }
         else if (!strcmp(call, "enter")) s = enter(c);
         else if (!strcmp(call, "exit")) s = exit_init(c);
         else if (!strcmp(call, "terminate")) s = terminate(c);
         else if (!strcmp(call, "reset")) s = reset(c);
-        else if (!strcmp(call, "step")) s = do_step(c, strtod(a, NULL), strtod(b, NULL), 1);
+        else if (!strcmp(call, "step")) {
+            double h = strtod(b, NULL);
+            s = do_step(c, strcmp(a, "now") ? strtod(a, NULL) : now, h, 1);
+            if (s <= fmi2Warning) now += h;
+        }
         else if (!strcmp(call, "setReal")) {
             double v = strtod(b, NULL);
             s = set_real(c, &vr, 1, &v);
