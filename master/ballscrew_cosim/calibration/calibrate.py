@@ -191,11 +191,6 @@ def calibrate(cal: CalibrationFile, scheduler: str | None = None, out_dir: Path 
     A KeyboardInterrupt (Ctrl-C; the CLI makes SIGTERM one too) stops the local cluster's workers
     and leaves the checkpoint of the last completed iteration (written atomically).
     """
-    return _calibrate(cal, scheduler, out_dir, resume, executor, workers, on_iteration, report_outputs, log)
-
-
-def _calibrate(cal: CalibrationFile, scheduler, out_dir, resume, executor, workers, on_iteration, report_outputs,
-               log) -> dict:
     t_start = time.perf_counter()
     out = Path(out_dir) if out_dir is not None else cal.output_path()
     out.mkdir(parents=True, exist_ok=True)
