@@ -306,3 +306,14 @@ def test_cli_log_with_a_1e12_timestamp_exits_2_naming_file_and_line(tmp_path):
     (tmp_path / "cal.yaml").write_text(yaml.safe_dump(doc))
     line = assert_one_message(ballscrew("calibrate", str(tmp_path / "cal.yaml"), "--out", str(tmp_path / "o")), 2)
     assert str(tmp_path / "bad.csv") in line and "line 902" in line and "bounded sampling" in line
+
+
+@pytest.mark.parametrize("cutoff_period_s", [8_614_179_590.0, 20000.0])
+def test_lowpass_cutoff_beyond_the_log_span_is_refused_naming_the_key(cutoff_period_s):
+    # found by the long fuzz run: 8.6e9 s gave numpy.linalg.LinAlgError (singular filter initial
+    # conditions, Wn = 2 * 12 s / 8.6e9 s); the shipped 3 h log spans 10800 s
+    from ballscrew_cosim.calibration.measured_data import lowpass
+
+    frame = read_log(ROOT / "scenarios" / "calibration_data" / "twin_500rpm.csv", ["T1"])
+    with pytest.raises(UserInputError, match=r"cutoff_period_s = .*at most its span \(10800 s\)"):
+        lowpass(frame["time_s"].to_numpy(), frame["T1"].to_numpy(), cutoff_period_s)

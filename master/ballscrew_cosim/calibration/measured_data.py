@@ -203,7 +203,7 @@ def lowpass(time_s: np.ndarray, values: np.ndarray, cutoff_period_s: float, orde
     values
         Shape (samples,) or (samples, sensors).
     cutoff_period_s
-        1 / cutoff frequency [s] (-3 dB of one pass); must be longer than two samples.
+        1 / cutoff frequency [s] (-3 dB of one pass); longer than two samples, at most the span.
     order
         Order of one pass.
 
@@ -215,9 +215,12 @@ def lowpass(time_s: np.ndarray, values: np.ndarray, cutoff_period_s: float, orde
     t = np.asarray(time_s, dtype=float)
     v = np.asarray(values, dtype=float)
     dt = float(np.median(np.diff(t)))
-    if cutoff_period_s <= 2.0 * dt:
-        raise UserInputError(f"post_processing.filter.cutoff_period_s = {cutoff_period_s}; allowed: more than "
-                             f"two sample steps of the log ({2 * dt:g} s)")
+    span = float(t[-1] - t[0])
+    if not 2.0 * dt < cutoff_period_s <= span:
+        # beyond the span the filter only removes the trend; far beyond it (Wn -> 0) its initial
+        # conditions are a singular system (LinAlgError, found by the fuzzer at 8.6e9 s)
+        raise UserInputError(f"post_processing.filter.cutoff_period_s = {cutoff_period_s:g}; allowed: more than "
+                             f"two sample steps of the log ({2 * dt:g} s) and at most its span ({span:g} s)")
     uniform = np.arange(t[0], t[-1] + 0.5 * dt, dt)
     vv = v.reshape(len(t), -1)
     grid = np.column_stack([np.interp(uniform, t, vv[:, j]) for j in range(vv.shape[1])])
