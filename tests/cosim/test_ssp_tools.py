@@ -79,8 +79,9 @@ def test_fmpy_simulate_ssp_equals_our_uh(ssp_file, uh5, ours_uh5):
               "displacement_m": res["mechanical.displacement"][n], "preload_force_N": res["mechanical.preload_force"][n]}
     _assert_equals_our_uh(theirs, ours_uh5)
     # FMPy's simulate_ssp sets every connector to 0.0 before the first step (no start value is read),
-    # so the first mechanical solve sees 0 K and reports NaN; the thermal FMU takes its torque from
-    # the Stribeck table and does not read it. Exact: NaN is what the mechanical FMU reports.
+    # so the first mechanical solve sees 0 K and reports NaN; the package of the unscaled Stribeck
+    # table does not connect the curve (the thermal FMU's start values are that table), so it does
+    # not reach the thermal side. Exact: NaN is what the mechanical FMU reports.
     assert math.isnan(res["mechanical.displacement"][0])
 
 

@@ -17,10 +17,8 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from ballscrew_rig.friction_curve import friction_curve_speeds_rad_s
-
 from ..scenario import Scenario
-from .ssp import MECHANICAL, SENSORS, THERMAL, connections, default_experiment, ssp_parameters
+from .ssp import MECHANICAL, SENSORS, THERMAL, connections, curve_points, default_experiment, ssp_parameters
 
 MECHANICAL_RESULTS = {"displacement": "displacement_m", "preload_force": "preload_force_N",
                       "nut_friction_torque": "nut_friction_torque_Nm"}
@@ -100,8 +98,7 @@ def run_uh_libcosim(scenario: Scenario, fmus: dict[str, Path], axial_load_N: flo
     from ..coupling.protocol import COUPLING_COMPONENTS
 
     table = read_coupling_table(fmus["BallScrewMechanical"])
-    curve_points = len(friction_curve_speeds_rad_s(scenario.rig_data))
-    for a, ac, b, bc in connections({c: len(table[c]) for c in COUPLING_COMPONENTS}, curve_points):
+    for a, ac, b, bc in connections({c: len(table[c]) for c in COUPLING_COMPONENTS}, curve_points(scenario)):
         if ex.connect_real_variables(index[a], refs[a][ac][0], index[b], refs[b][bc][0]) != 0:  # C status
             from libcosimpy._internal import get_last_error_message
 

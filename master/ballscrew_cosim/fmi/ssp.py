@@ -3,8 +3,8 @@
 The package holds both FMUs (``resources/*.fmu``), one SSV parameter file per component and
 ``SystemStructure.ssd`` with plain one-to-one connections: coupling temperatures thermal ->
 mechanical, the nut friction torque curve ``nut_friction_curve.torque[k]`` mechanical -> thermal
-(the friction feedback of issue 11), and the cycle's nut position and peak speed thermal ->
-mechanical. A plain SSP has no signal source, so the thermal FMU runs in its internal-cycle mode
+(the friction feedback of issue 11: :func:`curve_points`), and the cycle's nut position and peak
+speed thermal -> mechanical. A plain SSP has no signal source, so the thermal FMU runs in its internal-cycle mode
 (it follows the scenario's pendulum cycle itself, the discretisation of ``ballscrew run``). The
 mechanical FMU's ``sensor_holder_temperature`` (our master: the mean of T3 and T4) stays at its
 start value, the initial temperature: a one-to-one connection cannot form a mean, and only the
@@ -23,10 +23,11 @@ Where the tools look (read in their sources):
   ``parameter_set`` argument, names ``component.variable``).
 - start: libcosim and ecos pass the FMUs' initial outputs (the initial temperature) to the inputs
   before the first step. FMPy's ``simulate_ssp`` sets every connector to 0.0 and reads no start
-  value, so its first mechanical solve sees 0 K and reports NaN, and the thermal FMU's curve inputs
-  are 0 over the first step: FMPy's runner is therefore not our master's numbers (a test runs the
-  package there only as a smoke test of the package; the other friction sources need a
-  ``friction_model`` string, which FMPy cannot set: :func:`fmpy_parameter_set`).
+  value, so its first mechanical solve sees 0 K and reports NaN: harmless with the unscaled
+  Stribeck table, whose package does not connect the curve (:func:`curve_points`); with feedback the
+  NaN curve reaches the thermal FMU, which refuses it, so such a package does not run in FMPy's
+  runner (nor could it: the friction sources and scalings are strings, which FMPy cannot set:
+  :func:`fmpy_parameter_set`).
 - observed outputs: the virtual sensors and the mechanical results are unconnected output
   connectors, so tools that record connectors (FMPy) report them.
 """
@@ -72,6 +73,16 @@ def ssp_parameters(scenario: Scenario) -> dict[str, dict[str, object]]:
     mechanical = mechanical_parameters_fmi(scenario)
     mechanical["axial_load"] = friction_axial_load_N(scenario)
     return {THERMAL: thermal, MECHANICAL: mechanical}
+
+
+def curve_points(scenario: Scenario) -> int:
+    """How many ``nut_friction_curve.torque[k]`` the package connects: the rig's K curve speeds when
+    the curve feeds back (``friction.scaling`` or a Steinert / Olaru source), else none: the unscaled
+    measured table is the thermal FMU's start value of those inputs, the same curve the mechanical
+    FMU would send (and FMPy's runner, which zeroes every connector before the first step, can run it)."""
+    from ..coupling.plan import CouplingPlan
+
+    return len(friction_curve_speeds_rad_s(scenario.rig_data)) if CouplingPlan.from_scenario(scenario).feeds_back else 0
 
 
 def connections(node_counts: dict[str, int], curve_points: int) -> list[tuple[str, str, str, str]]:
@@ -152,16 +163,16 @@ def _default_experiment(root: etree._Element, duration_s: float, step_s: float) 
 
 
 def _ssd(scenario: Scenario, node_counts: dict[str, int], step_s: float) -> bytes:
-    curve_points = len(friction_curve_speeds_rad_s(scenario.rig_data))
+    n_curve = curve_points(scenario)
     root = etree.Element(_q("ssd", "SystemStructureDescription"), nsmap=dict(NS), version="1.0",
                          name=f"ballscrew_{scenario.name}")
     system = etree.SubElement(root, _q("ssd", "System"), name="ballscrew_uh",
                               description=scenario.description or scenario.name)
     elements = etree.SubElement(system, _q("ssd", "Elements"))
-    for name, kinds in connectors(node_counts, curve_points).items():
+    for name, kinds in connectors(node_counts, n_curve).items():
         _component(elements, name, kinds)
     connections_el = etree.SubElement(system, _q("ssd", "Connections"))
-    for a, ac, b, bc in connections(node_counts, curve_points):
+    for a, ac, b, bc in connections(node_counts, n_curve):
         etree.SubElement(connections_el, _q("ssd", "Connection"), startElement=a, startConnector=ac,
                          endElement=b, endConnector=bc)
     _default_experiment(root, float(scenario.duration_s), step_s)
