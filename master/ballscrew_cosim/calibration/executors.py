@@ -12,6 +12,8 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import signal
+import threading
 from collections.abc import Iterator, Sequence
 
 import numpy as np
@@ -102,10 +104,24 @@ def check_scheduler(address: str, timeout_s: float = CONNECT_TIMEOUT_S) -> dict:
         finally:
             comm.abort()
 
+    def probe(outcome: dict) -> None:
+        try:
+            outcome["reply"] = asyncio.run(asyncio.wait_for(identity(), timeout_s))
+        except BaseException as exc:  # noqa: BLE001 - handed to the calling thread
+            outcome["error"] = exc
+
     allowed = "the address of a running Dask scheduler, e.g. tcp://127.0.0.1:8786"
     try:
         parse_address(address, strict=True)
-        reply = asyncio.run(asyncio.wait_for(identity(), timeout_s))
+        # a thread of its own: its own event loop even if the caller's thread runs one (a notebook);
+        # a daemon, so a Ctrl-C during the probe does not wait for it
+        outcome: dict = {}
+        thread = threading.Thread(target=probe, args=(outcome,), name="scheduler-probe", daemon=True)
+        thread.start()
+        thread.join()
+        if "error" in outcome:
+            raise outcome["error"]
+        reply = outcome["reply"]
     except (OSError, TimeoutError, ValueError, TypeError) as exc:
         cause = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         if isinstance(exc, TimeoutError) and not str(exc):
@@ -126,9 +142,6 @@ def _children_ignore_sigint() -> Iterator[None]:
     (and Python and asyncio then install no KeyboardInterrupt handler in them), so a Ctrl-C at the
     terminal, sent to the whole process group, interrupts only this process, which then stops the
     workers itself, without a traceback from each of them. Only in the main thread."""
-    import signal
-    import threading
-
     if threading.current_thread() is not threading.main_thread():
         yield
         return
@@ -136,7 +149,7 @@ def _children_ignore_sigint() -> Iterator[None]:
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
+        signal.signal(signal.SIGINT, signal.default_int_handler if previous is None else previous)
 
 
 @contextlib.contextmanager
