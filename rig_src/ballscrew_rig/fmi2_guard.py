@@ -78,8 +78,8 @@ class GuardedSlave(Fmi2Slave):
         self.register_variable(Integer(
             REFUSAL_VARIABLE, causality=Fmi2Causality.local, variability=Fmi2Variability.discrete,
             initial=Fmi2Initial.calculated, getter=lambda: self._refused,
-            description="1 if the last fmi2ExitInitializationMode or fmi2Set* call was refused (the log says "
-                        "why; the native loader returns fmi2Error for it), else 0"))
+            description="1 if the last call was refused (the log says why; the native loader reads this after "
+                        "every call a slave can refuse and returns fmi2Error for it; reading it resets it), else 0"))
         assert self.vars[REFUSAL_VALUE_REFERENCE].name == REFUSAL_VARIABLE
 
     def initialise(self) -> None:
@@ -226,7 +226,8 @@ class GuardedSlave(Fmi2Slave):
 
     def _guarded_get(self, getter, vrs, kind: str) -> list:
         if kind == "Integer" and list(vrs) == [REFUSAL_VALUE_REFERENCE]:
-            return [self._refused]  # the loader's refusal read: it must not clear the flag
+            refused, self._refused = self._refused, 0  # the loader's refusal read (a host's read: the same)
+            return [refused]
         self._refused = 0
         function = f"fmi2Get{kind}"
         message = self._reference_error(function, vrs, kind)
