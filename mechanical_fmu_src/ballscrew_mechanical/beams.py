@@ -164,8 +164,8 @@ def thermal_load_vector(body: BeamBody, element_temperature_K, youngs_modulus_Pa
                         expansion_1_K: float, n_dofs: int, reference_K: float = 293.15) -> np.ndarray:
     """Thermic Load Substitutes on the axial DOFs (thesis Eq. 55-57).
 
-    Each element carries the thermal force F_T = E alpha_T A (T_e - T_ref) (Eq. 56, T_ref = 20 degC,
-    the MTPlus standard temperature) as a pair of equal and opposite nodal forces that stretch it:
+    Each element carries the thermal force F_T = E alpha_T A (T_e - T_ref) (Eq. 56; the model passes
+    T_ref = the rig's assembly temperature, 20 degC = the MTPlus standard temperature) as a pair of equal and opposite nodal forces that stretch it:
     -F_T at its first node, +F_T at its second. At a node the two adjacent elements give
     F_T,n-1 - F_T,n: this is Eq. 57 with TE = E alpha_T A. Applying the temperature change in
     increments (the columns of the Thermic Load array) and summing gives the same vector.

@@ -38,7 +38,7 @@ import scipy.sparse.linalg as spla
 from ballscrew_rig import UserInputError
 from ballscrew_rig.friction_curve import FrictionCurve, friction_curve_speeds_rad_s, torque_on_curve_Nm
 
-from . import beams, mapping
+from . import beams, friction, mapping
 from .balls import SCREW, ContactCharacteristics, contact_characteristics, evaluate_balls, helical_ball_set
 from .beams import DOF_PER_NODE, RX, RY, RZ, UX, UY, UZ, BeamBody, Section
 from .hertz import reduced_compliance
@@ -810,7 +810,6 @@ class MechanicalModel:
     # ------------------------------------------------------------------ friction curve
     def _friction_model_curve(self, ch, element_T: dict, friction_model: str) -> np.ndarray:
         """A friction model's nut friction torque at every curve speed [N m] (K,)."""
-        from . import friction
         return np.array([friction.nut_friction_torque(self, ch, w, element_T, friction_model=friction_model)[0]
                          for w in self.curve_speeds_rad_s])
 
@@ -880,7 +879,6 @@ class MechanicalModel:
     def friction(self, ch: ContactCharacteristics, spindle_speed_rad_s: float, element_T: dict):
         """Nut friction torque [N m] and its components of the chosen friction model at one speed
         (the components of the result; its torque is read from the friction curve)."""
-        from . import friction
         return friction.nut_friction_torque(self, ch, spindle_speed_rad_s, element_T)
 
     # ------------------------------------------------------------------ sweeps
