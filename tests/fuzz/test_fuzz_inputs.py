@@ -2,7 +2,9 @@
 
 Mutations: delete a key, replace a value by junk of another type (None, bools, huge / tiny / negative
 integers and floats, nan, inf, text with control characters, numeric-looking text such as "3_0_0"),
-add an unknown key, nest junk lists and mappings, and insert random characters into the YAML text.
+add an unknown key, nest junk lists and mappings, insert random characters into the YAML text; and,
+keeping the structure valid so that the physics checks decide, replace numbers by extreme, negative,
+scaled or non-finite ones or add optional number keys (``mutated_numbers``).
 
 Property (issue 13): :func:`ballscrew_cosim.scenario.load_scenario` (in-process) either returns a
 Scenario whose resolved numbers are all finite (and whose rig has positive finite volumes and
@@ -102,18 +104,44 @@ def mutated(draw, raw: dict, count: int = 3) -> dict:
     return doc
 
 
+OPTIONAL_SCENARIO_NUMBERS = [
+    ("initial_temperature_degC",), ("ambient_degC",), ("operating_cycle", "start_position_mm"),
+    ("operating_cycle", "acceleration_rpm_s"), ("operating_cycle", "dwell_s"), ("thermal", "time_increment_s"),
+    ("coupling", "exchange_steps"), ("mechanics", "preload_N"), ("mechanics", "load_steps"),
+    ("friction", "load_case"), ("load_cases", "nut_position_m"), ("mapping", "minimum_nodes"),
+    ("outputs", "record_every_s"), ("outputs", "gif", "frame_interval_s"), ("coupling", "adaptive", "min_step_s"),
+    ("coupling", "adaptive", "max_step_s"), ("coupling", "iteration", "max_iterations"),
+]
+"""Number keys a shipped scenario may leave out: the fuzzer adds them with extreme values."""
+
+
+def _is_number(x: Any) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
 @st.composite
-def mutated_rig_numbers(draw) -> dict:
-    """The rig with 1..3 of its {value, source} numbers replaced by extreme, negative or non-finite ones."""
-    doc = copy.deepcopy(RIG_RAW)
-    leaves = [p for p in _paths(doc) if p[-1] == "value"]
+def mutated_numbers(draw, raw: dict, extra_keys: list[tuple] = ()) -> dict:
+    """``raw`` with 1..3 of its numbers (rig: the values of {value, source}) replaced by extreme,
+    negative, scaled or non-finite ones, or an optional number key added; the structure stays valid,
+    so the physics checks are what decides."""
+    doc = copy.deepcopy(raw)
+    leaves = [p for p in _paths(doc) if _is_number(_parent(doc, p)[p[-1]])]
     for _ in range(draw(st.integers(1, 3))):
+        if extra_keys and draw(st.booleans()):
+            path = draw(st.sampled_from(list(extra_keys)))
+            node = doc
+            for part in path[:-1]:
+                node = node.setdefault(part, {}) if isinstance(node, dict) else node
+            if isinstance(node, dict):
+                node[path[-1]] = draw(numbers)
+            continue
         path = draw(st.sampled_from(leaves))
         parent = _parent(doc, path)
-        old = parent["value"]
-        parent["value"] = draw(st.one_of(numbers, st.just(-old) if isinstance(old, (int, float)) else numbers,
-                                         st.just(old * 10) if isinstance(old, (int, float)) else numbers,
-                                         st.just(old / 10) if isinstance(old, (int, float)) else numbers))
+        old = parent[path[-1]]
+        if not _is_number(old):
+            continue
+        parent[path[-1]] = draw(st.one_of(numbers, st.sampled_from([-old, old * 10, old / 10, old * 1e6, old * 1e-6,
+                                                                    old + 1e-9, 0])))
     return doc
 
 
@@ -173,13 +201,14 @@ def test_shipped_inputs_satisfy_the_property():
 @settings(max_examples=examples(60))
 @given(name=st.sampled_from(sorted(SCENARIO_RAWS)), data=st.data())
 def test_mutated_scenarios(name, data):
-    doc = data.draw(mutated(SCENARIO_RAWS[name]))
+    raw = SCENARIO_RAWS[name]
+    doc = data.draw(st.one_of(mutated(raw), mutated_numbers(raw, OPTIONAL_SCENARIO_NUMBERS)))
     with tempfile.TemporaryDirectory() as tmp:
         check_property(_write_case(Path(tmp), doc))
 
 
 @settings(max_examples=examples(40))
-@given(doc=st.one_of(mutated_rig_numbers(), mutated(RIG_RAW, count=2)))
+@given(doc=st.one_of(mutated_numbers(RIG_RAW), mutated(RIG_RAW, count=2)))
 def test_mutated_rig(doc):
     scenario = copy.deepcopy(SCENARIO_RAWS["quick.yaml"])
     scenario["rig"] = "rig.yaml"
