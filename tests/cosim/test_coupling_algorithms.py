@@ -1,8 +1,8 @@
 """The coupling algorithms of issue 10 on the real models (in-process), on a 10-minute variant of
 scenarios/wzl_1000rpm_steinert_uh.yaml (Steinert friction: the mechanics feeds back).
 
-Each test can prove its algorithm wrong: the iterative result must be a fixed point (the torque the
-thermal side was fed over each interval equals the mechanics' torque at its end), the adaptive one
+Each test can prove its algorithm wrong: the iterative result must be a fixed point (the friction
+curve the thermal side was fed over each interval equals the mechanics' curve at its end), the adaptive one
 must meet its tolerance against a fine UH reference and take fewer exchanges when looser, and
 max_iterations must fail with exit code 1 and the residual.
 """
@@ -55,9 +55,12 @@ def test_iterative_converges_to_the_fixed_point():
     assert np.all(np.diff(ts["time_s"]) > 0)
     iterations = result.extras["algorithm_stats"]["iterations"]
     assert all(i >= 2 for i in iterations), iterations
-    for k in range(1, 5):  # torque fed over interval k == mechanics at its end, to the tolerance 1e-9 N m
-        t0, t1 = ex["time_s"][k - 1], ex["time_s"][k]
-        fed = ts[(ts["time_s"] > t0 + 1e-9) & (ts["time_s"] <= t1 + 1e-9)]["nut_friction_torque_Nm"]
+    peak = short(method="nuh").cycle().peak_speed_rad_s
+    for k in range(1, 5):  # curve fed over interval k == mechanics at its end, to the tolerance 1e-9 N m
+        t0, t1 = ex["time_s"][k - 1], ex["time_s"][k]  # (compared where the rows are at the peak speed,
+        rows = ts[(ts["time_s"] > t0 + 1e-9) & (ts["time_s"] <= t1 + 1e-9)]  # the mechanics' speed input)
+        fed = rows[np.isclose(np.abs(rows["spindle_speed_rad_s"]), peak, rtol=1e-12)]["nut_friction_torque_Nm"]
+        assert len(fed) > 0
         assert np.allclose(fed, ex["mechanical_friction_torque_Nm"][k], rtol=0, atol=1e-8)
     uh = run(short(method="uh", exchange_steps=4))
     # explicit UH is not a fixed point: its fed torque lags one exchange (differs by > 1e-6 N m here)

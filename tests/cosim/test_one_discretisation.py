@@ -1,6 +1,6 @@
 """One discretisation of the operating cycle (issue 11 item 7): a calibration evaluation of an
-experiment (``calibration.models.simulate_case``, one ``ThermalModel.simulate`` over the whole
-duration with the calibration's own friction torque) equals ``ballscrew run`` of the same experiment
+experiment (``calibration.models.scenario_case`` + ``simulate_case``: one ``ThermalModel.simulate``
+over the whole duration with the calibration's own friction torque) equals ``ballscrew run`` of the same experiment
 as a scenario, which steps the thermal side chunk by chunk (exchange intervals, record intervals),
 in-process and through the thermal FMU's internal-cycle mode.
 
@@ -16,7 +16,7 @@ import pytest
 from helpers import ROOT
 
 from ballscrew_cosim.calibration.config import load_calibration
-from ballscrew_cosim.calibration.models import ExperimentCase, simulate_case
+from ballscrew_cosim.calibration.models import scenario_case, simulate_case
 from ballscrew_cosim.coupling.master import run_coupling
 from ballscrew_cosim.coupling.sides import make_sides
 from ballscrew_cosim.scenario import Scenario, load_scenario
@@ -35,9 +35,7 @@ def experiment():
                 coupling={"method": "uh", "exchange_steps": 4}, outputs={"record_every_s": 60.0, "plots": False})
     scenario = Scenario.model_validate(data)
     scenario._base_dir = base._base_dir
-    case = ExperimentCase(e.name, cal.model, str(scenario.rig_path), scenario.cycle(), e.time_increment_s,
-                          scenario.duration_s, cal.friction_torque_Nm(e), scenario.ambient_K, tuple(cal.sensors),
-                          60.0)
+    case = scenario_case(scenario, cal.model, tuple(cal.sensors))  # the calibration's experiment of the scenario
     calibrated = simulate_case(case, scenario.thermal_parameters().model_dump())
     return scenario, case, calibrated
 

@@ -5,8 +5,11 @@ Regenerate (after an intended change of the physics; review the diff of the JSON
 
     python -m helpers.golden      (from tests/, or with tests/ on PYTHONPATH)
 
-It runs ``scenarios/quick.yaml`` in NUH and in UH with 5 exchange steps through the FMUs and
-writes ``tests/cosim/golden/quick_<coupling>.json`` (the summary without wall time).
+It runs ``scenarios/quick.yaml`` through the FMUs in NUH and in UH with 5 exchange steps (the
+measured Stribeck curve: nothing feeds back), and in UH with 5 exchange steps with friction feedback
+(issue 11): the measured curve scaled by Steinert's load dependence (``uh_scaled``) and Steinert's
+model itself (``uh_steinert``); it writes ``tests/cosim/golden/quick_<case>.json`` (the summary
+without wall time).
 """
 from __future__ import annotations
 
@@ -19,7 +22,12 @@ from pathlib import Path
 from helpers import ROOT
 
 GOLDEN = ROOT / "tests" / "cosim" / "golden"
-CASES = {"nuh": {"method": "nuh", "exchange_steps": None}, "uh": {"method": "uh", "exchange_steps": 5}}
+UH5 = {"method": "uh", "exchange_steps": 5}
+CASES = {"nuh": {"coupling": {"method": "nuh", "exchange_steps": None}},
+         "uh": {"coupling": UH5},
+         "uh_scaled": {"coupling": UH5, "friction": {"scaling": "steinert"}},
+         "uh_steinert": {"coupling": UH5, "friction": {"source": "steinert"}}}
+"""Case -> the sections of quick.yaml it replaces (``friction``: the keys it changes)."""
 VOLATILE = ("wall_time_s", "backend")
 """Summary keys that are not physics (left out of the golden files)."""
 REL, ABS = 1e-6, 1e-9
@@ -60,7 +68,8 @@ def scenario(case: str):
 
     base = load_scenario(ROOT / "scenarios" / "quick.yaml")
     data = base.model_dump()
-    data["coupling"] = CASES[case]
+    data["coupling"] = CASES[case]["coupling"]
+    data["friction"].update(CASES[case].get("friction", {}))
     new = type(base).model_validate(data)
     new._base_dir = base._base_dir
     return new
