@@ -100,6 +100,11 @@ def hamrock_dowson_groups(eta0, u, Rx, Q, E_eff, alpha_p):
     return U, W, alpha_p * E_eff
 
 
+_LAST_ROLLING: dict = {}
+"""The last :func:`pure_rolling_distance` result by its input bytes: a friction curve evaluates it
+at every curve speed for one contact state (it does not depend on the speed)."""
+
+
 def pure_rolling_distance(a_m, ball_diameter_m):
     """Distance d of the pure-rolling points from the contact centre, root of Eq. 17 in (0, a) [m].
 
@@ -107,6 +112,16 @@ def pure_rolling_distance(a_m, ball_diameter_m):
     (test_rig.md erratum); solved by bisection (f(0) < 0 < f(a) for a < D). About 0.347 a.
     """
     a = np.asarray(a_m, float)
+    key = (a.shape, a.tobytes(), float(ball_diameter_m))
+    if key in _LAST_ROLLING:
+        return _LAST_ROLLING[key].copy()
+    d = _pure_rolling_bisection(a, ball_diameter_m)
+    _LAST_ROLLING.clear()
+    _LAST_ROLLING[key] = d
+    return d.copy()
+
+
+def _pure_rolling_bisection(a, ball_diameter_m):
     D2 = ball_diameter_m ** 2
     lo, hi = np.zeros_like(a), a.copy()
     for _ in range(50):
