@@ -193,8 +193,9 @@ class CouplingSettings(StrictModel):
 class MechanicsSettings(StrictModel):
     load_job: LoadJob = Field(default="static_implicit")
     load_steps: int = Field(default=5, ge=1, le=1000, description="partial load steps of the external load")
-    preload_N: float | None = Field(default=None, gt=0, allow_inf_nan=False,
-                                    description="preload force [N]; default: the rig's")
+    preload_N: float | None = Field(default=None, gt=0, le=MAX_LOAD_N, allow_inf_nan=False,
+                                    description="preload force [N]; default: the rig's; at most the largest axial "
+                                                "load (1e300 made the contact solve overflow)")
     radial_thermal_expansion: bool = Field(
         default=True, description="radial thermal growth of nut bore and spindle in each ball's contact (false: "
                                   "the MTPlus assumption, axial expansion only)")

@@ -226,6 +226,8 @@ def _one_line_error(code: int, err: str, *words: str) -> None:
     ("load_cases:\n  axial_loads_N: [" + ", ".join(["1000"] * 100000) + "]\n",
      ["'load_cases.axial_loads_N'", "100000 loads", "1 to 1000 axial loads"]),
     ("load_cases:\n  axial_loads_N: [1000, '2000']\n", ["'load_cases.axial_loads_N[1]'", "'2000'", "a number, not text"]),
+    # run: 'solver failure: ... residual nan' after numpy overflow warnings (found probing extreme valid values)
+    ("mechanics:\n  preload_N: 1e300\n", ["'mechanics.preload_N'", "1e+300", "at most 1000000"]),
 ])
 def test_validate_refuses_what_run_refused_or_hung_on(tmp_path, rig_path, extra, words):
     _one_line_error(*_cli("validate", str(_write(tmp_path, _good(rig_path, extra)))), *words)
