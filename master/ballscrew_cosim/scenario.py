@@ -21,7 +21,7 @@ from ballscrew_rig.safe_yaml import check_input_path
 from ballscrew_rig.validation import InputValueError, StrictModel, validate_or_raise
 from ballscrew_rig.vocabulary import FrictionModel, FrictionParameters, FrictionScaling, LoadJob, MappingMethod
 
-from ballscrew_thermal.air import TABLE_T_MAX_K, TABLE_T_MIN_K  # noqa: E402 (after the rig imports)
+from ballscrew_thermal.air import TABLE_T_MAX_K, TABLE_T_MIN_K
 
 InputFile = TypeVar("InputFile", bound="InputFileWithRig")
 
