@@ -191,8 +191,10 @@ print("DIFF", values["b"] - values["a"])
 
 
 def test_a_python_exception_gives_fmi2error_and_later_calls_are_refused_not_crashed(built_fmus, tmp_path):
-    """pythonfmu turns the KeyError of an unknown value reference into fmi2Fatal and has then
-    released the slave object it would use again (issue 13: the next call segfaulted the host)."""
+    """pythonfmu turns a Python exception into fmi2Fatal and has then released the slave object it
+    would use again (issue 13: the next call segfaulted the host). An unknown value reference no
+    longer raises (GuardedSlave refuses it, tests/fmu/test_fmu_conformance.py); bytes that are no
+    state of this FMU in fmi2DeSerializeFMUstate still do (the slave's state reader raises)."""
     folder = _extract(built_fmus["BallScrewMechanical"], tmp_path / "mech")
     proc = _run_in_child(CHILD_HELPERS + f"""
 log = []
@@ -201,9 +203,14 @@ instantiate(slave, logger)
 slave.setupExperiment(startTime=0.0)
 slave.enterInitializationMode()
 slave.exitInitializationMode()
+try:
+    slave.deSerializeFMUstate(b"not a state of this FMU")
+    print("DESERIALIZE 0")
+except FMICallException as exc:
+    print("DESERIALIZE", exc.status)
 for attempt in range(3):
     try:
-        slave.getReal([10 ** 6])
+        slave.getReal([refs["displacement"]])
         print("STATUS 0")
     except FMICallException as exc:
         print("STATUS", exc.status)
@@ -216,6 +223,7 @@ print("LOG", *[m for s, m in log if s >= 3], sep=chr(10))
 print("EXIT")
 """)
     assert proc.returncode == 0, proc.stderr[-2000:]  # the host survives and exits normally
+    assert f"DESERIALIZE {FMI2_ERROR}" in proc.stdout, proc.stdout
     assert proc.stdout.count(f"STATUS {FMI2_ERROR}") == 3 and f"STEP {FMI2_ERROR}" in proc.stdout, proc.stdout
     assert "cannot be used any more" in proc.stdout and "EXIT" in proc.stdout
 
