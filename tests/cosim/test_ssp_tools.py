@@ -144,3 +144,35 @@ def test_quick_package_runs_in_libcosim(built_fmus, quick_scenario, ours_uh5, tm
     # exchanges the warm displacement (-1.5e-8 m) agrees to the solver's convergence only: 1.6e-12 m
     # measured; tolerance 1e-11 m
     assert math.isclose(theirs["displacement_m"], ours_uh5.friction_warm.displacement_m, abs_tol=1e-11)
+
+
+def test_feedback_package_connects_the_curve_and_heats_more(built_fmus, uh5, ours_uh5, tmp_path):
+    """With friction feedback (measured curve scaled by Steinert) the package connects every
+    ``nut_friction_curve.torque[k]`` of the mechanical FMU to the thermal FMU's input of the same
+    name (both declared by the FMUs: output / input), and in libcosim the curve reaches the thermal
+    side: the warm nut's preload (above the cold one in these 300 s) raises the torque, so the run
+    ends warmer than the unscaled one (ours_uh5; our master: +0.034 K on T1; tolerance: > 1e-3 K)."""
+    from fmpy import read_model_description
+    from lxml import etree
+
+    from ballscrew_cosim.fmi.libcosim_uh import run_ssp_libcosim
+    from ballscrew_rig.friction_curve import friction_curve_speeds_rad_s
+
+    data = uh5.model_dump()
+    data["friction"]["scaling"] = "steinert"
+    scaled = type(uh5).model_validate(data)
+    scaled._base_dir = uh5._base_dir
+    path = export_ssp(scaled, tmp_path / "quick_scaled.ssp", fmus=built_fmus)
+    with zipfile.ZipFile(path) as zf:
+        root = etree.fromstring(zf.read("SystemStructure.ssd"))
+    ns = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription"}
+    curve = [(c.get("startElement"), c.get("startConnector"), c.get("endElement"), c.get("endConnector"))
+             for c in root.iterfind(".//ssd:Connection", ns) if "nut_friction_curve" in c.get("startConnector")]
+    k = len(friction_curve_speeds_rad_s(scaled.rig_data))
+    assert len(curve) == k and all(a == MECHANICAL and b == THERMAL and ac == bc for a, ac, b, bc in curve)
+    causality = {name: {v.name: v.causality for v in read_model_description(str(built_fmus[fmu])).modelVariables}
+                 for name, fmu in (("mechanical", "BallScrewMechanical"), ("thermal", "BallScrewThermal"))}
+    for _, name, _, _ in curve:
+        assert causality["mechanical"][name] == "output" and causality["thermal"][name] == "input", name
+    theirs = run_ssp_libcosim(path)
+    assert theirs["sensors_K"]["T1"] > ours_uh5.final_thermal_outputs["T1"] + 1e-3
