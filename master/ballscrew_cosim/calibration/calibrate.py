@@ -42,6 +42,7 @@ import pandas as pd
 from ballscrew_rig import UserInputError
 from ballscrew_rig.units import KELVIN_OFFSET_K
 
+from .. import interrupts
 from . import checkpoint as ckpt
 from . import report
 from .config import CalibrationFile, cycle_of, load_calibration
@@ -207,8 +208,12 @@ def calibrate(cal: CalibrationFile, scheduler: str | None = None, out_dir: Path 
         state, done = run_swarm(problem, evaluator, iterations, out / ckpt.FILE_NAME, resume, on_iteration, log)
         used_workers = 1
     else:
-        with dask_client(address, n_workers) as client:
-            evaluator = DaskEvaluator(client, problem.cases, problem.targets, cal.dask.retries)
+        # Ctrl-C / SIGTERM (with the CLI's handler) while Dask's threads and callbacks run in this
+        # process would raise inside them (once swallowed by its gc callback, the run then hung):
+        # deferred, polled by the evaluator and raised in its frame; the cluster then closes in peace
+        with interrupts.deferred(), dask_client(address, n_workers) as client:
+            evaluator = DaskEvaluator(client, problem.cases, problem.targets, cal.dask.retries,
+                                      stop=interrupts.interrupted)
             used_workers = evaluator.workers
             state, done = run_swarm(problem, evaluator, iterations, out / ckpt.FILE_NAME, resume, on_iteration, log)
     wall = time.perf_counter() - t_start

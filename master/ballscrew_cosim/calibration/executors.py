@@ -14,7 +14,7 @@ import logging
 import os
 import signal
 import threading
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 
 import numpy as np
 
@@ -22,6 +22,10 @@ from ballscrew_rig import UserInputError
 
 from .models import ExperimentCase, evaluate_case
 
+QUIET_LOGS = logging.CRITICAL + 1
+"""Log level of the local cluster's loggers: above CRITICAL, i.e. none."""
+POLL_S = 0.25
+"""How often a Dask evaluation looks for a pending signal while its tasks run [s]."""
 SINGLE_THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 """Worker environment: one core per worker, no hidden BLAS threads competing for it."""
 
@@ -50,10 +54,14 @@ class DaskEvaluator:
         The experiments and their measured temperatures at the model instants [degC].
     retries
         Retries of a task that raised (worker death is handled by the scheduler anyway).
+    stop
+        Polled every :data:`POLL_S` while the tasks run: a signal name (e.g. ``'SIGINT'``) makes the
+        call raise KeyboardInterrupt in this frame (see :func:`ballscrew_cosim.interrupts.deferred`).
     """
 
-    def __init__(self, client, cases: Sequence[ExperimentCase], targets: Sequence[np.ndarray], retries: int = 3) -> None:
-        self.client, self.retries = client, retries
+    def __init__(self, client, cases: Sequence[ExperimentCase], targets: Sequence[np.ndarray], retries: int = 3,
+                 stop: Callable[[], str | None] | None = None) -> None:
+        self.client, self.retries, self.stop = client, retries, stop
         self.cases = list(cases)
         self._cases = client.scatter(self.cases, broadcast=True, hash=True)
         self._targets = client.scatter([np.asarray(t) for t in targets], broadcast=True, hash=True)
@@ -63,8 +71,20 @@ class DaskEvaluator:
         return len(self.client.scheduler_info(n_workers=-1).get("workers", {}))
 
     def __call__(self, params: Sequence[dict[str, float]]) -> np.ndarray:
+        from distributed import wait
+
         futures = [self.client.submit(evaluate_case, c, p, t, pure=True, retries=self.retries)
                    for p in params for c, t in zip(self._cases, self._targets)]
+        while True:
+            signal_name = self.stop() if self.stop is not None else None
+            if signal_name:
+                self.client.cancel(futures)
+                raise KeyboardInterrupt(signal_name)
+            try:
+                wait(futures, timeout=POLL_S)
+                break
+            except TimeoutError:
+                continue
         results = self.client.gather(futures)
         n_cases = len(self.cases)
         return np.array([results[i * n_cases:(i + 1) * n_cases] for i in range(len(params))])
@@ -156,8 +176,9 @@ def _children_ignore_sigint() -> Iterator[None]:
 def dask_client(scheduler: str | None = None, workers: int | None = None) -> Iterator[object]:
     """A client to ``scheduler``, or to a new LocalCluster (one single-threaded worker process per core).
 
-    The local cluster logs only CRITICAL records: its workers' errors while it shuts down (after a
-    Ctrl-C, say) are not the user's concern, and a task's own exception reaches the caller anyway.
+    The local cluster logs nothing (:data:`QUIET_LOGS`): its scheduler's and workers' complaints
+    while it shuts down after a Ctrl-C (CRITICAL "closed comm" records with tracebacks) are not the
+    user's concern, and a task's own exception reaches the caller anyway.
 
     Raises
     ------
@@ -181,6 +202,6 @@ def dask_client(scheduler: str | None = None, workers: int | None = None) -> Ite
     n = workers or os.cpu_count() or 1
     with _children_ignore_sigint():
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
-                               host="127.0.0.1", env=dict(SINGLE_THREAD_ENV), silence_logs=logging.CRITICAL)
+                               host="127.0.0.1", env=dict(SINGLE_THREAD_ENV), silence_logs=QUIET_LOGS)
     with cluster, Client(cluster) as client:
         yield client
