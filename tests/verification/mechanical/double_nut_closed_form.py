@@ -1,7 +1,7 @@
 """Independent closed form of the spacer-preloaded double nut (oracle of the cold load curve and the
 thermal preload change, issue 11).
 
-Model: each nut half is Z balls with equal loads (rigid ring: one ball's exact Jones geometry,
+Model: each nut half is Z balls with equal mechanical loads (rigid ring: one ball's exact Jones geometry,
 Hertz constant K(alpha) of the verified contact functions; optionally a Lame ring spring c_r in
 series, hand formula here), the balls' load introduced uniformly over the half's ball zone of
 length l = turns x lead. The spindle (root diameter), the nut bodies (bore, body and flange
@@ -29,6 +29,8 @@ Thermal terms (uniform dT_s spindle, dT_n nuts and spacer, from the assembly tem
   centres (the counter nut's centre offset); and each half's curvature centres sit e_s = (f_s - 1/2)
   D sin(alpha0) and e_n = (f_n - 1/2) D sin(alpha0) axially from the ball centre, so each approach
   gains t = alpha (dT_s e_s + dT_n e_n);
+- along each ball zone the thermal strain mismatch alpha (dT_s - dT_n) makes the balls' approaches
+  differ linearly about the half's mean (the half's force is summed ball by ball);
 - radial (option): the screw's curvature centre (radius r_cs) moves out by alpha dT_s r_cs, the
   nut's (r_cn) by alpha dT_n r_cn: a radial interference alpha (dT_s r_cs - dT_n r_cn) along e_r;
   the ball (and A0 with it) grows by alpha (dT_s + dT_n)/2.
@@ -70,6 +72,9 @@ class DoubleNut:
         self.thermal = thermal or Thermal()
         th, nut, cn = rig.spindle.thread, rig.nuts.test_nut, rig.nuts.counter_nut
         self.Z = nut.balls
+        z_balls = (np.arange(nut.balls) + 0.5) * th.lead_m / nut.balls_per_turn
+        t_ = thermal or Thermal()
+        self.g = rig.steel.thermal_expansion_1_K * (t_.dT_spindle - t_.dT_nut) * (z_balls - z_balls.mean())
         self.alpha = rig.steel.thermal_expansion_1_K
         self.c_ring = lame_ball_compliance(rig, nut) if ring else 0.0
         self.bs = helical_ball_set(np.array([0.0]), np.array([0.0]), 1.0, ball_diameter_m=th.ball_diameter_m,
@@ -115,37 +120,43 @@ class DoubleNut:
         P = rig.preload.force_N
         cold = DoubleNut.__new__(DoubleNut)
         cold.__dict__.update(self.__dict__)
-        cold.t_off, cold.radial_shift, cold.scale = 0.0, 0.0, 1.0
+        cold.t_off, cold.radial_shift, cold.scale, cold.g = 0.0, 0.0, 1.0, np.zeros(self.Z)
         self.a_ref = cold.approach(P)
         R = self._R(0.0, P, P)
         self.I0 = 2 * self.a_ref + (R[self.zone2].mean() - R[self.zone1].mean())
         self.centre_ref = R[self.i0] - R[self.zone1].mean()
 
     # ---------------------------------------------------------------- one half: Z balls, Jones geometry
-    def _ball(self, axial_m: float, w_m: float):
+    def _balls(self, axial_m, w_m):
+        """Q, A, |A| of the half's balls (arrays over balls) in one ball's frame (all balls alike)."""
         bs = self.bs
         # the axial shift's part along the helix moves the centres along the groove (no load): only
         # axial_m cos(lambda) along the normal plane's axial direction e_a counts
-        e_a = bs.axial_dir[0]
-        A = self.A0 * bs.normal0[0] + (self.radial_shift - w_m) * bs.radial_dir[0] + axial_m * e_a[2] * e_a
-        L = float(np.linalg.norm(A))
-        alpha = math.atan2(abs(A @ bs.axial_dir[0]), A @ bs.radial_dir[0])
-        *_, K = bs.contact_constants(np.array([alpha]))
-        Q = K[0] * max(L - self.A0 * self.scale, 0.0) ** 1.5
+        e_a, e_r = bs.axial_dir[0], bs.radial_dir[0]
+        A = self.A0 * bs.normal0[0] + (self.radial_shift - w_m)[:, None] * e_r + (axial_m * e_a[2])[:, None] * e_a
+        L = np.linalg.norm(A, axis=1)
+        alpha = np.arctan2(np.abs(A @ e_a), A @ e_r)
+        *_, K = bs.contact_constants(alpha)
+        Q = K * np.maximum(L - self.A0 * self.scale, 0.0) ** 1.5
         return Q, A, L
 
     def half_force(self, approach_m: float) -> float:
-        """Axial force of Z equal balls at an axial approach (including the thermal offset) [N]."""
+        """Axial force of the half's Z balls at a mean axial approach (including the thermal offset)
+        [N]. Ball i sees approach + g_i: the thermal strain mismatch alpha (dT_s - dT_n) along the
+        ball zone (g_i = alpha (dT_s - dT_n)(z_i - z_mean), zero when cold); with the ring spring its
+        radial give w_i = c_r Q_i e_i.e_r by fixed-point iteration (contraction c_r dQ/ddelta ~ 0.1)."""
+        axial = approach_m + self.g
+        w = np.zeros(self.Z)
         if self.c_ring > 0:
-            def g(w):
-                Q, A, L = self._ball(approach_m, w)
-                return self.c_ring * Q * (A @ self.bs.radial_dir[0]) / L - w
-            w_max = max(g(0.0), 0.0)
-            w = brentq(g, 0.0, w_max, xtol=1e-18, rtol=1e-13) if w_max > 0 else 0.0
-        else:
-            w = 0.0
-        Q, A, L = self._ball(approach_m, w)
-        return self.Z * Q * A[2] / L
+            for _ in range(60):
+                Q, A, L = self._balls(axial, w)
+                w_new = self.c_ring * Q * (A @ self.bs.radial_dir[0]) / L
+                if np.max(np.abs(w_new - w)) < 1e-16:
+                    w = w_new
+                    break
+                w = w_new
+        Q, A, L = self._balls(axial, w)
+        return float(np.sum(Q * A[:, 2] / L))
 
     def approach(self, force_N: float) -> float:
         return brentq(lambda a: self.half_force(a) - force_N, -2e-5, 1e-4, xtol=1e-16, rtol=1e-13)
