@@ -55,7 +55,7 @@ def assert_one_message(exc: UserInputError) -> None:
     message = str(exc)
     event("refused")
     assert message.strip() and "\n" not in message, repr(message)
-    # (pydantic type errors of the shared validation say "Input should be ..." instead of "allowed:")
+    assert "allowed" in message, message
 
 
 # -- mutation strategies ----------------------------------------------------------------------------
