@@ -75,7 +75,7 @@ def test_adaptive_meets_its_tolerance_and_looser_takes_fewer_exchanges(reference
         return np.array([r.final_thermal_outputs[f"T{i}"] for i in (1, 2, 13, 14)])
 
     runs = {}
-    for tol_um, tol_K in ((0.002, 0.002), (0.05, 0.05)):
+    for tol_um, tol_K in ((0.0002, 0.0002), (0.05, 0.05)):  # the tight one must reject (its first error: 3.6)
         runs[tol_um] = run(short(algorithm="adaptive", exchange_steps=2,
                                  adaptive={"displacement_tolerance_um": tol_um, "temperature_tolerance_K": tol_K,
                                            "preload_tolerance_N": 1e3}))
@@ -85,7 +85,7 @@ def test_adaptive_meets_its_tolerance_and_looser_takes_fewer_exchanges(reference
         # (UH(60) vs UH(30) differ by < 5e-4 um / 5e-4 K on this case)
         assert np.max(np.abs(disp(r) - disp(reference))) < 3 * tol_um + 5e-4
         assert np.max(np.abs(sensors(r) - sensors(reference))) < 3 * tol_K + 5e-4
-    assert runs[0.05].exchange_steps < runs[0.002].exchange_steps
+    assert runs[0.05].exchange_steps < runs[0.0002].exchange_steps
 
 
 def test_max_iterations_fails_with_exit_1_and_the_residual(tmp_path, capsys):
@@ -98,7 +98,7 @@ def test_max_iterations_fails_with_exit_1_and_the_residual(tmp_path, capsys):
     code = main(["run", str(path), "--backend", "inprocess", "--no-progress", "--out", str(tmp_path / "out")])
     err = capsys.readouterr().err
     assert code == 1
-    assert "did not converge" in err and "torque residual" in err and "after 2 iterations" in err
+    assert "did not converge" in err and "friction curve residual" in err and "after 2 iterations" in err
 
 
 def test_algorithm_and_method_disagreeing_is_exit_2(tmp_path, capsys):
