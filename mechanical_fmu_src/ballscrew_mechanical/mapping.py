@@ -24,6 +24,9 @@ import numpy as np
 from ballscrew_rig import UserInputError
 
 METHODS = ("interpolation", "node_average", "weighted_mean", "weighted_mean_v2")
+EDGE_TOLERANCE_M = 1e-9
+"""A node this close to an element edge [m] lies on it and counts in both elements (the thermal
+grid and the element edges are computed separately and differ by round-off, ~1e-18 m)."""
 
 
 def _profile_operator(z_m, tol_m=1e-9):
@@ -87,7 +90,8 @@ def mapping_matrix(method: str, element_edges_m, node_zr_m, minimum_nodes: int =
     lo, hi = edges[:-1], edges[1:]
     centre, h = 0.5 * (lo + hi), hi - lo
     n_el = len(centre)
-    inside = (z[None, :] >= lo[:, None]) & (z[None, :] <= hi[:, None])
+    tol = EDGE_TOLERANCE_M
+    inside = (z[None, :] >= lo[:, None] - tol) & (z[None, :] <= hi[:, None] + tol)
     count = inside.sum(axis=1)
     pz, G = _profile_operator(z)
     if method in ("interpolation", "node_average"):
@@ -102,12 +106,12 @@ def mapping_matrix(method: str, element_edges_m, node_zr_m, minimum_nodes: int =
     for e in range(n_el):
         a, b = lo[e], hi[e]
         while True:
-            sel = (z >= a) & (z <= b)  # the count is over thermal nodes, as the thesis states
+            sel = (z >= a - tol) & (z <= b + tol)  # the count is over thermal nodes, as the thesis states
             if sel.sum() >= minimum_nodes or (a <= zmin and b >= zmax):
                 break
             a, b = a - h[e], b + h[e]
         if method == "weighted_mean_v2":
-            gsel = (pz >= a) & (pz <= b)
+            gsel = (pz >= a - tol) & (pz <= b + tol)
             w = 1.0 / np.maximum(np.abs(pz[gsel] - centre[e]), 0.25 * h[e])
             M[e] = (w / w.sum()) @ G[gsel]
         else:
@@ -129,10 +133,3 @@ def check_temperatures(T, n_nodes: int, key: str = "temperatures") -> None:
         raise UserInputError(f"{key}: shape {T.shape}; allowed: ({n_nodes},), one value per coupling node")
     if not np.all(np.isfinite(T)) or np.any(T <= 0):
         raise UserInputError(f"{key}: contains nan, inf or values <= 0; allowed: finite temperatures in kelvin")
-
-
-def element_temperatures(method, element_edges_m, node_zr_m, node_temperature_K, minimum_nodes,
-                         initial_temperature_K, ambient_temperature_K):
-    """Element temperatures for the mechanics: T_initial + (T_mapped - T_ambient) (thesis §6.3) [K]."""
-    mapped = map_to_elements(method, element_edges_m, node_zr_m, node_temperature_K, minimum_nodes)
-    return initial_temperature_K + (mapped - ambient_temperature_K)

@@ -30,6 +30,10 @@ from ballscrew_mechanical.model import MechanicalModel
 from ballscrew_mechanical.options import MechanicalOptions
 from ballscrew_thermal import ThermalModel, coupling_node_table
 
+TOL = 1e-9
+"""[m] a node this close to an element edge is on it and counts in both elements (§6.3: nodes contained
+in the element's length, edges included); far below the 2.5 mm node spacing."""
+
 COMPONENT_BODY = {"nut": "test_nut", "counternut": "counter_nut"}
 T0, G = 300.0, 40.0
 """Base temperature [K] and axial gradient [K/m] of the linear test field: 2 K over the 50 mm nut."""
@@ -67,11 +71,11 @@ def matrices(rig, nodes):
 def hand_node_average(edges, zr, T):
     """§6.3 Node Average: mean of the nodes in the element's length (every element of the shipped
     nuts holds nodes, so the interpolation fallback is never used; asserted). Coordinates are
-    compared exactly, as ``mapping.py`` does today (see the xfail test at the end)."""
+    compared with the tolerance of ``mapping.EDGE_TOLERANCE_M`` (a node on an edge is in both elements)."""
     z = zr[:, 0]
     out = []
     for lo, hi in zip(edges[:-1], edges[1:]):
-        inside = (z >= lo) & (z <= hi)
+        inside = (z >= lo - TOL) & (z <= hi + TOL)
         assert inside.sum() >= 3
         out.append(T[inside].mean())
     return np.array(out)
@@ -82,7 +86,7 @@ def hand_window(z, lo, hi, minimum_nodes):
     step, until it holds minimum_nodes nodes or all of them."""
     h = hi - lo
     a, b = lo, hi
-    while np.count_nonzero((z >= a) & (z <= b)) < minimum_nodes and not (a <= z.min() and b >= z.max()):
+    while np.count_nonzero((z >= a - TOL) & (z <= b + TOL)) < minimum_nodes and not (a <= z.min() and b >= z.max()):
         a, b = a - h, b + h
     return a, b
 
@@ -95,7 +99,7 @@ def hand_weighted_mean(edges, zr, T, minimum_nodes, merge_equal_z: bool):
     for lo, hi in zip(edges[:-1], edges[1:]):
         a, b = hand_window(z, lo, hi, minimum_nodes)
         zc, h = 0.5 * (lo + hi), hi - lo
-        sel = (z >= a) & (z <= b)
+        sel = (z >= a - TOL) & (z <= b + TOL)
         zs, Ts = z[sel], T[sel]
         if merge_equal_z:
             columns = {}
@@ -275,9 +279,6 @@ def test_minimum_nodes_at_least_the_node_count_averages_the_whole_nut(nodes, mat
         np.testing.assert_allclose((M @ T)[0], T0 + G * (zc0 + S * 18.0 / (3.0 + harmonic(19))), atol=1e-12)
 
 
-@pytest.mark.xfail(strict=True, reason="mapping.py compares node z with element edges exactly: a node column "
-                   "on an element edge but 1e-18 m beyond it (round-off between the thermal grid and the "
-                   "np.linspace edges) is left out of that element (test nut elements 2, 5, 8; counter nut 2, 5)")
 @pytest.mark.parametrize("component", ["nut", "counternut"])
 def test_node_average_counts_a_node_column_on_an_edge_in_both_elements(nodes, matrices, component):
     # §6.3 "nodes contained in the element's length": the columns at both edges and the centre, with
