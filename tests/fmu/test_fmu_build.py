@@ -30,7 +30,11 @@ def test_units_initial_unknowns_and_default_experiment(built_fmus):
         assert {"mm", "um"} <= {d.get("name") for d in units["m"].findall("DisplayUnit")}
         outputs = [u.get("index") for u in root.find("ModelStructure/Outputs")]
         initial = [u.get("index") for u in root.find("ModelStructure/InitialUnknowns")]
-        assert outputs and initial == outputs
+        scalars = root.find("ModelVariables").findall("ScalarVariable")
+        # FMI 2.0 §2.2.8: every output but those with initial = exact (constant ones: the friction curve speeds)
+        exact = {i for i in outputs if scalars[int(i) - 1].get("variability") == "constant"
+                 or scalars[int(i) - 1].get("initial") == "exact"}
+        assert outputs and initial == [i for i in outputs if i not in exact]
         assert root.find("DefaultExperiment").get("stopTime") == "10800"
         variables = root.find("ModelVariables").findall("ScalarVariable")
         for sv in variables:

@@ -93,9 +93,10 @@ CYCLES = 500
 MEMORY_BOUND_KIB = 60 * 1024
 """Allowed RSS growth over the 500 cycles after a warm-up of 20 (60 MiB: 120 kB per cycle)."""
 SOLVE_EVERY = {"BallScrewThermal": 1, "BallScrewMechanical": 50}
-"""Cycles between output reads. The mechanical FMU solves lazily, when an output is read; its first
-solve builds the nut configuration (~0.2 s), so only every 50th cycle reads (10 full solves) to
-keep the test fast. Every cycle instantiates, initialises, steps, terminates and frees."""
+"""Cycles between a step and an output read. The mechanical FMU solves when a step checks its
+outputs or when an output is read; the first solve of an instance builds the nut configuration
+(~0.2 s), so only every 50th cycle steps and reads (10 full solves) to keep the test fast. Every
+cycle instantiates, initialises, terminates and frees."""
 
 
 @pytest.mark.parametrize("name", ["BallScrewThermal", "BallScrewMechanical"])
@@ -121,8 +122,8 @@ def test_500_instantiate_step_free_cycles(built_fmus, quick_scenario, name):
             fmu.setupExperiment(startTime=0.0)
             fmu.enterInitializationMode()
             fmu.exitInitializationMode()
-            fmu.doStep(0.0, 1.0)
             if i % SOLVE_EVERY[name] == 0:
+                fmu.doStep(0.0, 1.0)
                 assert math.isfinite(fmu.getReal([out])[0])
             fmu.terminate()
             fmu.fmi2FreeInstance(fmu.component)

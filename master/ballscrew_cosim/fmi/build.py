@@ -308,11 +308,13 @@ def postprocess_model_description(fmu: Path, name: str, unit_of) -> None:
         structure.remove(old)
     outputs = structure.find("Outputs")
     initial = etree.SubElement(structure, "InitialUnknowns")
+    scalars = variables.findall("ScalarVariable")
     if outputs is not None:
         for unknown in outputs.findall("Unknown"):
             if name == "BallScrewThermal":
                 unknown.set("dependencies", "")  # no direct feedthrough: outputs are states
-            etree.SubElement(initial, "Unknown", index=unknown.get("index"))
+            if computed_at_initialisation(scalars[int(unknown.get("index")) - 1]):
+                etree.SubElement(initial, "Unknown", index=unknown.get("index"))
 
     entries["modelDescription.xml"] = etree.tostring(root, pretty_print=True, xml_declaration=True, encoding="UTF-8")
     tmp = fmu.with_suffix(".tmp")
@@ -320,6 +322,13 @@ def postprocess_model_description(fmu: Path, name: str, unit_of) -> None:
         for fname, data in entries.items():
             zf.writestr(fname, data)
     os.replace(tmp, fmu)
+
+
+def computed_at_initialisation(sv) -> bool:
+    """Whether an output ScalarVariable belongs in ``InitialUnknowns`` (FMI 2.0 §2.2.8: the outputs
+    with ``initial`` approx or calculated; an output's default is calculated, exact if constant)."""
+    default = "exact" if sv.get("variability") == "constant" else "calculated"
+    return sv.get("initial", default) in ("approx", "calculated")
 
 
 def _main(argv: list[str]) -> int:
