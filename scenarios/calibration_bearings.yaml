@@ -1,6 +1,6 @@
 # Thesis §4.4, stage 1 of 2: the bearing parameters (Table 6), fitted to the support sensors
 # T13..T16 at 500 and 1000 rpm with a 10 s thermal increment; the cost (Eq. 49) sums the MSPE
-# (Eq. 50, degC) over sensors and both speeds. alpha_bearings_W_m2K is ONE search dimension that
+# (Eq. 50, relative to the temperature in K: see README, calibration) over sensors and both speeds. alpha_bearings_W_m2K is ONE search dimension that
 # sets alpha_bearings_spindle = alpha_bearings_supports (thesis: the spindle is not measured here).
 # The logs below are TWIN-EXPERIMENT logs (model + 0.1 K noise + drift), not rig measurements:
 # replace them with the rig's PT100 logs (time_s, T1..T18 in degC, 1 Hz).
