@@ -225,3 +225,17 @@ def test_zero_kelvin_inputs_fail_the_solve_but_not_the_step(script_driver, unpac
     assert step.status == OK and any("spindle.T[1] = 0.0 K; allowed: a temperature > 0 K" in e for e in step.errors())
     assert (status.status, status.value) == (OK, "1") and disp.value == "nan", (status, disp)
     assert step2.status == OK and status2.value == "0", (step2, status2)
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_a_freed_state_is_null_afterwards(script_driver, unpacked_fmus, name):
+    """FMI 2.0 §2.1.8: fmi2FreeFMUstate "returns a null pointer in argument FMUstate", so a host that
+    sets the same variable afterwards passes NULL (refused with a message), not freed memory (the
+    fuzzer's crash: getState, freeState, setState killed the host by SIGSEGV)."""
+    fmu = unpacked_fmus[name]
+    run = run_script(script_driver, fmu, initialised(fmu) + ["getState", "freeState", "setState", "freeState",
+                                                             "step 0 1"])
+    assert run.returncode == 0, (run.returncode, run.stderr[-2000:])
+    get, free, put, free_again, step = run.calls[4:]
+    assert (get.status, free.status, free_again.status, step.status) == (OK, OK, OK, OK), run.calls
+    assert put.status == ERROR and any("NULL FMU state" in e for e in put.errors()), put

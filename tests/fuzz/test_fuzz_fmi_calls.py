@@ -15,8 +15,9 @@ Property (FMI 2.0 §2.1.3 and issue 13): the process exits by itself with code 0
 fmi2Fatal: our FMUs have no state shared between instances that a call could corrupt); every
 fmi2Discard or fmi2Error comes with a log message of that severity, logged during that call.
 
-Budget: ``helpers.fuzz`` profiles. CI: derandomised, a few short sequences per FMU (about 40 s in
-all); ``pytest --fuzz-long``: 40 times as many.
+Budget: ``helpers.fuzz`` profiles. CI: derandomised, 6 sequences of up to 14 calls per FMU (5 to
+30 s in all, depending on the machine's load); ``pytest --fuzz-long --timeout=0``: 240 per FMU
+(about 30 min; the project's 600 s pytest-timeout per test would stop it).
 """
 from __future__ import annotations
 
@@ -101,7 +102,7 @@ def check_property(fmu, lines: list[str], driver) -> None:
 def test_random_fmi_call_sequences_never_crash_hang_or_fail_silently(script_driver, unpacked_fmus, name):
     fmu = unpacked_fmus[name]
 
-    @settings(max_examples=examples(4))
+    @settings(max_examples=examples(6))
     @given(call_sequences(fmu))
     def sequences(lines):
         check_property(fmu, lines, script_driver)

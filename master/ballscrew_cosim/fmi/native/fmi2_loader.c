@@ -542,13 +542,16 @@ static fmi2Status refuse_arguments(const instance *w, const char *function, cons
     return fmi2Error;
 }
 
-/* FMI 2.0: a NULL *s is ignored. */
+/* FMI 2.0: a NULL *s is ignored, and *s is NULL afterwards (pythonfmu leaves it dangling, so a
+ * host's next fmi2SetFMUstate with it read freed memory: found by the FMI-call fuzzer). */
 EXPORT fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *s) {
     instance *w = (instance *)c;
     if (!w) return fmi2Error;
     if (!s || !*s) return fmi2OK;
     if (w->unusable) return refuse_unusable(w, "fmi2FreeFMUstate");
-    return checked(w, p_fmi2FreeFMUstate(w->inner, s));
+    fmi2Status status = checked(w, p_fmi2FreeFMUstate(w->inner, s));
+    *s = NULL;
+    return status;
 }
 
 /* The forwarders: unwrap the instance (parameter c is rebound to pythonfmu's instance). */
