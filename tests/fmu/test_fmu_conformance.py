@@ -239,3 +239,18 @@ def test_a_freed_state_is_null_afterwards(script_driver, unpacked_fmus, name):
     get, free, put, free_again, step = run.calls[4:]
     assert (get.status, free.status, free_again.status, step.status) == (OK, OK, OK, OK), run.calls
     assert put.status == ERROR and any("NULL FMU state" in e for e in put.errors()), put
+
+
+def test_fmpy_simulate_fmu_of_the_fmu_file_passes_the_guid_check(built_fmus):
+    """FMPy's simulate_fmu of a .fmu unpacks only resources/ and binaries/ (no modelDescription.xml):
+    the loader reads the GUID from resources/model_guid.txt, so the documented FMPy use still runs."""
+    import subprocess
+    import sys
+
+    code = ("import sys, math; from fmpy import simulate_fmu; "
+            "r = simulate_fmu(sys.argv[1], stop_time=2.0, step_size=1.0, output=['preload_force']); "
+            "print(len(r), all(math.isfinite(v) for v in r['preload_force']))")
+    proc = subprocess.run([sys.executable, "-c", code, str(built_fmus["BallScrewMechanical"])],
+                          capture_output=True, text=True, timeout=300, check=False)
+    rows, finite = proc.stdout.split() if proc.returncode == 0 else ("0", "False")
+    assert int(rows) >= 2 and finite == "True", (proc.stdout, proc.stderr[-2000:])  # t = 0 and later rows

@@ -15,7 +15,8 @@ Each FMU's ``resources/`` holds:
   mechanical FMU never imports thermal code).
 
 pythonfmu's modelDescription.xml is then post-processed with lxml (unit definitions with display
-units, units on every real variable, ``ModelStructure/InitialUnknowns``, a default experiment), and
+units, units on every real variable, ``ModelStructure/InitialUnknowns``, a default experiment; its
+GUID copied to ``resources/model_guid.txt`` for the loader's check), and
 the Linux binary gets the native loader (:mod:`ballscrew_cosim.fmi.native`) so hosts without Python
 can load it. The build runs in a child Python process, so pythonfmu's imports never leave modules
 in the caller's interpreter (which may load the FMUs next, under FMPy).
@@ -43,6 +44,8 @@ FMU_SLAVES = {"BallScrewThermal": "ballscrew_thermal.fmi2_slave",
 """Model identifier (= slave class name) -> the module that defines the slave class."""
 FMU_NAMES = tuple(FMU_SLAVES)
 HASH_FILE = "fmu_sources.sha256.json"
+GUID_FILE = "resources/model_guid.txt"
+"""The FMU's GUID for its native loader (FMPy's simulate_fmu unpacks resources/ but not modelDescription.xml)."""
 BUILD_TAG_LENGTH = 12
 _HERE = Path(__file__).resolve().parent
 BUILDER_FILES = (_HERE / "build.py", _HERE / "embedding.py", _HERE / "runtime.py",
@@ -317,6 +320,7 @@ def postprocess_model_description(fmu: Path, name: str, unit_of) -> None:
                 etree.SubElement(initial, "Unknown", index=unknown.get("index"))
 
     entries["modelDescription.xml"] = etree.tostring(root, pretty_print=True, xml_declaration=True, encoding="UTF-8")
+    entries[GUID_FILE] = root.get("guid").encode() + b"\n"  # the native loader checks fmi2Instantiate's GUID
     tmp = fmu.with_suffix(".tmp")
     with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as zf:
         for fname, data in entries.items():

@@ -32,8 +32,8 @@
  *     ballscrew_rig/fmi2_guard.py) returns fmi2Error: read after fmi2ExitInitializationMode,
  *     fmi2Set*, fmi2Get* and fmi2DoStep, the calls a slave can refuse (an unknown value reference
  *     or a variable of another type, a step at the wrong time, a step with non-finite outputs...).
- *   - fmi2Instantiate checks the GUID against the one in the FMU's modelDescription.xml (read once,
- *     from ../../modelDescription.xml beside this library): another GUID, or NULL, is logged with
+ *   - fmi2Instantiate checks the GUID against the FMU's (read once from resources/model_guid.txt,
+ *     which the build writes from modelDescription.xml): another GUID, or NULL, is logged with
  *     both GUIDs and returns NULL.
  *   - Arguments pythonfmu would dereference unchecked (a NULL array for n > 0 values, a NULL
  *     string in fmi2SetString, a NULL FMU state or size pointer) make the call return fmi2Error
@@ -58,6 +58,7 @@
 #define PYTHONFMU_LIBRARY "libpythonfmu-export.so"
 #define ENVIRONMENT_FILE "python_environment.txt"
 #define ENVIRONMENT_VARIABLE "BALLSCREW_FMU_PYTHON_ENV"
+#define GUID_FILE "model_guid.txt"
 #define MAX_PATHS 64
 #define EXPORT __attribute__((visibility("default")))
 
@@ -184,7 +185,7 @@ static pthread_mutex_t load_mutex = PTHREAD_MUTEX_INITIALIZER;
 static int load_state; /* 0: not tried, 1: loaded, -1: failed (error holds the reason) */
 static char error[2 * PATH_MAX + 512];
 static char model_guid[256];       /* the guid attribute of this FMU's modelDescription.xml */
-static char model_description[PATH_MAX + 32]; /* its path, for messages */
+static char guid_file[PATH_MAX + 32]; /* the file it was read from (resources/GUID_FILE) */
 
 /* Record why loading failed; returns -1. */
 static int fail(const char *format, ...) {
@@ -204,29 +205,18 @@ static int own_folder(char *out) {
     return 0;
 }
 
-/* The guid attribute of the fmiModelDescription element of the FMU's modelDescription.xml (the
- * FMU's root folder is two levels above this library) into model_guid. */
+/* The FMU's GUID into model_guid: resources/GUID_FILE (written by the build from the guid attribute
+ * of modelDescription.xml; FMPy's simulate_fmu unpacks only resources/ and binaries/). */
 static int read_guid(const char *folder) {
     char file[PATH_MAX + 32];
-    snprintf(file, sizeof file, "%s/../../modelDescription.xml", folder);
-    if (!realpath(file, model_description)) snprintf(model_description, sizeof model_description, "%s", file);
-    FILE *f = fopen(model_description, "r");
-    if (!f) return fail("cannot read %s (to check the GUID given to fmi2Instantiate)", model_description);
-    static char head[65536]; /* the root element's start tag is at the top; load() runs once */
-    size_t n = fread(head, 1, sizeof head - 1, f);
+    snprintf(file, sizeof file, "%s/../../resources/%s", folder, GUID_FILE);
+    if (!realpath(file, guid_file)) snprintf(guid_file, sizeof guid_file, "%s", file);
+    FILE *f = fopen(guid_file, "r");
+    if (!f) return fail("cannot read %s (the FMU's GUID, to check the one given to fmi2Instantiate)", guid_file);
+    char *got = fgets(model_guid, sizeof model_guid, f);
     fclose(f);
-    head[n] = '\0';
-    const char *root = strstr(head, "<fmiModelDescription");
-    const char *end = root ? strchr(root, '>') : NULL;
-    const char *attr = root;
-    while (attr && (attr = strstr(attr + 1, "guid=\"")) && attr < end && !strchr(" \t\r\n", attr[-1])) {
-    }
-    const char *value = attr && attr < end ? attr + 6 : NULL;
-    const char *close = value ? strchr(value, '"') : NULL;
-    if (!close || (size_t)(close - value) >= sizeof model_guid)
-        return fail("%s has no guid attribute in its fmiModelDescription element", model_description);
-    memcpy(model_guid, value, (size_t)(close - value));
-    model_guid[close - value] = '\0';
+    if (got) model_guid[strcspn(model_guid, "\r\n")] = '\0';
+    if (!got || !model_guid[0]) return fail("%s holds no GUID", guid_file);
     return 0;
 }
 
@@ -491,11 +481,11 @@ EXPORT fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String 
         return NULL;
     }
     if (!guid || strcmp(guid, model_guid)) {
-        char message[sizeof model_guid + sizeof model_description + 512];
+        char message[sizeof model_guid + sizeof guid_file + 512];
         snprintf(message, sizeof message, "fmi2Instantiate: the GUID %s%.256s%s does not match this FMU's "
                  "GUID \"%s\" (%s); allowed: the guid of the modelDescription.xml of the unpacked FMU (an "
                  "FMU of another build?)", guid ? "\"" : "", guid ? guid : "NULL", guid ? "\"" : "",
-                 model_guid, model_description);
+                 model_guid, guid_file);
         if (functions && functions->logger)
             emit(functions, name, fmi2Error, "logStatusError", message);
         else
