@@ -141,14 +141,13 @@ def prediction_bands(scenario, result, coupling_nodes: dict, cal: Calibration, s
     rig = mechanical_rig(scenario)
     options = MechanicalOptions(**mechanical_options(scenario))
     speed = mechanics_speed_rad_s(scenario)
-    T0, Ta = scenario.initial_temperature_K, scenario.ambient_K
+    T0 = scenario.initial_temperature_K
     loads = [lc.axial_load_N for lc in result.load_cases]
-    cold_z = scenario.cycle().nut_position(0.0)
-    warm_z = result.final_nut_position_m
+    cold_z = warm_z = result.load_case_nut_position_m  # cold and warm load cases at one position (issue 11)
     # element temperatures of the final state, mapped once with the run's rig and coupling nodes
     full = MechanicalModel(rig, options, {k: np.asarray(v, float) for k, v in coupling_nodes.items()})
     temps = {k: np.asarray(v, float) for k, v in result.final_coupling_temperatures.items()}
-    element_T = full.solve(temps, 0.0, speed, warm_z, Ta, initial_temperature_K=T0).element_temperatures_K
+    element_T = full.solve(temps, 0.0, speed, warm_z, initial_temperature_K=T0).element_temperatures_K
     n = len(cal.names)
     p = MechanicalProblem(cal.names, cal.targets, rig_plain(rig), np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0),
                           np.zeros(n), np.ones(n), options, T0, where="uncertainty")

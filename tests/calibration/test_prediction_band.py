@@ -20,7 +20,10 @@ from ballscrew_cosim.calibration.mechanical_fit import twin_load_test
 from ballscrew_rig import default_rig_path
 
 ROOT = Path(__file__).resolve().parents[2]
-LOADS = [-3000.0, -1000.0, 1000.0, 3000.0, 5000.0, 7000.0]
+LOADS = [-4000.0, -2000.0, 1000.0, 3000.0, 5000.0, 6500.0]
+"""Up to near lift-off on both sides: with ring compliance (issue 11) preload and contact angle are
+more correlated (-0.988 here); the loads near lift-off separate them enough that 20 Monte Carlo
+samples agree with the linearised band (at -3000..7000 N the correlation was -0.997, the ratio 1.88)."""
 TRUTH = {"preload.force_N": 2900.0, "nuts.test_nut.contact_angle_deg": 47.0}
 ENV = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1")
 MC_RTOL = 0.45

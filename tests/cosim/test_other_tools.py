@@ -41,7 +41,7 @@ def test_mechanical_fmu_alone_in_fmpy_simulate(built_fmus, quick_scenario, rig):
 
     nodes = coupling_node_table_inprocess(rig)
     model = MechanicalModel(rig, MechanicalOptions(**mechanical_options(quick_scenario)), nodes)
-    ref = model.solve({k: np.full(len(v), 293.15) for k, v in nodes.items()}, 3000.0, 0.0, 0.8, 293.15,
+    ref = model.solve({k: np.full(len(v), 293.15) for k, v in nodes.items()}, 3000.0, 0.0, 0.8,
                       initial_temperature_K=293.15)
     assert ref.displacement_m > 0
     assert math.isclose(res["displacement"][-1], ref.displacement_m, rel_tol=1e-9)

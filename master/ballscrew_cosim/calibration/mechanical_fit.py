@@ -22,7 +22,7 @@ Outputs in the output folder: ``result.json``, ``fit_table.csv`` (load, measured
 and at the calibrated values, residual), ``fit.png`` and ``rig_overlay.yaml`` (every calibrated
 value with ``source: calibrated: <data file>, <date>, ...``; ``load_rig(rig, overlay=...)`` reads it).
 
-The model: ``MechanicalModel(rig, options).solve(None, F, 0, z, T0, T0)``, cold, displacement
+The model: ``MechanicalModel(rig, options).solve(None, F, 0, z, initial_temperature_K=T0)``, cold, displacement
 of the test nut relative to the spindle under it. A parameter set at which the model fails
 (no convergence, refused geometry) gets residuals of ``FAILED_RESIDUAL_UM`` per point.
 """
@@ -125,8 +125,8 @@ class MechanicalProblem:
         pos = self.positions_m if positions_m is None else positions_m
         model = MechanicalModel(self.rig_at(values), self.options)
         self.evaluations += 1
-        return [model.solve(None, float(F), 0.0, None if not np.isfinite(z) else float(z), self.initial_K,
-                            self.initial_K) for F, z in zip(loads, pos)]
+        return [model.solve(None, float(F), 0.0, None if not np.isfinite(z) else float(z),
+                            initial_temperature_K=self.initial_K) for F, z in zip(loads, pos)]
 
     def curve_um(self, values: np.ndarray) -> np.ndarray:
         """Model displacement [um] at every measured point."""
