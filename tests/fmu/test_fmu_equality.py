@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from ballscrew_rig.friction_curve import FrictionCurve
 
 from ballscrew_cosim.fmi.backend import make_fmu_sides
 from ballscrew_cosim.coupling.master import run_coupling
@@ -57,7 +58,7 @@ def test_fmu_and_inprocess_agree(built_fmus, quick_scenario, coupling):
 def test_get_set_state_restores_the_thermal_fmu(built_fmus, quick_scenario):
     thermal, mechanical, _ = make_fmu_sides(quick_scenario, next(iter(built_fmus.values())).parent)
     try:
-        thermal.set_inputs(52.0, 0.8, 0.45, 293.15)
+        thermal.set_inputs(FrictionCurve.measured(quick_scenario.rig_data), 293.15)
         thermal.step(0.0, 10.0)
         state = thermal.get_state()
         before = thermal.outputs()

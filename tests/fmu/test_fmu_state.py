@@ -11,6 +11,8 @@ import pytest
 from fmpy import read_model_description
 
 from ballscrew_cosim.coupling.protocol import COUPLING_COMPONENTS
+from ballscrew_rig import default_rig_path, load_rig
+from ballscrew_rig.friction_curve import FrictionCurve, friction_curve_speeds_rad_s
 from ballscrew_cosim.coupling.sides import make_sides
 from ballscrew_cosim.fmi.backend import make_fmu_sides
 
@@ -20,12 +22,14 @@ def _sides(scenario, backend, fmu_dir):
 
 
 def _interval(thermal, mechanical, t0, torque, position):
-    """Ten thermal increments, then one mechanical solve at the new temperatures."""
+    """Ten thermal increments along the scenario's cycle with a flat torque curve, then one
+    mechanical solve at the new temperatures."""
+    speeds = friction_curve_speeds_rad_s(load_rig(default_rig_path()))
+    thermal.set_inputs(FrictionCurve(speeds, np.full(len(speeds), torque)), 293.15)
     for i in range(10):
-        thermal.set_inputs(50.0 * (-1) ** i, position, torque, 293.15)
         thermal.step(t0 + i, 1.0)
     temps = thermal.coupling_temperatures()
-    mechanical.set_inputs(temps, 0.0, 104.7, position)
+    mechanical.set_inputs(temps, 0.0, 104.7, position, 293.15)
     res = mechanical.solve(balls=False)
     flat = np.concatenate([temps[k] for k in COUPLING_COMPONENTS])
     out = thermal.outputs()
