@@ -460,6 +460,9 @@ class MechanicalModel:
             res = float(np.max(np.abs(rq)))
             if res <= o.force_tolerance_N:
                 return u, st, it, res
+            if not math.isfinite(res):  # a NaN residual never recovers: fail now, not after all iterations
+                raise ConvergenceError(f"mechanical model: {label} did not converge: residual {res} after {it} "
+                                       f"Newton iterations (non-finite; nut position {cfg.nut_position_m:.4f} m)")
             if it == max_it:
                 break
             if not fresh:

@@ -95,6 +95,19 @@ def test_a_failing_step_names_step_iterations_and_residual(rig):
         m.solve(None, 6000.0)
 
 
+def test_a_non_finite_residual_fails_at_once_naming_it(rig):
+    """Temperatures of 1e308 K overflow the thermal forces: the residual is NaN, which Newton never
+    recovers from, so the solve stops at iteration 0 with the residual in the message (before: 50
+    iterations x 30 line-search halvings, 10-40 s inside an FMU step)."""
+    from ballscrew_thermal import coupling_node_table
+
+    nodes = {k: np.asarray(v, float) for k, v in coupling_node_table(rig).items()}
+    m = MechanicalModel(rig, MechanicalOptions(), nodes)
+    hot = {k: np.full(len(v), 1e308) for k, v in nodes.items()}
+    with np.errstate(all="ignore"), pytest.raises(ConvergenceError, match=r"residual nan after 0 Newton iterations"):
+        m.solve(hot, 0.0, 0.0, 0.9)
+
+
 def test_warm_start_reuses_the_previous_equilibrium(model):
     model.solve(None, 3000.0)
     again = model.solve(None, 0.0)
