@@ -317,3 +317,14 @@ def test_lowpass_cutoff_beyond_the_log_span_is_refused_naming_the_key(cutoff_per
     frame = read_log(ROOT / "scenarios" / "calibration_data" / "twin_500rpm.csv", ["T1"])
     with pytest.raises(UserInputError, match=r"cutoff_period_s = .*at most its span \(10800 s\)"):
         lowpass(frame["time_s"].to_numpy(), frame["T1"].to_numpy(), cutoff_period_s)
+
+
+def test_a_folder_given_as_log_or_load_test_says_it_is_a_folder(tmp_path):
+    """A directory where a CSV belongs: 'is a directory', not 'does not exist' (issue 13)."""
+    from ballscrew_cosim.calibration.mechanical_config import read_load_test
+
+    folder = tmp_path / "log.csv"
+    folder.mkdir()
+    for read, what in ((lambda p: read_log(p, ["T1"]), "measured log"), (read_load_test, "load test")):
+        with pytest.raises(UserInputError, match=rf"{what} file '.*log.csv' is a directory; allowed: a CSV file"):
+            read(folder)

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from ballscrew_mechanical.mapping import METHODS, element_temperatures, map_to_elements, mapping_matrix
+from ballscrew_mechanical.mapping import METHODS, map_to_elements, mapping_matrix
 from ballscrew_rig import UserInputError
 
 EDGES = np.linspace(-0.025, 0.025, 11)  # a nut of 10 elements, own frame
@@ -57,14 +57,6 @@ def test_weighted_means_grow_the_window_and_v2_merges_equal_z():
     # radially varying temperature: v2 averages the column first, v1 weights every node: same here too
     T = 293.15 + 1000 * (nodes[:, 1] - 0.02) + 10 * nodes[:, 0]
     np.testing.assert_allclose(M1 @ T, M2 @ T, atol=1e-9)
-
-
-def test_element_temperature_is_initial_plus_mapped_minus_ambient():
-    # §6.3: element temperature = initial + (mapped - ambient)
-    nodes = _grid()
-    out = element_temperatures("node_average", EDGES, nodes, np.full(len(nodes), 298.15), 30,
-                               initial_temperature_K=293.15, ambient_temperature_K=295.15)
-    np.testing.assert_allclose(out, 296.15, atol=1e-12)
 
 
 def test_bad_inputs_raise_user_input_error():

@@ -11,12 +11,12 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
-from pydantic import Field, field_validator, model_validator
-
 from ballscrew_rig import ThermalParameterSet, UserInputError
+from ballscrew_rig.safe_yaml import check_input_path
 from ballscrew_rig.units import RPM_TO_RAD_S
 from ballscrew_rig.validation import StrictModel
 from ballscrew_rig.vocabulary import SensorName
+from pydantic import Field, field_validator, model_validator
 
 from ..scenario import InputFileWithRig, OperatingCycle, read_input_file
 from . import pso
@@ -218,9 +218,9 @@ def load_calibration(path: Path | str, check_logs: bool = True) -> CalibrationFi
     path = Path(path)
     cal = read_input_file(CalibrationFile, path, "calibration")
     for i, e in enumerate(cal.experiments):
-        if check_logs and not cal.log_path(e).is_file():
-            raise UserInputError(f"calibration '{path}': key 'experiments[{i}].log' has value '{e.log}', but "
-                                 f"'{cal.log_path(e)}' does not exist; allowed: a CSV log relative to the file")
+        if check_logs:
+            check_input_path(cal.log_path(e), f"calibration '{path}': key 'experiments[{i}].log' = '{e.log}': log",
+                             "a CSV log relative to the calibration file")
         if e.compare_every_s is not None:
             ratio = e.compare_every_s / e.time_increment_s
             if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:

@@ -15,10 +15,10 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from scipy import signal
-
 from ballscrew_rig import UserInputError
+from ballscrew_rig.safe_yaml import check_input_path
 from ballscrew_rig.vocabulary import AMBIENT_SENSORS, SENSOR_NAMES
+from scipy import signal
 
 TIME_COLUMN = "time_s"
 MAX_LOG_BYTES = 200_000_000
@@ -88,9 +88,7 @@ def read_log(path: Path | str, sensors: Sequence[str]) -> pd.DataFrame:
     too few rows.
     """
     p = Path(path)
-    if not p.is_file():
-        raise UserInputError(f"measured log '{p}' does not exist; allowed: a CSV file with columns "
-                             f"{TIME_COLUMN}, T1..T18 [degC]")
+    check_input_path(p, "measured log", f"a CSV file with columns {TIME_COLUMN}, T1..T18 [degC]")
     if p.stat().st_size > MAX_LOG_BYTES:
         raise UserInputError(f"measured log '{p}' is {p.stat().st_size} bytes; allowed: at most {MAX_LOG_BYTES}")
     try:

@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 from ballscrew_rig import UserInputError
 from ballscrew_rig.overlay import numeric_keys
-from ballscrew_rig.safe_yaml import load_yaml_mapping
+from ballscrew_rig.safe_yaml import check_input_path, load_yaml_mapping
 from ballscrew_rig.validation import StrictModel
 from pydantic import Field, model_validator
 
@@ -135,9 +135,7 @@ def read_load_test(path: Path | str) -> pd.DataFrame:
     from .measured_data import _rows
 
     p = Path(path)
-    if not p.is_file():
-        raise UserInputError(f"load test '{p}' does not exist; allowed: a CSV file with columns axial_load_N, "
-                             "displacement_um [, nut_position_m, weight]")
+    check_input_path(p, "load test", "a CSV file with columns axial_load_N, displacement_um [, nut_position_m, weight]")
     try:
         raw = pd.read_csv(p, dtype=str, keep_default_na=False, skipinitialspace=True)
     except (pd.errors.ParserError, UnicodeDecodeError, pd.errors.EmptyDataError) as exc:

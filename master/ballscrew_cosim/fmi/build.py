@@ -32,12 +32,19 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import time
 import zipfile
 from pathlib import Path
 
 from ballscrew_rig.units import KELVIN_OFFSET_K, RAD_S_TO_RPM
 
-from .embedding import OWN_PACKAGES, EmbeddingError, embedded_modules, requirements, third_party_imports
+from .embedding import (
+    OWN_PACKAGES,
+    EmbeddingError,
+    embedded_modules,
+    requirements,
+    third_party_imports,
+)
 
 FMU_SLAVES = {"BallScrewThermal": "ballscrew_thermal.fmi2_slave",
               "BallScrewMechanical": "ballscrew_mechanical.fmi2_slave"}
@@ -84,9 +91,8 @@ def sources_hash(rig_path: Path | None = None) -> str:
 
     The coupling-node table depends on the thermal package, which is why one hash covers both FMUs.
     """
-    from ballscrew_rig import default_rig_path
-
     import pythonfmu
+    from ballscrew_rig import default_rig_path
 
     h = hashlib.sha256()
     items = {f"builder/{p.name}": p for p in BUILDER_FILES}
@@ -324,7 +330,11 @@ def postprocess_model_description(fmu: Path, name: str, unit_of) -> None:
     tmp = fmu.with_suffix(".tmp")
     with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as zf:
         for fname, data in entries.items():
-            zf.writestr(fname, data)
+            info = zipfile.ZipInfo(fname, date_time=time.localtime()[:6])
+            info.compress_type = zipfile.ZIP_DEFLATED
+            # rw-r--r-- (rwxr-xr-x for the shared libraries): unpacked, the umask decides (writestr's 0600 did not)
+            info.external_attr = (0o755 if fname.endswith(".so") else 0o644) << 16
+            zf.writestr(info, data)
     os.replace(tmp, fmu)
 
 
