@@ -12,14 +12,12 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
-
 from ballscrew_rig import UserInputError
 
+from ..output_folder import write_text_umask
 from .pso import MAX_ITERATIONS, SwarmState
 
 FORMAT_VERSION = 1
@@ -35,25 +33,9 @@ def fingerprint(settings: dict, targets: list[np.ndarray]) -> str:
 
 
 def atomic_write_text(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` so that readers see the old or the new content only."""
+    """Write ``text`` to ``path`` so that readers see the old or the new content only (mode from the umask)."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        with_suppress_unlink(tmp)
-        raise
-
-
-def with_suppress_unlink(path: str) -> None:
-    try:
-        os.unlink(path)
-    except OSError:
-        pass
+    write_text_umask(path, text)
 
 
 def save(path: Path, print_: str, state: SwarmState, extra: dict | None = None) -> None:
