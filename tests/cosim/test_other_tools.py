@@ -21,7 +21,8 @@ def test_thermal_fmu_alone_in_fmpy_simulate(built_fmus, quick_scenario, rig):
                       dtype=[("time", float), ("spindle_speed", float), ("nut_position", float),
                              ("nut_friction_torque", float), ("ambient_temperature", float)])
     res = simulate_fmu(str(built_fmus["BallScrewThermal"]), start_time=0.0, stop_time=60.0, output_interval=10.0,
-                       input=inputs, output=["T1", "nut_screw_heat"], start_values=thermal_parameters_fmi(quick_scenario))
+                       input=inputs, output=["T1", "nut_screw_heat"],
+                       start_values=dict(thermal_parameters_fmi(quick_scenario), internal_cycle=False))  # the inputs drive it
     model = ThermalModel(rig, quick_scenario.thermal_parameters(), time_increment_s=1.0,
                          initial_temperature_K=quick_scenario.initial_temperature_K)
     for _ in range(6):
