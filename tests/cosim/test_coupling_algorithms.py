@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 import yaml
 from helpers import ROOT
+from helpers.scenarios import run_inprocess as run
 
 from ballscrew_cosim.cli import main
 from ballscrew_cosim.coupling.master import run_coupling
@@ -29,15 +30,6 @@ def short(**coupling):
     new = Scenario.model_validate(data)
     new._base_dir = base._base_dir
     return new
-
-
-def run(scenario):
-    thermal, mechanical, _ = make_sides(scenario, "inprocess")
-    try:
-        return run_coupling(scenario, thermal, mechanical)
-    finally:
-        thermal.close()
-        mechanical.close()
 
 
 @pytest.fixture(scope="module")

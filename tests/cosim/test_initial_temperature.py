@@ -16,37 +16,18 @@ from __future__ import annotations
 
 import pytest
 from helpers import ROOT
+from helpers.scenarios import run_inprocess as run
+from helpers.scenarios import scenario_variant
 
-from ballscrew_cosim.coupling.master import run_coupling
-from ballscrew_cosim.coupling.sides import make_sides
-from ballscrew_cosim.scenario import Scenario, load_scenario
+from ballscrew_cosim.scenario import load_scenario
 
 UM, N = 1e-5, 1e-2
 ALL_25 = {"spindle": 25.0, "nut": 25.0, "counternut": 25.0}
 
 
 def variant(**update):
-    base = load_scenario(ROOT / "scenarios" / "quick.yaml")
-    data = base.model_dump()
-    data["duration_s"] = 60.0
-    for dotted, value in update.items():
-        node = data
-        keys = dotted.split("__")
-        for key in keys[:-1]:
-            node = node[key]
-        node[keys[-1]] = value
-    new = Scenario.model_validate(data)
-    new._base_dir = base._base_dir
-    return new
-
-
-def run(scenario):
-    thermal, mechanical, _ = make_sides(scenario, "inprocess")
-    try:
-        return run_coupling(scenario, thermal, mechanical)
-    finally:
-        thermal.close()
-        mechanical.close()
+    """quick.yaml cut to one minute, with ``update`` applied."""
+    return scenario_variant(load_scenario(ROOT / "scenarios" / "quick.yaml"), duration_s=60.0, **update)
 
 
 @pytest.fixture(scope="module")

@@ -11,6 +11,7 @@ import math
 import numpy as np
 import pytest
 from helpers import ROOT
+from helpers.scenarios import scenario_variant as variant
 from helpers.fake_models import (FakeMechanicalModel, FakeMechanicalOptions, FakeThermalModel,
                                  fake_coupling_node_table)
 
@@ -26,20 +27,6 @@ from ballscrew_cosim.scenario import load_scenario
 @pytest.fixture()
 def quick():
     return load_scenario(ROOT / "scenarios" / "quick.yaml")
-
-
-def variant(scenario, **update):
-    """A copy of a scenario with nested fields replaced (keeps the resolved rig)."""
-    data = scenario.model_dump()
-    for dotted, value in update.items():
-        node = data
-        keys = dotted.split("__")
-        for key in keys[:-1]:
-            node = node[key]
-        node[keys[-1]] = value
-    new = type(scenario).model_validate(data)
-    new._base_dir = scenario._base_dir
-    return new
 
 
 def fake_sides(scenario):
