@@ -1,6 +1,16 @@
 """Scenario variants and in-process runs shared by the master's tests."""
 from __future__ import annotations
 
+MINIMAL_SCENARIO_YAML = """\
+name: t
+rig: {rig}
+duration_s: 600
+operating_cycle:
+  travel_length_mm: 300
+  max_speed_rpm: 500
+"""
+"""The smallest valid scenario text (format ``rig``); tests append or change keys."""
+
 
 def scenario_variant(scenario, **update):
     """A copy of a scenario with nested fields replaced (``section__key=value``); keeps the base folder."""

@@ -13,15 +13,9 @@ from pathlib import Path
 import pytest
 
 from ballscrew_cosim.cli import main
+from helpers.scenarios import MINIMAL_SCENARIO_YAML
 
-GOOD = """\
-name: t
-rig: {rig}
-duration_s: 600
-operating_cycle:
-  travel_length_mm: 300
-  max_speed_rpm: 500
-"""
+GOOD = MINIMAL_SCENARIO_YAML
 
 
 def _write(tmp_path: Path, text: str, name: str = "s.yaml") -> Path:

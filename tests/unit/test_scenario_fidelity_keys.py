@@ -9,18 +9,12 @@ from pathlib import Path
 import pytest
 
 from ballscrew_cosim.cli import main
+from helpers.scenarios import MINIMAL_SCENARIO_YAML
 from ballscrew_cosim.coupling.sides import mechanical_options
 from ballscrew_cosim.fmi.backend import mechanical_parameters_fmi, thermal_parameters_fmi
 from ballscrew_cosim.scenario import load_scenario
 
-GOOD = """\
-name: t
-rig: {rig}
-duration_s: 600
-operating_cycle:
-  travel_length_mm: 300
-  max_speed_rpm: 500
-"""
+GOOD = MINIMAL_SCENARIO_YAML
 
 
 def _scenario(tmp_path: Path, rig_path: Path, extra: str = "") -> Path:
