@@ -31,3 +31,8 @@ FrictionParameters = Literal["literature", "adjusted"]
 """Tables 8/9 values or the thesis' adjusted ones (§5)."""
 LoadJob = Literal["static_explicit", "static_implicit"]
 """External-load job of thesis Fig. 10."""
+FmiVersion = Literal[2, 3]
+"""FMI version of the FMUs (issue 14): 2 (FMI 2.0 co-simulation, the default) or 3 (FMI 3.0
+co-simulation with Float64 arrays). ``ballscrew build-fmus --fmi-version``, ``ballscrew run
+--fmi-version``, scenario key ``fmu.fmi_version``."""
+FMI_VERSIONS: tuple[int, ...] = get_args(FmiVersion)
