@@ -1,0 +1,295 @@
+"""The thermal FMU's model adapter: its FMI variables and lifecycle, once for FMI 2.0 and FMI 3.0.
+
+:class:`ThermalAdapter` declares the variables (:class:`~ballscrew_rig.fmi_spec.VariableSpec`) and
+drives the physics, ``ballscrew_thermal.ThermalModel`` (embedded in the FMU's resources with
+``ballscrew_rig``, the rig file ``rig.yaml`` and the coupling-node table ``coupling_nodes.json``).
+It imports no FMI library: the front ends ``ballscrew_thermal.fmi2_slave`` (pythonfmu,
+:class:`ballscrew_rig.fmi2_guard.GuardedSlave`) and ``ballscrew_thermal.fmi3_slave`` (pythonfmu3,
+:class:`ballscrew_rig.fmi3_guard.GuardedSlave3`) expose it. In FMI 2 an array variable is one scalar
+per element (``spindle.T[1]`` ...), in FMI 3 one Float64 array (``spindle.T``). Units: SI, one per
+Real variable (declared in modelDescription.xml by ``ballscrew build-fmus``).
+
+Robustness (the front ends, :mod:`ballscrew_rig.fmi2_guard` and :mod:`ballscrew_rig.fmi3_guard`): a
+non-finite input, a step <= 0 or a
+step before initialisation makes ``DoStep`` return Discard with an error log message; the instance
+stays usable. A parameter that cannot initialise the model (non-finite or <= 0) fails
+``ExitInitializationMode``, and a fixed parameter set after initialisation fails its ``Set*``, each
+with one message (the call is refused with Error).
+
+Two ways to feed the model:
+
+* Internal-cycle mode (parameter ``internal_cycle = true``), the exact discretisation: the slave
+  follows the pendulum cycle of the ``cycle_*`` parameters itself and every ``do_step`` is
+  ``ThermalModel.simulate`` over the step with ``cycle_time_offset_s`` = the communication point,
+  the one discretisation of an operating cycle the ``ballscrew`` master and the calibration use
+  (the swept nut path, the time integral of M(|omega(t)|) |omega(t)| over every increment). The
+  nut friction torque is the curve of the inputs ``nut_friction_curve.torque[k]`` [N m] at the
+  constant outputs ``nut_friction_curve.speed[k]`` [rad/s] (linear between them, held beyond the
+  last); their start values are the rig's measured Stribeck table sampled at the curve speeds
+  (``FrictionCurve.measured``: the table exactly), so a standalone run uses the measured curve and
+  a connected mechanical FMU can feed its load-dependent curve.
+* External-input mode (``internal_cycle = false``), for users' own co-simulations: the inputs
+  ``spindle_speed``, ``nut_position`` and ``nut_friction_torque`` are held constant over each
+  communication step (the held-input discretisation, ``ThermalModel.step``): heat M omega at the
+  held speed, the nut at rest at the held position. It converges to the cycle's as the step shrinks;
+  internal-cycle mode is exact for any step.
+"""
+from __future__ import annotations
+
+import hashlib
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ballscrew_rig import PendulumCycle
+from ballscrew_rig.fmi_adapter import FmuModelAdapter
+from ballscrew_rig.fmi_spec import VariableSpec
+from ballscrew_rig.fmi_variables import THERMAL_PARAMETERS, THERMAL_SCALAR_OUTPUTS
+from ballscrew_rig.friction_curve import FRICTION_CURVE_VARIABLE, FrictionCurve
+from ballscrew_rig.rig import load_rig_cached as load_rig
+from ballscrew_rig.units import RPM_TO_RAD_S
+from ballscrew_rig.vocabulary import COUPLING_COMPONENTS as COMPONENTS
+from ballscrew_rig.vocabulary import SENSOR_NAMES
+
+_MODEL_POOL: dict[tuple, list] = {}
+"""Built models of terminated instances, by (rig, parameters, increment, initial temperature).
+
+Building the FE model (meshes, matrices, factorisation) takes seconds; a new instance with the
+same parameters takes a pooled model and resets it to its initial state instead."""
+_POOL_SIZE = 2
+CYCLE_PARAMETERS = (
+    ("cycle_travel_length", "m", "stroke of the internal cycle"),
+    ("cycle_max_speed", "rad/s", "maximum speed of the internal cycle"),
+    ("cycle_acceleration", "rad/s2", "acceleration of the internal cycle"),
+    ("cycle_dwell", "s", "dwell at each reversal of the internal cycle"),
+    ("cycle_start_position", "m", "test-nut centre at t = 0 of the internal cycle"),
+)
+"""(FMI name, unit, description) of the internal cycle's parameters (``PendulumCycle`` in this order)."""
+POSITIVE_PARAMETERS = tuple(n for n, *_ in THERMAL_PARAMETERS) + ("time_increment", "initial_temperature")
+"""Real parameters that must be finite and > 0 to build the model."""
+
+
+def _read_only(values: np.ndarray) -> np.ndarray:
+    """``values``, no longer writeable: an array a getter hands out or a state keeps cannot change later
+    (a setter replaces it with a new one)."""
+    values.flags.writeable = False
+    return values
+
+
+class ThermalAdapter(FmuModelAdapter):
+    """Thermal FE model of the ball-screw test rig behind the FMI front ends."""
+
+    MODEL_IDENTIFIER = "BallScrewThermal"
+    STATE_TAG = b"BallScrewThermal-state-v1\n"
+    """Prefix of a serialised FMU state (pickle of the state dict, ThermalState inside follows)."""
+    description = ("Thermal finite-element model of a ball-screw drive test rig: spindle, nuts, sockets, tables, "
+                   "bearings and supports; heat from bearings and the nut-screw interface (thesis ch. 4)")
+
+    def __init__(self, resources: Path, log):
+        super().__init__(resources, log)
+        self._node_counts = {k: len(self.coupling_table[k]) for k in COMPONENTS}
+        params = self.rig.thermal_parameters.calibrated
+        lo, _ = self.rig.nut_center_range_m()
+        measured = FrictionCurve.measured(self.rig)
+        self._curve_speeds = measured.speeds_rad_s
+        self._curve_torques = _read_only(measured.torques_Nm.copy())
+        self._values: dict[str, object] = {
+            # inputs
+            "spindle_speed": 0.0, "nut_position": lo, "nut_friction_torque": 0.0, "ambient_temperature": 293.15,
+            # parameters
+            **{fmi_name: float(getattr(params, field)) for fmi_name, field, _, _ in THERMAL_PARAMETERS},
+            "time_increment": 1.0, "initial_temperature": 293.15, "rig": "", "internal_cycle": False,
+            "cycle_travel_length": 0.5, "cycle_max_speed": 500.0 * RPM_TO_RAD_S,
+            "cycle_acceleration": 3000.0 * RPM_TO_RAD_S, "cycle_dwell": 0.5, "cycle_start_position": lo,
+        }
+        """Value of every scalar input and parameter, by FMI name."""
+        self._model = None
+        self._pool_key: tuple | None = None
+        self._outputs: dict[str, float] = {}
+        self._coupling: dict[str, np.ndarray] = {k: np.full(n, 293.15) for k, n in self._node_counts.items()}
+        self._dirty = True
+        self._cycle: PendulumCycle | None = None
+        self._time = 0.0
+
+    # -- variables (in this order: the FMI 2 value references) ---------------------------------
+    def _settable(self, name: str, kind: str, causality: str, description: str, unit: str | None) -> VariableSpec:
+        variability = "continuous" if causality == "input" else "fixed"
+        return VariableSpec(name, kind, causality, variability, description, getter=lambda: self._values[name],
+                            setter=lambda value: self._values.__setitem__(name, value), unit=unit)
+
+    def _output_spec(self, name: str, description: str, getter, unit: str) -> VariableSpec:
+        return VariableSpec(name, "Real", "output", "continuous", description, getter=getter, unit=unit)
+
+    def variables(self) -> list[VariableSpec]:
+        """Inputs, friction-curve torques, parameters, sensors, heat flows and accounts, the cycle
+        outputs, the friction-curve speeds, the coupling temperatures (the FMI 2 order)."""
+        curve_size = int(self._curve_speeds.size)
+        specs = [self._settable("spindle_speed", "Real", "input", "signed spindle speed", "rad/s"),
+                 self._settable("nut_position", "Real", "input", "test-nut centre in the spindle frame", "m"),
+                 self._settable("nut_friction_torque", "Real", "input", "nut friction torque", "N.m"),
+                 self._settable("ambient_temperature", "Real", "input", "ambient air temperature", "K"),
+                 VariableSpec(f"{FRICTION_CURVE_VARIABLE}.torque", "Real", "input", "continuous",
+                              "nut friction torques at the curve speeds (internal-cycle mode; start: the measured "
+                              "Stribeck table)", getter=lambda: self._curve_torques, setter=self._set_curve_torques,
+                              size=curve_size, unit="N.m",
+                              element_description="nut friction torque at the curve speed {i} (internal-cycle mode; "
+                                                  "start: the measured Stribeck table)")]
+        specs += [self._settable(fmi_name, "Real", "parameter", text, unit) for fmi_name, _, unit, text in THERMAL_PARAMETERS]
+        specs += [self._settable("time_increment", "Real", "parameter", "internal time increment", "s"),
+                  self._settable("initial_temperature", "Real", "parameter", "temperature of all bodies at t = 0", "K"),
+                  self._settable("rig", "String", "parameter", "rig YAML file; empty: the embedded rig", None),
+                  self._settable("internal_cycle", "Boolean", "parameter", "follow the pendulum cycle of the cycle_* "
+                                 "parameters instead of the spindle_speed / nut_position inputs", None)]
+        specs += [self._settable(name, "Real", "parameter", text, unit) for name, unit, text in CYCLE_PARAMETERS]
+        specs += [self._output_spec(key, f"virtual sensor {key}", lambda key=key: self._output(key), "K")
+                  for key in SENSOR_NAMES]
+        specs += [self._output_spec(fmi_name, text, lambda key=key: self._output(key), unit)
+                  for fmi_name, key, unit, text in THERMAL_SCALAR_OUTPUTS]
+        specs += [self._output_spec("cycle_nut_position", "test-nut centre at the current time (internal cycle; "
+                                    "else the nut_position input), for the mechanical FMU", self._cycle_position, "m"),
+                  self._output_spec("cycle_peak_speed", "peak spindle speed of the internal cycle (else "
+                                    "|spindle_speed|): the speed at which the mechanics evaluates friction",
+                                    self._cycle_speed, "rad/s"),
+                  VariableSpec(f"{FRICTION_CURVE_VARIABLE}.speed", "Real", "output", "constant",
+                               "spindle speeds of the nut friction curve (the rig's curve speeds)",
+                               getter=lambda: self._curve_speeds, size=curve_size, unit="rad/s",
+                               element_description="spindle speed {i} of the nut friction curve (the rig's curve "
+                                                   "speeds)")]
+        specs += [VariableSpec(f"{comp}.T", "Real", "output", "continuous", f"{comp} coupling node temperatures",
+                               getter=lambda comp=comp: self._coupling_values(comp), size=self._node_counts[comp],
+                               unit="K", element_description=f"{comp} coupling node {{i}}")
+                  for comp in COMPONENTS]
+        return specs
+
+    def _set_curve_torques(self, value) -> None:
+        torques = np.array(value, dtype=float)
+        if torques.shape != self._curve_speeds.shape:
+            raise ValueError(f"{FRICTION_CURVE_VARIABLE}.torque of shape {torques.shape}; allowed: "
+                             f"{self._curve_speeds.size} torques (one per curve speed)")
+        self._curve_torques = _read_only(torques)
+
+    # -- lifecycle ---------------------------------------------------------------------------
+    def initialise(self) -> None:
+        """Build (or take from the pool) the model for the parameters (ExitInitializationMode)."""
+        from .model import ThermalModel
+
+        for name in POSITIVE_PARAMETERS:
+            value = self._values[name]
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"parameter {name} = {value!r}; allowed: a finite number > 0")
+        rig_text = self._values["rig"]
+        rig = self.rig if not rig_text else load_rig(rig_text)
+        params = rig.thermal_parameters.calibrated.model_copy(
+            update={field: float(self._values[fmi]) for fmi, field, _, _ in THERMAL_PARAMETERS})
+        rig_file = Path(rig_text) if rig_text else self.resources / "rig.yaml"
+        increment, initial_K = float(self._values["time_increment"]), float(self._values["initial_temperature"])
+        self._pool_key = (hashlib.sha256(rig_file.read_bytes()).hexdigest(), tuple(sorted(params.model_dump().items())),
+                          increment, initial_K)
+        pooled = _MODEL_POOL.get(self._pool_key)
+        if pooled:
+            self._model = pooled.pop()
+            self._model.reset()
+        else:
+            self._model = ThermalModel(rig, params, time_increment_s=increment, initial_temperature_K=initial_K)
+        self._coupling = {k: np.full(n, initial_K) for k, n in self._node_counts.items()}
+        self._outputs = {}
+        self._time = 0.0
+        self._cycle = None
+        if self._values["internal_cycle"]:
+            self._cycle = PendulumCycle(*(float(self._values[name]) for name, _, _ in CYCLE_PARAMETERS),
+                                        rig.spindle.thread.lead_m)
+        self._dirty = True
+
+    def terminate(self) -> None:
+        """Keep the last outputs for reading and hand the built model back to the pool."""
+        self.refresh()
+        if self._model is not None:
+            pool = _MODEL_POOL.setdefault(self._pool_key, [])
+            if len(pool) < _POOL_SIZE:
+                pool.append(self._model)
+        self._model = None
+
+    def _bad_input(self, current_time: float) -> str:
+        """Error message for the first input this step uses that is not allowed, else ""."""
+        used = ["ambient_temperature"] if self._cycle is not None else \
+            ["ambient_temperature", "spindle_speed", "nut_position", "nut_friction_torque"]
+        for name in used:
+            value = self._values[name]
+            if not isinstance(value, (int, float)) or not math.isfinite(value):
+                return f"input {name} = {value!r} at t = {current_time}; allowed: a finite number"
+        if self._cycle is not None:
+            bad = np.flatnonzero(~(np.isfinite(self._curve_torques) & (self._curve_torques >= 0)))
+            if bad.size:
+                return (f"input {FRICTION_CURVE_VARIABLE}.torque[{bad[0] + 1}] = {float(self._curve_torques[bad[0]])!r} at "
+                        f"t = {current_time}; allowed: a finite torque >= 0")
+        return ""
+
+    def advance(self, current_time: float, step_size: float) -> bool:
+        """One communication step: ``simulate`` along the cycle (internal-cycle mode) or ``step``
+        with the inputs held (external-input mode); False with an error message if it cannot run."""
+        from .model import ThermalInputs
+
+        if self._model is None:
+            self.log("step after terminate: the model was released; allowed: reset and initialise again", True)
+            return False
+        message = self._bad_input(current_time)
+        if message:
+            self.log(message, True)
+            return False
+        v = self._values
+        try:
+            if self._cycle is not None:
+                curve = FrictionCurve(self._curve_speeds, self._curve_torques)
+                self._model.simulate(self._cycle, float(step_size), curve, float(v["ambient_temperature"]),
+                                     record_every_s=float(step_size), cycle_time_offset_s=float(current_time))
+            else:
+                self._model.step(float(step_size), ThermalInputs(
+                    float(v["spindle_speed"]), float(v["nut_position"]), float(v["nut_friction_torque"]),
+                    float(v["ambient_temperature"])))
+        except Exception as exc:  # noqa: BLE001 - reported as a failed step, never raised to the FMI boundary
+            self.log(f"thermal step failed at t = {current_time}: {type(exc).__name__}: {exc}", True)
+            return False
+        self._time = float(current_time) + float(step_size)
+        self._dirty = True
+        return True
+
+    # -- outputs -----------------------------------------------------------------------------
+    def refresh(self) -> None:
+        """Read the model's outputs and coupling temperatures once after each change."""
+        if self._dirty and self._model is not None:
+            self._outputs = {k: float(v) for k, v in self._model.outputs().items()}
+            temps = self._model.coupling_temperatures()
+            self._coupling = {k: _read_only(np.array(temps[k], dtype=float)) for k in COMPONENTS}
+            self._dirty = False
+
+    def _output(self, key: str) -> float:
+        self.refresh()
+        if key in self._outputs:
+            return self._outputs[key]
+        return float(self._values["initial_temperature"]) if key.startswith("T") else 0.0
+
+    def _coupling_values(self, comp: str) -> np.ndarray:
+        self.refresh()
+        return self._coupling[comp]
+
+    def _cycle_position(self) -> float:
+        if self._cycle is not None:
+            return float(self._cycle.nut_position(self._time))
+        return float(self._values["nut_position"])
+
+    def _cycle_speed(self) -> float:
+        if self._cycle is not None:
+            return float(self._cycle.peak_speed_rad_s)
+        return abs(float(self._values["spindle_speed"]))
+
+    # -- state: the model's ThermalState and the time of the cycle ---------------------------
+    def model_state(self) -> dict:
+        """What evolves besides the settable variables: the ThermalState (a deep copy) and the time."""
+        return {"thermal": self._model.get_state() if self._model is not None else None, "time": self._time}
+
+    def set_model_state(self, state: dict) -> None:
+        self._time = float(state["time"])
+        if state["thermal"] is not None and self._model is not None:
+            self._model.set_state(state["thermal"])
+        self._dirty = True
