@@ -1,0 +1,338 @@
+"""The FMI call rules both front ends share (FMI 2.0: ``fmi2_guard``, FMI 3.0: ``fmi3_guard``).
+
+pythonfmu (0.7) and pythonfmu3 (0.3) cannot report fmiError from Python, and an exception in a slave
+method is worse than no report: their C++ wrappers release the slave object on the exception and
+again when the instance is freed (a double ``Py_DECREF``), so any later call on that instance, or
+freeing it, works on freed memory and can crash the host. So a front-end method never raises. It
+*refuses* a call instead: it logs one error message naming the variable, the value and what is
+allowed, leaves its state unchanged, and sets the variable ``fmi_call_refused`` (value reference 0,
+registered first). The FMU's native loader (:mod:`ballscrew_cosim.fmi.native`) reads it after the
+calls that can be refused and returns fmiError from that call.
+
+Refused (fmiError, one message):
+
+- ``fmiExitInitializationMode`` when the parameters cannot initialise the model (a Real parameter
+  that is not finite, or what the adapter's ``initialise`` rejects);
+- ``fmiGet*`` / ``fmiSet*`` of an unknown value reference, of a variable of another type, and
+  ``fmiSet*`` of a variable that is not an input or a parameter, or of a parameter of fixed
+  variability after initialisation, or with another number of values than the variables have
+  (no value of that call is applied; a refused get returns NaN, 0, false or "");
+- ``fmiDoStep`` whose ``currentCommunicationPoint`` is not the FMU's time (the start time, then
+  the end of the last successful step; relative tolerance :data:`TIME_RELATIVE_TOLERANCE`), and a
+  step after which an output is not finite (the FMU's time does not advance).
+
+A step that cannot run (before initialisation, a step size that is not finite and > 0, what the
+adapter's ``advance`` rejects, e.g. a non-finite input) returns fmiDiscard with an error message;
+the instance stays usable.
+
+The model lives in the adapter (:class:`ballscrew_rig.fmi_adapter.FmuModelAdapter`); a front end
+maps value references to its :class:`~ballscrew_rig.fmi_spec.VariableSpec` objects: FMI 2 one value
+reference per array element, FMI 3 one per spec.
+"""
+from __future__ import annotations
+
+import math
+import pickle
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from .fmi_adapter import FmuModelAdapter
+from .fmi_spec import VariableSpec
+
+REFUSAL_VARIABLE = "fmi_call_refused"
+REFUSAL_VALUE_REFERENCE = 0
+"""The native loaders read this Integer (FMI 3: Int32) after a call that can be refused (1: refused)."""
+TIME_RELATIVE_TOLERANCE = 1e-9
+"""``|currentCommunicationPoint - FMU time| <= 1e-9 * max(|FMU time|, step size)`` is accepted: a host
+that adds up its steps (t += h) drifts from one that multiplies (t = i * h) by about n * 1.1e-16
+relative after n steps, i.e. 1e-10 after 1e6 steps; a real mismatch (a step skipped, repeated or
+backwards) is at least one step size."""
+REFUSED_VALUE = {"Real": math.nan, "Integer": 0, "Boolean": False, "String": ""}
+"""What a refused get returns for each value of the call, by kind."""
+CONVERT = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
+SERIALISATION_VERSION = 2
+"""Layout of a serialised state: {"variables", "model", "fmu_time", "version"} (after the adapter's tag)."""
+
+
+@dataclass(frozen=True)
+class Entry:
+    """What one value reference addresses: a whole spec (``element`` None), or one element of an array spec."""
+
+    spec: VariableSpec
+    element: int | None = None
+
+    @property
+    def count(self) -> int:
+        """Number of values this value reference takes in a get/set call."""
+        return self.spec.size if (self.element is None and self.spec.size is not None) else 1
+
+
+class FrontEndRules:
+    """The rules of :mod:`ballscrew_rig.fmi_front` for a front end that mixes this class into its
+    pythonfmu(3) slave class. The front end sets ``FUNCTION_PREFIX`` ("fmi2"/"fmi3"), ``TYPE_NAME``
+    (kind -> FMI type name in function names), implements :meth:`_log_message` and calls
+    :meth:`_start_rules` after registering its variables."""
+
+    ADAPTER: type[FmuModelAdapter]
+    FUNCTION_PREFIX = "fmi"
+    TYPE_NAME: ClassVar[dict[str, str]] = {}
+
+    # -- set-up ------------------------------------------------------------------------------
+    def _make_adapter(self, resources) -> FmuModelAdapter:
+        self._refused = 0
+        self._initialized = False
+        self._fmu_time_s = 0.0
+        self._entries: dict[int, Entry] = {}
+        for attribute in ("author", "description", "version"):  # the FMI libraries' __init__ set them None
+            setattr(self, attribute, getattr(self.ADAPTER, attribute))
+        return self.ADAPTER(resources, self._adapter_log)
+
+    def _adapter_log(self, message: str, is_error: bool) -> None:
+        self._log_message(message, is_error)
+
+    def _log_message(self, message: str, is_error: bool) -> None:
+        raise NotImplementedError
+
+    def _add_entry(self, vr: int, entry: Entry) -> None:
+        self._entries[vr] = entry
+
+    def _refusal_spec(self) -> VariableSpec:
+        """The variable the native loader reads after every call a slave can refuse (value reference 0)."""
+        return VariableSpec(
+            REFUSAL_VARIABLE, "Integer", "local", "discrete",
+            "1 if the last call was refused (the log says why; the native loader reads this after every call a "
+            "slave can refuse and returns an error status for it; reading it resets it), else 0",
+            getter=lambda: self._refused, initial="calculated")
+
+    def _start_rules(self) -> None:
+        self._outputs = [vr for vr, e in self._entries.items()
+                         if e.spec.causality == "output" and e.spec.kind == "Real" and e.spec.variability != "constant"]
+        self._settable_specs = list({id(e.spec): e.spec for e in self._entries.values() if e.spec.settable}.values())
+        self._real_parameters = [e.spec for e in self._entries.values()
+                                 if e.spec.causality == "parameter" and e.spec.kind == "Real" and e.element in (None, 0)]
+
+    def refuse(self, message: str) -> None:
+        """Mark the current call as refused, with one error message in the FMI log."""
+        self._refused = 1
+        self._log_message(message, True)
+
+    # -- lifecycle ---------------------------------------------------------------------------
+    def _rules_setup_experiment(self, start_time) -> None:
+        self._fmu_time_s = float(start_time)
+
+    def exit_initialization_mode(self):
+        self._refused = 0
+        self._initialized = False
+        try:
+            for spec in self._real_parameters:
+                value = spec.getter()
+                if not np.all(np.isfinite(value)):
+                    raise ValueError(f"parameter {spec.name} = {value!r}; allowed: a finite number")
+            self.adapter.initialise()
+        except Exception as exc:  # noqa: BLE001 - refused, never raised (see the module docstring)
+            self.refuse(f"initialisation failed: {exc}")
+            return
+        self._initialized = True
+
+    def terminate(self):
+        try:
+            self.adapter.terminate()
+        except Exception as exc:  # noqa: BLE001 - refused, never raised
+            self.refuse(f"{self.FUNCTION_PREFIX}Terminate failed: {type(exc).__name__}: {exc}")
+        self._initialized = False
+
+    def step_refused(self, step_size: float) -> bool:
+        """True (with an error in the log) if a step cannot run: before a successful initialisation,
+        or a step that is not finite and > 0 (the instance stays usable)."""
+        if not self._initialized:
+            self._log_message(f"{self.FUNCTION_PREFIX}DoStep called before a successful initialisation "
+                              f"({self.FUNCTION_PREFIX}ExitInitializationMode)", True)
+            return True
+        if not (math.isfinite(step_size) and step_size > 0):
+            self._log_message(f"communication step size {step_size!r}; allowed: a finite step > 0", True)
+            return True
+        return False
+
+    def do_step(self, current_time, *args):
+        """fmiDoStep (FMI 2 passes step size and noSetFMUStatePriorToCurrentPoint, FMI 3 the step size):
+        refused unless at the FMU's time or when an output is not finite afterwards; Discard (False)
+        for what :meth:`step_refused` or the adapter's ``advance`` reject."""
+        step_size = args[0]
+        self._refused = 0
+        if self.step_refused(step_size):
+            return False
+        now = self._fmu_time_s
+        if not (math.isfinite(current_time)
+                and abs(current_time - now) <= TIME_RELATIVE_TOLERANCE * max(abs(now), step_size)):
+            self.refuse(f"{self.FUNCTION_PREFIX}DoStep at currentCommunicationPoint = {current_time!r}, but the "
+                        f"FMU's time is {now!r} (the start time plus the steps made); allowed: {now!r} (relative "
+                        f"tolerance {TIME_RELATIVE_TOLERANCE:g}); the step was not made")
+            return False
+        try:
+            if not self.adapter.advance(float(current_time), float(step_size)):
+                return False
+            bad = self._non_finite_output()
+        except Exception as exc:  # noqa: BLE001 - refused, never raised (see the module docstring)
+            self.refuse(f"{self.FUNCTION_PREFIX}DoStep from t = {current_time!r} by {step_size!r} failed: "
+                        f"{type(exc).__name__}: {exc}")
+            return False
+        if bad and not self.adapter.undefined_outputs_reason():
+            self.refuse(f"{self.FUNCTION_PREFIX}DoStep from t = {current_time!r} by {step_size!r}: output {bad}; "
+                        "allowed: finite outputs (the inputs are outside what the model can compute; restore a "
+                        "saved FMU state or reset the instance)")
+            return False
+        self._fmu_time_s = float(current_time) + float(step_size)
+        return True
+
+    def _non_finite_output(self) -> str:
+        """"name = value" of the first Real output value that is not finite, else ""."""
+        self.adapter.refresh()
+        seen = set()
+        for vr in self._outputs:
+            spec = self._entries[vr].spec
+            if id(spec) in seen:
+                continue
+            seen.add(id(spec))
+            value = np.asarray(spec.getter(), dtype=float)
+            bad = np.flatnonzero(~np.isfinite(value.ravel()))
+            if bad.size:
+                name = spec.name if spec.size is None else spec.fmi2_names()[bad[0]]
+                return f"{name} = {float(value.ravel()[bad[0]])!r}"
+        return ""
+
+    # -- get / set ---------------------------------------------------------------------------
+    def _reference_error(self, function: str, vrs, kind: str) -> str:
+        """Why ``function`` (e.g. fmi3SetFloat64) cannot take these value references ("" if it can)."""
+        setter = "Set" in function
+        for vr in vrs:
+            entry = self._entries.get(vr)
+            if entry is None:
+                return (f"{function}: value reference {vr} is unknown; allowed: the value references of "
+                        f"{type(self).__name__}'s modelDescription.xml, 0 to {max(self._entries)}")
+            spec = entry.spec
+            if spec.kind != kind:
+                actual = self.TYPE_NAME[spec.kind]
+                return (f"{function}: value reference {vr} ({spec.name}) has type {actual}, not "
+                        f"{self.TYPE_NAME[kind]}; allowed: {function[:7]}{actual} for it")
+            if setter and not spec.settable:
+                return (f"{function}: value reference {vr} ({spec.name}) has causality {spec.causality}; "
+                        "allowed: inputs and parameters")
+            if setter and self._initialized and spec.variability == "fixed":
+                return (f"parameter {spec.name} has fixed variability: it can be set only before "
+                        f"{self.FUNCTION_PREFIX}ExitInitializationMode (or after {self.FUNCTION_PREFIX}Reset)")
+        return ""
+
+    def _value_count(self, vrs) -> int:
+        return sum(self._entries[vr].count if vr in self._entries else 1 for vr in vrs)
+
+    def _guarded_get(self, vrs, kind: str) -> list:
+        vrs = list(vrs)
+        if kind == "Integer" and vrs == [REFUSAL_VALUE_REFERENCE]:
+            refused, self._refused = self._refused, 0  # the loader's refusal read (a host's read: the same)
+            return [refused]
+        self._refused = 0
+        function = f"{self.FUNCTION_PREFIX}Get{self.TYPE_NAME[kind]}"
+        message = self._reference_error(function, vrs, kind)
+        if not message:
+            try:
+                return self._read(vrs, kind)
+            except Exception as exc:  # noqa: BLE001 - refused, never raised (see the module docstring)
+                message = f"{function} of value references {vrs} failed: {type(exc).__name__}: {exc}"
+        self.refuse(f"{message}; no value of this call was read")
+        return [REFUSED_VALUE[kind]] * self._value_count(vrs)
+
+    def _read(self, vrs, kind: str) -> list:
+        if kind != "String":
+            self.adapter.refresh()
+        convert = CONVERT[kind]
+        arrays: dict[int, np.ndarray] = {}
+        out: list = []
+        for vr in vrs:
+            entry = self._entries[vr]
+            spec = entry.spec
+            if spec.size is None:
+                out.append(convert(spec.getter()))
+                continue
+            values = arrays.get(id(spec))
+            if values is None:
+                values = arrays[id(spec)] = np.asarray(spec.getter(), dtype=float)
+            if entry.element is None:
+                out.extend(values.tolist())
+            else:
+                out.append(float(values[entry.element]))
+        return out
+
+    def _guarded_set(self, vrs, values, kind: str) -> None:
+        vrs, values = list(vrs), list(values)
+        self._refused = 0
+        function = f"{self.FUNCTION_PREFIX}Set{self.TYPE_NAME[kind]}"
+        message = self._reference_error(function, vrs, kind)
+        if not message and len(values) != self._value_count(vrs):
+            message = (f"{function}: {len(values)} values for value references {vrs}, which have "
+                       f"{self._value_count(vrs)}")
+        if not message:
+            try:
+                self._write(vrs, values, kind)
+                return
+            except Exception as exc:  # noqa: BLE001 - refused, never raised (see the module docstring)
+                message = f"{function} of value references {vrs} failed: {type(exc).__name__}: {exc}"
+        self.refuse(f"{message}; no value of this call was applied")
+
+    def _write(self, vrs, values, kind: str) -> None:
+        convert = CONVERT[kind]
+        pending: dict[int, tuple[VariableSpec, np.ndarray]] = {}
+        position = 0
+        for vr in vrs:
+            entry = self._entries[vr]
+            spec = entry.spec
+            if spec.size is None:
+                spec.setter(convert(values[position]))
+                position += 1
+                continue
+            if entry.element is None:
+                pending[id(spec)] = (spec, np.array(values[position:position + spec.size], dtype=float))
+                position += spec.size
+                continue
+            if id(spec) not in pending:
+                pending[id(spec)] = (spec, np.array(spec.getter(), dtype=float))
+            pending[id(spec)][1][entry.element] = float(values[position])
+            position += 1
+        for spec, array in pending.values():
+            spec.setter(array)
+
+    # -- FMU state: the settable variables, the adapter's model state, the FMU's time -------
+    def _get_fmu_state(self):
+        variables = {}
+        for spec in self._settable_specs:
+            value = spec.getter()
+            variables[spec.name] = np.array(value, dtype=float) if spec.size is not None else value
+        return {"variables": variables, "model": self.adapter.model_state(), "fmu_time": self._fmu_time_s,
+                "initialized": self._initialized, "version": SERIALISATION_VERSION}
+
+    def _set_fmu_state(self, state):
+        specs = {spec.name: spec for spec in self._settable_specs}
+        for name, value in state["variables"].items():
+            specs[name].setter(np.array(value, dtype=float) if specs[name].size is not None else value)
+        self.adapter.set_model_state(state["model"])
+        self._fmu_time_s = float(state["fmu_time"])
+        self._initialized = bool(state["initialized"])
+
+    @classmethod
+    def _fmu_state_to_bytes(cls, state) -> bytes:
+        """fmiSerializeFMUstate: the adapter's tag, then a pickle. Deserialise only states this FMU wrote:
+        a pickle can run code."""
+        state = dict(state, model=cls.ADAPTER.picklable_model_state(dict(state["model"])))
+        return cls.ADAPTER.STATE_TAG + pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL)
+
+    @classmethod
+    def _fmu_state_from_bytes(cls, data: bytes):
+        data = bytes(data)
+        tag = cls.ADAPTER.STATE_TAG
+        if not data.startswith(tag):
+            raise ValueError(f"not a serialised state of this FMU (expected the tag {tag!r})")
+        state = pickle.loads(data[len(tag):])
+        if not isinstance(state, dict) or state.get("version") != SERIALISATION_VERSION:
+            raise ValueError(f"a serialised state of another layout (expected version {SERIALISATION_VERSION})")
+        return state
