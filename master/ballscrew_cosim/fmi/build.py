@@ -1,9 +1,14 @@
-"""``ballscrew build-fmus``: the two pythonfmu FMUs, rebuilt only when a source or the rig changed.
+"""``ballscrew build-fmus``: the two FMUs, rebuilt only when a source or the rig changed.
+
+FMI 2.0 (``fmi_version=2``, the default) with pythonfmu into ``<out>/<FMU>.fmu``; FMI 3.0
+(``fmi_version=3``) with pythonfmu3 into ``<out>/fmi3/<FMU>.fmu``. The two versions wrap the same
+model adapters in different FMI front ends (``ballscrew_rig.fmi2_guard``, ``ballscrew_rig.fmi3_guard``)
+and have separate content-hash files, so building one never makes the other stale.
 
 Each FMU's ``resources/`` holds:
 
-- the entry module ``<FMU>_<build>.py`` (pythonfmu's ``slavemodule.txt`` names it), which checks
-  the Python environment and imports the slave class;
+- the entry module ``<FMU>_<build>.py`` (``slavemodule.txt`` names it), which checks the Python
+  environment and imports the slave class;
 - the vendor package ``<FMU>_<build>_src/``: this build's copy of the modules the slave reaches
   (:mod:`ballscrew_cosim.fmi.embedding`), with their imports of ``ballscrew_rig``,
   ``ballscrew_thermal`` and ``ballscrew_mechanical`` rewritten to ``<FMU>_<build>_src.…``. One build is
@@ -14,12 +19,13 @@ Each FMU's ``resources/`` holds:
   ``coupling_nodes.json`` (computed here with ``ballscrew_thermal.coupling_node_table`` so the
   mechanical FMU never imports thermal code).
 
-pythonfmu's modelDescription.xml is then post-processed with lxml (unit definitions with display
-units, units on every real variable, ``ModelStructure/InitialUnknowns``, a default experiment; its
-GUID copied to ``resources/model_guid.txt`` for the loader's check), and
-the Linux binary gets the native loader (:mod:`ballscrew_cosim.fmi.native`) so hosts without Python
-can load it. The build runs in a child Python process, so pythonfmu's imports never leave modules
-in the caller's interpreter (which may load the FMUs next, under FMPy).
+The builder's modelDescription.xml is then post-processed with lxml (unit definitions with display
+units, units on every real variable from the adapters' variable specs
+(``ballscrew_rig.fmi_spec.unit_of``), the initial unknowns of ``ModelStructure``, a default
+experiment; the GUID / instantiation token copied to ``resources/model_guid.txt`` for the loader's
+check), and the Linux binary gets the native loader (:mod:`ballscrew_cosim.fmi.native`) so hosts
+without Python can load it. The build runs in a child Python process, so the builders' imports never
+leave modules in the caller's interpreter (which may load the FMUs next, under FMPy).
 """
 from __future__ import annotations
 
@@ -46,18 +52,37 @@ from .embedding import (
     third_party_imports,
 )
 
-FMU_SLAVES = {"BallScrewThermal": "ballscrew_thermal.fmi2_slave",
-              "BallScrewMechanical": "ballscrew_mechanical.fmi2_slave"}
-"""Model identifier (= slave class name) -> the module that defines the slave class."""
-FMU_NAMES = tuple(FMU_SLAVES)
+FMU_SLAVES = {
+    2: {"BallScrewThermal": "ballscrew_thermal.fmi2_slave", "BallScrewMechanical": "ballscrew_mechanical.fmi2_slave"},
+    3: {"BallScrewThermal": "ballscrew_thermal.fmi3_slave", "BallScrewMechanical": "ballscrew_mechanical.fmi3_slave"},
+}
+"""FMI version -> model identifier (= slave class name, the same in both versions) -> the module that
+defines the slave class."""
+FMU_NAMES = tuple(FMU_SLAVES[2])
+FMU_BUILDER_PACKAGE = {2: "pythonfmu", 3: "pythonfmu3"}
+"""FMI version -> the package whose ``FmuBuilder`` builds the FMU (and which it embeds)."""
+BUILD_OPTIONS = {
+    2: {"canGetAndSetFMUstate": True, "canSerializeFMUstate": True},
+    # pythonfmu3 0.3.4 writes canHandleVariableCommunicationStepSize from the wrong option (the last
+    # common option's default, false) unless it is given: the FMUs take any step size
+    3: {"canGetAndSetFMUState": True, "canSerializeFMUState": True, "canHandleVariableCommunicationStepSize": True},
+}
+"""FMI version -> capability flags of the ``CoSimulation`` element (the builders' keyword names)."""
+FMI3_FOLDER = "fmi3"
+"""Subfolder of the output folder for the FMI 3.0 FMUs (same file names as the FMI 2.0 ones)."""
+NO_DIRECT_FEEDTHROUGH = ("BallScrewThermal",)
+"""FMUs whose outputs depend on no input directly (the thermal outputs are states)."""
 HASH_FILE = "fmu_sources.sha256.json"
 GUID_FILE = "resources/model_guid.txt"
-"""The FMU's GUID for its native loader (FMPy's simulate_fmu unpacks resources/ but not modelDescription.xml)."""
+"""The FMU's GUID (FMI 3.0: instantiation token) for its native loader (FMPy's simulate_fmu unpacks
+resources/ but not modelDescription.xml)."""
 BUILD_TAG_LENGTH = 12
 _HERE = Path(__file__).resolve().parent
-BUILDER_FILES = (_HERE / "build.py", _HERE / "embedding.py", _HERE / "runtime.py",
-                 _HERE / "native" / "__init__.py", _HERE / "native" / "fmi2_loader.c")
-"""Files of the builder itself: a change in any of them changes every FMU."""
+_COMMON_BUILDER_FILES = (_HERE / "build.py", _HERE / "embedding.py", _HERE / "runtime.py",
+                         _HERE / "native" / "__init__.py")
+BUILDER_FILES = {2: _COMMON_BUILDER_FILES + (_HERE / "native" / "fmi2_loader.c",),
+                 3: _COMMON_BUILDER_FILES}
+"""FMI version -> files of the builder itself: a change in any of them changes every FMU of that version."""
 
 # unit name -> (base-unit exponents, [(display unit, factor, offset)])
 UNIT_DEFINITIONS = {
@@ -76,46 +101,71 @@ UNIT_DEFINITIONS = {
     "1": ({}, []),
 }
 DEFAULT_DISPLAY = {"K": "degC", "rad/s": "rpm", "rad": "deg", "Pa": "MPa"}
+DISPLAY_OVERRIDES = {("m", "displacement"): "um"}
+"""(unit, variable name) -> display unit where it is not the unit's default (lengths: mm)."""
 DEFAULT_EXPERIMENT = {"BallScrewThermal": {"startTime": "0", "stopTime": "10800", "stepSize": "1"},
                       "BallScrewMechanical": {"startTime": "0", "stopTime": "10800", "stepSize": "300"}}
 
 
-def embedded_files() -> dict[str, dict[str, Path]]:
-    """Per FMU: module name -> source file of every own module its slave reaches."""
-    return {name: embedded_modules(module) for name, module in FMU_SLAVES.items()}
+def check_fmi_version(fmi_version: int) -> int:
+    """``fmi_version`` if it is one of ``ballscrew_rig.vocabulary.FMI_VERSIONS``, else UserInputError."""
+    from ballscrew_rig import UserInputError
+    from ballscrew_rig.vocabulary import FMI_VERSIONS
+
+    if fmi_version not in FMI_VERSIONS:
+        raise UserInputError(f"fmi_version {fmi_version!r} is not an FMI version the FMUs are built for; "
+                             f"allowed: {', '.join(map(str, FMI_VERSIONS))}")
+    return fmi_version
 
 
-def sources_hash(rig_path: Path | None = None) -> str:
-    """SHA-256 over everything that goes into either FMU: the embedded modules (by module name),
-    the rig, the builder, pythonfmu's version and the Python environment the FMUs will use.
+def fmu_folder(out_dir: Path, fmi_version: int = 2) -> Path:
+    """Folder of the FMUs of one FMI version in an output folder (FMI 3.0: its ``fmi3/``)."""
+    return Path(out_dir) if check_fmi_version(fmi_version) == 2 else Path(out_dir) / FMI3_FOLDER
+
+
+def embedded_files(fmi_version: int = 2) -> dict[str, dict[str, Path]]:
+    """Per FMU: module name -> source file of every own module its slave (of that FMI version) reaches."""
+    return {name: embedded_modules(module) for name, module in FMU_SLAVES[check_fmi_version(fmi_version)].items()}
+
+
+def sources_hash(rig_path: Path | None = None, fmi_version: int = 2) -> str:
+    """SHA-256 over everything that goes into either FMU of one FMI version: the embedded modules (by
+    module name), the rig, the builder, the FMU builder package's version and the Python environment
+    the FMUs will use.
 
     The coupling-node table depends on the thermal package, which is why one hash covers both FMUs.
     """
-    import pythonfmu
+    import importlib
+
     from ballscrew_rig import default_rig_path
 
+    builder = importlib.import_module(FMU_BUILDER_PACKAGE[check_fmi_version(fmi_version)])
     h = hashlib.sha256()
-    items = {f"builder/{p.name}": p for p in BUILDER_FILES}
+    items = {f"builder/{p.name}": p for p in BUILDER_FILES[fmi_version]}
     items["rig.yaml"] = Path(rig_path or default_rig_path())
-    for modules in embedded_files().values():
+    for modules in embedded_files(fmi_version).values():
         items.update(modules)
     for key in sorted(items):
         h.update(key.encode() + b"\0" + items[key].read_bytes() + b"\0")
-    h.update(f"pythonfmu {pythonfmu.__version__}; python {sys.version}; prefix {sys.prefix}".encode())
+    h.update(f"FMI {fmi_version}; {builder.__name__} {builder.__version__}; python {sys.version}; "
+             f"prefix {sys.prefix}".encode())
     return h.hexdigest()
 
 
-def build_fmus(out_dir: Path, force: bool = False, rig_path: Path | None = None) -> dict[str, Path]:
-    """Write ``out_dir/BallScrewThermal.fmu`` and ``out_dir/BallScrewMechanical.fmu``.
+def build_fmus(out_dir: Path, force: bool = False, rig_path: Path | None = None,
+               fmi_version: int = 2) -> dict[str, Path]:
+    """Write ``BallScrewThermal.fmu`` and ``BallScrewMechanical.fmu`` of one FMI version.
 
     Parameters
     ----------
     out_dir
-        Target folder (created).
+        Target folder (created); the FMI 3.0 FMUs go to its subfolder ``fmi3/``.
     force
         Rebuild even if the stored content hash matches.
     rig_path
         Rig file the FMUs embed; default: the shipped WZL rig.
+    fmi_version
+        2 (FMI 2.0, pythonfmu) or 3 (FMI 3.0, pythonfmu3, arrays); ``ballscrew_rig.vocabulary.FMI_VERSIONS``.
 
     Returns
     -------
@@ -125,10 +175,10 @@ def build_fmus(out_dir: Path, force: bool = False, rig_path: Path | None = None)
     from ballscrew_rig import default_rig_path
 
     rig_path = Path(rig_path or default_rig_path()).resolve()
-    out_dir = Path(out_dir)
+    out_dir = fmu_folder(out_dir, fmi_version)
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = {name: out_dir / f"{name}.fmu" for name in FMU_NAMES}
-    digest = sources_hash(rig_path)
+    digest = sources_hash(rig_path, fmi_version)
     stamp = out_dir / HASH_FILE
     if not force and stamp.is_file() and all(p.is_file() for p in paths.values()):
         try:
@@ -138,10 +188,10 @@ def build_fmus(out_dir: Path, force: bool = False, rig_path: Path | None = None)
             pass
     stamp.unlink(missing_ok=True)
     with tempfile.TemporaryDirectory(prefix="ballscrew_fmu_build_") as tmp:
-        cmd = [sys.executable, "-m", "ballscrew_cosim.fmi.build", str(tmp), str(rig_path), digest]
-        proc = subprocess.run(cmd, capture_output=True, text=True)
+        cmd = [sys.executable, "-m", "ballscrew_cosim.fmi.build", str(tmp), str(rig_path), digest, str(fmi_version)]
+        proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
         if proc.returncode != 0:
-            raise RuntimeError(f"building the FMUs failed: {proc.stderr.strip().splitlines()[-1:]}\n"
+            raise RuntimeError(f"building the FMI {fmi_version} FMUs failed: {proc.stderr.strip().splitlines()[-1:]}\n"
                                f"{proc.stderr[-4000:]}")
         for name, target in paths.items():
             built = Path(tmp) / "out" / f"{name}.fmu"
@@ -151,9 +201,9 @@ def build_fmus(out_dir: Path, force: bool = False, rig_path: Path | None = None)
     return paths
 
 
-def fmu_version_info(out_dir: Path) -> dict[str, str]:
-    """Content hash of the built FMUs (for scenario.resolved.yaml)."""
-    stamp = Path(out_dir) / HASH_FILE
+def fmu_version_info(out_dir: Path, fmi_version: int = 2) -> dict[str, str]:
+    """Content hash of the built FMUs of one FMI version (for scenario.resolved.yaml)."""
+    stamp = fmu_folder(out_dir, fmi_version) / HASH_FILE
     try:
         digest = json.loads(stamp.read_text()).get("sha256", "")
     except (OSError, ValueError):
@@ -208,8 +258,9 @@ def vendor_package(name: str, digest: str) -> str:
     return f"{name}_{build_tag(digest)}_src"
 
 
-def _entry_module_text(name: str, slave_module: str, vendor: str) -> str:
-    return (f'''"""Entry module of {name}.fmu (written by ballscrew build-fmus; pythonfmu imports it)."""
+def _entry_module_text(name: str, slave_module: str, vendor: str, fmi_version: int) -> str:
+    if fmi_version == 2:
+        return (f'''"""Entry module of {name}.fmu (FMI 2.0; written by ballscrew build-fmus; pythonfmu imports it)."""
 from {vendor} import check_requirements, hold_entry_namespace
 
 hold_entry_namespace(globals())  # pythonfmu's findClass releases one reference to it per instantiation
@@ -219,13 +270,34 @@ from {vendor}.{slave_module} import {name}  # noqa: E402
 
 __all__ = ["{name}"]
 ''')
+    # pythonfmu3 takes the slave class from the first line of the entry file that matches
+    # "class <name>(... Fmi3Slave ...):" (its builder and its C++ loader alike), so the class is
+    # declared here: the front end's slave class (an Fmi3Slave already) under the same name
+    return (f'''"""Entry module of {name}.fmu (FMI 3.0; written by ballscrew build-fmus; pythonfmu3 imports it)."""
+from {vendor} import check_requirements
+
+check_requirements("{name}")
+
+from pythonfmu3 import Fmi3Slave  # noqa: E402
+
+from {vendor}.{slave_module} import {name} as FrontEndSlave  # noqa: E402
 
 
-def _stage(name: str, modules: dict[str, Path], stage: Path, rig_path: Path, table_json: str,
-           digest: str) -> tuple[Path, list[Path]]:
-    """Write one FMU's resources into ``stage``; return the entry script and pythonfmu's project files."""
+class {name}(FrontEndSlave, Fmi3Slave):
+    """The FMI 3.0 slave class of {name}.fmu: the front end's, declared here for pythonfmu3 to find."""
+
+
+__all__ = ["{name}"]
+''')
+
+
+def _stage(name: str, stage: Path, rig_path: Path, table_json: str, digest: str,
+           fmi_version: int) -> tuple[Path, list[Path]]:
+    """Write one FMU's resources into ``stage``; return the entry script and the builder's project files."""
     tag = build_tag(digest)
     vendor = vendor_package(name, digest)
+    slave_module = FMU_SLAVES[fmi_version][name]
+    modules = embedded_modules(slave_module)
     root = stage / vendor
     root.mkdir(parents=True)
     for module, src in modules.items():
@@ -243,54 +315,138 @@ def _stage(name: str, modules: dict[str, Path], stage: Path, rig_path: Path, tab
     (stage / "rig.yaml").write_bytes(rig_path.read_bytes())
     (stage / "coupling_nodes.json").write_text(table_json, encoding="utf-8")
     entry = stage / f"{name}_{tag}.py"
-    entry.write_text(_entry_module_text(name, FMU_SLAVES[name], vendor), encoding="utf-8")
+    entry.write_text(_entry_module_text(name, slave_module, vendor, fmi_version), encoding="utf-8")
     return entry, [root, stage / "rig.yaml", stage / "coupling_nodes.json", stage / "requirements.txt"]
 
 
-def _build_one(name: str, work: Path, rig_path: Path, table_json: str, digest: str) -> Path:
+def _build_one(name: str, work: Path, rig_path: Path, table_json: str, digest: str, fmi_version: int) -> Path:
     import importlib
 
-    from pythonfmu import FmuBuilder
+    from ballscrew_rig.fmi_spec import unit_of
 
-    from .native import install_native_loader
-
-    entry, project_files = _stage(name, embedded_modules(FMU_SLAVES[name]), work / "stage" / name, rig_path,
-                                  table_json, digest)
+    stage = work / "stage" / name
+    entry, project_files = _stage(name, stage, rig_path, table_json, digest, fmi_version)
     out = work / "out"
     out.mkdir(exist_ok=True)
-    fmu = FmuBuilder.build_FMU(entry, dest=out / f"{name}.fmu", project_files=project_files,
-                               canGetAndSetFMUstate=True, canSerializeFMUstate=True)
-    unit_of = importlib.import_module(FMU_SLAVES[name]).variable_unit
-    postprocess_model_description(Path(fmu), name, unit_of)
-    install_native_loader(Path(fmu), name)
-    return Path(fmu)
+    builder = importlib.import_module(FMU_BUILDER_PACKAGE[fmi_version]).FmuBuilder
+    dest = out / f"{name}.fmu" if fmi_version == 2 else out  # pythonfmu3 takes the folder
+    fmu = Path(builder.build_FMU(entry, dest=dest, project_files=project_files, **BUILD_OPTIONS[fmi_version]))
+    slave = getattr(importlib.import_module(FMU_SLAVES[fmi_version][name]), name)
+    units = unit_of(slave.ADAPTER, stage)
+    if fmi_version == 2:
+        postprocess_model_description(fmu, name, units)
+    else:
+        postprocess_model_description_fmi3(fmu, name, units)
+    install_loader(fmu, name, fmi_version)
+    return fmu
 
 
-def postprocess_model_description(fmu: Path, name: str, unit_of) -> None:
-    """Units, display units, InitialUnknowns and DefaultExperiment in the FMU's modelDescription.xml."""
+def install_loader(fmu: Path, name: str, fmi_version: int) -> None:
+    """The native loader of the FMI version in the built FMU (:mod:`ballscrew_cosim.fmi.native`)."""
+    from .native import install_native_loader
+
+    if fmi_version == 2:
+        install_native_loader(fmu, name)
+
+
+def postprocess_model_description(fmu: Path, name: str, units: dict[str, str]) -> None:
+    """FMI 2.0: units, display units, InitialUnknowns and DefaultExperiment in modelDescription.xml.
+
+    Parameters
+    ----------
+    units
+        FMI 2.0 variable name -> unit (``ballscrew_rig.fmi_spec.unit_of``); reals not in it get none.
+    """
     from lxml import etree
 
-    with zipfile.ZipFile(fmu) as zf:
-        entries = {i.filename: zf.read(i.filename) for i in zf.infolist()}
-    parser = etree.XMLParser(remove_blank_text=True)
-    root = etree.fromstring(entries["modelDescription.xml"], parser)
-
+    entries = _zip_entries(fmu)
+    root = etree.fromstring(entries["modelDescription.xml"], etree.XMLParser(remove_blank_text=True))
     variables = root.find("ModelVariables")
     used_units: set[str] = set()
     for sv in variables.findall("ScalarVariable"):
         real = sv.find("Real")
-        if real is None:
-            continue
-        unit = unit_of(sv.get("name"))
-        if unit is None:
-            continue
-        used_units.add(unit)
-        real.set("unit", unit)
-        display = DEFAULT_DISPLAY.get(unit)
-        if unit == "m":
-            display = "um" if sv.get("name") == "displacement" else "mm"
-        if display:
-            real.set("displayUnit", display)
+        unit = units.get(sv.get("name"))
+        if real is not None and unit is not None:
+            _set_unit(real, sv.get("name"), unit)
+            used_units.add(unit)
+    _put_units_and_experiment(root, name, used_units)
+
+    structure = root.find("ModelStructure")
+    for old in structure.findall("InitialUnknowns"):
+        structure.remove(old)
+    outputs = structure.find("Outputs")
+    initial = etree.SubElement(structure, "InitialUnknowns")
+    scalars = variables.findall("ScalarVariable")
+    if outputs is not None:
+        for unknown in outputs.findall("Unknown"):
+            if name in NO_DIRECT_FEEDTHROUGH:
+                unknown.set("dependencies", "")
+            if computed_at_initialisation(scalars[int(unknown.get("index")) - 1]):
+                etree.SubElement(initial, "Unknown", index=unknown.get("index"))
+
+    entries["modelDescription.xml"] = etree.tostring(root, pretty_print=True, xml_declaration=True, encoding="UTF-8")
+    entries[GUID_FILE] = root.get("guid").encode() + b"\n"  # the native loader checks fmi2Instantiate's GUID
+    _write_zip(fmu, entries)
+
+
+def postprocess_model_description_fmi3(fmu: Path, name: str, units: dict[str, str]) -> None:
+    """FMI 3.0: units and display units (attributes of ``Float64``; the same as in FMI 2.0), the
+    ``ModelStructure/InitialUnknown`` elements, DefaultExperiment in modelDescription.xml.
+
+    Parameters
+    ----------
+    units
+        FMI 3.0 variable name -> unit (``ballscrew_rig.fmi_spec.unit_of``); a Float64 not in it (the
+        front end's own ``time``) keeps the unit the front end gave it, if any.
+    """
+    from lxml import etree
+
+    entries = _zip_entries(fmu)
+    root = etree.fromstring(entries["modelDescription.xml"], etree.XMLParser(remove_blank_text=True))
+    variables = root.find("ModelVariables")
+    used_units: set[str] = set()
+    for var in variables.findall("Float64"):
+        unit = units.get(var.get("name"), var.get("unit"))
+        if unit is not None:
+            _set_unit(var, var.get("name"), unit)
+            used_units.add(unit)
+    _put_units_and_experiment(root, name, used_units)
+
+    structure = root.find("ModelStructure")
+    for old in structure.findall("InitialUnknown"):
+        structure.remove(old)
+    by_reference = {var.get("valueReference"): var for var in variables}
+    for output in structure.findall("Output"):
+        if name in NO_DIRECT_FEEDTHROUGH:
+            output.set("dependencies", "")
+        if computed_at_initialisation(by_reference[output.get("valueReference")]):
+            # after every Output (the FMUs have no ContinuousStateDerivative, ClockedState or EventIndicator)
+            etree.SubElement(structure, "InitialUnknown", valueReference=output.get("valueReference"))
+
+    entries["modelDescription.xml"] = etree.tostring(root, pretty_print=True, xml_declaration=True, encoding="UTF-8")
+    # the native loader checks fmi3InstantiateCoSimulation's instantiationToken
+    entries[GUID_FILE] = root.get("instantiationToken").encode() + b"\n"
+    _write_zip(fmu, entries)
+
+
+def display_unit(name: str, unit: str) -> str | None:
+    """Display unit of a variable (FMI 2.0 and 3.0 alike): the unit's default, lengths in mm but
+    :data:`DISPLAY_OVERRIDES`; None: the unit itself."""
+    return DISPLAY_OVERRIDES.get((unit, name), "mm" if unit == "m" else DEFAULT_DISPLAY.get(unit))
+
+
+def _set_unit(element, name: str, unit: str) -> None:
+    """``unit`` and ``displayUnit`` attributes of a ``Real`` (FMI 2.0) or ``Float64`` (FMI 3.0) element."""
+    element.set("unit", unit)
+    display = display_unit(name, unit)
+    if display:
+        element.set("displayUnit", display)
+
+
+def _put_units_and_experiment(root, name: str, used_units: set[str]) -> None:
+    """``UnitDefinitions`` (after ``CoSimulation``) and ``DefaultExperiment`` (after ``LogCategories``):
+    the element order and the unit schema are the same in FMI 2.0 and 3.0."""
+    from lxml import etree
 
     for old in root.findall("UnitDefinitions"):
         root.remove(old)
@@ -304,29 +460,20 @@ def postprocess_model_description(fmu: Path, name: str, unit_of) -> None:
             if offset:
                 attrs["offset"] = repr(offset)
             etree.SubElement(u, "DisplayUnit", **attrs)
-    cosim = root.find("CoSimulation")
-    cosim.addnext(units_el)
+    root.find("CoSimulation").addnext(units_el)
 
     for old in root.findall("DefaultExperiment"):
         root.remove(old)
     anchor = root.find("LogCategories") if root.find("LogCategories") is not None else units_el
     anchor.addnext(etree.Element("DefaultExperiment", **DEFAULT_EXPERIMENT[name]))
 
-    structure = root.find("ModelStructure")
-    for old in structure.findall("InitialUnknowns"):
-        structure.remove(old)
-    outputs = structure.find("Outputs")
-    initial = etree.SubElement(structure, "InitialUnknowns")
-    scalars = variables.findall("ScalarVariable")
-    if outputs is not None:
-        for unknown in outputs.findall("Unknown"):
-            if name == "BallScrewThermal":
-                unknown.set("dependencies", "")  # no direct feedthrough: outputs are states
-            if computed_at_initialisation(scalars[int(unknown.get("index")) - 1]):
-                etree.SubElement(initial, "Unknown", index=unknown.get("index"))
 
-    entries["modelDescription.xml"] = etree.tostring(root, pretty_print=True, xml_declaration=True, encoding="UTF-8")
-    entries[GUID_FILE] = root.get("guid").encode() + b"\n"  # the native loader checks fmi2Instantiate's GUID
+def _zip_entries(fmu: Path) -> dict[str, bytes]:
+    with zipfile.ZipFile(fmu) as zf:
+        return {i.filename: zf.read(i.filename) for i in zf.infolist()}
+
+
+def _write_zip(fmu: Path, entries: dict[str, bytes]) -> None:
     tmp = fmu.with_suffix(".tmp")
     with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as zf:
         for fname, data in entries.items():
@@ -338,18 +485,20 @@ def postprocess_model_description(fmu: Path, name: str, unit_of) -> None:
     os.replace(tmp, fmu)
 
 
-def computed_at_initialisation(sv) -> bool:
-    """Whether an output ScalarVariable belongs in ``InitialUnknowns`` (FMI 2.0 §2.2.8: the outputs
-    with ``initial`` approx or calculated; an output's default is calculated, exact if constant)."""
-    default = "exact" if sv.get("variability") == "constant" else "calculated"
-    return sv.get("initial", default) in ("approx", "calculated")
+def computed_at_initialisation(variable) -> bool:
+    """Whether an output belongs to the initial unknowns of ``ModelStructure`` (FMI 2.0 §2.2.8, the
+    same rule in FMI 3.0: the outputs with ``initial`` approx or calculated; an output's default is
+    calculated, exact if constant). ``variable``: a ``ScalarVariable`` (FMI 2.0) or a typed variable
+    element such as ``Float64`` (FMI 3.0)."""
+    default = "exact" if variable.get("variability") == "constant" else "calculated"
+    return variable.get("initial", default) in ("approx", "calculated")
 
 
 def _main(argv: list[str]) -> int:
-    work, rig_path, digest = Path(argv[0]), Path(argv[1]), argv[2]
+    work, rig_path, digest, fmi_version = Path(argv[0]), Path(argv[1]), argv[2], int(argv[3])
     table_json = coupling_table_json(rig_path)
     for name in FMU_NAMES:
-        _build_one(name, work, rig_path, table_json, digest)
+        _build_one(name, work, rig_path, table_json, digest, fmi_version)
     return 0
 
 

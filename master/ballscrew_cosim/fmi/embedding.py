@@ -18,8 +18,9 @@ from pathlib import Path
 
 OWN_PACKAGES = ("ballscrew_rig", "ballscrew_thermal", "ballscrew_mechanical")
 """The project's packages an FMU may embed (vendored under a per-build name)."""
-EMBEDDED_BY_PYTHONFMU = ("pythonfmu",)
-"""Packages pythonfmu copies into every FMU's resources itself."""
+EMBEDDED_BY_PYTHONFMU = ("pythonfmu", "pythonfmu3")
+"""Packages the FMU builders copy into every FMU's resources themselves (pythonfmu for FMI 2.0,
+pythonfmu3 for FMI 3.0): the FMI front ends import them, and they are no requirement of the FMU."""
 DISTRIBUTION = "ballscrew-cosim"
 
 
