@@ -22,6 +22,7 @@ from pathlib import Path  # noqa: E402
 from typing import Sequence  # noqa: E402
 
 from ballscrew_rig import UserInputError, load_rig  # noqa: E402
+from ballscrew_rig.vocabulary import FMI_VERSIONS  # noqa: E402
 
 EXIT_OK, EXIT_SOLVER_FAILURE, EXIT_USER_ERROR, EXIT_INTERRUPTED = 0, 1, 2, 130
 
@@ -92,11 +93,21 @@ def _cmd_rig_info(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _fmi_version(option: str, value: str) -> int:
+    """The FMI version an option names (one of ``ballscrew_rig.vocabulary.FMI_VERSIONS``)."""
+    allowed = {str(version): version for version in FMI_VERSIONS}
+    if value not in allowed:
+        raise UserInputError(f"{option} '{value}' is not an FMI version the FMUs are built for; allowed: "
+                             f"{', '.join(allowed)}")
+    return allowed[value]
+
+
 def _cmd_build_fmus(args: argparse.Namespace) -> int:
     from ballscrew_rig.paths import resolve_rig_reference
 
     from .fmi.build import build_fmus
 
+    fmi_version = _fmi_version("--fmi-version", args.fmi_version)
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise UserInputError(f"--out '{args.out}' is a file; allowed: a folder (created if missing)")
@@ -108,7 +119,7 @@ def _cmd_build_fmus(args: argparse.Namespace) -> int:
     except OSError as exc:
         raise UserInputError(f"--out '{args.out}' cannot be created ({exc.strerror}); allowed: a writable "
                              "folder path") from None
-    built = build_fmus(out, force=args.force, rig_path=rig_path)
+    built = build_fmus(out, force=args.force, rig_path=rig_path, fmi_version=fmi_version)
     for name, path in built.items():
         print(f"{name}: {path}")
     return EXIT_OK
@@ -119,6 +130,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from .scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
+    if args.fmi_version is not None:
+        if args.backend != "fmu":
+            raise UserInputError(f"--fmi-version {args.fmi_version} with --backend {args.backend}; allowed: "
+                                 "--fmi-version only with --backend fmu (the in-process backend has no FMUs)")
+        scenario = scenario.with_fmi_version(args.fmi_version)
     out = Path(args.out) if args.out else default_output_folder(scenario.name)
     summary = run_scenario(scenario, out, backend=args.backend, progress=not args.no_progress,
                            calibration_result=args.calibration_result)
@@ -225,10 +241,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("rig", metavar="RIG", help="a shipped rig by name (wzl_test_rig) or a rig YAML file")
     p.set_defaults(func=_cmd_rig_info)
 
-    p = sub.add_parser("build-fmus", help="build fmus/BallScrewThermal.fmu and fmus/BallScrewMechanical.fmu")
+    p = sub.add_parser("build-fmus", help="build fmus/BallScrewThermal.fmu and fmus/BallScrewMechanical.fmu "
+                       "(FMI 3.0: fmus/fmi3/...)")
     p.add_argument("--out", default="fmus", help="output folder (default: fmus)")
     p.add_argument("--force", action="store_true", help="rebuild even if nothing changed")
     p.add_argument("--rig", help="rig the FMUs embed: a shipped rig by name or a rig YAML file (default: wzl_test_rig)")
+    p.add_argument("--fmi-version", default="2", metavar="{" + ",".join(map(str, FMI_VERSIONS)) + "}",
+                   help="2: FMI 2.0 (default); 3: FMI 3.0 with Float64 arrays, into the output folder's fmi3/")
     p.set_defaults(func=_cmd_build_fmus)
 
     p = sub.add_parser("run", help="run a scenario (NUH or UH) and write results")
@@ -236,6 +255,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="output folder (default: results/<scenario name>)")
     p.add_argument("--backend", choices=["fmu", "inprocess"], default="fmu",
                    help="co-simulate the FMUs through FMPy (default) or the model objects in-process")
+    p.add_argument("--fmi-version", type=int, choices=FMI_VERSIONS,
+                   help="FMI version of the FMUs (default: the scenario's fmu.fmi_version, else 2)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--calibration-result", metavar="RESULT.json",
                    help="result.json of a mechanical calibration: +/- 2 sigma bands of displacement and preload "

@@ -48,8 +48,8 @@ def run_scenario(scenario: Scenario, out_dir: Path, backend: Literal["fmu", "inp
         (:class:`~ballscrew_cosim.output_folder.OutputFolder`: checked and locked before the
         simulation, written beside it and renamed into place at the end).
     backend
-        ``"fmu"``: the two FMUs through FMPy (built if missing or stale); ``"inprocess"``: the model
-        objects directly. Both give the same numbers.
+        ``"fmu"``: the two FMUs through FMPy (built if missing or stale), of the FMI version
+        ``scenario.fmu.fmi_version``; ``"inprocess"``: the model objects directly. All give the same numbers.
     progress
         Show a tqdm progress bar on stderr.
     calibration_result
@@ -151,6 +151,7 @@ def summary_dict(scenario: Scenario, result: CouplingResult, wall_time_s: float,
         "coupling": scenario.coupling.method,
         "exchange_steps": result.exchange_steps,
         "backend": backend,
+        "fmi_version": scenario.fmu.fmi_version if backend == "fmu" else None,
         "duration_s": scenario.duration_s,
         "load_case_nut_position_m": result.load_case_nut_position_m,
         "load_cases": load_cases,
@@ -176,11 +177,10 @@ def summary_dict(scenario: Scenario, result: CouplingResult, wall_time_s: float,
 
 def versions(info: dict[str, Any]) -> dict[str, str]:
     """Versions of the tool, its libraries and the FMUs used."""
-    import fmpy
-    import pythonfmu
+    from importlib.metadata import version
 
     v = {"ballscrew_cosim": __version__, "python": platform.python_version(), "numpy": np.__version__,
-         "fmpy": fmpy.__version__, "pythonfmu": pythonfmu.__version__}
+         "fmpy": version("fmpy"), "pythonfmu": version("pythonfmu"), "pythonfmu3": version("pythonfmu3")}
     v.update(info.get("versions", {}))
     return v
 

@@ -19,7 +19,8 @@ from ballscrew_rig.rig import ThermalParameterSet
 from ballscrew_rig.units import KELVIN_OFFSET_K, RPM_TO_RAD_S
 from ballscrew_rig.safe_yaml import check_input_path
 from ballscrew_rig.validation import InputValueError, StrictModel, validate_or_raise
-from ballscrew_rig.vocabulary import FrictionModel, FrictionParameters, FrictionScaling, LoadJob, MappingMethod
+from ballscrew_rig.vocabulary import (FMI_VERSIONS, FmiVersion, FrictionModel, FrictionParameters, FrictionScaling,
+                                      LoadJob, MappingMethod)
 
 from ballscrew_thermal.air import TABLE_T_MAX_K, TABLE_T_MIN_K
 
@@ -247,6 +248,22 @@ class OutputSettings(StrictModel):
     gif: GifSettings = Field(default_factory=GifSettings)
 
 
+class FmuSettings(StrictModel):
+    """The FMUs of the ``fmu`` backend (issue 14)."""
+
+    fmi_version: FmiVersion = Field(
+        default=2, description="FMI version of the two FMUs: 2 (FMI 2.0 co-simulation) or 3 (FMI 3.0 co-simulation "
+                               "with Float64 arrays); the same numbers either way (ballscrew run --fmi-version "
+                               "overrides it)")
+
+    @field_validator("fmi_version", mode="before")
+    @classmethod
+    def _known_version(cls, value):
+        if type(value) is not int or value not in FMI_VERSIONS:  # 2.0, true, '3': refused
+            raise InputValueError("", value, " or ".join(map(str, FMI_VERSIONS)))
+        return value
+
+
 class InputFileWithRig(StrictModel):
     """Base of input files with a ``rig`` key (scenario, calibration): paths resolve against the
     file's folder, the rig is loaded once on first use. Subclasses declare the ``rig`` field."""
@@ -301,6 +318,7 @@ class Scenario(InputFileWithRig):
     mechanics: MechanicsSettings = Field(default_factory=MechanicsSettings)
     load_cases: LoadCases = Field(default_factory=LoadCases)
     outputs: OutputSettings = Field(default_factory=OutputSettings)
+    fmu: FmuSettings = Field(default_factory=FmuSettings)
 
     @field_validator("name", mode="before")
     @classmethod
@@ -367,6 +385,10 @@ class Scenario(InputFileWithRig):
         if self.coupling.algorithm == "nuh":
             return 1
         return int(self.coupling.exchange_steps or (4 if self.coupling.algorithm == "adaptive" else 1))
+
+    def with_fmi_version(self, version: int) -> "Scenario":
+        """This scenario with ``fmu.fmi_version`` replaced (``ballscrew run --fmi-version``; same folder and rig)."""
+        return self.model_copy(update={"fmu": FmuSettings(fmi_version=version)})
 
     def thermal_parameters(self) -> ThermalParameterSet:
         base = getattr(self.rig_data.thermal_parameters, self.thermal.parameters)

@@ -28,8 +28,8 @@ CASES = {"nuh": {"coupling": {"method": "nuh", "exchange_steps": None}},
          "uh_scaled": {"coupling": UH5, "friction": {"scaling": "steinert"}},
          "uh_steinert": {"coupling": UH5, "friction": {"source": "steinert"}}}
 """Case -> the sections of quick.yaml it replaces (``friction``: the keys it changes)."""
-VOLATILE = ("wall_time_s", "backend")
-"""Summary keys that are not physics (left out of the golden files)."""
+VOLATILE = ("wall_time_s", "backend", "fmi_version")
+"""Summary keys that are not physics (left out of the golden files; FMI 2 and 3 give the same numbers)."""
 REL, ABS = 1e-6, 1e-9
 ABS_BY_SUFFIX = {"_N": 1e-2, "_um": 1e-5}
 """Absolute tolerances of quantities converged to the Newton force criterion (tests/cosim/test_golden.py says why)."""
