@@ -1,4 +1,5 @@
-"""Loading an unpacked FMU with FMPy, every log message recorded (used in child interpreters too)."""
+"""Building the FMUs of an FMI version; loading an unpacked FMU (FMI 2.0 or 3.0) with FMPy, every log
+message recorded (used in child interpreters too)."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -34,4 +35,40 @@ def instantiate(slave, logger) -> None:
     try:
         slave.instantiate(callbacks=callbacks)
     except Exception:  # noqa: BLE001 - FMPy raises when fmi2Instantiate returns NULL
+        slave.component = None
+
+
+def fmus_of_version(fmi_version: int) -> dict[str, Path]:
+    """The two FMUs of one FMI version, built into the project's fmus/ (FMI 3.0: fmus/fmi3/; rebuilt
+    only when stale, and the two versions never make each other stale). FMI 2.0: as ``built_fmus``."""
+    from ballscrew_cosim.fmi.build import build_fmus
+
+    from . import ROOT
+
+    return build_fmus(ROOT / "fmus", fmi_version=fmi_version)
+
+
+def fmu3_slave(fmu_dir: Path, name: str, log: list, instance: str = "probe"):
+    """FMI 3.0: an FMPy slave of the unpacked FMU in ``fmu_dir``, its value references by name, and a
+    log-message callback that appends (status, message) to ``log`` (for :func:`instantiate3`)."""
+    from fmpy import read_model_description
+    from fmpy.fmi3 import FMU3Slave
+
+    md = read_model_description(str(fmu_dir))
+    slave = FMU3Slave(guid=md.guid, unzipDirectory=str(fmu_dir), modelIdentifier=name, instanceName=instance,
+                      fmiCallLogger=None)
+    refs = {v.name: v.valueReference for v in md.modelVariables}
+
+    def logger(env, status, category, message):
+        log.append((status, message.decode(errors="replace")))
+
+    return slave, refs, logger
+
+
+def instantiate3(slave, logger) -> None:
+    """fmi3InstantiateCoSimulation with a logger that records (status, message); ``slave.component``
+    is None on failure."""
+    try:
+        slave.instantiate(logMessage=logger)
+    except Exception:  # noqa: BLE001 - FMPy raises when fmi3InstantiateCoSimulation returns NULL
         slave.component = None

@@ -4,8 +4,8 @@
 vendor package (``resources/<FMU>_<build>_src/``), next to ``requirements.json`` (import name -> pip
 requirement, generated from the embedded code's imports). The FMU's entry module calls
 :func:`check_requirements` before it imports anything else, so a missing package is reported at
-``fmi2Instantiate`` by name, with the pip command that installs it, instead of as an ImportError
-somewhere in the model. Standard library only.
+``fmi2Instantiate`` (FMI 3.0: ``fmi3InstantiateCoSimulation``) by name, with the pip command that
+installs it, instead of as an ImportError somewhere in the model. Standard library only.
 """
 from __future__ import annotations
 
@@ -28,7 +28,8 @@ def hold_entry_namespace(namespace: dict) -> None:
 
     pythonfmu's ``findClass`` (its C++ wrapper, run by every ``fmi2Instantiate``) re-executes the
     entry module in the module's namespace and then calls ``Py_DECREF`` on that namespace, which it
-    only borrowed (``PyModule_GetDict``): each instantiation drops one reference it never took. Once
+    only borrowed (``PyModule_GetDict``): each instantiation drops one reference it never took (FMI 2.0
+    only: pythonfmu3's loader imports the entry module and keeps its references straight). Once
     the count reaches zero the namespace is freed while the module still uses it, and the next
     instantiation (or the interpreter's exit) works on freed memory: "module has no attribute",
     or ``corrupted double-linked list`` at exit. The entry module calls this once per execution,
