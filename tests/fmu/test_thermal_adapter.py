@@ -14,11 +14,14 @@ import shutil
 
 import numpy as np
 import pytest
-
 from ballscrew_cosim.fmi.build import UNIT_DEFINITIONS, coupling_table_json
 from ballscrew_rig import PendulumCycle
 from ballscrew_rig.fmi_variables import THERMAL_PARAMETERS, THERMAL_SCALAR_OUTPUTS
-from ballscrew_rig.friction_curve import FRICTION_CURVE_VARIABLE, FrictionCurve, friction_curve_speeds_rad_s
+from ballscrew_rig.friction_curve import (
+    FRICTION_CURVE_VARIABLE,
+    FrictionCurve,
+    friction_curve_speeds_rad_s,
+)
 from ballscrew_rig.vocabulary import COUPLING_COMPONENTS, SENSOR_NAMES
 from ballscrew_thermal import ThermalInputs, ThermalModel, coupling_node_table
 from ballscrew_thermal.fmu_adapter import ThermalAdapter
@@ -55,7 +58,7 @@ def test_array_sizes_are_the_coupling_table_and_the_curve(resources, rig):
     (``coupling_node_table`` of the rig geometry), and the friction curve's torques and speeds of
     the size of the rig's curve speeds; the getters return arrays of that size; the FMI 2 names
     are the element names ``spindle.T[1]`` ... (exact)."""
-    adapter, specs = _adapter(resources, [])
+    _, specs = _adapter(resources, [])
     table = coupling_node_table(rig)
     for comp in COUPLING_COMPONENTS:
         spec = specs[f"{comp}.T"]

@@ -41,9 +41,8 @@ import math
 from pathlib import Path
 
 import numpy as np
-
 from ballscrew_rig import PendulumCycle
-from ballscrew_rig.fmi_adapter import FmuModelAdapter
+from ballscrew_rig.fmi_adapter import FmuModelAdapter, Logger
 from ballscrew_rig.fmi_spec import VariableSpec
 from ballscrew_rig.fmi_variables import THERMAL_PARAMETERS, THERMAL_SCALAR_OUTPUTS
 from ballscrew_rig.friction_curve import FRICTION_CURVE_VARIABLE, FrictionCurve
@@ -86,7 +85,7 @@ class ThermalAdapter(FmuModelAdapter):
     description = ("Thermal finite-element model of a ball-screw drive test rig: spindle, nuts, sockets, tables, "
                    "bearings and supports; heat from bearings and the nut-screw interface (thesis ch. 4)")
 
-    def __init__(self, resources: Path, log):
+    def __init__(self, resources: Path, log: Logger):
         super().__init__(resources, log)
         self._node_counts = {k: len(self.coupling_table[k]) for k in COMPONENTS}
         params = self.rig.thermal_parameters.calibrated
