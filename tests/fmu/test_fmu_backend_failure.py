@@ -4,8 +4,6 @@ refuses every later call on that instance with one message, and a freed instance
 again (a call on a freed pythonfmu instance reads freed memory)."""
 from __future__ import annotations
 
-import ctypes
-
 import pytest
 
 from ballscrew_cosim.coupling.protocol import SolverFailure
@@ -53,8 +51,7 @@ def test_after_fatal_neither_terminate_nor_free(built_fmus):
     inst.initialize()
     real_fmu = inst.fmu
     calls = []
-    inst._raw_do_step = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_double, ctypes.c_double,
-                                         ctypes.c_int)(lambda *args: 4)
+    inst.calls.do_step = lambda time_s, step_s: 4  # the status fmi2DoStep would return
     real_fmu.terminate = lambda: calls.append("terminate")
     real_fmu.freeInstance = lambda: calls.append("free")
     with pytest.raises(SolverFailure, match="returned fatal"):
