@@ -157,7 +157,7 @@ class MechanicalAdapter(FmuModelAdapter):
                   self._parameter("ring_compliance", "Boolean", "thick-ring (Lame) radial compliance of nut and "
                                   "screw in series with each ball (false: rigid rings, as MTPlus)"),
                   self._parameter("rig", "String", "rig YAML file; empty: the embedded rig")]
-        specs += [VariableSpec(name, "Real", "output", "continuous", text, getter=lambda n=name: self._result[n],
+        specs += [VariableSpec(name, "Real", "output", "continuous", text, getter=lambda n=name: self._scalar(n),
                                unit=unit, initial="calculated") for name, unit, text in SCALAR_OUTPUTS]
         specs += [VariableSpec("solver_iterations", "Integer", "output", "discrete", "iterations of the last solve",
                                getter=lambda: self._result["iterations"], initial="calculated"),
@@ -317,6 +317,9 @@ class MechanicalAdapter(FmuModelAdapter):
             return
         self._failed_message = ""
         self._result = result
+
+    def _scalar(self, name: str) -> float:
+        return float(self._result[name])
 
     def _fail(self, message: str) -> None:
         self._failed_message = message
