@@ -216,3 +216,22 @@ def test_a_pickled_model_state_reproduces_the_next_solve(resources):
     adapter.refresh()
     assert specs["displacement"].getter() == first
     assert unrestored != first  # without the restore the warm start differs (so the test can fail)
+
+
+def test_a_rig_parameter_with_other_array_sizes_is_refused_at_initialisation(resources, tmp_path):
+    """The arrays have the embedded rig's sizes (fixed per build): a ``rig`` whose spindle is 10 mm
+    longer has 2 more spindle elements (5 mm elements, MechanicalOptions) and is refused, naming the
+    parameter; the embedded rig's own file is accepted."""
+    text = default_rig_path().read_text(encoding="utf-8")
+    longer = text.replace("length_m: {value: 1.520", "length_m: {value: 1.530").replace(
+        "z_end_m: {value: 1.520", "z_end_m: {value: 1.530")
+    assert longer.count("1.530") == 2
+    variant = tmp_path / "longer_spindle.yaml"
+    variant.write_text(longer, encoding="utf-8")
+    adapter, specs, _ = _adapter(resources)
+    specs["rig"].setter(str(variant))
+    n = specs["spindle.element_T"].size
+    with pytest.raises(ValueError, match=rf"parameter rig = .*longer_spindle.yaml.*'spindle.element_T': {n + 2}"):
+        adapter.initialise()
+    specs["rig"].setter(str(default_rig_path()))
+    adapter.initialise()
