@@ -64,6 +64,13 @@ class Entry:
     element: int | None = None
 
     @property
+    def name(self) -> str:
+        """The variable's name in the modelDescription (an FMI 2 element: ``spindle.T[3]``)."""
+        if self.element is None:
+            return self.spec.name
+        return self.spec.element_name.format(name=self.spec.name, i=self.element + 1)
+
+    @property
     def count(self) -> int:
         """Number of values this value reference takes in a get/set call."""
         return self.spec.size if (self.element is None and self.spec.size is not None) else 1
@@ -214,13 +221,13 @@ class FrontEndRules:
             spec = entry.spec
             if spec.kind != kind:
                 actual = self.TYPE_NAME[spec.kind]
-                return (f"{function}: value reference {vr} ({spec.name}) has type {actual}, not "
+                return (f"{function}: value reference {vr} ({entry.name}) has type {actual}, not "
                         f"{self.TYPE_NAME[kind]}; allowed: {function[:7]}{actual} for it")
             if setter and not spec.settable:
-                return (f"{function}: value reference {vr} ({spec.name}) has causality {spec.causality}; "
+                return (f"{function}: value reference {vr} ({entry.name}) has causality {spec.causality}; "
                         "allowed: inputs and parameters")
             if setter and self._initialized and spec.variability == "fixed":
-                return (f"parameter {spec.name} has fixed variability: it can be set only before "
+                return (f"parameter {entry.name} has fixed variability: it can be set only before "
                         f"{self.FUNCTION_PREFIX}ExitInitializationMode (or after {self.FUNCTION_PREFIX}Reset)")
         return ""
 
