@@ -10,7 +10,6 @@ import zipfile
 
 import numpy as np
 import pytest
-
 from helpers.fmu import fmus_of_version
 
 FMU_NAMES = ("BallScrewThermal", "BallScrewMechanical")
@@ -209,3 +208,49 @@ def test_cli_fmi_version(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--fmi-version '4'" in err and "allowed: 2, 3" in err
     assert not (tmp_path / "fmus").exists()  # refused before anything was written
+
+
+def test_two_builds_in_one_process_run_their_own_code(fmi3_fmus, tmp_path, rig_path):
+    """Build B differs from A only by a rig comment (another content hash, so other module names):
+    loaded together in one FMPy process, each instance runs the vendored modules of its own unpacked
+    folder, and both give the same displacement (same rig, same code: exactly equal)."""
+    import subprocess
+    import sys
+    import textwrap
+
+    from ballscrew_cosim.fmi.build import build_fmus
+    from helpers import ROOT
+
+    variant = tmp_path / "rig_variant.yaml"
+    variant.write_text(rig_path.read_text() + "\n# same rig, another build\n")
+    fmus = {"a": fmi3_fmus["BallScrewMechanical"],
+            "b": build_fmus(tmp_path / "b", rig_path=variant, fmi_version=3)["BallScrewMechanical"]}
+    dirs = {}
+    for key, fmu in fmus.items():
+        zipfile.ZipFile(fmu).extractall(tmp_path / key)
+        dirs[key] = str(tmp_path / key)
+    code = textwrap.dedent(f"""
+        import sys
+        from pathlib import Path
+        from helpers.fmu import fmu3_slave, instantiate3
+        for key, folder in {dirs!r}.items():
+            log = []
+            slave, refs, logger = fmu3_slave(folder, "BallScrewMechanical", log, instance=key)
+            instantiate3(slave, logger)
+            slave.enterInitializationMode(startTime=0.0)
+            slave.exitInitializationMode()
+            slave.doStep(0.0, 300.0)
+            vendor = (Path(folder) / "resources" / "slavemodule.txt").read_text().strip() + "_src"
+            adapter = sys.modules[vendor + ".ballscrew_mechanical.fmu_adapter"].__file__
+            print("RESULT", key, Path(adapter).is_relative_to(folder), repr(slave.getFloat64([refs["displacement"]])[0]))
+            slave.terminate()
+            slave.freeInstance()
+        """)
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600, cwd=ROOT / "tests",
+                          check=False)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    results = {line.split()[1]: line.split()[2:] for line in proc.stdout.splitlines() if line.startswith("RESULT")}
+    assert results["a"][0] == results["b"][0] == "True"  # each ran the modules of its own folder
+    assert math.isfinite(float(results["a"][1])) and results["a"][1] == results["b"][1]
+    entries = {k: (tmp_path / k / "resources" / "slavemodule.txt").read_text() for k in dirs}
+    assert entries["a"] != entries["b"]

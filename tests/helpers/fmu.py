@@ -24,9 +24,14 @@ def fmu_slave(fmu_dir: Path, name: str, log: list, instance: str = "probe"):
 
 def instantiate(slave, logger) -> None:
     """fmi2Instantiate with a logger that records (status, message); ``slave.component`` is None on failure."""
-    from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
-                           fmi2CallbackLoggerTYPE)
-    from fmpy.fmi2 import calloc, free
+    from fmpy.fmi2 import (
+        calloc,
+        fmi2CallbackAllocateMemoryTYPE,
+        fmi2CallbackFreeMemoryTYPE,
+        fmi2CallbackFunctions,
+        fmi2CallbackLoggerTYPE,
+        free,
+    )
 
     callbacks = fmi2CallbackFunctions()
     callbacks.logger = fmi2CallbackLoggerTYPE(logger)
