@@ -1,14 +1,25 @@
-"""Native-host loader of the FMUs: a C shim that makes a pythonfmu FMU loadable by any FMI tool.
+"""Native-host loader of the FMUs: a C shim that makes a pythonfmu (FMI 2.0) or pythonfmu3 (FMI 3.0)
+FMU loadable by any FMI tool.
 
-pythonfmu's ``binaries/linux64/<id>.so`` calls the Python C API but is not linked to libpython, so a
-host process that is not Python cannot load it. :func:`install_native_loader` compiles
-``fmi2_loader.c`` with the system C compiler (``cc``) into ``binaries/linux64/<id>.so`` and keeps
-pythonfmu's library next to it as ``libpythonfmu-export.so``. On the first ``fmi2Instantiate`` the
-shim opens libpython (RTLD_GLOBAL), initialises Python with the environment described by
-``resources/python_environment.txt`` (written here, from the build interpreter) and forwards every
-FMI function to pythonfmu (in a Python host it only forwards). It also releases pythonfmu's
-interpreter state at exit before pythonfmu's own static destructor does: pythonfmu 0.7.0 releases it
-twice at exit, which corrupts the heap (see fmi2_loader.c). ``binaries/win64`` is not touched.
+pythonfmu's ``binaries/linux64/<id>.so`` (pythonfmu3's ``binaries/x86_64-linux/<id>.so``) calls the
+Python C API but is not linked to libpython, so a host process that is not Python cannot load it.
+:func:`install_native_loader` compiles ``fmi2_loader.c`` (``fmi3_loader.c``) with the system C
+compiler (``cc``) into that file and keeps the Python library's own binary next to it as
+``libpythonfmu-export.so`` (``libpythonfmu3-export.so``). On the first instantiation the shim opens
+libpython (RTLD_GLOBAL), initialises Python with the environment described by
+``resources/python_environment.txt`` (written here, from the build interpreter; the code both shims
+share is ``python_embedding.h``) and forwards the FMI functions (in a Python host it only forwards).
+It also releases the interpreter state at exit before the library's own static destructor does:
+pythonfmu 0.7.0 and pythonfmu3 0.3.4 release it twice at exit, which corrupts the heap (see the .c
+files, which list what else each shim guards against). The Windows binaries are not touched.
+
+FMI 3.0 only: ``resources/value_references.txt`` (value reference, type, element count, causality
+and name of every variable, from the FMU's modelDescription.xml, see :func:`variable_table`) lets the
+shim check every get/set call (types, value references, nValues) before pythonfmu3 sees it.
+
+Both libraries load into one process (an FMI 2.0 and an FMI 3.0 FMU of the same model in one host):
+their same-named C++ symbols are bound locally (RTLD_LOCAL), the shared STB_GNU_UNIQUE ones are
+libstdc++ template statics identical in both.
 
 The environment file can be replaced at run time: environment variable ``BALLSCREW_FMU_PYTHON_ENV``
 names another file of the same format, made with ``python -m ballscrew_cosim.fmi.native`` by the Python
@@ -25,10 +36,21 @@ import tempfile
 import zipfile
 from pathlib import Path
 
-SOURCE = Path(__file__).resolve().with_name("fmi2_loader.c")
-PYTHONFMU_LIBRARY = "libpythonfmu-export.so"
+from ballscrew_rig.vocabulary import FmiVersion
+
+_HERE = Path(__file__).resolve().parent
+SOURCES = {2: _HERE / "fmi2_loader.c", 3: _HERE / "fmi3_loader.c"}
+"""FMI version -> the shim's C source (both include ``python_embedding.h``)."""
+SHARED_SOURCE = _HERE / "python_embedding.h"
+BINARY_FOLDER = {2: "binaries/linux64", 3: "binaries/x86_64-linux"}
+"""FMI version -> the FMU's folder of Linux x86-64 binaries."""
+KEPT_LIBRARY = {2: "libpythonfmu-export.so", 3: "libpythonfmu3-export.so"}
+"""FMI version -> the name the Python library's own binary is kept under, next to the shim (the
+names the shims open: PYTHONFMU_LIBRARY in fmi2_loader.c, PYTHONFMU3_LIBRARY in fmi3_loader.c)."""
 ENVIRONMENT_FILE = "resources/python_environment.txt"
 ENVIRONMENT_VARIABLE = "BALLSCREW_FMU_PYTHON_ENV"
+VARIABLES_FILE = "resources/value_references.txt"
+"""FMI 3.0: the variable table the shim checks calls against (VARIABLES_FILE in fmi3_loader.c)."""
 
 
 def libpython_path() -> Path:
@@ -63,8 +85,9 @@ def environment_text() -> str:
     return "\n".join(lines) + "\n"
 
 
-def compile_loader(target: Path) -> None:
-    """Compile ``fmi2_loader.c`` into the shared library ``target`` with the system C compiler ``cc``."""
+def compile_loader(target: Path, fmi_version: FmiVersion = 2) -> None:
+    """Compile the shim of ``fmi_version`` (``fmi2_loader.c`` / ``fmi3_loader.c``) into the shared
+    library ``target`` with the system C compiler ``cc``."""
     compiler = shutil.which("cc")
     if not compiler:
         raise RuntimeError("building the FMUs' native loader needs a C compiler: no `cc` on PATH "
@@ -73,36 +96,71 @@ def compile_loader(target: Path) -> None:
     if not (include / "Python.h").is_file():
         raise RuntimeError(f"building the FMUs' native loader needs the Python headers: no {include / 'Python.h'} "
                            "(install the Python development package)")
-    from ballscrew_rig.fmi2_guard import REFUSAL_VALUE_REFERENCE
+    from ballscrew_rig.fmi_front import REFUSAL_VALUE_REFERENCE, REFUSAL_VARIABLE, TIME_RELATIVE_TOLERANCE
 
-    cmd = [compiler, "-shared", "-fPIC", "-O2", "-fvisibility=hidden", f"-I{include}",
-           f"-DREFUSAL_VALUE_REFERENCE={REFUSAL_VALUE_REFERENCE}", "-o", str(target), str(SOURCE), "-ldl", "-lpthread"]
+    if fmi_version == 2:
+        defines = [f"-DREFUSAL_VALUE_REFERENCE={REFUSAL_VALUE_REFERENCE}"]
+    else:  # the FMI 3.0 headers (fmi3Functions.h) as pythonfmu3 ships them; the refusal variable by name
+        import pythonfmu3
+
+        headers = Path(pythonfmu3.__file__).parent / "pythonfmu-export" / "src" / "fmi"
+        defines = [f"-I{headers}", f'-DREFUSAL_VARIABLE="{REFUSAL_VARIABLE}"',
+                   f"-DTIME_RELATIVE_TOLERANCE={TIME_RELATIVE_TOLERANCE!r}"]
+    cmd = [compiler, "-shared", "-fPIC", "-O2", "-fvisibility=hidden", f"-I{include}", f"-I{_HERE}", *defines,
+           "-o", str(target), str(SOURCES[fmi_version]), "-ldl", "-lpthread", "-lm"]
     proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
     if proc.returncode != 0:
         raise RuntimeError(f"compiling the FMUs' native loader failed ({' '.join(cmd)}):\n{proc.stderr}")
 
 
-def install_native_loader(fmu_path: Path, model_identifier: str) -> None:
-    """Put the compiled shim in the FMU as ``binaries/linux64/<id>.so``; pythonfmu's library beside it.
+def variable_table(model_description: bytes) -> str:
+    """FMI 3.0: the shim's variable table of a modelDescription.xml: one line ``VR TYPE COUNT
+    CAUSALITY NAME`` per variable (COUNT: the product of its fixed dimensions, 1 for a scalar).
 
-    Also writes ``resources/python_environment.txt`` for the running interpreter. On an FMU that has
-    the shim already, pythonfmu's kept library stays as it is.
+    A dimension given by a structural parameter (``valueReference``) raises RuntimeError: the shim
+    checks nValues against fixed sizes.
+    """
+    import xml.etree.ElementTree as ET
+
+    root = ET.fromstring(model_description)
+    lines = ["# value reference, type, element count, causality, name (ballscrew_cosim.fmi.native)"]
+    for var in root.find("ModelVariables"):
+        count = 1
+        for dim in var.findall("Dimension"):
+            if dim.get("start") is None:
+                raise RuntimeError(f"variable {var.get('name')}: a Dimension without a fixed start (a structural "
+                                   "parameter); the native FMI 3 loader supports fixed dimensions only")
+            count *= int(dim.get("start"))
+        lines.append(f"{var.get('valueReference')} {var.tag} {count} {var.get('causality', 'local')} "
+                     f"{var.get('name')}")
+    return "\n".join(lines) + "\n"
+
+
+def install_native_loader(fmu_path: Path, model_identifier: str, fmi_version: FmiVersion = 2) -> None:
+    """Put the compiled shim of ``fmi_version`` in the FMU as ``<BINARY_FOLDER>/<id>.so``, the Python
+    library's own binary beside it as ``KEPT_LIBRARY``.
+
+    Also writes ``resources/python_environment.txt`` for the running interpreter and, for FMI 3.0,
+    ``resources/value_references.txt`` from the FMU's modelDescription.xml (so call this after
+    post-processing it). On an FMU that has the shim already, the kept library stays as it is.
     """
     fmu_path = Path(fmu_path)
-    binary = f"binaries/linux64/{model_identifier}.so"
-    kept = f"binaries/linux64/{PYTHONFMU_LIBRARY}"
+    binary = f"{BINARY_FOLDER[fmi_version]}/{model_identifier}.so"
+    kept = f"{BINARY_FOLDER[fmi_version]}/{KEPT_LIBRARY[fmi_version]}"
     with zipfile.ZipFile(fmu_path) as zf:
         entries = {i.filename: (i, zf.read(i.filename)) for i in zf.infolist()}
     if binary not in entries:
         raise RuntimeError(f"{fmu_path} has no {binary}")
     with tempfile.TemporaryDirectory(prefix="ballscrew_native_") as tmp:
         shim = Path(tmp) / f"{model_identifier}.so"
-        compile_loader(shim)
+        compile_loader(shim, fmi_version)
         new = {kept: entries[kept][1] if kept in entries else entries[binary][1], binary: shim.read_bytes(),
                ENVIRONMENT_FILE: environment_text().encode()}
+    if fmi_version == 3:
+        new[VARIABLES_FILE] = variable_table(entries["modelDescription.xml"][1]).encode()
     for name, data in new.items():
         info = zipfile.ZipInfo(name, date_time=entries[binary][0].date_time)
-        info.external_attr = 0o644 << 16
+        info.external_attr = (0o755 if name.endswith(".so") else 0o644) << 16
         entries[name] = (info, data)
     tmp_fmu = fmu_path.with_suffix(".native.tmp")
     with zipfile.ZipFile(tmp_fmu, "w", compression=zipfile.ZIP_DEFLATED) as zf:
