@@ -9,8 +9,11 @@ from __future__ import annotations
 
 from ballscrew_rig.fmi2_guard import GuardedSlave
 
-from .fmu_adapter import MechanicalAdapter
-from .fmu_adapter import capture_model_state, restore_model_state  # noqa: F401 - coupling/inprocess.py imports them here
+from .fmu_adapter import (  # noqa: F401 - capture/restore: coupling/inprocess.py imports them from here
+    MechanicalAdapter,
+    capture_model_state,
+    restore_model_state,
+)
 
 
 class BallScrewMechanical(GuardedSlave):

@@ -44,14 +44,22 @@ from pathlib import Path
 from typing import get_args
 
 import numpy as np
-
-from ballscrew_rig.fmi_adapter import FmuModelAdapter
+from ballscrew_rig.fmi_adapter import FmuModelAdapter, Logger
 from ballscrew_rig.fmi_spec import VariableSpec
 from ballscrew_rig.fmi_variables import BALL_OUTPUTS
-from ballscrew_rig.friction_curve import FRICTION_CURVE_VARIABLE, friction_curve_speeds_rad_s
+from ballscrew_rig.friction_curve import (
+    FRICTION_CURVE_VARIABLE,
+    friction_curve_speeds_rad_s,
+)
 from ballscrew_rig.rig import load_rig_cached as load_rig
 from ballscrew_rig.vocabulary import COUPLING_COMPONENTS as COMPONENTS
-from ballscrew_rig.vocabulary import FrictionModel, FrictionParameters, FrictionScaling, LoadJob, MappingMethod
+from ballscrew_rig.vocabulary import (
+    FrictionModel,
+    FrictionParameters,
+    FrictionScaling,
+    LoadJob,
+    MappingMethod,
+)
 
 _PRISTINE_MODELS: dict[tuple, object] = {}
 """Never-solved models by (rig, options): a new instance gets a deep copy instead of assembling the
@@ -66,8 +74,8 @@ SCALAR_INPUTS = (
     ("axial_load", "N", "external axial load on the test nut"),
     ("spindle_speed", "rad/s", "signed spindle speed (friction models)"),
     ("nut_position", "m", "test-nut centre in the spindle frame"),
-    ("sensor_holder_temperature", "K", "temperature of the displacement sensor's holder (the master feeds "
-     "mean(T3, T4), thesis §3.2)"),
+    ("sensor_holder_temperature", "K", ("temperature of the displacement sensor's holder (the master feeds "
+                                        "mean(T3, T4), thesis §3.2)")),
 )
 """(FMI name, unit, description) of the scalar inputs."""
 
@@ -109,7 +117,7 @@ class MechanicalAdapter(FmuModelAdapter):
     description = ("Mechanical model of a preloaded ball-screw nut system: beam elements, Hertzian ball contacts, "
                    "preload spacer, thermal loads from the temperature field, nut friction (thesis §2.3, ch. 5-6)")
 
-    def __init__(self, resources: Path, log):
+    def __init__(self, resources: Path, log: Logger):
         super().__init__(resources, log)
         table = self.coupling_table
         self._nodes = {k: np.asarray(table[k], dtype=float).reshape(-1, 2) for k in COMPONENTS}

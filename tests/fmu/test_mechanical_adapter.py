@@ -12,7 +12,6 @@ import pickle
 
 import numpy as np
 import pytest
-
 from ballscrew_rig import default_rig_path, load_rig
 from ballscrew_rig.fmi_variables import BALL_OUTPUTS
 from ballscrew_rig.friction_curve import friction_curve_speeds_rad_s
