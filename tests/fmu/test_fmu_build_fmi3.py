@@ -178,6 +178,22 @@ def test_embedded_front_end_and_requirements(fmi3_fmus, tmp_path):
     assert not any("ballscrew_thermal" in n for n in mech)  # never imports thermal code
 
 
+def test_native_loader_beside_pythonfmu3s_library(fmi3_fmus):
+    """binaries/x86_64-linux/<id>.so is the native loader; pythonfmu3's own library (byte for byte the
+    one pythonfmu3 ships) is kept beside it as libpythonfmu3-export.so (interfaces_14.md §5)."""
+    from pathlib import Path
+
+    import pythonfmu3
+
+    shipped = (Path(pythonfmu3.__file__).parent / "resources" / "binaries" / "x86_64-linux"
+               / "libpythonfmu-export.so").read_bytes()
+    for name in FMU_NAMES:
+        with zipfile.ZipFile(fmi3_fmus[name]) as zf:
+            assert zf.read("binaries/x86_64-linux/libpythonfmu3-export.so") == shipped
+            assert zf.read(f"binaries/x86_64-linux/{name}.so") != shipped
+            assert "resources/python_environment.txt" in zf.namelist()
+
+
 def test_rebuilt_only_when_stale_and_versions_independent(fmi3_fmus, tmp_path, rig_path):
     from ballscrew_cosim.fmi import build as fmu_build
 

@@ -8,7 +8,8 @@ and have separate content-hash files, so building one never makes the other stal
 Each FMU's ``resources/`` holds:
 
 - the entry module ``<FMU>_<build>.py`` (``slavemodule.txt`` names it), which checks the Python
-  environment and imports the slave class;
+  environment and imports the slave class (FMI 3.0: declares it, as a subclass of the front end's
+  slave class, where pythonfmu3's class finder looks for it);
 - the vendor package ``<FMU>_<build>_src/``: this build's copy of the modules the slave reaches
   (:mod:`ballscrew_cosim.fmi.embedding`), with their imports of ``ballscrew_rig``,
   ``ballscrew_thermal`` and ``ballscrew_mechanical`` rewritten to ``<FMU>_<build>_src.…``. One build is
@@ -23,9 +24,10 @@ The builder's modelDescription.xml is then post-processed with lxml (unit defini
 units, units on every real variable from the adapters' variable specs
 (``ballscrew_rig.fmi_spec.unit_of``), the initial unknowns of ``ModelStructure``, a default
 experiment; the GUID / instantiation token copied to ``resources/model_guid.txt`` for the loader's
-check), and the Linux binary gets the native loader (:mod:`ballscrew_cosim.fmi.native`) so hosts
-without Python can load it. The build runs in a child Python process, so the builders' imports never
-leave modules in the caller's interpreter (which may load the FMUs next, under FMPy).
+check), and the Linux binary (FMI 2.0: ``binaries/linux64``, FMI 3.0: ``binaries/x86_64-linux``)
+becomes the native loader (:mod:`ballscrew_cosim.fmi.native`) so hosts without Python can load it.
+The build runs in a child Python process, so the builders' imports never leave modules in the
+caller's interpreter (which may load the FMUs next, under FMPy).
 """
 from __future__ import annotations
 
@@ -43,6 +45,7 @@ import zipfile
 from pathlib import Path
 
 from ballscrew_rig.units import KELVIN_OFFSET_K, RAD_S_TO_RPM
+from ballscrew_rig.vocabulary import FMI_VERSIONS
 
 from .embedding import (
     OWN_PACKAGES,
@@ -78,11 +81,12 @@ GUID_FILE = "resources/model_guid.txt"
 resources/ but not modelDescription.xml)."""
 BUILD_TAG_LENGTH = 12
 _HERE = Path(__file__).resolve().parent
-_COMMON_BUILDER_FILES = (_HERE / "build.py", _HERE / "embedding.py", _HERE / "runtime.py",
-                         _HERE / "native" / "__init__.py")
-BUILDER_FILES = {2: _COMMON_BUILDER_FILES + (_HERE / "native" / "fmi2_loader.c",),
-                 3: _COMMON_BUILDER_FILES}
-"""FMI version -> files of the builder itself: a change in any of them changes every FMU of that version."""
+_NATIVE = _HERE / "native"
+_COMMON_BUILDER_FILES = (_HERE / "build.py", _HERE / "embedding.py", _HERE / "runtime.py", _NATIVE / "__init__.py",
+                         *sorted(_NATIVE.glob("*.h")))
+BUILDER_FILES = {version: (*_COMMON_BUILDER_FILES, _NATIVE / f"fmi{version}_loader.c") for version in FMI_VERSIONS}
+"""FMI version -> files of the builder itself (the native loader's source of that version, and the
+native headers, which either loader may include): a change in any of them changes every FMU of that version."""
 
 # unit name -> (base-unit exponents, [(display unit, factor, offset)])
 UNIT_DEFINITIONS = {
@@ -110,7 +114,6 @@ DEFAULT_EXPERIMENT = {"BallScrewThermal": {"startTime": "0", "stopTime": "10800"
 def check_fmi_version(fmi_version: int) -> int:
     """``fmi_version`` if it is one of ``ballscrew_rig.vocabulary.FMI_VERSIONS``, else UserInputError."""
     from ballscrew_rig import UserInputError
-    from ballscrew_rig.vocabulary import FMI_VERSIONS
 
     if fmi_version not in FMI_VERSIONS:
         raise UserInputError(f"fmi_version {fmi_version!r} is not an FMI version the FMUs are built for; "
@@ -324,6 +327,8 @@ def _build_one(name: str, work: Path, rig_path: Path, table_json: str, digest: s
 
     from ballscrew_rig.fmi_spec import unit_of
 
+    from .native import install_native_loader
+
     stage = work / "stage" / name
     entry, project_files = _stage(name, stage, rig_path, table_json, digest, fmi_version)
     out = work / "out"
@@ -337,16 +342,8 @@ def _build_one(name: str, work: Path, rig_path: Path, table_json: str, digest: s
         postprocess_model_description(fmu, name, units)
     else:
         postprocess_model_description_fmi3(fmu, name, units)
-    install_loader(fmu, name, fmi_version)
+    install_native_loader(fmu, name, fmi_version)  # reads the final modelDescription.xml
     return fmu
-
-
-def install_loader(fmu: Path, name: str, fmi_version: int) -> None:
-    """The native loader of the FMI version in the built FMU (:mod:`ballscrew_cosim.fmi.native`)."""
-    from .native import install_native_loader
-
-    if fmi_version == 2:
-        install_native_loader(fmu, name)
 
 
 def postprocess_model_description(fmu: Path, name: str, units: dict[str, str]) -> None:
