@@ -3,10 +3,10 @@
 numba's default (``__pycache__`` next to the source) is lost whenever the source sits in a
 temporary folder, which is where FMI tools unpack an FMU: every new process then paid 11-15 s of
 compilation before the first thermal step. :class:`ContentKeyedCacheLocator` puts the cache of
-this package's kernels in ``<user cache>/numba/<module>-<sha256 of the compiled sources>/``
+this package's kernels in ``<user cache>/numba/<module>-<sha256 of the compiled sources>-<package>/``
 (:func:`ballscrew_rig.paths.user_cache_dir`, overridable with ``BALLSCREW_CACHE_DIR``), so every
-copy of the same source (a checkout, a wheel install, each unpacked FMU) shares one cache and a
-changed source gets a fresh one. The key covers all of :data:`COMPILED_SOURCES` together, because
+copy of the same source under the same package name (a checkout, a wheel install, each unpacked copy
+of one FMU build) shares one cache and a changed source gets a fresh one. The key covers all of :data:`COMPILED_SOURCES` together, because
 numba checks only the file of the function it loads while a kernel embeds the machine code of the
 kernels it calls in other files (``kernel.refresh_convection`` calls ``convection.h_case``): a
 changed correlation recompiles the time loop too. These files import only within the package
@@ -45,13 +45,22 @@ def sources_digest() -> str:
 
 
 class ContentKeyedCacheLocator(_SourceFileBackedLocatorMixin, _CacheLocator):
-    """numba cache locator for this package's files: ``<user cache>/numba/<stem>-<sources sha256[:16]>``."""
+    """numba cache locator for this package's files:
+    ``<user cache>/numba/<stem>-<sources sha256[:16]>-<top-level package>``.
+
+    The top-level package (``ballscrew_thermal``, or an FMU build's vendor package
+    ``BallScrewThermal_<build>_src``) is part of the key because a cached kernel that calls another
+    (``h_case`` calls the ``nu_*`` correlations) refers to its callees by module name: an entry
+    written by one FMU build imported that build's vendor package in every other process (the
+    in-process models, a rebuilt FMU, the FMI 3.0 FMU: ``No module named BallScrewThermal_<build>_src``).
+    """
 
     def __init__(self, py_func, py_file):
         self._py_file = py_file
         self._lineno = py_func.__code__.co_firstlineno
         self._digest = sources_digest()
-        self._cache_path = os.fspath(user_cache_dir() / "numba" / f"{Path(py_file).stem}-{self._digest[:16]}")
+        package = py_func.__module__.partition(".")[0]
+        self._cache_path = os.fspath(user_cache_dir() / "numba" / f"{Path(py_file).stem}-{self._digest[:16]}-{package}")
 
     def get_cache_path(self):
         return self._cache_path
