@@ -22,7 +22,7 @@
  *   getFloat32 VR N (a type pythonfmu3 does not implement)   enterEventMode   updateDiscreteStates
  *   step T|now H      getState  setState  freeState  serialize  deserialize (one state, one buffer)
  *   deserializeText TEXT (deserialise the bytes of TEXT: not a state of the FMU)
- *   rss (prints "= rss KIB", the driver's resident set size from /proc/self/status)
+ *   rss (prints "= rss 0 KIB": the driver's resident set size from /proc/self/status)
  * Every log message is printed as "log STATUS MESSAGE" (newlines as spaces) when it arrives, every
  * call as "= COMMAND STATUS [VALUE ...]" after it returned (instantiate: 0, or 3 for NULL). "step
  * now H" steps from the driver's idea of the FMU's time: the last enter's START plus the H of every
@@ -238,7 +238,7 @@ static int run_script(const char *dir, const char *id) {
             report(call, fmi3OK);
             continue;
         } else if (!strcmp(call, "rss")) {
-            printf("= rss %ld\n", rss_kib());
+            printf("= rss 0 %ld\n", rss_kib());
             fflush(stdout);
             continue;
         } else if (!strcmp(call, "enter")) {
