@@ -9,11 +9,7 @@ from __future__ import annotations
 
 from ballscrew_rig.fmi2_guard import GuardedSlave
 
-from .fmu_adapter import (  # noqa: F401 - capture/restore: coupling/inprocess.py imports them from here
-    MechanicalAdapter,
-    capture_model_state,
-    restore_model_state,
-)
+from .fmu_adapter import MechanicalAdapter
 
 
 class BallScrewMechanical(GuardedSlave):

@@ -15,7 +15,8 @@ only takes part in the counting of nodes.
 - ``weighted_mean_v2``: as ``weighted_mean``, but nodes at the same z are first averaged into one
   node before weighting (smoother, Fig. 44).
 
-The element temperature the mechanics uses is T_initial + (T_mapped - T_ambient) (§6.3).
+The element temperature the mechanics uses is the mapped temperature itself (§6.3); thermal strain is
+relative to the rig's assembly temperature (``MechanicalModel``, issue 11).
 """
 from __future__ import annotations
 

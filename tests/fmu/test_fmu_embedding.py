@@ -166,7 +166,7 @@ def test_two_builds_in_one_process_run_their_own_code(tmp_path, rig_path):
     entry_a = (dirs["a"] / "resources" / "slavemodule.txt").read_text().strip()
     entry_b = (dirs["b"] / "resources" / "slavemodule.txt").read_text().strip()
     assert entry_a != entry_b
-    slave_b = dirs["b"] / "resources" / f"{entry_b}_src" / "ballscrew_mechanical" / "fmi2_slave.py"
+    slave_b = dirs["b"] / "resources" / f"{entry_b}_src" / "ballscrew_mechanical" / "fmu_adapter.py"
     text = slave_b.read_text()
     assert "return float(self._result[name])" in text
     slave_b.write_text(text.replace("return float(self._result[name])", "return float(self._result[name]) + 1000.0"))

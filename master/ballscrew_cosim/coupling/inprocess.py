@@ -182,7 +182,7 @@ def screw_contact(values: Any) -> np.ndarray:
 def _capture(model: Any) -> Any:
     if not hasattr(model, "_configs"):  # a test double without warm starts
         return copy.deepcopy(getattr(model, "__dict__", None))
-    from ballscrew_mechanical.fmi2_slave import capture_model_state
+    from ballscrew_mechanical.fmu_adapter import capture_model_state
 
     return capture_model_state(model)
 
@@ -192,6 +192,6 @@ def _restore(model: Any, state: Any) -> None:
         if state is not None:
             model.__dict__.update(copy.deepcopy(state))
         return
-    from ballscrew_mechanical.fmi2_slave import restore_model_state
+    from ballscrew_mechanical.fmu_adapter import restore_model_state
 
     restore_model_state(model, state)
