@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 
 from helpers import ROOT
-from helpers.golden import GOLDEN, compare
+from helpers.golden import GOLDEN, VOLATILE, compare
 
 
 def _venv(folder: Path) -> Path:
@@ -54,6 +54,10 @@ def test_wheel_contains_the_package_data(wheel):
     assert "ballscrew_rig/rigs/wzl_test_rig.yaml" in names
     assert "ballscrew_cosim/fmi/native/fmi2_loader.c" in names
     assert "ballscrew_thermal/fmi2_slave.py" in names and "ballscrew_mechanical/fmi2_slave.py" in names
+    # FMI 3.0 (issue 14): its loader with the header it includes, and both FMI 3 front ends
+    assert {"ballscrew_cosim/fmi/native/fmi3_loader.c", "ballscrew_cosim/fmi/native/python_embedding.h",
+            "ballscrew_thermal/fmi3_slave.py", "ballscrew_mechanical/fmi3_slave.py",
+            "ballscrew_rig/fmi3_guard.py"} <= set(names)
 
 
 def test_wheel_in_a_fresh_venv_runs_the_quick_scenario_from_another_folder(wheel, tmp_path):
@@ -72,9 +76,35 @@ def test_wheel_in_a_fresh_venv_runs_the_quick_scenario_from_another_folder(wheel
     golden = json.loads((GOLDEN / "quick_nuh.json").read_text())
     # same numbers as the checkout's golden NUH run, tolerances of tests/cosim/test_golden.py
     assert compare({k: v for k, v in summary.items() if k in golden}, golden) == []
+    # the same scenario through FMI 3.0 FMUs built from the wheel's package data: the same numbers
+    # (issue 14: FMI 3 equals FMI 2 within 1e-12; the FMUs share one model adapter)
+    proc = subprocess.run([str(ballscrew), "run", str(ROOT / "scenarios" / "quick.yaml"), "--out", "out3",
+                           "--no-progress", "--fmi-version", "3"], cwd=elsewhere, env=env, capture_output=True,
+                          text=True, timeout=1200)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert (tmp_path / "user_cache" / "fmus" / "fmi3" / "BallScrewMechanical.fmu").is_file()
+    summary3 = json.loads((elsewhere / "out3" / "summary.json").read_text())
+    assert summary3["fmi_version"] == 3 and summary["fmi_version"] == 2
+    numbers2 = dict(_numbers({k: v for k, v in summary.items() if k not in VOLATILE}))
+    numbers3 = dict(_numbers({k: v for k, v in summary3.items() if k not in VOLATILE}))
+    assert numbers3.keys() == numbers2.keys() and len(numbers2) > 50
+    for key, value in numbers2.items():
+        assert numbers3[key] == pytest.approx(value, rel=1e-12, abs=1e-12), key
     bad = subprocess.run([str(ballscrew), "run", "no_such_file.yaml"], cwd=elsewhere, env=env,
                          capture_output=True, text=True, timeout=300)
     assert bad.returncode == 2 and "Traceback" not in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
+
+
+def _numbers(value, path: str = ""):
+    """(path, number) of every number in a nested summary.json value."""
+    if isinstance(value, dict):
+        for key, item in value.items():
+            yield from _numbers(item, f"{path}.{key}")
+    elif isinstance(value, list):
+        for i, item in enumerate(value):
+            yield from _numbers(item, f"{path}[{i}]")
+    elif isinstance(value, (int, float)) and not isinstance(value, bool):
+        yield path, value
 
 
 CHILD_RUN = """
