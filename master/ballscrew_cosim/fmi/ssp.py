@@ -1,10 +1,19 @@
 """``ballscrew export-ssp``: the UH coupling of a scenario as an SSP 1.0 package.
 
-The package holds both FMUs (``resources/*.fmu``), one SSV parameter file per component and
-``SystemStructure.ssd`` with plain one-to-one connections: coupling temperatures thermal ->
-mechanical, the nut friction torque curve ``nut_friction_curve.torque[k]`` mechanical -> thermal
+The package holds both FMUs (``resources/*.fmu``) of the scenario's FMI version (``fmu.fmi_version``),
+one SSV parameter file per component and ``SystemStructure.ssd`` with plain one-to-one connections:
+coupling temperatures thermal -> mechanical, the nut friction torque curve mechanical -> thermal
 (the friction feedback of issue 11: :func:`curve_points`), and the cycle's nut position and peak
-speed thermal -> mechanical. A plain SSP has no signal source, so the thermal FMU runs in its internal-cycle mode
+speed thermal -> mechanical.
+
+FMI 3.0 FMUs (issue 14): SSP 1.0 (and 1.1) connectors have no dimension (their types are Real,
+Integer, Boolean, String, Enumeration, Binary, each one value), and a connector is named after the
+FMU variable it stands for. An FMI 3.0 array is one variable (``spindle.T``, 576 values), and its
+elements are no variables at all, so per-element connectors (``spindle.T[1]``, as for FMI 2.0)
+would name nothing in the FMU. The option taken: one ``ssc:Real`` connector per array, named after
+the array variable, connected array to array (``spindle.T`` -> ``spindle.T``); its size is the
+FMU's (``<Dimension start>`` in both modelDescriptions, equal by construction). This stays valid
+against the SSP 1.0 schema; a tool must move the whole array through such a connection. A plain SSP has no signal source, so the thermal FMU runs in its internal-cycle mode
 (it follows the scenario's pendulum cycle itself, the discretisation of ``ballscrew run``). The
 mechanical FMU's ``sensor_holder_temperature`` (our master: the mean of T3 and T4) stays at its
 start value, the initial temperature: a one-to-one connection cannot form a mean, and only the
@@ -44,7 +53,8 @@ from ballscrew_rig.vocabulary import SENSOR_NAMES
 
 from ballscrew_rig.friction_curve import friction_curve_speeds_rad_s
 
-from .backend import curve_names, mechanical_parameters_fmi, read_coupling_table, thermal_parameters_fmi
+from .backend import (FloatVariable, coupling_variables, curve_variable, mechanical_parameters_fmi,
+                      read_coupling_table, thermal_parameters_fmi)
 from ..coupling.protocol import COUPLING_COMPONENTS
 from ..scenario import Scenario
 
@@ -85,21 +95,29 @@ def curve_points(scenario: Scenario) -> int:
     return len(friction_curve_speeds_rad_s(scenario.rig_data)) if CouplingPlan.from_scenario(scenario).feeds_back else 0
 
 
-def connections(node_counts: dict[str, int], curve_points: int) -> list[tuple[str, str, str, str]]:
+def connector_names(variable: FloatVariable, fmi_version: int) -> tuple[str, ...]:
+    """The connectors of a variable: FMI 3.0 one per variable (an array too), FMI 2.0 one per scalar."""
+    return (variable.name,) if fmi_version == 3 else variable.fmi2_names
+
+
+def connections(node_counts: dict[str, int], curve_points: int,
+                fmi_version: int = 2) -> list[tuple[str, str, str, str]]:
     """(start element, start connector, end element, end connector) of the UH coupling
-    (``curve_points``: K, the number of friction curve speeds of the rig)."""
-    out = [(THERMAL, f"{c}.T[{i + 1}]", MECHANICAL, f"{c}.T[{i + 1}]")
-           for c in COUPLING_COMPONENTS for i in range(node_counts[c])]
-    out += [(MECHANICAL, name, THERMAL, name) for name in curve_names("torque", curve_points)]
+    (``curve_points``: K, the number of friction curve speeds of the rig; 0: the curve is not connected)."""
+    temperatures = [n for v in coupling_variables(node_counts) for n in connector_names(v, fmi_version)]
+    curve = connector_names(curve_variable("torque", curve_points), fmi_version) if curve_points else ()
+    out = [(THERMAL, name, MECHANICAL, name) for name in temperatures]
+    out += [(MECHANICAL, name, THERMAL, name) for name in curve]
     out += [(THERMAL, "cycle_nut_position", MECHANICAL, "nut_position"),
             (THERMAL, "cycle_peak_speed", MECHANICAL, "spindle_speed")]
     return out
 
 
-def connectors(node_counts: dict[str, int], curve_points: int) -> dict[str, list[tuple[str, str]]]:
+def connectors(node_counts: dict[str, int], curve_points: int,
+               fmi_version: int = 2) -> dict[str, list[tuple[str, str]]]:
     """(name, kind) of every connector per component: the coupling ones, then the observed outputs."""
     out: dict[str, list[tuple[str, str]]] = {THERMAL: [], MECHANICAL: []}
-    for a, ac, b, bc in connections(node_counts, curve_points):
+    for a, ac, b, bc in connections(node_counts, curve_points, fmi_version):
         out[a].append((ac, "output"))
         out[b].append((bc, "input"))
     for name, outputs in OBSERVED_OUTPUTS.items():
@@ -108,10 +126,20 @@ def connectors(node_counts: dict[str, int], curve_points: int) -> dict[str, list
 
 
 def fmu_start_values(fmu_path: Path) -> dict[str, str]:
-    """Start value (as written in modelDescription.xml) of every FMU variable that has one."""
+    """Start value (as written in modelDescription.xml) of every FMU variable that has one: FMI 2.0
+    ``<ScalarVariable><Real start>``, FMI 3.0 ``<Float64 start>`` or (String) ``<String><Start value>``."""
     with zipfile.ZipFile(fmu_path) as zf:
         root = etree.fromstring(zf.read("modelDescription.xml"))
-    return {v.get("name"): v[0].get("start") for v in root.iter("ScalarVariable") if v[0].get("start") is not None}
+    out = {}
+    for v in root.find("ModelVariables"):
+        if not isinstance(v.tag, str):  # a comment
+            continue
+        typed = v[0] if v.tag == "ScalarVariable" else v
+        start = typed.find("Start")
+        value = typed.get("start") if start is None else start.get("value")
+        if value is not None:
+            out[v.get("name")] = value
+    return out
 
 
 def _ssv_literal(value: object) -> tuple[str, str]:
@@ -163,16 +191,16 @@ def _default_experiment(root: etree._Element, duration_s: float, step_s: float) 
 
 
 def _ssd(scenario: Scenario, node_counts: dict[str, int], step_s: float) -> bytes:
-    n_curve = curve_points(scenario)
+    n_curve, version = curve_points(scenario), scenario.fmu.fmi_version
     root = etree.Element(_q("ssd", "SystemStructureDescription"), nsmap=dict(NS), version="1.0",
                          name=f"ballscrew_{scenario.name}")
     system = etree.SubElement(root, _q("ssd", "System"), name="ballscrew_uh",
                               description=scenario.description or scenario.name)
     elements = etree.SubElement(system, _q("ssd", "Elements"))
-    for name, kinds in connectors(node_counts, n_curve).items():
+    for name, kinds in connectors(node_counts, n_curve, version).items():
         _component(elements, name, kinds)
     connections_el = etree.SubElement(system, _q("ssd", "Connections"))
-    for a, ac, b, bc in connections(node_counts, n_curve):
+    for a, ac, b, bc in connections(node_counts, n_curve, version):
         etree.SubElement(connections_el, _q("ssd", "Connection"), startElement=a, startConnector=ac,
                          endElement=b, endConnector=bc)
     _default_experiment(root, float(scenario.duration_s), step_s)
@@ -214,7 +242,8 @@ def export_ssp(scenario: Scenario, out_path: Path, fmus: dict[str, Path] | None 
     Parameters
     ----------
     scenario
-        The scenario; its exchange step (duration / exchange_steps) is the communication step.
+        The scenario; its exchange step (duration / exchange_steps) is the communication step, its
+        ``fmu.fmi_version`` the FMI version of the FMUs packed.
     out_path
         Target ``.ssp`` file.
     fmus
@@ -242,8 +271,13 @@ def export_ssp(scenario: Scenario, out_path: Path, fmus: dict[str, Path] | None 
     except OSError as exc:
         raise UserInputError(f"output folder '{out_path.parent}' cannot be created ({exc.strerror})") from None
     rig_file = scenario_rig_file(scenario)
-    fmus = fmus or build_fmus(fmu_dir_for(rig_file), rig_path=rig_file)
+    fmus = fmus or build_fmus(fmu_dir_for(rig_file), rig_path=rig_file, fmi_version=scenario.fmu.fmi_version)
     check_embedded_rig(scenario, fmus[FMU_NAMES[MECHANICAL]], rig_file)
+    for fmu in FMU_NAMES.values():
+        version = etree.fromstring(zipfile.ZipFile(fmus[fmu]).read("modelDescription.xml")).get("fmiVersion")
+        if version != f"{scenario.fmu.fmi_version}.0":
+            raise ValueError(f"{fmus[fmu]} is an FMI {version} FMU; the scenario's fmu.fmi_version is "
+                             f"{scenario.fmu.fmi_version}")
     table = read_coupling_table(fmus[FMU_NAMES[MECHANICAL]])
     counts = {c: len(table[c]) for c in COUPLING_COMPONENTS}
     params = ssp_parameters(scenario)
