@@ -1,32 +1,42 @@
-"""Cost of the FMU layer: UH of the reference scenario with 180 exchange steps, three ways.
+"""Cost of the FMU layer: UH of the reference scenario with 180 exchange steps, four ways.
 
-1. ``uh_fmu_s``: our master on the two FMUs through FMPy;
-2. ``uh_inprocess_s``: our master on the model objects;
-3. ``libcosim_s``: OSP libcosim (fixed-step, plain connections) on the same FMUs.
+1. ``uh_fmu_s``: our master on the two FMI 2.0 FMUs through FMPy (element scalars: 723 coupling
+   temperatures, 56 curve torques and 6 x 168 ball values per exchange, each a value reference);
+2. ``uh_fmu3_s``: our master on the two FMI 3.0 FMUs through FMPy (issue 14: each array one value
+   reference, every array of a side in one fmi3GetFloat64 / fmi3SetFloat64 call);
+3. ``uh_inprocess_s``: our master on the model objects;
+4. ``libcosim_s``: OSP libcosim (fixed-step, plain connections) on the FMI 2.0 FMUs (libcosim has no FMI 3.0).
 
-All three do the same mechanical work: the load cases are reduced to the preload state, which is
+All four do the same mechanical work: the load cases are reduced to the preload state, which is
 the state solved at every exchange (our master adds only the three warm travel positions of
 Fig. 52). Each runs in a fresh Python process (no cache shared between them), with single-threaded BLAS
 (one scenario on one core, DESIGN.md; also steadier timings on a shared machine), after a short
 warm-up run in that process (imports, compiled kernels); the time covers building the models
-(instantiation) and the whole run. Prints, last, one JSON line
-``{"uh_fmu_s", "uh_inprocess_s", "ratio", "libcosim_s"}`` with ratio = fmu / in-process
-(targets: ratio <= 1.2; our master no slower than libcosim).
+(instantiation) and the whole run; with ``--repeats n`` each way runs n times (fresh processes,
+alternating) and the best is kept. Prints, last, one JSON line
+``{"uh_fmu_s", "uh_fmu3_s", "uh_inprocess_s", "ratio", "ratio_fmu3_fmu2", "libcosim_s"}`` with
+ratio = fmu / in-process and ratio_fmu3_fmu2 = fmu3 / fmu (targets: ratio <= 1.2; FMI 3.0 no slower
+than FMI 2.0, ratio_fmu3_fmu2 <= 1; our master no slower than libcosim).
 
 Usage::
 
-    /work/venv/bin/python benchmarks/cosim_overhead.py [--scenario scenarios/wzl_500rpm_nuh.yaml] [--steps 180]
+    python benchmarks/cosim_overhead.py [--scenario scenarios/wzl_500rpm_nuh.yaml] [--steps 180]
+                                        [--repeats 1] [--fmus fmus]
 """
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+WAYS = ("inprocess", "fmu", "fmu3", "libcosim")
+FMI_VERSION = {"fmu": 2, "fmu3": 3}
+"""The FMU ways and their FMI version (``fmu.fmi_version``)."""
 
 
 def uh_scenario(path: Path, steps: int, duration_s: float | None = None):
@@ -52,7 +62,10 @@ def _run(way: str, scenario, fmus) -> None:
     from ballscrew_cosim.coupling.master import run_coupling
     from ballscrew_cosim.coupling.sides import make_sides
 
-    thermal, mechanical, _ = make_sides(scenario, way)
+    if way in FMI_VERSION:
+        thermal, mechanical, _ = make_sides(scenario.with_fmi_version(FMI_VERSION[way]), "fmu")
+    else:
+        thermal, mechanical, _ = make_sides(scenario, way)
     try:
         run_coupling(scenario, thermal, mechanical)
     finally:
@@ -60,7 +73,7 @@ def _run(way: str, scenario, fmus) -> None:
         mechanical.close()
 
 
-def one(way: str, path: Path, steps: int, duration_s: float | None = None) -> float:
+def one(way: str, path: Path, steps: int, fmu_dir: Path, duration_s: float | None = None) -> float:
     """Wall time of one way [s] (run in this process).
 
     A 120 s warm-up run first imports everything and compiles the thermal model's numba kernels
@@ -70,11 +83,11 @@ def one(way: str, path: Path, steps: int, duration_s: float | None = None) -> fl
     """
     from ballscrew_cosim.fmi.build import build_fmus
 
-    fmus = build_fmus(ROOT / "fmus")
+    fmus = build_fmus(fmu_dir)
     warm = uh_scenario(path, 2, duration_s=120.0)
     _run(way, warm, fmus)
-    pools = {".ballscrew_thermal.fmi2_slave": "_MODEL_POOL", ".ballscrew_mechanical.fmi2_slave": "_PRISTINE_MODELS"}
-    for name, module in list(sys.modules.items()):  # the FMUs' vendored slave modules (unique per build)
+    pools = {".ballscrew_thermal.fmu_adapter": "_MODEL_POOL", ".ballscrew_mechanical.fmu_adapter": "_PRISTINE_MODELS"}
+    for name, module in list(sys.modules.items()):  # the FMUs' vendored adapter modules (unique per build)
         for suffix, pool in pools.items():
             if name.endswith(suffix) and "_src." in name:
                 getattr(module, pool).clear()
@@ -89,30 +102,39 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default=str(ROOT / "scenarios" / "wzl_500rpm_nuh.yaml"))
     parser.add_argument("--steps", type=int, default=180)
-    parser.add_argument("--one", choices=["fmu", "inprocess", "libcosim"], help=argparse.SUPPRESS)
+    parser.add_argument("--repeats", type=int, default=1, help="runs of each way; the best is kept (default 1)")
+    parser.add_argument("--fmus", default=str(ROOT / "fmus"), help="FMU folder of the libcosim way (default: fmus)")
+    parser.add_argument("--one", choices=WAYS, help=argparse.SUPPRESS)
     parser.add_argument("--duration", type=float, default=None, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.one:
-        print(json.dumps({"seconds": one(args.one, Path(args.scenario), args.steps, args.duration)}))
+        print(json.dumps({"seconds": one(args.one, Path(args.scenario), args.steps, Path(args.fmus), args.duration)}))
         return 0
+    from ballscrew_cosim.fmi.backend import fmu_dir_for, scenario_rig_file
     from ballscrew_cosim.fmi.build import build_fmus
 
-    build_fmus(ROOT / "fmus")  # once, outside the timings
-    times = {}
-    import os
-
+    build_fmus(Path(args.fmus))  # once, outside the timings (and those of the master's FMU ways:)
+    rig_file = scenario_rig_file(uh_scenario(Path(args.scenario), args.steps))
+    for version in FMI_VERSION.values():
+        build_fmus(fmu_dir_for(rig_file), rig_path=rig_file, fmi_version=version)
+    times: dict[str, list[float]] = {way: [] for way in WAYS}
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
-    for way in ("inprocess", "fmu", "libcosim"):
-        proc = subprocess.run([sys.executable, __file__, "--one", way, "--scenario", args.scenario,
-                               "--steps", str(args.steps)], capture_output=True, text=True, env=env)
-        if proc.returncode != 0:
-            print(proc.stderr[-3000:], file=sys.stderr)
-            return 1
-        times[way] = json.loads(proc.stdout.strip().splitlines()[-1])["seconds"]
-        print(f"{way}: {times[way]:.2f} s", file=sys.stderr)
-    print(json.dumps({"uh_fmu_s": round(times["fmu"], 3), "uh_inprocess_s": round(times["inprocess"], 3),
-                      "ratio": round(times["fmu"] / times["inprocess"], 3),
-                      "libcosim_s": round(times["libcosim"], 3)}))
+    for _ in range(args.repeats):
+        for way in WAYS:
+            proc = subprocess.run([sys.executable, __file__, "--one", way, "--scenario", args.scenario,
+                                   "--steps", str(args.steps), "--fmus", args.fmus], capture_output=True, text=True,
+                                  env=env)
+            if proc.returncode != 0:
+                print(proc.stderr[-3000:], file=sys.stderr)
+                return 1
+            times[way].append(json.loads(proc.stdout.strip().splitlines()[-1])["seconds"])
+            print(f"{way}: {times[way][-1]:.2f} s", file=sys.stderr)
+    best = {way: min(t) for way, t in times.items()}
+    print(json.dumps({"uh_fmu_s": round(best["fmu"], 3), "uh_fmu3_s": round(best["fmu3"], 3),
+                      "uh_inprocess_s": round(best["inprocess"], 3),
+                      "ratio": round(best["fmu"] / best["inprocess"], 3),
+                      "ratio_fmu3_fmu2": round(best["fmu3"] / best["fmu"], 3),
+                      "libcosim_s": round(best["libcosim"], 3)}))
     return 0
 
 
