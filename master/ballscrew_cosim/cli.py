@@ -131,10 +131,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     scenario = load_scenario(args.scenario)
     if args.fmi_version is not None:
+        version = _fmi_version("--fmi-version", args.fmi_version)
         if args.backend != "fmu":
-            raise UserInputError(f"--fmi-version {args.fmi_version} with --backend {args.backend}; allowed: "
+            raise UserInputError(f"--fmi-version {version} with --backend {args.backend}; allowed: "
                                  "--fmi-version only with --backend fmu (the in-process backend has no FMUs)")
-        scenario = scenario.with_fmi_version(args.fmi_version)
+        scenario = scenario.with_fmi_version(version)
     out = Path(args.out) if args.out else default_output_folder(scenario.name)
     summary = run_scenario(scenario, out, backend=args.backend, progress=not args.no_progress,
                            calibration_result=args.calibration_result)
@@ -255,7 +256,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="output folder (default: results/<scenario name>)")
     p.add_argument("--backend", choices=["fmu", "inprocess"], default="fmu",
                    help="co-simulate the FMUs through FMPy (default) or the model objects in-process")
-    p.add_argument("--fmi-version", type=int, choices=FMI_VERSIONS,
+    p.add_argument("--fmi-version", metavar="{" + ",".join(map(str, FMI_VERSIONS)) + "}",
                    help="FMI version of the FMUs (default: the scenario's fmu.fmi_version, else 2)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--calibration-result", metavar="RESULT.json",
