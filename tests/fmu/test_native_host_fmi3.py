@@ -16,6 +16,7 @@ import shutil
 import subprocess
 import sys
 import zipfile
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -147,6 +148,27 @@ def test_c_host_gives_fmpys_numbers(driver, fmus3, name, steps):
     if name == "BallScrewThermal":  # the coupling temperatures moved: the comparison is not of start values
         spindle = got[str(_table(fmu)["spindle.T"][0])]
         assert max(spindle) - min(spindle) > 1e-3
+
+
+def test_processes_loading_both_fmus_exit_cleanly(driver, fmus3):
+    """8 C-driver and 4 FMPy processes, each loading, stepping and freeing both FMI 3 FMUs, exit with 0.
+
+    Regression test of pythonfmu3's double release of its interpreter state at exit (heap corruption:
+    "free(): corrupted unsorted chunks", abort): without the loader's atexit fix 10 of 10 C-driver runs
+    aborted. Two processes at a time, one step each: the runtime is the start-up."""
+    thermal, mechanical = fmus3["BallScrewThermal"], fmus3["BallScrewMechanical"]
+    c_host = _driver_args(driver, thermal, 1) + ["--"] + _driver_args(driver, mechanical, 1)[1:]
+    runs = [{"dir": str(f.dir), "id": f.id, "inputs": _inputs(f), "outputs": _outputs(f), "steps": 1, "step": 1.0}
+            for f in (thermal, mechanical)]
+    commands = [c_host] * 8 + [[sys.executable, "-c", FMPY_HOST, json.dumps(runs)]] * 4
+
+    def run(cmd):
+        return subprocess.run(cmd, env={}, capture_output=True, text=True, check=False)
+
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        procs = list(pool.map(run, commands))
+    failed = [(i, p.returncode, p.stderr[-500:]) for i, p in enumerate(procs) if p.returncode != 0]
+    assert not failed, failed
 
 
 def _initialised(fmu: Unpacked, start: float = 0.0) -> list[str]:
