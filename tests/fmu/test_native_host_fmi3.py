@@ -274,6 +274,41 @@ def test_python_exception_makes_only_that_instance_unusable(driver, fmus3):
     assert run.calls[-2].status == OK  # the new instance steps
 
 
+FMPY_CATEGORIES = """
+import json, sys
+from fmpy import read_model_description
+from fmpy.fmi3 import FMU3Slave
+
+md = read_model_description(sys.argv[1])
+log = []
+slave = FMU3Slave(guid=md.guid, unzipDirectory=sys.argv[1], modelIdentifier=md.coSimulation.modelIdentifier,
+                  instanceName="categories")
+slave.instantiate(loggingOn=True, logMessage=lambda env, status, category, message: log.append(
+    [status, category.decode(), message.decode()]))
+slave.setDebugLogging(True, ["logEvents"])
+slave.enterInitializationMode(startTime=0.0)
+slave.exitInitializationMode()
+slave.doStep(0.0, 1.0)
+try:
+    slave.doStep(7.0, 1.0)
+except Exception:
+    pass
+slave.terminate()
+slave.freeInstance()
+print(json.dumps(log))
+"""
+
+
+def test_debug_categories_never_drop_an_error(fmus3):
+    """pythonfmu3 filters every message, errors included, by fmi3SetDebugLogging's categories; the
+    loader keeps errors: the slave's refusal of a step at the wrong time reaches the host."""
+    proc = subprocess.run([sys.executable, "-c", FMPY_CATEGORIES, str(fmus3["BallScrewThermal"].dir)], env={},
+                          capture_output=True, text=True, check=False)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    errors = [message for status, category, message in json.loads(proc.stdout) if status == ERROR]
+    assert len(errors) == 1 and "currentCommunicationPoint = 7.0" in errors[0], errors
+
+
 def test_state_restore_repeats_a_step_exactly(driver, fmus3):
     fmu = fmus3["BallScrewThermal"]
     spindle, n = _vr(fmu, "spindle.T")
