@@ -2,8 +2,9 @@
 
 1. ``ballscrew run`` of a short UH scenario with friction feedback (the measured curve scaled by
    Steinert, so the curve travels mechanical -> thermal as an array and the preload feeds back),
-   once with ``--fmi-version 2`` and once with ``--fmi-version 3``: every number of summary.json,
-   timeseries.csv and exchanges.csv. The FMI 2.0 run is the reference (tests/fmu/test_fmu_equality.py
+   and of the same scenario with the iterative algorithm (each exchange repeated from saved FMU
+   states: fmi3GetFMUState / fmi3SetFMUState), each once with ``--fmi-version 2`` and once with
+   ``--fmi-version 3``: every number of summary.json, timeseries.csv and exchanges.csv. The FMI 2.0 run is the reference (tests/fmu/test_fmu_equality.py
    holds it equal to the in-process models). Each run is its own ``ballscrew`` process (pythonfmu and
    pythonfmu3 are never loaded together), both with one private user cache, where they build the FMUs.
 2. FMPy's own simulation (``fmpy.simulate_fmu``) of each FMU alone, each version in its own process:
@@ -34,9 +35,10 @@ VERSIONS = (2, 3)
 NOT_COMPARED = ("wall_time_s", "fmi_version")
 """Summary keys that differ by design (checked separately: fmi_version)."""
 
+ALGORITHMS = ("uh", "iterative")
 SCENARIO = MINIMAL_SCENARIO_YAML.format(rig="wzl_test_rig") + """\
 coupling:
-  algorithm: uh
+  algorithm: {algorithm}
   exchange_steps: 4
 friction:
   scaling: steinert
@@ -46,7 +48,7 @@ outputs:
   record_every_s: 60.0
   plots: false
 """
-"""600 s at 500 rpm, 4 UH exchanges, the measured Stribeck curve scaled by Steinert's load dependence."""
+"""600 s at 500 rpm, 4 exchanges, the measured Stribeck curve scaled by Steinert's load dependence."""
 
 
 def _assert_same(actual, reference, what: str) -> None:
@@ -80,19 +82,27 @@ def _child_env(cache_dir: Path) -> dict:
 
 
 @pytest.fixture(scope="module")
-def runs(tmp_path_factory, cache_dir) -> dict[int, Path]:
-    """Result folder of ``ballscrew run --fmi-version v`` per version."""
+def all_runs(tmp_path_factory, cache_dir) -> dict[tuple[str, int], Path]:
+    """Result folder of ``ballscrew run --fmi-version v`` per (algorithm, version)."""
     folder = tmp_path_factory.mktemp("fmi3_equality")
-    scenario = folder / "uh_steinert.yaml"
-    scenario.write_text(SCENARIO, encoding="utf-8")
     out = {}
-    for version in VERSIONS:
-        out[version] = folder / f"fmi{version}"
-        proc = subprocess.run([sys.executable, "-m", "ballscrew_cosim.cli", "run", str(scenario), "--out",
-                               str(out[version]), "--fmi-version", str(version), "--no-progress"],
-                              env=_child_env(cache_dir), capture_output=True, text=True, timeout=1800, check=False)
-        assert proc.returncode == 0, (version, proc.stdout[-2000:], proc.stderr[-3000:])
+    for algorithm in ALGORITHMS:
+        scenario = folder / f"{algorithm}_steinert.yaml"
+        scenario.write_text(SCENARIO.format(algorithm=algorithm), encoding="utf-8")
+        for version in VERSIONS:
+            out[algorithm, version] = folder / f"{algorithm}_fmi{version}"
+            proc = subprocess.run([sys.executable, "-m", "ballscrew_cosim.cli", "run", str(scenario), "--out",
+                                   str(out[algorithm, version]), "--fmi-version", str(version), "--no-progress"],
+                                  env=_child_env(cache_dir), capture_output=True, text=True, timeout=1800,
+                                  check=False)
+            assert proc.returncode == 0, (algorithm, version, proc.stdout[-2000:], proc.stderr[-3000:])
     return out
+
+
+@pytest.fixture(scope="module", params=ALGORITHMS)
+def runs(all_runs, request) -> dict[int, Path]:
+    """Result folder per version of one algorithm."""
+    return {version: all_runs[request.param, version] for version in VERSIONS}
 
 
 def _summary(folder: Path) -> dict:
@@ -165,9 +175,9 @@ def _fmi2_names(variable: str, size: int) -> list[str]:
     return [f"{variable}[{i + 1}]" for i in range(size)]
 
 
-def _compare_alone(runs, cache_dir, tmp_path, name: str, scalars: list[str], arrays: dict[str, int], **args):
+def _compare_alone(cache_dir, tmp_path, name: str, scalars: list[str], arrays: dict[str, int], **args):
     fmus = {2: cache_dir / "fmus" / f"{name}.fmu", 3: cache_dir / "fmus" / "fmi3" / f"{name}.fmu"}
-    assert all(p.is_file() for p in fmus.values())  # built by the runs fixture
+    assert all(p.is_file() for p in fmus.values())  # built by the ballscrew runs (all_runs)
     fmi3 = _simulate(fmus[3], tmp_path / "fmi3.npz", cache_dir, output=scalars + list(arrays), **args)
     fmi2 = _simulate(fmus[2], tmp_path / "fmi2.npz", cache_dir,
                      output=scalars + [n for a, size in arrays.items() for n in _fmi2_names(a, size)], **args)
@@ -181,15 +191,15 @@ def _compare_alone(runs, cache_dir, tmp_path, name: str, scalars: list[str], arr
     return fmi2
 
 
-def test_fmpy_runs_the_thermal_fmu_alone_equal_to_fmi2(runs, cache_dir, tmp_path):
+def test_fmpy_runs_the_thermal_fmu_alone_equal_to_fmi2(all_runs, cache_dir, tmp_path):
     """The thermal FMU's internal cycle (the scenario's 500 rpm pendulum) for 600 s in FMPy."""
     from ballscrew_cosim.fmi.backend import read_coupling_table, thermal_parameters_fmi
     from ballscrew_cosim.scenario import load_scenario
 
-    scenario = load_scenario(runs[2].parent / "uh_steinert.yaml")
+    scenario = load_scenario(all_runs["uh", 2].parent / "uh_steinert.yaml")
     table = read_coupling_table(cache_dir / "fmus" / "BallScrewThermal.fmu")
     sensors = ["T1", "T2", "T3", "T4", "T5"]
-    fmi2 = _compare_alone(runs, cache_dir, tmp_path, "BallScrewThermal",
+    fmi2 = _compare_alone(cache_dir, tmp_path, "BallScrewThermal",
                           sensors + ["nut_screw_heat", "stored_energy", "energy_balance_error"],
                           {f"{c}.T": len(table[c]) for c in ("spindle", "nut", "counternut")},
                           stop=600.0, interval=60.0, start=thermal_parameters_fmi(scenario))
@@ -198,7 +208,7 @@ def test_fmpy_runs_the_thermal_fmu_alone_equal_to_fmi2(runs, cache_dir, tmp_path
     assert fmi2["T1"][-1] > 293.15 + 0.5
 
 
-def test_fmpy_runs_the_mechanical_fmu_alone_equal_to_fmi2(runs, cache_dir, tmp_path):
+def test_fmpy_runs_the_mechanical_fmu_alone_equal_to_fmi2(all_runs, cache_dir, tmp_path):
     """The mechanical FMU cold under 3000 N in FMPy: scalars, the friction curve and per-ball arrays."""
     from ballscrew_rig import default_rig_path, load_rig
     from ballscrew_rig.friction_curve import friction_curve_speeds_rad_s
@@ -207,7 +217,7 @@ def test_fmpy_runs_the_mechanical_fmu_alone_equal_to_fmi2(runs, cache_dir, tmp_p
 
     table = read_coupling_table(cache_dir / "fmus" / "BallScrewMechanical.fmu")
     curve = len(friction_curve_speeds_rad_s(load_rig(default_rig_path())))
-    fmi2 = _compare_alone(runs, cache_dir, tmp_path, "BallScrewMechanical",
+    fmi2 = _compare_alone(cache_dir, tmp_path, "BallScrewMechanical",
                           ["displacement", "preload_force", "nut_friction_torque", "sensor_displacement"],
                           {"nut_friction_curve.torque": curve, "ball.normal_force": table["balls"],
                            "ball.max_pressure": table["balls"]},
