@@ -309,6 +309,56 @@ def test_debug_categories_never_drop_an_error(fmus3):
     assert len(errors) == 1 and "currentCommunicationPoint = 7.0" in errors[0], errors
 
 
+FMPY_NULLS = """
+import ctypes, json, sys
+from fmpy import read_model_description
+from fmpy.fmi3 import FMU3Slave
+
+md = read_model_description(sys.argv[1])
+log = []
+slave = FMU3Slave(guid=md.guid, unzipDirectory=sys.argv[1], modelIdentifier=md.coSimulation.modelIdentifier,
+                  instanceName="nulls")
+slave.instantiate(logMessage=lambda env, status, category, message: log.append(message.decode()))
+slave.enterInitializationMode(startTime=0.0)
+slave.exitInitializationMode()
+dll, c, null = slave.dll, slave.component, None  # None: a NULL pointer
+vr, string_vr = (ctypes.c_uint32 * 1)(int(sys.argv[2])), (ctypes.c_uint32 * 1)(int(sys.argv[3]))
+calls = {
+    "fmi3DoStep": lambda: dll.fmi3DoStep(c, ctypes.c_double(0.0), ctypes.c_double(1.0), ctypes.c_bool(True),
+                                         null, null, null, null),
+    "fmi3GetFMUState": lambda: dll.fmi3GetFMUState(c, null),
+    "fmi3SetFMUState": lambda: dll.fmi3SetFMUState(c, null),
+    "fmi3SerializedFMUStateSize": lambda: dll.fmi3SerializedFMUStateSize(c, null, null),
+    "fmi3DeserializeFMUState": lambda: dll.fmi3DeserializeFMUState(c, null, ctypes.c_size_t(8), null),
+    "fmi3GetFloat64": lambda: dll.fmi3GetFloat64(c, vr, ctypes.c_size_t(1), null, ctypes.c_size_t(1)),
+    "fmi3SetString": lambda: dll.fmi3SetString(c, string_vr, ctypes.c_size_t(1), (ctypes.c_char_p * 1)(None),
+                                               ctypes.c_size_t(1)),
+    "fmi3SetDebugLogging": lambda: dll.fmi3SetDebugLogging(c, ctypes.c_bool(True), ctypes.c_size_t(2), null),
+}
+statuses = {}
+for name, call in calls.items():
+    del log[:]
+    statuses[name] = [call(), list(log)]
+slave.doStep(0.0, 1.0)  # still usable
+slave.terminate()
+slave.freeInstance()
+print(json.dumps(statuses))
+"""
+
+
+def test_null_arguments_are_refused_not_dereferenced(fmus3):
+    """pythonfmu3 0.3.4 writes through DoStep's output pointers and the FMU-state pointers, and reads
+    value arrays, strings and categories, without NULL checks (a crash); the loader refuses them."""
+    fmu = fmus3["BallScrewThermal"]
+    string = next(name for name, var in fmu.variables.items() if var.type == "String")
+    proc = subprocess.run([sys.executable, "-c", FMPY_NULLS, str(fmu.dir), str(_vr(fmu, "spindle_speed")[0]),
+                           str(_vr(fmu, string)[0])], env={}, capture_output=True, text=True, check=False)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    for name, (status, messages) in json.loads(proc.stdout).items():
+        assert status == ERROR and len(messages) == 1 and "NULL" in messages[0] and name in messages[0], \
+            (name, status, messages)
+
+
 def test_state_restore_repeats_a_step_exactly(driver, fmus3):
     fmu = fmus3["BallScrewThermal"]
     spindle, n = _vr(fmu, "spindle.T")
