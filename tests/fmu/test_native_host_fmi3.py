@@ -221,12 +221,14 @@ def test_out_of_order_calls_are_not_ok_and_harmless(driver, fmus3):
              "enter 0", "exit", "step 0 1", "free"]
     run = run_script(driver, fmu, lines)
     assert run.returncode == 0, run.stderr
-    status = [c.status for c in run.calls]
-    #        inst before enter init  exit at5  ok  term after get reset before set enter exit ok free
-    assert status == [OK, DISCARD, OK, DISCARD, OK, ERROR, OK, OK, DISCARD, OK, OK, DISCARD, OK, OK, OK, OK, OK]
-    for call in run.calls:
-        if call.status != OK:
-            assert call.errors(), call  # every refusal says why
+    # FMI 3.0: a step that cannot be made is fmi3Discard or fmi3Error (the slave's choice), never OK
+    bad = {1, 3, 5, 8, 11}  # before init, in Initialization Mode, not at startTime, after terminate, after reset
+    for i, call in enumerate(run.calls):
+        if i in bad:
+            assert call.status in (DISCARD, ERROR) and call.errors(), call  # not OK, and says why
+        else:
+            assert call.status == OK, call
+    assert run.calls[5].status == ERROR  # the loader's own check (pythonfmu3 drops startTime)
     assert "start time" in run.calls[5].errors()[0] and "5" in run.calls[5].errors()[0]
     assert math.isfinite(float(run.calls[9].value))
 
