@@ -16,7 +16,10 @@ warm-up run in that process (imports, compiled kernels); the time covers buildin
 alternating) and the best is kept. Prints, last, one JSON line
 ``{"uh_fmu_s", "uh_fmu3_s", "uh_inprocess_s", "ratio", "ratio_fmu3_fmu2", "libcosim_s"}`` with
 ratio = fmu / in-process and ratio_fmu3_fmu2 = fmu3 / fmu (targets: ratio <= 1.2; FMI 3.0 no slower
-than FMI 2.0, ratio_fmu3_fmu2 <= 1; our master no slower than libcosim).
+than FMI 2.0, ratio_fmu3_fmu2 <= 1; our master no slower than libcosim), and
+``exchange_io_fmu_us`` / ``exchange_io_fmu3_us``: the data one exchange moves through the FMI calls
+alone (coupling temperatures thermal -> master -> mechanical, friction curve and per-ball results
+mechanical -> master -> thermal; no step, no solve), mean of 300 [us].
 
 Usage::
 
@@ -73,6 +76,38 @@ def _run(way: str, scenario, fmus) -> None:
         mechanical.close()
 
 
+def exchange_io_s(way: str, path: Path, repeats: int = 300) -> float:
+    """Mean time [s] of the FMI calls that move one exchange's data (FMU ways; no step, no solve).
+
+    The mechanical outputs are read from one solved state (reading them again solves nothing); its
+    inputs are set in a second loop, after the reads (a set marks the model for a solve)."""
+    from ballscrew_rig.friction_curve import FrictionCurve
+
+    from ballscrew_cosim.coupling.sides import make_sides
+    from ballscrew_cosim.fmi.backend import ball_variables, curve_variable
+
+    scenario = uh_scenario(path, 2, duration_s=120.0).with_fmi_version(FMI_VERSION[way])
+    thermal, mechanical, info = make_sides(scenario, "fmu")
+    try:
+        curve = FrictionCurve.measured(scenario.rig_data)
+        get_results = mechanical.instance.real_getter(
+            [curve_variable("torque", len(curve.torques_Nm))] + ball_variables(scenario.rig_data.balls_total))
+        mechanical.solve()
+        start = time.perf_counter()
+        for _ in range(repeats):
+            temperatures = thermal.coupling_temperatures()
+            get_results()
+            thermal.set_inputs(curve, scenario.ambient_K)
+        reads = time.perf_counter() - start
+        start = time.perf_counter()
+        for _ in range(repeats):
+            mechanical.set_inputs(temperatures, 0.0, 0.0, scenario.load_case_nut_position_m, scenario.ambient_K)
+        return (reads + time.perf_counter() - start) / repeats
+    finally:
+        thermal.close()
+        mechanical.close()
+
+
 def one(way: str, path: Path, steps: int, fmu_dir: Path, duration_s: float | None = None) -> float:
     """Wall time of one way [s] (run in this process).
 
@@ -108,7 +143,10 @@ def main() -> int:
     parser.add_argument("--duration", type=float, default=None, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.one:
-        print(json.dumps({"seconds": one(args.one, Path(args.scenario), args.steps, Path(args.fmus), args.duration)}))
+        out = {"seconds": one(args.one, Path(args.scenario), args.steps, Path(args.fmus), args.duration)}
+        if args.one in FMI_VERSION:
+            out["exchange_io_s"] = exchange_io_s(args.one, Path(args.scenario))
+        print(json.dumps(out))
         return 0
     from ballscrew_cosim.fmi.backend import fmu_dir_for, scenario_rig_file
     from ballscrew_cosim.fmi.build import build_fmus
@@ -118,6 +156,7 @@ def main() -> int:
     for version in FMI_VERSION.values():
         build_fmus(fmu_dir_for(rig_file), rig_path=rig_file, fmi_version=version)
     times: dict[str, list[float]] = {way: [] for way in WAYS}
+    io: dict[str, list[float]] = {way: [] for way in FMI_VERSION}
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
     for _ in range(args.repeats):
         for way in WAYS:
@@ -127,14 +166,18 @@ def main() -> int:
             if proc.returncode != 0:
                 print(proc.stderr[-3000:], file=sys.stderr)
                 return 1
-            times[way].append(json.loads(proc.stdout.strip().splitlines()[-1])["seconds"])
+            result = json.loads(proc.stdout.strip().splitlines()[-1])
+            times[way].append(result["seconds"])
+            if way in io:
+                io[way].append(result["exchange_io_s"])
             print(f"{way}: {times[way][-1]:.2f} s", file=sys.stderr)
     best = {way: min(t) for way, t in times.items()}
     print(json.dumps({"uh_fmu_s": round(best["fmu"], 3), "uh_fmu3_s": round(best["fmu3"], 3),
                       "uh_inprocess_s": round(best["inprocess"], 3),
                       "ratio": round(best["fmu"] / best["inprocess"], 3),
                       "ratio_fmu3_fmu2": round(best["fmu3"] / best["fmu"], 3),
-                      "libcosim_s": round(best["libcosim"], 3)}))
+                      "libcosim_s": round(best["libcosim"], 3),
+                      "exchange_io_fmu_us": round(min(io["fmu"]) * 1e6), "exchange_io_fmu3_us": round(min(io["fmu3"]) * 1e6)}))
     return 0
 
 
