@@ -18,7 +18,7 @@ def test_noisy_twin_recovers_within_identifiability_tolerance(tmp_path):
     truth = np.array([TRUTH[n] for n in cal.names])
     drift = [np.broadcast_to((0.3 * c.times_s / 10800.0)[:, None], t.shape) for c, t in
              zip(problem.cases, problem.targets)]
-    ident = identifiability(cal, problem.cases, problem.targets, truth, drift=drift, offset_samples=1)
+    ident = identifiability(problem, truth, drift=drift, offset_samples=1)
     best = np.array([result["best_parameters"][n] for n in cal.names])
     rel = np.abs(best / truth - 1.0)
     assert np.all(rel <= np.array(ident["tolerance_rel"])), (rel, ident["tolerance_rel"])

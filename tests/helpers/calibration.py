@@ -24,7 +24,7 @@ def write_small_calibration(folder: Path, *, iterations: int = 8, time_increment
                             names: tuple[str, ...] = tuple(TRUTH)) -> Path:
     """Write a lumped-model calibration file and its twin logs into ``folder``; return the file."""
     from ballscrew_cosim.calibration.config import load_calibration
-    from ballscrew_cosim.calibration.twin import make_twin_logs
+    from ballscrew_cosim.calibration.twin import TwinDisturbance, make_twin_logs
 
     bounds = {"nut_screw_factor": {"lower": 0.5, "upper": 2.5},
               "alpha_nut_screw_W_m2K": {"lower": 10.0, "upper": 3000.0, "scale": "log"},
@@ -46,6 +46,7 @@ def write_small_calibration(folder: Path, *, iterations: int = 8, time_increment
     path.write_text(yaml.safe_dump(doc, sort_keys=False))
     cal = load_calibration(path, check_logs=False)
     truth = np.array([TRUTH[n] for n in names])
-    make_twin_logs(cal, truth, folder / "logs", duration_s=duration_s, noise_K=noise_K, drift_K=drift_K,
-                   offset_K=offset_K, sample_s=time_increment_s, seed=1)
+    make_twin_logs(cal, truth, folder / "logs", duration_s=duration_s,
+                   disturbance=TwinDisturbance(noise_K=noise_K, drift_K=drift_K, offset_K=offset_K,
+                                               sample_s=time_increment_s, seed=1))
     return path

@@ -120,7 +120,7 @@ def build_problem(cal: CalibrationFile) -> Problem:
     return Problem(cal, cases, targets, box, options)
 
 
-def run_swarm(problem: Problem, evaluate: Callable[[list[dict[str, float]]], np.ndarray], iterations: int,
+def run_swarm(problem: Problem, evaluate: Callable[[list[dict[str, float]]], np.ndarray], iterations: int, *,
               checkpoint_path: Path | None = None, resume: bool = True,
               on_iteration: Callable[[SwarmState], None] | None = None, log: Callable[[str], None] = print
               ) -> tuple[SwarmState, int]:
@@ -183,7 +183,7 @@ def simulate_all(problem: Problem, values: np.ndarray) -> dict[str, np.ndarray]:
     return {c.name: simulate_case(c, params) for c in problem.cases}
 
 
-def calibrate(cal: CalibrationFile, scheduler: str | None = None, out_dir: Path | None = None, resume: bool = True,
+def calibrate(cal: CalibrationFile, *, scheduler: str | None = None, out_dir: Path | None = None, resume: bool = True,
               executor: str | None = None, workers: int | None = None,
               on_iteration: Callable[[SwarmState], None] | None = None, report_outputs: bool = True,
               log: Callable[[str], None] = print) -> dict:
@@ -205,7 +205,8 @@ def calibrate(cal: CalibrationFile, scheduler: str | None = None, out_dir: Path 
         f"{len(problem.cases)} experiments, model '{cal.model}', executor '{mode}'")
     if mode == "serial":
         evaluator = SerialEvaluator(problem.cases, problem.targets)
-        state, done = run_swarm(problem, evaluator, iterations, out / ckpt.FILE_NAME, resume, on_iteration, log)
+        state, done = run_swarm(problem, evaluator, iterations, checkpoint_path=out / ckpt.FILE_NAME,
+                                resume=resume, on_iteration=on_iteration, log=log)
         used_workers = 1
     else:
         # Ctrl-C / SIGTERM (with the CLI's handler) while Dask's threads and callbacks run in this
@@ -215,7 +216,8 @@ def calibrate(cal: CalibrationFile, scheduler: str | None = None, out_dir: Path 
             evaluator = DaskEvaluator(client, problem.cases, problem.targets, cal.dask.retries,
                                       stop=interrupts.interrupted)
             used_workers = evaluator.workers
-            state, done = run_swarm(problem, evaluator, iterations, out / ckpt.FILE_NAME, resume, on_iteration, log)
+            state, done = run_swarm(problem, evaluator, iterations, checkpoint_path=out / ckpt.FILE_NAME,
+                                    resume=resume, on_iteration=on_iteration, log=log)
     wall = time.perf_counter() - t_start
     best = problem.box.from_unit(state.gbest_x)
     result = {

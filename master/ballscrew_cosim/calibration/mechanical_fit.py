@@ -47,6 +47,7 @@ from ballscrew_rig.validation import validate_or_raise
 from scipy.optimize import least_squares
 
 from .mechanical_config import (
+    FitSettings,
     MechanicalCalibrationFile,
     load_mechanical_calibration,
     read_load_test,
@@ -261,18 +262,19 @@ class FitResult:
     ident: Identifiability
 
 
-def fit(p: MechanicalProblem, starts: int = 3, seed: int = 0, max_evaluations: int = 200, tolerance: float = 1e-8,
-        correlation_limit: float = 0.95, log: Callable[[str], None] = print, x_scale=1.0) -> FitResult:
-    """Multi-start bounded least squares; the first start is the rig value (clipped to the bounds)."""
-    rng = np.random.default_rng(seed)
+def fit(p: MechanicalProblem, settings: FitSettings, *, log: Callable[[str], None] = print, x_scale=1.0) -> FitResult:
+    """Multi-start bounded least squares (``settings``: the file's ``fit`` section); the first start is
+    the rig value (clipped to the bounds)."""
+    tolerance = settings.tolerance
+    rng = np.random.default_rng(settings.seed)
     x_rig = np.clip(p.rig_values, p.lower, p.upper)
-    x0s = [x_rig] + [p.lower + rng.random(len(x_rig)) * (p.upper - p.lower) for _ in range(starts - 1)]
+    x0s = [x_rig] + [p.lower + rng.random(len(x_rig)) * (p.upper - p.lower) for _ in range(settings.starts - 1)]
     best, runs = None, []
     for i, x0 in enumerate(x0s):
         before = p.evaluations
         res = least_squares(lambda u: p.residuals(_from_scaled(p, u)), _to_scaled(p, x0), bounds=(1.0, 2.0),
                             method="trf", diff_step=RELATIVE_STEP, x_scale=x_scale, ftol=tolerance, xtol=tolerance,
-                            gtol=tolerance, max_nfev=max_evaluations)
+                            gtol=tolerance, max_nfev=settings.max_evaluations)
         x = _from_scaled(p, res.x)
         runs.append({"start": {n: float(v) for n, v in zip(p.names, x0)}, "end": {n: float(v) for n, v in zip(p.names, x)},
                      "cost_um2": float(res.cost), "evaluations": p.evaluations - before, "status": int(res.status),
@@ -282,7 +284,7 @@ def fit(p: MechanicalProblem, starts: int = 3, seed: int = 0, max_evaluations: i
         if best is None or res.cost < best[1].cost:
             best = (x, res)
     x, res = best
-    ident = identifiability(p, x, res.fun, correlation_limit)
+    ident = identifiability(p, x, res.fun, settings.correlation_limit)
     return FitResult(x, float(res.cost), res.fun, runs, p.evaluations, ident)
 
 
@@ -298,12 +300,10 @@ def calibrate_mechanical(cal: MechanicalCalibrationFile, out_dir: Path | None = 
     log(f"mechanical calibration '{cal.name}': {len(p.names)} parameters {p.names}, {len(p.loads_N)} load points, "
         f"{cal.fit.starts} starts; sensor: {cal.load_test.sensor} (the model's displacement of the test nut relative "
         "to the spindle under it; the rig file has no displacement-sensor section yet)")
-    f = fit(p, cal.fit.starts, cal.fit.seed, cal.fit.max_evaluations, cal.fit.tolerance, cal.fit.correlation_limit,
-            log)
+    f = fit(p, cal.fit, log=log)
     id_ = f.ident
     log(id_.statement)
     today = datetime.date.today().isoformat()
-    data_name = cal.data_path().name
     result = {
         "name": cal.name, "stage": "mechanical", "sensor": cal.load_test.sensor, "data": str(cal.data_path()),
         "date": today, "parameters": p.names, "load_points": len(p.loads_N),
@@ -322,15 +322,18 @@ def calibrate_mechanical(cal: MechanicalCalibrationFile, out_dir: Path | None = 
         "failed_evaluations": p.failures,
     }
     if report_outputs:
-        result.update(write_outputs(cal, p, x_rig, f, out, today, data_name))
+        result.update(write_outputs(cal, p, f, out, today=today))
     result["wall_s"] = time.perf_counter() - t0
     (out / "result.json").write_text(json.dumps(result, indent=2), encoding="utf-8")
     result["result_json"] = str(out / "result.json")
     return result
 
 
-def write_outputs(cal, p: MechanicalProblem, x_rig, f: FitResult, out: Path, today: str, data_name: str) -> dict:
-    rig_curve, cal_curve = p.curve_um(x_rig), p.curve_um(f.values)
+def write_outputs(cal: MechanicalCalibrationFile, p: MechanicalProblem, f: FitResult, out: Path, *,
+                  today: str) -> dict:
+    """Fit table (CSV), rig overlay (YAML, sources dated ``today``) and plot of the rig and fitted curves."""
+    data_name = cal.data_path().name
+    rig_curve, cal_curve = p.curve_um(p.rig_values), p.curve_um(f.values)
     table = pd.DataFrame({"axial_load_N": p.loads_N, "nut_position_m": p.positions_m, "weight": p.weights,
                           "measured_um": p.measured_um, "model_rig_um": rig_curve, "model_calibrated_um": cal_curve,
                           "residual_um": cal_curve - p.measured_um})
@@ -371,8 +374,9 @@ def calibrate_mechanical_from_file(path: Path, out_dir: Path | None = None, log:
     return calibrate_mechanical(load_mechanical_calibration(path), out_dir=out_dir, log=log)
 
 
-def twin_load_test(path: Path | str, rig_path: Path | str, values: dict[str, float], loads_N, noise_um: float = 0.02,
-                   seed: int = 0, model_options: dict | None = None, initial_temperature_degC: float = 20.0) -> Path:
+def twin_load_test(path: Path | str, rig_path: Path | str, values: dict[str, float], loads_N, *,
+                   noise_um: float = 0.02, seed: int = 0, model_options: dict | None = None,
+                   initial_temperature_degC: float = 20.0) -> Path:
     """Write a twin-experiment load test: the model at known rig ``values`` (dotted key -> value; set
     as given, so name both nuts' contact angle / conformity) plus Gaussian noise [um]."""
     from ballscrew_mechanical import MechanicalOptions
@@ -401,7 +405,7 @@ def warm_outputs(element_temperatures_K: dict, loads_N, nut_position_m: float | 
 
     def output(model) -> np.ndarray:
         res = [model.solve_element_temperatures(element_temperatures_K, F, spindle_speed_rad_s, nut_position_m,
-                                                initial_temperature_K) for F in loads]
+                                                initial_temperature_K=initial_temperature_K) for F in loads]
         return np.array([r.displacement_m * 1e6 for r in res] + [r.preload_force_N for r in res])
 
     return output

@@ -19,7 +19,9 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -31,9 +33,37 @@ from .models import ExperimentCase, cached_rig, make_model, simulated_torque
 from .indices import mspe_weights
 from .measured_data import write_log
 
+if TYPE_CHECKING:
+    from .calibrate import Problem
+
 DEFAULT_NOISE_K = 0.1
 DEFAULT_DRIFT_K = 0.3
 DEFAULT_OFFSET_K = 0.3
+
+
+@dataclass(frozen=True)
+class TwinDisturbance:
+    """What a twin log adds to the model's temperatures (module docstring), and how it is sampled.
+
+    Attributes
+    ----------
+    noise_K
+        Standard deviation of the white noise on every sample [K].
+    drift_K
+        Ambient drift at the end of the test, linear from 0 at t = 0, on every sensor [K].
+    offset_K
+        Half-width of the uniform constant offset per sensor [K].
+    sample_s
+        Log sample interval [s].
+    seed
+        Seed of the random generator (PCG64) of the noise and the offsets.
+    """
+
+    noise_K: float = DEFAULT_NOISE_K
+    drift_K: float = DEFAULT_DRIFT_K
+    offset_K: float = DEFAULT_OFFSET_K
+    sample_s: float = 12.0
+    seed: int = 1
 
 
 def truth_values(cal: CalibrationFile, truth_set: str = "calibrated") -> np.ndarray:
@@ -57,27 +87,28 @@ def simulate_all_sensors(cal: CalibrationFile, values: np.ndarray, experiment, a
     return t, {s: frame[s].to_numpy(dtype=float) - KELVIN_OFFSET_K for s in SENSOR_NAMES}
 
 
-def make_twin_logs(cal: CalibrationFile, values: np.ndarray, out_dir: Path, duration_s: float = 10800.0,
-                   ambient_degC: float = 20.0, noise_K: float = DEFAULT_NOISE_K, drift_K: float = DEFAULT_DRIFT_K,
-                   offset_K: float = DEFAULT_OFFSET_K, sample_s: float = 12.0, seed: int = 1) -> dict[str, Path]:
-    """Write one twin log per experiment of ``cal`` (file name ``twin_<experiment>.csv``).
+def make_twin_logs(cal: CalibrationFile, values: np.ndarray, out_dir: Path, *, duration_s: float = 10800.0,
+                   ambient_degC: float = 20.0, disturbance: TwinDisturbance = TwinDisturbance()) -> dict[str, Path]:
+    """Write one twin log per experiment of ``cal`` (file name ``twin_<experiment>.csv``), the model
+    at search values ``values`` from ``ambient_degC`` for ``duration_s`` [s] plus ``disturbance``.
 
     Returns
     -------
     dict
         Experiment name -> log path.
     """
-    rng = np.random.Generator(np.random.PCG64(seed))
+    d = disturbance
+    rng = np.random.Generator(np.random.PCG64(d.seed))
     paths = {}
     for e in cal.experiments:
         t_model, temps = simulate_all_sensors(cal, values, e, ambient_degC, duration_s)
-        t = np.arange(0.0, duration_s + 1e-9, sample_s)
-        drift = drift_K * t / duration_s
+        t = np.arange(0.0, duration_s + 1e-9, d.sample_s)
+        drift = d.drift_K * t / duration_s
         columns = {}
         for s in SENSOR_NAMES:
             clean = np.interp(t, t_model, temps[s])
-            offset = rng.uniform(-offset_K, offset_K)
-            columns[s] = clean + drift + offset + rng.normal(0.0, noise_K, t.size)
+            offset = rng.uniform(-d.offset_K, d.offset_K)
+            columns[s] = clean + drift + offset + rng.normal(0.0, d.noise_K, t.size)
         paths[e.name] = write_log(Path(out_dir) / f"twin_{e.name}.csv", t, columns)
     return paths
 
@@ -99,10 +130,10 @@ def _case_series(cal: CalibrationFile, case: ExperimentCase, values: np.ndarray)
     return simulate_case(case, cal.full_parameters(values))
 
 
-def identifiability(cal: CalibrationFile, cases: list[ExperimentCase], targets_degC: list[np.ndarray],
-                    values: np.ndarray, noise_K: float = DEFAULT_NOISE_K, rel_step: float = 0.02,
-                    drift: list[np.ndarray] | None = None, offset_samples: int = 1) -> dict:
-    """Sensitivity of the sensor temperatures to the parameters at ``values``; see the module docstring.
+def identifiability(problem: Problem, values: np.ndarray, *, noise_K: float = DEFAULT_NOISE_K,
+                    rel_step: float = 0.02, drift: list[np.ndarray] | None = None, offset_samples: int = 1) -> dict:
+    """Sensitivity of the sensor temperatures of ``problem`` (its calibration, experiments and measured
+    targets [degC]) to the parameters at ``values``; see the module docstring.
 
     Returns
     -------
@@ -114,6 +145,7 @@ def identifiability(cal: CalibrationFile, cases: list[ExperimentCase], targets_d
         ``condition_number``, ``cost_curvature_per_lnp2`` (diagonal of the Gauss-Newton matrix of
         the cost, per sample).
     """
+    cal, cases, targets_degC = problem.cal, problem.cases, problem.targets
     names = cal.names
     base = [_case_series(cal, c, values) for c in cases]
     cols = []
@@ -158,7 +190,7 @@ def identifiability(cal: CalibrationFile, cases: list[ExperimentCase], targets_d
             "cost_curvature_per_lnp2": curvature.tolist(), "model_minus_measured_rms_K": float(np.sqrt(np.mean((b - y) ** 2)))}
 
 
-def run_twin(path: Path, out_dir: Path, iterations: int | None = None, executor: str | None = None,
+def run_twin(path: Path, out_dir: Path, *, iterations: int | None = None, executor: str | None = None,
              workers: int | None = None, scheduler: str | None = None, seed: int = 1) -> dict:
     """Whole twin experiment for a calibration file: logs, calibration from the start set, report."""
     from .calibrate import build_problem, calibrate
@@ -166,7 +198,7 @@ def run_twin(path: Path, out_dir: Path, iterations: int | None = None, executor:
     cal = load_calibration(path, check_logs=False)
     truth = truth_values(cal)
     out_dir = Path(out_dir)
-    logs = make_twin_logs(cal, truth, out_dir / "logs", seed=seed)
+    logs = make_twin_logs(cal, truth, out_dir / "logs", disturbance=TwinDisturbance(seed=seed))
     updates = {} if iterations is None else {"pso": {**cal.pso.model_dump(), "iterations": iterations}}
     twin = with_logs(cal, logs, **updates)
     result = calibrate(twin, scheduler=scheduler, out_dir=out_dir, resume=False, executor=executor, workers=workers)
@@ -174,7 +206,7 @@ def run_twin(path: Path, out_dir: Path, iterations: int | None = None, executor:
     drift = [np.broadcast_to((DEFAULT_DRIFT_K * c.times_s / 10800.0)[:, None], t.shape) for c, t in
              zip(problem.cases, problem.targets)]
     m = int(np.floor(twin.post_processing.offset_window_s / 12.0)) + 1       # log samples in the offset window
-    ident = identifiability(twin, problem.cases, problem.targets, truth, drift=drift, offset_samples=m)
+    ident = identifiability(problem, truth, drift=drift, offset_samples=m)
     best = np.array([result["best_parameters"][n] for n in cal.names])
     rel = best / truth - 1.0
     report = {"truth": dict(zip(cal.names, truth.tolist())), "start": result["start_parameters"],
@@ -202,7 +234,8 @@ def main(argv: list[str] | None = None) -> int:
         for name, p in make_twin_logs(cal, truth_values(cal), Path(args.out)).items():
             print(name, p)
         return 0
-    report = run_twin(Path(args.file), Path(args.out), args.iterations, args.executor, args.workers)
+    report = run_twin(Path(args.file), Path(args.out), iterations=args.iterations, executor=args.executor,
+                      workers=args.workers)
     print(json.dumps({k: report[k] for k in ("truth", "recovered", "relative_error", "tolerance_rel",
                                              "within_tolerance", "best_cost", "start_cost")}, indent=2))
     return 0
