@@ -279,18 +279,31 @@ def load_sweep(path: Path | str) -> Sweep:
             base_raw["outputs"]["gif"]["enabled"] = False
     base_raw.pop("rig", None)
 
+    base = _Base(scenario_raw=base_raw, rig_raw=rig_raw, rig_bytes=rig_bytes)
     rigs: dict[str, Rig] = {}
     runs = []
     for index, values in enumerate(combos):
         changes = {**spec.fixed, **values}
         what = f"{where}: combination {index} ({', '.join(f'{k} = {_short(v)}' for k, v in values.items())})"
-        runs.append(_plan_run(spec, index, values, changes, base_raw, rig_raw, rig_bytes, rigs, what))
+        runs.append(_plan_run(spec, base, index, values, changes=changes, rigs=rigs, what=what))
     return Sweep(spec=spec, path=path.resolve(), base_path=base_path, runs=runs)
 
 
-def _plan_run(spec: SweepFile, index: int, values: dict[str, Any], changes: dict[str, Any], base_raw: dict,
-              rig_raw: dict, rig_bytes: bytes, rigs: dict[str, Rig], what: str) -> PlannedRun:
-    scn_raw = copy.deepcopy(base_raw)
+@dataclass(frozen=True)
+class _Base:
+    """What every run of a sweep starts from: the base scenario as a mapping (without its ``rig`` key,
+    plots off) and the base rig as a mapping and as the file's bytes."""
+
+    scenario_raw: dict
+    rig_raw: dict
+    rig_bytes: bytes
+
+
+def _plan_run(spec: SweepFile, base: _Base, index: int, values: dict[str, Any], *, changes: dict[str, Any],
+              rigs: dict[str, Rig], what: str) -> PlannedRun:
+    """Run ``index`` of the sweep: ``base`` with ``changes`` (fixed keys and this run's ``values``); the
+    rig of every distinct rig text is loaded once into the cache ``rigs``; ``what`` names the run in errors."""
+    scn_raw = copy.deepcopy(base.scenario_raw)
     rig_changes = {k[len(RIG_PREFIX):]: v for k, v in changes.items() if k.startswith(RIG_PREFIX)}
     for key, value in changes.items():
         if not key.startswith(RIG_PREFIX):
@@ -300,14 +313,14 @@ def _plan_run(spec: SweepFile, index: int, values: dict[str, Any], changes: dict
                 raise UserInputError(f"{what}: key '{key}' indexes past a list of the base scenario; allowed: "
                                      "an index of a list the base scenario file itself holds") from None
     if rig_changes:
-        new_rig = copy.deepcopy(rig_raw)
+        new_rig = copy.deepcopy(base.rig_raw)
         for key, value in rig_changes.items():
             _set_rig_value(new_rig, _split(key), value, f"sweep '{spec.name}': {RIG_PREFIX}{key} = {_short(value)}")
         rig_text = ("# Resolved by `ballscrew sweep` from the base rig with "
                     + ", ".join(f"{RIG_PREFIX}{k} = {_short(v)}" for k, v in rig_changes.items()) + "\n"
                     + yaml.safe_dump(new_rig, sort_keys=False, allow_unicode=True))
     else:
-        rig_text = rig_bytes.decode("utf-8")      # byte for byte: the FMUs recognise their embedded rig
+        rig_text = base.rig_bytes.decode("utf-8")      # byte for byte: the FMUs recognise their embedded rig
     rig_digest = hashlib.sha256(rig_text.encode("utf-8")).hexdigest()
     rig = rigs.get(rig_digest)
     if rig is None:

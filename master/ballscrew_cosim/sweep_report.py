@@ -178,7 +178,7 @@ def write_plots(sweep: Sweep, df: pd.DataFrame, plot_dir: Path) -> list[Path]:
         a, b = pair
         fig, panels = plt.subplots(1, 2, figsize=(11.5, 4.6), layout="constrained")
         for ax, (col, label) in zip(panels, QUANTITIES):
-            _map_panel(fig, ax, rows, a, b, col, label)
+            _map_panel(fig, ax, rows, a, b, col=col, label=label)
         others = [k for k in axes if k not in pair]
         fig.suptitle(f"sweep {sweep.name}: load case {load:g} N" + (f", mean over {', '.join(others)}" if others else ""))
         path = plot_dir / f"map_{_safe(a)}__{_safe(b)}.png"
@@ -216,7 +216,8 @@ def _axis_panel(ax: Any, rows: pd.DataFrame, key: str, others: list[str], col: s
     return title
 
 
-def _map_panel(fig: Any, ax: Any, rows: pd.DataFrame, a: str, b: str, col: str, label: str) -> None:
+def _map_panel(fig: Any, ax: Any, rows: pd.DataFrame, a: str, b: str, *, col: str, label: str) -> None:
+    """Map of quantity ``col`` (colour bar ``label``) over axes ``a`` (x) and ``b`` (y), mean per pair."""
     mean = rows.groupby([a, b])[col].mean().reset_index()
     xs, ys = np.sort(mean[a].unique().astype(float)), np.sort(mean[b].unique().astype(float))
     if len(mean) == len(xs) * len(ys) and len(xs) > 1 and len(ys) > 1:   # a full grid

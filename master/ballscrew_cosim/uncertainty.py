@@ -113,17 +113,17 @@ def band_outputs(element_temperatures_K: dict, loads_N, cold_position_m: float, 
     cold_T = {k: initial_temperature_K for k in element_temperatures_K}
 
     def output(model) -> np.ndarray:
-        cold = [model.solve_element_temperatures(cold_T, F, speed_rad_s, cold_position_m, initial_temperature_K)
-                for F in loads]
+        cold = [model.solve_element_temperatures(cold_T, F, speed_rad_s, cold_position_m,
+                                                 initial_temperature_K=initial_temperature_K) for F in loads]
         warm = [model.solve_element_temperatures(element_temperatures_K, F, speed_rad_s, warm_position_m,
-                                                 initial_temperature_K) for F in loads]
+                                                 initial_temperature_K=initial_temperature_K) for F in loads]
         return np.array([r.displacement_m * 1e6 for r in cold] + [r.displacement_m * 1e6 for r in warm]
                         + [r.preload_force_N for r in cold] + [r.preload_force_N for r in warm])
 
     return output
 
 
-def prediction_bands(scenario, result, coupling_nodes: dict, cal: Calibration, sigma: float = SIGMA,
+def prediction_bands(scenario, result, coupling_nodes: dict, cal: Calibration, *, sigma: float = SIGMA,
                      samples: int = MONTE_CARLO_SAMPLES, seed: int = MONTE_CARLO_SEED) -> dict:
     """The bands of every load case and the ``uncertainty`` block of summary.json.
 
