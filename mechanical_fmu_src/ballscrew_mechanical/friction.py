@@ -24,6 +24,11 @@ Common pieces (per ball and per contact, arrays of shape (n, 2), columns SCREW, 
 The spindle torque of a friction moment M on a ball is M times the ratio of the ball's speed to the
 spindle speed (Steinert's transmission ratios, Eq. 14, 15, 24, 25): power balance, finite at
 omega -> 0 (so the low-speed torque tends to the Coulomb limit).
+
+Speeds: every model takes the spindle speed omega as a float or an array of speeds (K,) and
+evaluates all of them in one call, with the speed axes in front of the per-contact axes (n, 2);
+one speed is the same computation with no speed axis (torques as floats). The speed-independent
+parts (contact geometry, Coulomb terms, the Roelands pressure field, Eq. 17) are evaluated once.
 """
 from __future__ import annotations
 
@@ -77,11 +82,12 @@ def rolling_radii(ball_diameter_m, pitch_diameter_m, conformity, contact_angle_r
 
 
 def kinematics(ball_diameter_m, pitch_diameter_m, contact_angle_rad, omega_rad_s):
-    """Ball kinematics of the bearing analogy (module doc).
+    """Ball kinematics of the bearing analogy (module doc); ``omega_rad_s`` a float or an array of speeds.
 
     Returns
     -------
-    entrainment_speed_m_s (n,), rolling_ratio (n,) = omega_R / omega, spin_ratio (n, 2) = omega_B / omega
+    entrainment_speed_m_s (..., n) (the speed axes of omega first), rolling_ratio (n,) = omega_R / omega,
+    spin_ratio (n, 2) = omega_B / omega
     """
     D, dm = ball_diameter_m, pitch_diameter_m
     a = contact_angle_rad[:, SCREW]
@@ -89,7 +95,7 @@ def kinematics(ball_diameter_m, pitch_diameter_m, contact_angle_rad, omega_rad_s
     roll = dm / (2 * D) * (1 - g ** 2)
     orbit = (1 - g) / 2
     spin = np.stack([(1 - orbit) * np.sin(a), orbit * np.sin(a)], axis=1)
-    u = dm / 4 * (1 - g ** 2) * abs(omega_rad_s)
+    u = dm / 4 * (1 - g ** 2) * np.abs(np.asarray(omega_rad_s, float))[..., None]
     return u, roll, np.abs(spin)
 
 
@@ -100,11 +106,6 @@ def hamrock_dowson_groups(eta0, u, Rx, Q, E_eff, alpha_p):
     return U, W, alpha_p * E_eff
 
 
-_LAST_ROLLING: dict = {}
-"""The last :func:`pure_rolling_distance` result by its input bytes: a friction curve evaluates it
-at every curve speed for one contact state (it does not depend on the speed)."""
-
-
 def pure_rolling_distance(a_m, ball_diameter_m):
     """Distance d of the pure-rolling points from the contact centre, root of Eq. 17 in (0, a) [m].
 
@@ -112,16 +113,6 @@ def pure_rolling_distance(a_m, ball_diameter_m):
     (test_rig.md erratum); solved by bisection (f(0) < 0 < f(a) for a < D). About 0.347 a.
     """
     a = np.asarray(a_m, float)
-    key = (a.shape, a.tobytes(), float(ball_diameter_m))
-    if key in _LAST_ROLLING:
-        return _LAST_ROLLING[key].copy()
-    d = _pure_rolling_bisection(a, ball_diameter_m)
-    _LAST_ROLLING.clear()
-    _LAST_ROLLING[key] = d
-    return d.copy()
-
-
-def _pure_rolling_bisection(a, ball_diameter_m):
     D2 = ball_diameter_m ** 2
     lo, hi = np.zeros_like(a), a.copy()
     for _ in range(50):
@@ -137,14 +128,22 @@ def lubricant_film_factor(composite_roughness_m):
     return 5.0 if rq > 0.1 else (3.0 if rq > 0.025 else 2.0)
 
 
+def _per_speed(x, speed_shape, axes):
+    """Sum of ``x`` over its per-ball ``axes``, one value per speed (broadcast to ``speed_shape``);
+    a float for a single speed (``speed_shape`` ())."""
+    total = np.broadcast_to(np.sum(x, axis=axes), speed_shape)
+    return float(total) if total.ndim == 0 else total.copy()
+
+
 # --------------------------------------------------------------------------- Steinert
 def steinert(ch, omega_rad_s, *, ball_diameter_m, pitch_diameter_m, conformity, helix_angle_rad, E_eff,
              lubricant, lubricant_temperature_K, params, adjusted: bool, limiting_shear_coefficient: float):
     """Steinert (1995) friction adapted to the ball screw (thesis Eq. 3-9, 13-25).
 
-    Returns a dict of torques on the spindle [N m] (``hysteresis`` M_Aref, ``rolling`` M_Bref,
-    ``drilling`` M_Cref and their Coulomb / EHD parts) and per-contact diagnostics (``mixing_factor``
-    lambda, ``film_thickness_m`` h, ``film_density`` Lambda).
+    ``omega_rad_s`` a float or an array of speeds (K,) [rad/s]. Returns the total torque on the spindle
+    [N m], a dict of its parts (``hysteresis`` M_Aref, ``rolling`` M_Bref, ``drilling`` M_Cref and their
+    Coulomb / EHD parts; floats for one speed, arrays (K,) for K) and per-contact diagnostics
+    (``mixing_factor`` lambda, ``film_thickness_m`` h, ``film_density`` Lambda; (n, 2), or (K, n, 2)).
 
     Notes
     -----
@@ -160,14 +159,15 @@ def steinert(ch, omega_rad_s, *, ball_diameter_m, pitch_diameter_m, conformity, 
     a, b, p = ch.semi_axis_a_m, ch.semi_axis_b_m, ch.max_pressure_Pa
     k = np.where(b > 0, a / np.where(b > 0, b, 1.0), ch.ellipticity)
     D = ball_diameter_m
+    speeds = np.abs(np.asarray(omega_rad_s, float))
     Rx, Ry = rolling_radii(D, pitch_diameter_m, conformity, ch.contact_angle_rad, helix_angle_rad)
-    u, roll_ratio, spin_ratio = kinematics(D, pitch_diameter_m, ch.contact_angle_rad, omega_rad_s)
+    u, roll_ratio, spin_ratio = kinematics(D, pitch_diameter_m, ch.contact_angle_rad, speeds)   # u (..., n)
     eta0 = lubricant_dynamic_viscosity(lubricant, lubricant_temperature_K)
     alpha_p = lubricant.pressure_viscosity_coefficient_1_Pa
-    U, W, G = hamrock_dowson_groups(eta0, u[:, None], Rx, Q, E_eff, alpha_p)
+    U, W, G = hamrock_dowson_groups(eta0, u[..., None], Rx, Q, E_eff, alpha_p)        # U (..., n, 2)
     H_iso = 4.3 * U ** 0.68 * W ** -0.073 * G ** 0.49 * (1 - np.exp(-1.28 * k))
     phi_T = thermal_reduction_factor(eta0, u, lubricant.temperature_viscosity_coefficient_1_K,
-                                     lubricant.thermal_conductivity_W_mK)[:, None]
+                                     lubricant.thermal_conductivity_W_mK)[..., None]
     h = phi_T * H_iso * Rx                                                            # Eq. 3, 4
     rq = math.hypot(params.roughness_ball_um, params.roughness_groove_um) * 1e-6
     film_density = h / rq                                                             # Eq. 5
@@ -189,26 +189,31 @@ def steinert(ch, omega_rad_s, *, ball_diameter_m, pitch_diameter_m, conformity, 
     M_B = F_B * D / 2                                                                 # Eq. 20
     # drilling friction (Eq. 22-25)
     M_coulomb = 3 * np.pi / 16 * mu_coulomb * Q * a                                   # Eq. 22
-    M_ehd = drilling_ehd_moment(a, b, p, h, spin_ratio * abs(omega_rad_s), eta0, alpha_p,
-                                limiting_shear_coefficient)                          # Eq. 23
+    M_ehd = drilling_ehd_moment(a, b, p, h, spin_ratio * speeds[..., None, None], eta0=eta0,   # Eq. 23
+                                alpha_p=alpha_p, limiting_shear_coefficient=limiting_shear_coefficient)
     M_C = lam * M_coulomb + (1 - lam) * M_ehd
     ratio_roll = roll_ratio[:, None]
-    out = {
-        "hysteresis": float(np.sum(M_A * ratio_roll)),
-        "rolling": float(np.sum(M_B * ratio_roll)),
-        "drilling": float(np.sum(M_C * spin_ratio)),
-        "rolling_coulomb": float(np.sum(lam * F_coulomb * D / 2 * ratio_roll)),
-        "rolling_ehd": float(np.sum((1 - lam) * F_ehd * D / 2 * ratio_roll)),
-        "drilling_coulomb": float(np.sum(lam * M_coulomb * spin_ratio)),
-        "drilling_ehd": float(np.sum((1 - lam) * M_ehd * spin_ratio)),
+    parts = {
+        "hysteresis": M_A * ratio_roll,
+        "rolling": M_B * ratio_roll,
+        "drilling": M_C * spin_ratio,
+        "rolling_coulomb": lam * F_coulomb * D / 2 * ratio_roll,
+        "rolling_ehd": (1 - lam) * F_ehd * D / 2 * ratio_roll,
+        "drilling_coulomb": lam * M_coulomb * spin_ratio,
+        "drilling_ehd": (1 - lam) * M_ehd * spin_ratio,
     }
+    out = {name: _per_speed(x, speeds.shape, (-2, -1)) for name, x in parts.items()}
     diagnostics = {"mixing_factor": lam, "film_thickness_m": h, "film_density": film_density,
-                   "thermal_reduction": phi_T[:, 0], "U": U, "W": W, "G": G}
+                   "thermal_reduction": phi_T[..., 0], "U": U, "W": W, "G": G}
     return out["hysteresis"] + out["rolling"] + out["drilling"], out, diagnostics
 
 
-def drilling_ehd_moment(a, b, p_max, h, spin_speed, eta0, alpha_p, limiting_shear_coefficient):
+def drilling_ehd_moment(a, b, p_max, h, spin_speed, *, eta0, alpha_p, limiting_shear_coefficient):
     """EHD drilling moment, Eq. 23, integrated over the contact ellipse [N m].
+
+    ``a``, ``b``, ``p_max`` per contact (n, 2) [m, m, Pa]; film thickness ``h`` [m] and drilling speed
+    ``spin_speed`` [rad/s] (n, 2) or with speed axes in front (..., n, 2), as the result; ``eta0``
+    [Pa s], ``alpha_p`` [1/Pa] the lubricant's, ``limiting_shear_coefficient`` c_L [-].
 
     M = 4 int_0^b int_0^{a sqrt(1-(x/b)^2)} tau (x^2+z^2)^(1/2) dz dx with the fluid shear
     tau = min(eta(p) omega_B r / h, c_L p) (Roelands viscosity, Hertz pressure
@@ -226,7 +231,7 @@ def drilling_ehd_moment(a, b, p_max, h, spin_speed, eta0, alpha_p, limiting_shea
     z = a_ * R * np.sin(P)
     r = np.sqrt(x ** 2 + z ** 2)
     p = p_max[..., None, None] * np.sqrt(np.clip(1 - R ** 2, 0, None))
-    eta = roelands_viscosity(eta0, p, alpha_p)
+    eta = roelands_viscosity(eta0, p, alpha_p)   # once for all speeds
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         tau_fluid = np.where(h[..., None, None] > 0, eta * spin_speed[..., None, None] * r / h[..., None, None], np.inf)
     tau = np.minimum(tau_fluid, limiting_shear_coefficient * p)
@@ -237,6 +242,9 @@ def drilling_ehd_moment(a, b, p_max, h, spin_speed, eta0, alpha_p, limiting_shea
 def olaru(ch, omega_rad_s, *, ball_diameter_m, pitch_diameter_m, conformity, helix_angle_rad, E_eff, lubricant,
           lubricant_temperature_K, params, adjusted: bool, groove_depth_length_m, ball_to_ball_force_N):
     """Olaru et al. (2005) friction torque of the ball screw (thesis Eq. 10-12, 26-31).
+
+    ``omega_rad_s`` a float or an array of speeds (K,) [rad/s]; the torque and its parts are floats for
+    one speed, arrays (K,) for K, the diagnostics (n, ...) or (K, n, ...).
 
     Per ball: film thickness h (Eq. 11, Hamrock-Dowson minimum film), mu_m = mu_0 exp(-B Lambda^C)
     bounded by [mu_min, mu_0] (Eq. 10), hydrodynamic rolling force FR (Eq. 26, k = R_x/R_y as the
@@ -251,10 +259,11 @@ def olaru(ch, omega_rad_s, *, ball_diameter_m, pitch_diameter_m, conformity, hel
     a, b = ch.semi_axis_a_m, ch.semi_axis_b_m
     D, dm, dW = ball_diameter_m, pitch_diameter_m, groove_depth_length_m
     kab = np.where(b > 0, a / np.where(b > 0, b, 1.0), ch.ellipticity)
+    speed_shape = np.shape(omega_rad_s)
     Rx, Ry = rolling_radii(D, dm, conformity, ch.contact_angle_rad, helix_angle_rad)
-    u, _, _ = kinematics(D, dm, ch.contact_angle_rad, omega_rad_s)
+    u, _, _ = kinematics(D, dm, ch.contact_angle_rad, omega_rad_s)                          # (..., n)
     eta0 = lubricant_dynamic_viscosity(lubricant, lubricant_temperature_K)
-    U, W, G = hamrock_dowson_groups(eta0, u[:, None], Rx, Q, E_eff, lubricant.pressure_viscosity_coefficient_1_Pa)
+    U, W, G = hamrock_dowson_groups(eta0, u[..., None], Rx, Q, E_eff, lubricant.pressure_viscosity_coefficient_1_Pa)
     loaded = Q > 0
     h = 3.63 * Rx * U ** 0.66 * W ** -0.073 * G ** 0.49 * (1 - np.exp(-0.68 * kab))         # Eq. 11
     Lam = h / (math.hypot(params.roughness_ball_um, params.roughness_groove_um) * 1e-6)
@@ -271,27 +280,33 @@ def olaru(ch, omega_rad_s, *, ball_diameter_m, pitch_diameter_m, conformity, hel
     FB = ball_to_ball_force_N
     MB = params.ball_friction * FB * D / 2
     alpha = ch.contact_angle_rad[:, SCREW]
-    common = (MC.sum(axis=1) + MER.sum(axis=1) + MB) / dW
-    roll = (FR[:, SCREW] + FR[:, NUT]) * dW * np.cos(alpha) / dm
-    FS_s = common + FR[:, NUT] + roll + FB / 2                                              # Eq. 27
-    FS_n = common + FR[:, SCREW] - roll - FB / 2                                            # Eq. 28
-    F_s = FR[:, SCREW] + FS_s                                                               # Eq. 30
+    common = (MC.sum(axis=-1) + MER.sum(axis=-1) + MB) / dW
+    roll = (FR[..., SCREW] + FR[..., NUT]) * dW * np.cos(alpha) / dm
+    FS_s = common + FR[..., NUT] + roll + FB / 2                                            # Eq. 27
+    FS_n = common + FR[..., SCREW] - roll - FB / 2                                          # Eq. 28
+    F_s = FR[..., SCREW] + FS_s                                                             # Eq. 30
     R_s = dm / 2 - D / 2 * np.cos(alpha)
-    torque = float(np.sum(F_s * R_s))                                                       # Eq. 31
-    comps = {
-        "hydrodynamic_rolling": float(np.sum((FR[:, SCREW] + FR[:, NUT] + roll) * R_s)),
-        "curvature": float(np.sum(MC.sum(axis=1) / dW * R_s)),
-        "elastic_hysteresis": float(np.sum(MER.sum(axis=1) / dW * R_s)),
-        "ball_to_ball": float(np.sum((MB / dW + FB / 2) * R_s)),
+    torque = _per_speed(F_s * R_s, speed_shape, -1)                                         # Eq. 31
+    parts = {
+        "hydrodynamic_rolling": (FR[..., SCREW] + FR[..., NUT] + roll) * R_s,
+        "curvature": MC.sum(axis=-1) / dW * R_s,
+        "elastic_hysteresis": MER.sum(axis=-1) / dW * R_s,
+        "ball_to_ball": (MB / dW + FB / 2) * R_s,
     }
+    comps = {name: _per_speed(x, speed_shape, -1) for name, x in parts.items()}
     diagnostics = {"friction_coefficient": mu_m, "film_thickness_m": h, "film_density": Lam,
                    "sliding_force_nut_N": FS_n, "sliding_force_screw_N": FS_s}
     return torque, comps, diagnostics
 
 
-def nut_friction_torque(model, ch, omega_rad_s: float, element_T: dict, friction_model: str | None = None,
+def nut_friction_torque(model, ch, omega_rad_s, element_T: dict, *, friction_model: str | None = None,
                         friction_parameters: str | None = None, details: bool = False):
-    """Total nut friction torque [N m] and its components for the model's friction options."""
+    """Total nut friction torque [N m] and its components for the model's friction options.
+
+    ``omega_rad_s`` a float or an array of speeds (K,) [rad/s], all evaluated in one call: the torque
+    and each component are floats for one speed, arrays (K,) for K. ``friction_model`` /
+    ``friction_parameters`` override the model's options; ``details`` adds the per-contact diagnostics.
+    """
     o = model.options
     fm = friction_model or o.friction_model
     adjusted = (friction_parameters or o.friction_parameters) == "adjusted"

@@ -723,7 +723,8 @@ class MechanicalModel:
                                  f"{initial_temperature_K!r} / {holder!r}; allowed: > 0 K")
         element_T = self._element_temperatures(temperatures, float(initial_temperature_K))
         return self.solve_element_temperatures(element_T, float(axial_load_N), float(spindle_speed_rad_s),
-                                               float(nut_position_m), float(initial_temperature_K),
+                                               float(nut_position_m),
+                                               initial_temperature_K=float(initial_temperature_K),
                                                sensor_holder_temperature_K=float(holder))
 
     @property
@@ -733,9 +734,9 @@ class MechanicalModel:
         return 0.5 * (tr.z_start_m + tr.z_end_m)
 
     def solve_element_temperatures(self, element_temperatures_K: dict, axial_load_N: float = 0.0,
-                                   spindle_speed_rad_s: float = 0.0, nut_position_m: float | None = None,
+                                   spindle_speed_rad_s: float = 0.0, nut_position_m: float | None = None, *,
                                    initial_temperature_K: float | None = None,
-                                   load_job: str | None = None, load_steps: int | None = None, *,
+                                   load_job: str | None = None, load_steps: int | None = None,
                                    sensor_holder_temperature_K: float | None = None) -> MechanicalResult:
         """As :meth:`solve`, with the element temperatures given directly (scalars or arrays per body)."""
         if nut_position_m is None:
@@ -812,9 +813,9 @@ class MechanicalModel:
 
     # ------------------------------------------------------------------ friction curve
     def _friction_model_curve(self, ch, element_T: dict, friction_model: str) -> np.ndarray:
-        """A friction model's nut friction torque at every curve speed [N m] (K,)."""
-        return np.array([friction.nut_friction_torque(self, ch, w, element_T, friction_model=friction_model)[0]
-                         for w in self.curve_speeds_rad_s])
+        """A friction model's nut friction torque at every curve speed [N m] (K,), all speeds in one call."""
+        return friction.nut_friction_torque(self, ch, self.curve_speeds_rad_s, element_T,
+                                            friction_model=friction_model)[0]
 
     def _friction_reference_curve(self, initial_temperature_K: float) -> np.ndarray | None:
         """M_model(reference, omega_k) of the scaling model (None without scaling): no external
@@ -894,6 +895,7 @@ class MechanicalModel:
         for F in axial_loads_N:
             element_T = self._element_temperatures(temperatures, T0)
             out.append(self.solve_element_temperatures(element_T, float(F), spindle_speed_rad_s, nut_position_m,
-                                                       T0, load_job, load_steps,
+                                                       initial_temperature_K=T0, load_job=load_job,
+                                                       load_steps=load_steps,
                                                        sensor_holder_temperature_K=sensor_holder_temperature_K))
         return out

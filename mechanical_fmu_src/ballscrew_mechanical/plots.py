@@ -108,7 +108,7 @@ def make_figures(outdir: str | Path) -> dict:
                 if fp == "adjusted" and lab == "6 kN":
                     continue
                 t = [friction.nut_friction_torque(model, res.balls, n * RPM_TO_RAD_S, res.element_temperatures_K,
-                                                  fm, fp)[0] for n in rpm]
+                                                  friction_model=fm, friction_parameters=fp)[0] for n in rpm]
                 curves[f"{fm} {fp} {lab}"] = t
                 ax.plot(rpm, t, ls, marker=mk, color=color, label=f"{fm}, {fp}, {lab}")
     ax.set_xlabel("spindle speed [rpm]")

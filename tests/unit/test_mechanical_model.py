@@ -137,7 +137,7 @@ def test_coupling_temperatures_are_mapped_onto_the_elements(rig):
     T25 = 298.15
     T = {k: np.full(len(v), T25) for k, v in nodes.items()}
     r = m.solve(T, 2000.0, 0.0, None, initial_temperature_K=T25)
-    const = m.solve_element_temperatures({k: T25 for k in nodes}, 2000.0, 0.0, None, T25)
+    const = m.solve_element_temperatures({k: T25 for k in nodes}, 2000.0, 0.0, None, initial_temperature_K=T25)
     assert r.element_temperatures_K["nut"] == pytest.approx(np.full(10, T25), abs=1e-9)
     assert r.displacement_m == pytest.approx(const.displacement_m, abs=1e-15)
     assert r.preload_force_N == pytest.approx(const.preload_force_N, abs=1e-6)
@@ -180,7 +180,7 @@ def test_the_thermal_models_coupling_node_table_maps(rig):
     thermal = pytest.importorskip("ballscrew_thermal")
     nodes = thermal.coupling_node_table(rig)
     const = MechanicalModel(rig, MechanicalOptions()).solve_element_temperatures(
-        {k: 296.0 for k in nodes}, 1000.0, 0.0, None, 296.0)
+        {k: 296.0 for k in nodes}, 1000.0, 0.0, None, initial_temperature_K=296.0)
     for method in ("interpolation", "node_average", "weighted_mean", "weighted_mean_v2"):
         m = MechanicalModel(rig, MechanicalOptions(mapping=method), nodes)
         T = {k: np.full(len(v), 296.0) for k, v in nodes.items()}

@@ -16,7 +16,8 @@ def states(rig):
 
 
 def _torque(model, res, rpm, fm, fp="literature"):
-    return friction.nut_friction_torque(model, res.balls, rpm * RPM, res.element_temperatures_K, fm, fp, details=True)
+    return friction.nut_friction_torque(model, res.balls, rpm * RPM, res.element_temperatures_K,
+                                        friction_model=fm, friction_parameters=fp, details=True)
 
 
 @pytest.mark.parametrize("fm", ["steinert", "olaru"])
