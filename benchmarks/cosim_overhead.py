@@ -87,7 +87,7 @@ def exchange_io_s(way: str, path: Path, repeats: int = 300) -> float:
     from ballscrew_cosim.fmi.backend import ball_variables, curve_variable
 
     scenario = uh_scenario(path, 2, duration_s=120.0).with_fmi_version(FMI_VERSION[way])
-    thermal, mechanical, info = make_sides(scenario, "fmu")
+    thermal, mechanical, _ = make_sides(scenario, "fmu")
     try:
         curve = FrictionCurve.measured(scenario.rig_data)
         get_results = mechanical.instance.real_getter(
@@ -162,7 +162,7 @@ def main() -> int:
         for way in WAYS:
             proc = subprocess.run([sys.executable, __file__, "--one", way, "--scenario", args.scenario,
                                    "--steps", str(args.steps), "--fmus", args.fmus], capture_output=True, text=True,
-                                  env=env)
+                                  env=env, check=False)
             if proc.returncode != 0:
                 print(proc.stderr[-3000:], file=sys.stderr)
                 return 1

@@ -17,7 +17,7 @@ import shutil
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, ClassVar, Sequence
 
 import numpy as np
 
@@ -119,10 +119,11 @@ class Fmi2Calls:
     """The FMI 2.0 co-simulation calls of one instance (FMPy's FMU2Slave); statuses are returned
     (hot calls) or raised as FMPy's FMICallException (the rest), and :class:`FmuInstance` checks them."""
 
-    NAMES = {"instantiate": "fmi2Instantiate", "set_real": "fmi2SetReal", "get_real": "fmi2GetReal",
-             "get_integer": "fmi2GetInteger", "do_step": "fmi2DoStep", "get_state": "fmi2GetFMUstate",
-             "set_state": "fmi2SetFMUstate", "serialize_state": "fmi2SerializeFMUstate",
-             "deserialize_state": "fmi2DeSerializeFMUstate"}
+    NAMES: ClassVar[dict[str, str]] = {
+        "instantiate": "fmi2Instantiate", "set_real": "fmi2SetReal", "get_real": "fmi2GetReal",
+        "get_integer": "fmi2GetInteger", "do_step": "fmi2DoStep", "get_state": "fmi2GetFMUstate",
+        "set_state": "fmi2SetFMUstate", "serialize_state": "fmi2SerializeFMUstate",
+        "deserialize_state": "fmi2DeSerializeFMUstate"}
     """The FMI function behind each method (for messages)."""
 
     def __init__(self, md: Any, unzip_dir: Path, instance_name: str, log: LogCollector) -> None:
@@ -209,10 +210,11 @@ class Fmi3Calls:
     :class:`Fmi2Calls`: an array is one value reference, ``nValues`` the sum of the sizes, so one
     fmi3GetFloat64 / fmi3SetFloat64 moves every array a side exchanges."""
 
-    NAMES = {"instantiate": "fmi3InstantiateCoSimulation", "set_real": "fmi3SetFloat64",
-             "get_real": "fmi3GetFloat64", "get_integer": "fmi3GetInt32", "do_step": "fmi3DoStep",
-             "get_state": "fmi3GetFMUState", "set_state": "fmi3SetFMUState",
-             "serialize_state": "fmi3SerializeFMUState", "deserialize_state": "fmi3DeserializeFMUState"}
+    NAMES: ClassVar[dict[str, str]] = {
+        "instantiate": "fmi3InstantiateCoSimulation", "set_real": "fmi3SetFloat64", "get_real": "fmi3GetFloat64",
+        "get_integer": "fmi3GetInt32", "do_step": "fmi3DoStep", "get_state": "fmi3GetFMUState",
+        "set_state": "fmi3SetFMUState", "serialize_state": "fmi3SerializeFMUState",
+        "deserialize_state": "fmi3DeserializeFMUState"}
     """The FMI function behind each method (for messages)."""
 
     def __init__(self, md: Any, unzip_dir: Path, instance_name: str, log: LogCollector) -> None:
