@@ -197,8 +197,9 @@ class ThermalModel:
             Columns time_s, T1..T18 [K], the heat flows [W], stored_energy_J, heat_in_J, heat_out_J,
             energy_balance_rel.
         """
-        return simulate(self.stepper, self.state, cycle, duration_s, nut_friction_torque_Nm, ambient_temperature_K,
-                        record_every_s, cycle_time_offset_s)
+        return simulate(self.stepper, self.state, cycle, duration_s, nut_friction_torque_Nm=nut_friction_torque_Nm,
+                        ambient_temperature_K=ambient_temperature_K, record_every_s=record_every_s,
+                        cycle_time_offset_s=cycle_time_offset_s)
 
     # ------------------------------------------------------------------------------------------
     # outputs

@@ -21,7 +21,7 @@ from .heat_sources import fixed_bearing_heat_W, loose_bearing_heat_W
 from .model import ThermalModel
 
 
-def implicit_reference_run(model: ThermalModel, cycle, duration_s: float, dt_s: float, nut_friction_torque_Nm,
+def implicit_reference_run(model: ThermalModel, cycle, duration_s: float, dt_s: float, *, nut_friction_torque_Nm,
                            ambient_temperature_K: float, record_every_s: float) -> pd.DataFrame:
     """Run ``cycle`` from the model's initial state with the fully implicit reference scheme.
 

@@ -16,7 +16,7 @@ from .outputs import SENSOR_NAMES, balance_rel, outputs, stored_energy_J
 from .cycle_heat import SpeedPieces
 from .schedule import build_schedule, cycle_sources_W
 from .state import ThermalState
-from .stepper import ThermalStepper
+from .stepper import RunBuffers, ThermalStepper
 
 
 def nut_torque_function(nut_friction_torque_Nm) -> tuple[Callable, np.ndarray]:
@@ -36,7 +36,7 @@ def nut_torque_function(nut_friction_torque_Nm) -> tuple[Callable, np.ndarray]:
     return (lambda w: np.full(np.shape(w), value)), np.empty(0)
 
 
-def simulate(stepper: ThermalStepper, state: ThermalState, cycle, duration_s: float,
+def simulate(stepper: ThermalStepper, state: ThermalState, cycle, duration_s: float, *,
              nut_friction_torque_Nm: float | Callable = 0.0, ambient_temperature_K: float = 293.15,
              record_every_s: float = 60.0, cycle_time_offset_s: float = 0.0) -> pd.DataFrame:
     """Run ``cycle`` from ``state`` (advanced in place); see ``ThermalModel.simulate``.
@@ -90,7 +90,7 @@ def simulate(stepper: ThermalStepper, state: ThermalState, cycle, duration_s: fl
     records = np.empty((ends.size, state.temperatures_K.size))
     losses = np.empty((n_inc, 2))
     time0 = state.time_s
-    stepper.run(state, sched, amb, 0, n_inc, losses, record_at, records)
+    stepper.run(state, sched, amb, 0, n_inc, RunBuffers(losses, record_at, records))
     time_end = state.time_s
     # the rows of the records (as outputs() after each record's increments)
     sensors = (system.sensor_matrix @ records.T).T

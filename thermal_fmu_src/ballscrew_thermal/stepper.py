@@ -12,6 +12,7 @@ of the compiled loop per run of equal increment lengths (:func:`ballscrew_therma
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -25,6 +26,26 @@ from .state import ThermalState
 from .system import ThermalSystem
 
 _BASE_ROW = NODE_ROWS.index("base_source")
+
+
+@dataclass(frozen=True)
+class RunBuffers:
+    """Where :meth:`ThermalStepper.run` writes, indexed by the schedule's increments (see
+    :func:`ballscrew_thermal.kernel.run_increments`).
+
+    Attributes
+    ----------
+    losses
+        Convective and sink loss [W] of every increment, shape (increments, 2).
+    record_at
+        Per increment the row of ``records`` that gets the temperatures after it, -1 for none (int64).
+    records
+        Node temperatures [K], shape (records, nodes).
+    """
+
+    losses: np.ndarray
+    record_at: np.ndarray
+    records: np.ndarray
 
 
 class ThermalStepper:
@@ -92,14 +113,13 @@ class ThermalStepper:
         sched = build_schedule(self.system, speed, np.full(n, float(inputs.nut_position_m)), torque,
                                held_sources_W(self.system, speed, torque), np.array(dts))
         losses = np.empty((n, 2))
-        self.run(state, sched, float(inputs.ambient_temperature_K), 0, n, losses, np.full(n, -1, dtype=np.int64),
-                 np.empty((0, state.temperatures_K.size)))
+        self.run(state, sched, float(inputs.ambient_temperature_K), 0, n,
+                 RunBuffers(losses, np.full(n, -1, dtype=np.int64), np.empty((0, state.temperatures_K.size))))
         self.account(state, sched, losses, 0, n)
 
-    def run(self, state: ThermalState, sched: Schedule, ambient: float, k: int, stop: int, losses: np.ndarray,
-            record_at: np.ndarray, records: np.ndarray) -> None:
+    def run(self, state: ThermalState, sched: Schedule, ambient: float, k: int, stop: int, out: RunBuffers) -> None:
         """Increments k..stop-1 of a schedule, in blocks between convection refreshes (losses [W] of
-        every increment into ``losses``, the records of ``record_at`` into ``records``, see
+        every increment into ``out.losses``, the records of ``out.record_at`` into ``out.records``, see
         :func:`ballscrew_thermal.kernel.run_increments`); the energy accounts are left to
         :meth:`account`."""
         interval = self.system.convection_update_interval_s
@@ -120,11 +140,10 @@ class ThermalStepper:
                 window = min(stop, max(k + 1, k + int(x / d_min) + 2)) if x < (stop - k) * d_min else stop
                 m = int(np.searchsorted(np.cumsum(dts[k:window]), x, side="right"))
                 m = max(1, min(m, stop - k))
-            self._block(state, sched, ambient, k, k + m, losses, record_at, records)
+            self._block(state, sched, ambient, k, k + m, out)
             k += m
 
-    def _block(self, state: ThermalState, sched: Schedule, ambient: float, k0: int, k1: int, losses: np.ndarray,
-               record_at: np.ndarray, records: np.ndarray) -> None:
+    def _block(self, state: ThermalState, sched: Schedule, ambient: float, k0: int, k1: int, out: RunBuffers) -> None:
         """Advance increments k0..k1-1 of a schedule within one convection refresh: the compiled loop
         (one call per run of equal increments)."""
         s = self.system
@@ -136,8 +155,8 @@ class ThermalStepper:
             run_increments(s.factor(inc[a, 0]).factor, state.temperatures_K, ambient, nodes, s.operators,
                            inc[a:b], sched.speed_power[k0 + a:k0 + b], sched.moving[k0 + a:k0 + b],
                            s.convection.kind, conv, sched.paths[k0 + a:k0 + b], s.nuts.kernel_rows,
-                           s.nuts.segment_grid, s.nuts.n_segments, losses[k0 + a:k0 + b], record_at[k0 + a:k0 + b],
-                           records)
+                           s.nuts.segment_grid, s.nuts.n_segments, out.losses[k0 + a:k0 + b],
+                           out.record_at[k0 + a:k0 + b], out.records)
         last = k1 - 1
         state.heat_flows_W.update(fixed_bearing_heat_W=float(inc[-1, 1]), loose_bearing_heat_W=float(inc[-1, 2]),
                                   nut_screw_heat_W=float(sched.q_ns[last]))

@@ -117,14 +117,16 @@ def test_default_increment_against_fully_implicit_reference(rig, rpm):
     log = m.simulate(cycle, duration, torque, 293.15, 10.0)
     # (a) the shortcuts (lagged convection, gap and nut-screw conductance, blocked stepping) against
     # the fully implicit scheme at the same 1 s increment: within 0.01 K at every sensor
-    same_dt = implicit_reference_run(m, cycle, duration, 1.0, torque, 293.15, 10.0)
+    same_dt = implicit_reference_run(m, cycle, duration, 1.0, nut_friction_torque_Nm=torque,
+                                     ambient_temperature_K=293.15, record_every_s=10.0)
     d_same = dict(zip(SENSORS, np.abs(log[SENSORS].to_numpy() - same_dt[SENSORS].to_numpy()).max(axis=0)))
     assert max(d_same.values()) < 0.01, d_same
     # (b) issue 3 item 5, against the fully implicit reference at 0.1 s: within 0.01 K at every sensor
     # except the spindle-surface points under the nut travel (T17, T18). There the nut passes in
     # 0.3-0.6 s and the 1 s implicit-Euler increment itself (not the shortcuts, see (a)) lags the
     # local heating: measured up to 0.007 K (500 rpm) and 0.065 K (1000 rpm) -> tolerance 0.1 K.
-    fine = implicit_reference_run(m, cycle, duration, 0.1, torque, 293.15, 10.0)
+    fine = implicit_reference_run(m, cycle, duration, 0.1, nut_friction_torque_Nm=torque,
+                                  ambient_temperature_K=293.15, record_every_s=10.0)
     d_fine = dict(zip(SENSORS, np.abs(log[SENSORS].to_numpy() - fine[SENSORS].to_numpy()).max(axis=0)))
     for name, d in d_fine.items():
         assert d < (0.1 if name in ("T17", "T18") else 0.01), (name, d)
