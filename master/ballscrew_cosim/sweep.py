@@ -96,6 +96,14 @@ _RIG_MEMO: dict[str, Any] = {}
 _RIG_MEMO_SIZE = 4
 
 
+def _fmi_version_of(scenario_text: str) -> int:
+    """The FMI version a run's scenario asks for (key ``fmu.fmi_version``, validated with the plan; default 2)."""
+    from .scenario import FmuSettings
+
+    doc = yaml.safe_load(scenario_text) or {}
+    return int((doc.get("fmu") or {}).get("fmi_version", FmuSettings().fmi_version))
+
+
 def _load_run_scenario(path: Path, rig_text: str) -> Any:
     """:func:`ballscrew_cosim.scenario.load_scenario` with the rig parsed once per content.
 
@@ -196,7 +204,8 @@ def _run_sweep_locked(sweep: Sweep, out_dir: Path, *, scheduler: str | None, wor
             from .fmi.backend import default_fmu_dir
             from .fmi.build import build_fmus
 
-            build_fmus(default_fmu_dir())        # once, before the workers look for the FMUs
+            for fmi_version in sorted({_fmi_version_of(run.scenario_text) for run in todo}):
+                build_fmus(default_fmu_dir(), fmi_version=fmi_version)  # once, before the workers look for them
         if executor == "serial":
             for run in todo:
                 store(execute_run(run.run_id, run.scenario_text, run.rig_text, sweep.spec.backend))
