@@ -112,7 +112,7 @@ class BallState:
     ring_deflection_m: np.ndarray | float = 0.0  # (n,) c_r Q_r: radial give of nut ring + screw core
 
 
-def _ring_radial_force(A_lin, e_r, c, K, s, x0=None, tol=1e-13, max_iter=60):
+def _ring_radial_force(A_lin, e_r, c, K, s, *, x0=None, tol=1e-13, max_iter=60):
     """Radial force x = Q_r of every ball with the ring spring in series (module doc).
 
     Solves g(x) = Q(A(x)) (A(x).e_r)/|A(x)| - x = 0, A(x) = A_lin - c x e_r, Q = K (|A| - s)^1.5,

@@ -83,7 +83,7 @@ def _full(q, free):
 
 
 def radial_bearing(n_balls, ball_diameter_m, pitch_diameter_m, inner_groove_radius_m, outer_groove_radius_m,
-                   compliance_1_Pa, contact_angle_deg=0.0, clearance_m=0.0) -> BallSet:
+                   compliance_1_Pa, *, contact_angle_deg=0.0, clearance_m=0.0) -> BallSet:
     """Ball set of a single-row ball bearing, ball 0 at azimuth 0 (the x axis)."""
     from .balls import helical_ball_set
     psi = 2 * np.pi * np.arange(n_balls) / n_balls
