@@ -219,23 +219,40 @@ def drilling_ehd_moment(a, b, p_max, h, spin_speed, *, eta0, alpha_p, limiting_s
     tau = min(eta(p) omega_B r / h, c_L p) (Roelands viscosity, Hertz pressure
     p = p_max sqrt(1 - (x/b)^2 - (z/a)^2)); without the cap this is Eq. 23 as printed
     (4 omega_B / h int int eta (x^2 + z^2)). Gauss-Legendre 12 x 12 in elliptic polar coordinates.
+
+    All speeds from one quadrature field per contact: with s = omega_B / h, the point j of weight w_j
+    is capped where s >= t_j = c_L p_j / (eta_j r_j), so with the points ordered by t,
+    M(s) = 4 a b [sum_{t_j <= s} c_L p_j r_j w_j + s sum_{t_j > s} eta_j r_j^2 w_j]
+    (h = 0: s = inf, all capped).
     """
     rho = 0.5 * (_GL_X + 1)            # radial in [0, 1]
     phi = 0.25 * np.pi * (_GL_X + 1)   # angle in [0, pi/2]
     wr, wp = 0.5 * _GL_W, 0.25 * np.pi * _GL_W
     R, P = np.meshgrid(rho, phi, indexing="ij")
-    Wt = np.outer(wr, wp) * R          # Jacobian rho (times a b below)
-    a_ = a[..., None, None]
-    b_ = b[..., None, None]
+    Wt = (np.outer(wr, wp) * R).ravel()   # Jacobian rho (times a b below)
+    R, P = R.ravel(), P.ravel()
+    a_, b_ = a[..., None], b[..., None]
     x = b_ * R * np.cos(P)
     z = a_ * R * np.sin(P)
     r = np.sqrt(x ** 2 + z ** 2)
-    p = p_max[..., None, None] * np.sqrt(np.clip(1 - R ** 2, 0, None))
-    eta = roelands_viscosity(eta0, p, alpha_p)   # once for all speeds
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        tau_fluid = np.where(h[..., None, None] > 0, eta * spin_speed[..., None, None] * r / h[..., None, None], np.inf)
-    tau = np.minimum(tau_fluid, limiting_shear_coefficient * p)
-    return 4 * a * b * np.sum(tau * r * Wt, axis=(-2, -1))
+    p = p_max[..., None] * np.sqrt(np.clip(1 - R ** 2, 0, None))
+    eta = roelands_viscosity(eta0, p, alpha_p)
+    fluid = eta * r * r * Wt                          # fluid shear moment per unit s = omega_B / h
+    capped = limiting_shear_coefficient * p * r * Wt  # capped shear moment
+    t = np.divide(capped, fluid, out=np.zeros_like(fluid), where=fluid > 0)   # r = 0: weight 0 either way
+    order = np.argsort(t, axis=-1)
+    t, fluid, capped = (np.take_along_axis(v, order, axis=-1) for v in (t, fluid, capped))
+    zero = np.zeros(t.shape[:-1] + (1,))
+    capped_below = np.concatenate([zero, np.cumsum(capped, axis=-1)], axis=-1)                  # sum over j < k
+    fluid_above = np.concatenate([np.cumsum(fluid[..., ::-1], axis=-1)[..., ::-1], zero], axis=-1)  # j >= k
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(h > 0, spin_speed / np.where(h > 0, h, 1.0), np.inf)
+    k = np.sum(t <= s[..., None], axis=-1)[..., None]   # number of capped points per contact and speed
+    shape = k.shape[:-1] + capped_below.shape[-1:]
+    fluid_k = np.take_along_axis(np.broadcast_to(fluid_above, shape), k, axis=-1)[..., 0]
+    capped_k = np.take_along_axis(np.broadcast_to(capped_below, shape), k, axis=-1)[..., 0]
+    with np.errstate(invalid="ignore"):   # s = inf only where fluid_k = 0
+        return 4 * a * b * (capped_k + np.where(fluid_k > 0, s * fluid_k, 0.0))
 
 
 # --------------------------------------------------------------------------- Olaru

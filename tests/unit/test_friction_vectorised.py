@@ -76,3 +76,60 @@ def test_drilling_moment_of_several_speeds_is_the_closed_form():
     expected = math.pi * eta0 * omega * a ** 4 / (2 * h)
     assert M.shape == (3, 2, 2)
     np.testing.assert_allclose(M, expected, rtol=1e-12, atol=0)
+
+
+def _direct_capped_drilling(a, b, p_max, h, omega_B, eta0, alpha_p, c_L):
+    """Reference: the Eq. 23 integral with tau = min(eta(p) omega_B r / h, c_L p) evaluated point by
+    point on a 12 x 12 Gauss-Legendre grid in elliptic polar coordinates (x = b rho cos phi,
+    z = a rho sin phi, dA = a b rho d rho d phi), one contact at a time; also the fraction of capped points."""
+    g, w = np.polynomial.legendre.leggauss(12)
+    rho, wr = 0.5 * (g + 1), 0.5 * w
+    phi, wp = 0.25 * np.pi * (g + 1), 0.25 * np.pi * w
+    total, capped, points = 0.0, 0, 0
+    for i, (ri, wi) in enumerate(zip(rho, wr)):
+        for j, (pj, wj) in enumerate(zip(phi, wp)):
+            r = math.hypot(b * ri * math.cos(pj), a * ri * math.sin(pj))
+            p = p_max * math.sqrt(1 - ri ** 2)
+            lg = math.log(eta0) + 9.67                                  # Roelands (1966)
+            eta = eta0 * math.exp(lg * ((1 + p / 1.96e8) ** (alpha_p * 1.96e8 / lg) - 1))
+            fluid = eta * omega_B * r / h
+            capped += fluid > c_L * p
+            points += 1
+            total += min(fluid, c_L * p) * r * wi * wj * ri * a * b
+    return 4 * total, capped / points
+
+
+def test_drilling_moment_with_the_shear_cap_is_the_pointwise_minimum():
+    # Eq. 23 with the limiting shear stress c_L p (Bair & Winer 1979): the one-sort evaluation for all
+    # speeds against the integral of min(fluid, cap) point by point; speeds chosen so that none, part
+    # and all of the contact is capped; 1e-13 relative (sums of 144 positive terms in another order)
+    a = np.array([[0.9e-3, 0.8e-3], [0.5e-3, 0.7e-3]])
+    b = np.array([[0.12e-3, 0.1e-3], [0.08e-3, 0.11e-3]])
+    p_max = np.array([[2.0e9, 1.6e9], [1.2e9, 1.8e9]])
+    h = np.array([[0.2e-6, 0.3e-6], [0.1e-6, 0.25e-6]])
+    eta0, alpha_p, c_L = 0.08, 2e-8, 0.05
+    omega = np.array([1e-6, 1e-3, 0.3, 30.0, 3e4])
+    spin = omega[:, None, None] * np.ones((2, 2))
+    M = friction.drilling_ehd_moment(a, b, p_max, np.broadcast_to(h, spin.shape), spin, eta0=eta0,
+                                     alpha_p=alpha_p, limiting_shear_coefficient=c_L)
+    fractions = []
+    for k, w in enumerate(omega):
+        for i in range(2):
+            for j in range(2):
+                ref, frac = _direct_capped_drilling(a[i, j], b[i, j], p_max[i, j], h[i, j], w, eta0, alpha_p, c_L)
+                fractions.append(frac)
+                assert M[k, i, j] == pytest.approx(ref, rel=1e-13)
+    assert min(fractions) == 0.0 and max(fractions) == 1.0 and any(0 < f < 1 for f in fractions)
+
+
+def test_drilling_moment_without_film_is_fully_capped():
+    # h = 0 (standstill: no film, Eq. 3 with u = 0): the fluid shear is unbounded, the whole contact
+    # carries c_L p: M = 4 int int c_L p r dA; must be finite (it is weighted by 1 - lambda = 0 in
+    # Eq. 8, and 0 * nan would poison the torque); reference the pointwise integral above, 1e-13
+    a, b, p_max = np.array([[0.4e-3, 0.3e-3]]), np.array([[0.1e-3, 0.2e-3]]), np.array([[1.5e9, 1.0e9]])
+    M = friction.drilling_ehd_moment(a, b, p_max, np.zeros((1, 2)), np.zeros((1, 2)), eta0=0.05,
+                                     alpha_p=2e-8, limiting_shear_coefficient=0.05)
+    for j in range(2):
+        ref, frac = _direct_capped_drilling(a[0, j], b[0, j], p_max[0, j], 1e-300, 1.0, 0.05, 2e-8, 0.05)
+        assert frac == 1.0
+        assert M[0, j] == pytest.approx(ref, rel=1e-13)
