@@ -8,7 +8,6 @@ import math
 
 import numpy as np
 import pytest
-
 from ballscrew_mechanical import MechanicalModel, MechanicalOptions, friction
 
 FRICTION_MODELS = ["steinert", "olaru"]
