@@ -28,12 +28,11 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
+from helpers.golden import VOLATILE, flatten
 from helpers.scenarios import MINIMAL_SCENARIO_YAML
 
 REL, ZERO_ABS = 1e-12, 1e-12
 VERSIONS = (2, 3)
-NOT_COMPARED = ("wall_time_s", "fmi_version")
-"""Summary keys that differ by design (checked separately: fmi_version)."""
 
 ALGORITHMS = ("uh", "iterative")
 SCENARIO = MINIMAL_SCENARIO_YAML.format(rig="wzl_test_rig") + """\
@@ -58,17 +57,6 @@ def _assert_same(actual, reference, what: str) -> None:
     tol = np.where(r == 0.0, ZERO_ABS, REL * np.abs(r))
     same = (np.abs(a - r) <= tol) | (np.isnan(a) & np.isnan(r))
     assert same.all(), (what, np.argwhere(~same)[:5].tolist(), a[~same][:5], r[~same][:5])
-
-
-def _flatten(value, prefix=""):
-    if isinstance(value, dict):
-        for k, v in value.items():
-            yield from _flatten(v, f"{prefix}.{k}" if prefix else k)
-    elif isinstance(value, list):
-        for i, v in enumerate(value):
-            yield from _flatten(v, f"{prefix}[{i}]")
-    else:
-        yield prefix, value
 
 
 @pytest.fixture(scope="module")
@@ -123,11 +111,11 @@ def test_each_run_used_its_fmi_version(runs, cache_dir):
 
 
 def test_summary_numbers_equal(runs):
-    ref, fmi3 = (dict(_flatten(_summary(runs[v]))) for v in VERSIONS)
+    ref, fmi3 = (dict(flatten(_summary(runs[v]))) for v in VERSIONS)
     assert ref.keys() == fmi3.keys()
     numbers = 0
     for key, want in ref.items():
-        if key in NOT_COMPARED:
+        if key in VOLATILE:
             continue
         got = fmi3[key]
         if isinstance(want, float) and not isinstance(want, bool):

@@ -39,19 +39,20 @@ def abs_tolerance(key: str) -> float:
     return max([ABS] + [tol for suffix, tol in ABS_BY_SUFFIX.items() if key.endswith(suffix)])
 
 
-def _flatten(value, prefix=""):
+def flatten(value, prefix=""):
+    """(path, leaf) of every leaf of a nested summary.json value (``load_cases[0].preload_N``)."""
     if isinstance(value, dict):
         for k, v in value.items():
-            yield from _flatten(v, f"{prefix}.{k}" if prefix else k)
+            yield from flatten(v, f"{prefix}.{k}" if prefix else k)
     elif isinstance(value, list):
         for i, v in enumerate(value):
-            yield from _flatten(v, f"{prefix}[{i}]")
+            yield from flatten(v, f"{prefix}[{i}]")
     else:
         yield prefix, value
 
 
 def compare(actual: dict, expected: dict) -> list[str]:
-    a, e = dict(_flatten(actual)), dict(_flatten(expected))
+    a, e = dict(flatten(actual)), dict(flatten(expected))
     problems = [f"missing {k}" for k in e if k not in a] + [f"unexpected {k}" for k in a if k not in e]
     for key, want in e.items():
         got = a.get(key)

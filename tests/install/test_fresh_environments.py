@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 
 from helpers import ROOT
-from helpers.golden import GOLDEN, VOLATILE, compare
+from helpers.golden import GOLDEN, VOLATILE, compare, flatten
 
 
 def _venv(folder: Path) -> Path:
@@ -85,8 +85,7 @@ def test_wheel_in_a_fresh_venv_runs_the_quick_scenario_from_another_folder(wheel
     assert (tmp_path / "user_cache" / "fmus" / "fmi3" / "BallScrewMechanical.fmu").is_file()
     summary3 = json.loads((elsewhere / "out3" / "summary.json").read_text())
     assert summary3["fmi_version"] == 3 and summary["fmi_version"] == 2
-    numbers2 = dict(_numbers({k: v for k, v in summary.items() if k not in VOLATILE}))
-    numbers3 = dict(_numbers({k: v for k, v in summary3.items() if k not in VOLATILE}))
+    numbers2, numbers3 = dict(_numbers(summary)), dict(_numbers(summary3))
     assert numbers3.keys() == numbers2.keys() and len(numbers2) > 40  # 46 numbers: sensors, heat flows, load cases
     for key, value in numbers2.items():
         assert numbers3[key] == pytest.approx(value, rel=1e-12, abs=1e-12), key
@@ -95,16 +94,11 @@ def test_wheel_in_a_fresh_venv_runs_the_quick_scenario_from_another_folder(wheel
     assert bad.returncode == 2 and "Traceback" not in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
 
 
-def _numbers(value, path: str = ""):
-    """(path, number) of every number in a nested summary.json value."""
-    if isinstance(value, dict):
-        for key, item in value.items():
-            yield from _numbers(item, f"{path}.{key}")
-    elif isinstance(value, list):
-        for i, item in enumerate(value):
-            yield from _numbers(item, f"{path}[{i}]")
-    elif isinstance(value, (int, float)) and not isinstance(value, bool):
-        yield path, value
+def _numbers(summary: dict):
+    """(path, number) of every number of a summary.json but its VOLATILE keys."""
+    for path, value in flatten({k: v for k, v in summary.items() if k not in VOLATILE}):
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            yield path, value
 
 
 CHILD_RUN = """
