@@ -156,13 +156,14 @@ def test_broken_python_environment_fails_instantiate_cleanly(driver, fmus, tmp_p
 
 
 def test_processes_loading_both_fmus_exit_cleanly(driver, fmus):
-    """30 C-driver and 30 FMPy processes, each loading, stepping and freeing both FMUs, exit with 0.
+    """12 C-driver and 12 FMPy processes, each loading, stepping and freeing both FMUs, exit with 0.
 
     Regression test of pythonfmu's double release of its interpreter state at exit (heap corruption,
     abort in libgfortran's exit-time destructor); without the loader's atexit fix about 6 in 10
-    C-driver runs aborted. Two processes at a time, one step each: the runtime is the start-up."""
+    C-driver runs aborted, so 12 runs all pass with the bug present with probability 0.4^12 = 2e-5.
+    Two processes at a time, one step each: the runtime is the start-up (~3 s a process)."""
     runs = [_run(fmus["BallScrewThermal"], steps=1), _run(fmus["BallScrewMechanical"], steps=1)]
-    commands = [_driver_args(driver, runs)] * 30 + [_fmpy_args(runs)] * 30
+    commands = [_driver_args(driver, runs)] * 12 + [_fmpy_args(runs)] * 12
     def run(cmd):
         return subprocess.run(cmd, env={}, capture_output=True, text=True, check=False)
 
