@@ -12,11 +12,10 @@ FMICallException.
 from __future__ import annotations
 
 import math
-import resource
 
 import numpy as np
 import pytest
-from helpers.fmu import fmus_of_version
+from helpers.fmu import CYCLES, MEMORY_BOUND_KIB, SOLVE_EVERY, fmus_of_version, rss_kib
 
 from ballscrew_cosim.fmi.backend import FmuInstance, mechanical_parameters_fmi, thermal_parameters_fmi
 
@@ -208,22 +207,6 @@ def test_unknown_reference_or_wrong_type_is_an_error_naming_them_and_the_instanc
     assert not problems, problems
 
 
-def _rss_kib() -> int:
-    with open("/proc/self/status") as fh:
-        for line in fh:
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1])
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-
-
-CYCLES = 500
-MEMORY_BOUND_KIB = 60 * 1024
-"""Allowed RSS growth over the 500 cycles after a warm-up of 20: the bound of the FMI 2.0 test
-(test_fmu_robustness.py, 120 kB per cycle)."""
-SOLVE_EVERY = {"BallScrewThermal": 1, "BallScrewMechanical": 50}
-"""Cycles between a step and an output read, as in the FMI 2.0 test (the first solve of a mechanical
-instance builds the nut configuration, ~0.2 s). Every cycle instantiates, initialises, terminates
-and frees."""
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -242,7 +225,7 @@ def test_500_instantiate_step_free_cycles(fmus3, quick_scenario, name):
     try:
         for i in range(CYCLES + 20):
             if i == 20:
-                start = _rss_kib()
+                start = rss_kib()
             fmu.instantiate(logMessage=lambda *args: None)
             if params:
                 fmu.setFloat64([vr["time_increment"]], [params["time_increment"]])
@@ -253,7 +236,7 @@ def test_500_instantiate_step_free_cycles(fmus3, quick_scenario, name):
                 assert math.isfinite(fmu.getFloat64([out])[0])
             fmu.terminate()
             fmu.fmi3FreeInstance(fmu.component)
-        growth = _rss_kib() - start
+        growth = rss_kib() - start
     finally:
         fmu.freeLibrary()
     assert growth < MEMORY_BOUND_KIB, f"RSS grew by {growth} KiB over {CYCLES} cycles"

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import math
-import resource
 
 import pytest
+from helpers.fmu import CYCLES, MEMORY_BOUND_KIB, SOLVE_EVERY, rss_kib
 
 from ballscrew_cosim.fmi.backend import FmuInstance, mechanical_parameters_fmi, thermal_parameters_fmi
 from ballscrew_cosim.coupling.protocol import SolverFailure
@@ -81,22 +81,6 @@ def test_mechanical_non_finite_temperature_is_an_error(mechanical):
     assert abs(mechanical.real_getter(["displacement"])()[0]) < 1e-9  # cold, unloaded: zero
 
 
-def _rss_kib() -> int:
-    with open("/proc/self/status") as fh:
-        for line in fh:
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1])
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-
-
-CYCLES = 500
-MEMORY_BOUND_KIB = 60 * 1024
-"""Allowed RSS growth over the 500 cycles after a warm-up of 20 (60 MiB: 120 kB per cycle)."""
-SOLVE_EVERY = {"BallScrewThermal": 1, "BallScrewMechanical": 50}
-"""Cycles between a step and an output read. The mechanical FMU solves when a step checks its
-outputs or when an output is read; the first solve of an instance builds the nut configuration
-(~0.2 s), so only every 50th cycle steps and reads (10 full solves) to keep the test fast. Every
-cycle instantiates, initialises, terminates and frees."""
 
 
 @pytest.mark.parametrize("name", ["BallScrewThermal", "BallScrewMechanical"])
@@ -115,7 +99,7 @@ def test_500_instantiate_step_free_cycles(built_fmus, quick_scenario, name):
     try:
         for i in range(CYCLES + 20):
             if i == 20:
-                start = _rss_kib()
+                start = rss_kib()
             fmu.instantiate()
             if params:
                 fmu.setReal([vr["time_increment"]], [params["time_increment"]])
@@ -127,7 +111,7 @@ def test_500_instantiate_step_free_cycles(built_fmus, quick_scenario, name):
                 assert math.isfinite(fmu.getReal([out])[0])
             fmu.terminate()
             fmu.fmi2FreeInstance(fmu.component)
-        growth = _rss_kib() - start
+        growth = rss_kib() - start
     finally:
         fmu.freeLibrary()
     assert growth < MEMORY_BOUND_KIB, f"RSS grew by {growth} KiB over {CYCLES} cycles"

@@ -25,7 +25,7 @@ from helpers import fmu as fmu_helpers
 from helpers.fmi_calls import DISCARD, ERROR, OK, Unpacked, run_script, unpack
 
 # The FMI 2 memory bound and cycle plan (one definition, tests/fmu/test_fmu_robustness.py).
-from test_fmu_robustness import CYCLES, MEMORY_BOUND_KIB, SOLVE_EVERY
+from helpers.fmu import CYCLES, MEMORY_BOUND_KIB, SOLVE_EVERY
 
 NATIVE = Path(__file__).parent / "native"
 NAMES = ("BallScrewThermal", "BallScrewMechanical")

@@ -2,7 +2,27 @@
 message recorded (used in child interpreters too)."""
 from __future__ import annotations
 
+import resource
 from pathlib import Path
+
+CYCLES = 500
+"""Instantiate / free cycles of the memory tests (FMI 2.0 and 3.0, FMPy and the C host)."""
+MEMORY_BOUND_KIB = 60 * 1024
+"""Allowed RSS growth over the cycles after a warm-up of 20 (60 MiB: 120 kB per cycle)."""
+SOLVE_EVERY = {"BallScrewThermal": 1, "BallScrewMechanical": 50}
+"""Cycles between a step and an output read. The mechanical FMU solves when a step checks its
+outputs or when an output is read; the first solve of an instance builds the nut configuration
+(~0.2 s), so only every 50th cycle steps and reads (10 full solves) to keep the test fast. Every
+cycle instantiates, initialises, terminates and frees."""
+
+
+def rss_kib() -> int:
+    """This process's resident set size [KiB] (/proc/self/status VmRSS; else the peak from getrusage)."""
+    with open("/proc/self/status") as fh:
+        for line in fh:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1])
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 
 
 def fmu_slave(fmu_dir: Path, name: str, log: list, instance: str = "probe"):
