@@ -114,11 +114,11 @@ class FrontEndRules:
             getter=lambda: self._refused, initial="calculated")
 
     def _start_rules(self) -> None:
-        self._outputs = [vr for vr, e in self._entries.items()
-                         if e.spec.causality == "output" and e.spec.kind == "Real" and e.spec.variability != "constant"]
-        self._settable_specs = list({id(e.spec): e.spec for e in self._entries.values() if e.spec.settable}.values())
-        self._real_parameters = [e.spec for e in self._entries.values()
-                                 if e.spec.causality == "parameter" and e.spec.kind == "Real" and e.element in (None, 0)]
+        specs = list({id(e.spec): e.spec for e in self._entries.values()}.values())
+        self._real_outputs = [spec for spec in specs
+                              if spec.causality == "output" and spec.kind == "Real" and spec.variability != "constant"]
+        self._settable_specs = [spec for spec in specs if spec.settable]
+        self._real_parameters = [spec for spec in specs if spec.causality == "parameter" and spec.kind == "Real"]
 
     def refuse(self, message: str) -> None:
         """Mark the current call as refused, with one error message in the FMI log."""
@@ -196,16 +196,11 @@ class FrontEndRules:
     def _non_finite_output(self) -> str:
         """"name = value" of the first Real output value that is not finite, else ""."""
         self.adapter.refresh()
-        seen = set()
-        for vr in self._outputs:
-            spec = self._entries[vr].spec
-            if id(spec) in seen:
-                continue
-            seen.add(id(spec))
+        for spec in self._real_outputs:
             value = np.asarray(spec.getter(), dtype=float)
             bad = np.flatnonzero(~np.isfinite(value.ravel()))
             if bad.size:
-                name = spec.name if spec.size is None else spec.fmi2_names()[bad[0]]
+                name = Entry(spec, None if spec.size is None else int(bad[0])).name
                 return f"{name} = {float(value.ravel()[bad[0]])!r}"
         return ""
 
