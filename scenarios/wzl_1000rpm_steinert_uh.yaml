@@ -5,6 +5,8 @@
 name: wzl_1000rpm_steinert_uh
 description: WZL rig, 1000 rpm pendulum travel for 20 min, Steinert friction fed back, UH with 10 exchanges
 rig: wzl_test_rig
+# preload and load-path offset calibrated on the rig's measured cold load test (calibration_wzl_cold.yaml)
+rig_overlay: calibrated/wzl_cold/rig_overlay.yaml
 duration_s: 1200
 ambient_degC: 20.0
 operating_cycle:
@@ -29,3 +31,5 @@ load_cases:
 outputs:
   record_every_s: 20
   plots: false
+uncertainty:
+  calibration_result: calibrated/wzl_cold/result.json

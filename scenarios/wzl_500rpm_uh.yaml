@@ -3,6 +3,8 @@
 name: wzl_500rpm_uh
 description: WZL rig, 500 rpm pendulum travel for 3 h, UH with 36 exchange steps (5 min), weighted_mean_v2, stribeck_table
 rig: wzl_test_rig
+# preload and load-path offset calibrated on the rig's measured cold load test (calibration_wzl_cold.yaml)
+rig_overlay: calibrated/wzl_cold/rig_overlay.yaml
 duration_s: 10800
 ambient_degC: 20.0
 operating_cycle:
@@ -29,3 +31,5 @@ load_cases:
 outputs:
   record_every_s: 10
   plots: true
+uncertainty:
+  calibration_result: calibrated/wzl_cold/result.json

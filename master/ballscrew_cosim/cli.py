@@ -126,7 +126,7 @@ def _cmd_build_fmus(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from .run import default_output_folder, run_scenario
+    from .run import default_output_folder, run_scenario, summary_text
     from .scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
@@ -139,24 +139,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else default_output_folder(scenario.name)
     summary = run_scenario(scenario, out, backend=args.backend, progress=not args.no_progress,
                            calibration_result=args.calibration_result)
-    print(f"load cases with the test nut at {summary['load_case_nut_position_m'] * 1000:.1f} mm "
-          "(displacement: MTPlus = nut centre to the spindle under it; sensor = the rig's displacement sensor)")
-    print(f"{'load N':>8} {'MTPlus cold um':>15} {'MTPlus warm um':>15} {'sensor cold um':>15} "
-          f"{'sensor warm um':>15} {'preload cold N':>15} {'preload warm N':>15}")
-    for lc in summary["load_cases"]:
-        print(f"{lc['axial_load_N']:>8g} {lc['displacement_cold_um']:>15.4f} {lc['displacement_warm_um']:>15.4f} "
-              f"{lc['sensor_displacement_cold_um']:>15.4f} {lc['sensor_displacement_warm_um']:>15.4f} "
-              f"{lc['preload_cold_N']:>15.1f} {lc['preload_warm_N']:>15.1f}")
-    if "uncertainty" in summary:
-        k = summary["uncertainty"]["sigma"]
-        for lc in summary["load_cases"]:
-            lo, hi = lc["displacement_warm_um_band"]
-            plo, phi = lc["preload_warm_N_band"]
-            print(f"{lc['axial_load_N']:g} N: warm displacement {lc['displacement_warm_um']:.4f} um "
-                  f"[{lo:.4f}, {hi:.4f}], warm preload {lc['preload_warm_N']:.1f} N [{plo:.1f}, {phi:.1f}] "
-                  f"(+/- {k:g} sigma)")
-        for w in summary["uncertainty"]["warnings"]:
-            print(f"warning: {w}", file=sys.stderr)
+    print(summary_text(summary))
+    for w in summary.get("uncertainty", {}).get("warnings", []):
+        print(f"warning: {w}", file=sys.stderr)
     print(f"results in {out}/  (wall time {summary.get('wall_time_s', float('nan')):.1f} s)")
     return EXIT_OK
 

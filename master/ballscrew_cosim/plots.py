@@ -27,7 +27,8 @@ def write_plots(scenario: Scenario, result: CouplingResult, coupling_nodes: dict
         if not constant:
             written.append(_sensors(result, plot_dir / "sensors.png"))
         written.append(_axis_temperatures(scenario, result, coupling_nodes, plot_dir / "temperature_along_axis.png"))
-        written.append(_displacement(result, plot_dir / "displacement_vs_load.png", bands))
+        written.append(_displacement(result, plot_dir / "displacement_vs_load.png", bands,
+                                    scenario.rig_data.displacement_sensor.mount))
         written.append(_pressure({"cold": result.friction_cold, "warm": result.friction_warm},
                                  "Contact pressure per ball, cold and warm (cf. thesis Fig. 50)",
                                  plot_dir / "contact_pressure_cold_warm.png"))
@@ -113,29 +114,32 @@ def _axis_temperatures(scenario: Scenario, result: CouplingResult, coupling_node
     return _save(fig, path)
 
 
-def _displacement(result: CouplingResult, path: Path, bands: dict | None = None) -> Path:
+def _displacement(result: CouplingResult, path: Path, bands: dict | None = None,
+                  sensor_mount: str = "thread_at_test_nut") -> Path:
     loads = np.array([lc.axial_load_N for lc in result.load_cases], dtype=float)
     fig, ax = plt.subplots(figsize=(7, 4.5))
     lines = {}
     lines["cold"], = ax.plot(loads, [lc.cold.displacement_m * 1e6 for lc in result.load_cases], "o-",
-                             label="cold (no thermal delta)")
+                             label="cold (before the run)")
     lines["warm"], = ax.plot(loads, [lc.warm.displacement_m * 1e6 for lc in result.load_cases], "s-",
                              label="warm (end of run)")
-    for which, marker in (("cold", "o--"), ("warm", "s--")):
-        ax.plot(loads, [getattr(lc, which).sensor_displacement_m * 1e6 for lc in result.load_cases], marker,
-                color=lines[which].get_color(), mfc="none", label=f"{which}, the rig's displacement sensor reads")
-    if bands is not None:
+    if sensor_mount != "thread_at_test_nut":  # else the sensor reads the displacement itself
+        for which, marker in (("cold", "o--"), ("warm", "s--")):
+            ax.plot(loads, [getattr(lc, which).sensor_displacement_m * 1e6 for lc in result.load_cases], marker,
+                    color=lines[which].get_color(), mfc="none", label=f"{which}, the sensor on the {sensor_mount}")
+    if bands is not None and bands["uncertainty"].get("band_meaningful", True):
         k = bands["uncertainty"]["sigma"]
         order = np.argsort(loads)
         for which in ("cold", "warm"):
             b = np.array([c[f"displacement_{which}_um_band"] for c in bands["load_cases"]], dtype=float)
             ax.fill_between(loads[order], b[order, 0], b[order, 1], color=lines[which].get_color(), alpha=0.25,
-                            lw=0, label=f"{which} +/- {k:g} sigma (calibration covariance, linearised)")
-    ax.set_xlabel("axial load on the test nut [N]")
-    ax.set_ylabel("displacement [um]: nut to spindle (MTPlus, solid), sensor (dashed)")
-    ax.set_title(f"Axial displacement, cold and warm, nut at {result.load_case_nut_position_m * 1000:.0f} mm "
-                 "(cf. thesis Fig. 48)")
-    ax.legend()
+                            lw=0, label=f"{which} +/- {k:g} sigma")
+    ax.set_xlabel("axial load on the test nut (load sensor) [N]")
+    ax.set_ylabel("displacement of the test nut [um]")
+    cold_z, warm_z = result.load_case_nut_positions_m
+    ax.set_title(f"Test nut relative to the thread next to it (cf. thesis Fig. 48)\nnut at {cold_z * 1000:.0f} mm "
+                 f"cold, {warm_z * 1000:.0f} mm warm", fontsize=10)
+    ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     return _save(fig, path)
 

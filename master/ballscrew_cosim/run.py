@@ -53,9 +53,11 @@ def run_scenario(scenario: Scenario, out_dir: Path, backend: Literal["fmu", "inp
     progress
         Show a tqdm progress bar on stderr.
     calibration_result
-        result.json of a mechanical calibration: the load cases get +/- 2 sigma bands of cold and
-        warm displacement and preload from its covariance (:mod:`ballscrew_cosim.uncertainty`); the
-        scenario's rig must carry the calibrated values (``rig_overlay``).
+        result.json of a mechanical calibration (default: the scenario's
+        ``uncertainty.calibration_result``): the load cases get +/- 2 sigma bands of cold and warm
+        displacement and preload from its covariance, the thermal uncertainty and the load-test
+        position (:mod:`ballscrew_cosim.uncertainty`); the scenario's rig must be the calibration's
+        and carry the calibrated values (``rig_overlay``).
 
     Returns
     -------
@@ -73,12 +75,15 @@ def run_scenario(scenario: Scenario, out_dir: Path, backend: Literal["fmu", "inp
         raise UserInputError(f"backend '{backend}'; allowed: 'fmu' or 'inprocess'")
     check_before_run(scenario)
     calibration = None
+    if calibration_result is None:
+        calibration_result = scenario.calibration_result_path
     if calibration_result is not None:  # checked before the run: a mistake costs no run time
         from .coupling.sides import mechanical_rig
         from .uncertainty import check_rig_carries_calibration, load_calibration_result
 
         calibration = load_calibration_result(calibration_result)
-        check_rig_carries_calibration(mechanical_rig(scenario), calibration, f"scenario '{scenario.name}'")
+        check_rig_carries_calibration(mechanical_rig(scenario), calibration, f"scenario '{scenario.name}'",
+                                      scenario.rig_path)
 
     with OutputFolder(out_dir) as folder:  # locked, checked and staged before the simulation
         stage = folder.staging
@@ -136,10 +141,13 @@ def summary_dict(scenario: Scenario, result: CouplingResult, wall_time_s: float,
     constant = scenario.thermal.constant_temperatures_degC is not None
     load_cases = [{
         "axial_load_N": lc.axial_load_N,
+        "nut_load_N": lc.nut_load_N,
         "displacement_cold_um": lc.cold.displacement_m * 1e6,
         "displacement_warm_um": lc.warm.displacement_m * 1e6,
         "sensor_displacement_cold_um": lc.cold.sensor_displacement_m * 1e6,
         "sensor_displacement_warm_um": lc.warm.sensor_displacement_m * 1e6,
+        "spindle_windup_cold_um": lc.cold.spindle_windup_m * 1e6,
+        "spindle_windup_warm_um": lc.warm.spindle_windup_m * 1e6,
         "preload_cold_N": lc.cold.preload_force_N,
         "preload_warm_N": lc.warm.preload_force_N,
     } for lc in result.load_cases]
@@ -153,7 +161,8 @@ def summary_dict(scenario: Scenario, result: CouplingResult, wall_time_s: float,
         "backend": backend,
         "fmi_version": scenario.fmu.fmi_version if backend == "fmu" else None,
         "duration_s": scenario.duration_s,
-        "load_case_nut_position_m": result.load_case_nut_position_m,
+        "load_case_nut_positions_m": dict(zip(("cold", "warm"), result.load_case_nut_positions_m)),
+        "displacement_sensor": scenario.rig_data.displacement_sensor.mount,
         "load_cases": load_cases,
         "sensors_degC": None if constant else {n: _finite(out[n] - KELVIN_OFFSET_K) for n in SENSOR_NAMES},
         "nut_friction_torque_Nm": {
@@ -173,6 +182,31 @@ def summary_dict(scenario: Scenario, result: CouplingResult, wall_time_s: float,
     if bands is not None:
         summary["uncertainty"] = bands["uncertainty"]
     return summary
+
+
+def summary_text(summary: dict) -> str:
+    """The load-case table (and the warm band with its width) that ``ballscrew run`` prints (its
+    warnings go to stderr)."""
+    pos = summary["load_case_nut_positions_m"]
+    lines = [f"load cases with the test nut at {pos['cold'] * 1000:.1f} mm (cold, before the run) and "
+             f"{pos['warm'] * 1000:.1f} mm (warm, where the run ends); displacement = test nut relative to the "
+             f"thread next to it; sensor = the rig's displacement sensor ({summary['displacement_sensor']})",
+             f"{'load N':>8} {'cold um':>10} {'warm um':>10} {'sensor cold':>12} {'sensor warm':>12} "
+             f"{'wind-up um':>10} {'preload cold N':>15} {'preload warm N':>15}"]
+    for lc in summary["load_cases"]:
+        lines.append(f"{lc['axial_load_N']:>8g} {lc['displacement_cold_um']:>10.4f} {lc['displacement_warm_um']:>10.4f} "
+                     f"{lc['sensor_displacement_cold_um']:>12.4f} {lc['sensor_displacement_warm_um']:>12.4f} "
+                     f"{lc['spindle_windup_warm_um']:>10.4f} {lc['preload_cold_N']:>15.1f} {lc['preload_warm_N']:>15.1f}")
+    unc = summary.get("uncertainty")
+    if unc is not None:
+        k = unc["sigma"]
+        for lc in summary["load_cases"]:
+            lo, hi = lc["displacement_warm_um_band"]
+            plo, phi = lc["preload_warm_N_band"]
+            lines.append(f"{lc['axial_load_N']:g} N: warm displacement {lc['displacement_warm_um']:.4f} um "
+                         f"[{lo:.4f}, {hi:.4f}] (width {hi - lo:.4f} um), warm preload {lc['preload_warm_N']:.1f} N "
+                         f"[{plo:.1f}, {phi:.1f}] (+/- {k:g} sigma)")
+    return "\n".join(lines)
 
 
 def versions(info: dict[str, Any]) -> dict[str, str]:

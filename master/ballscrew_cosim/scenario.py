@@ -211,8 +211,9 @@ class LoadCases(StrictModel):
         description="external axial loads on the test nut for the displacement test [N]")
     nut_position_m: float | None = Field(
         default=None, allow_inf_nan=False,
-        description="test-nut centre [m from the motor-side spindle end] where the cold and the warm load cases "
-                    "are solved (one experiment); default: the middle of the operating cycle's travel")
+        description="test-nut centre [m from the motor-side spindle end] where both the cold and the warm load "
+                    "cases are solved; default: where the nut stands, the cycle's start for the cold test (before "
+                    "the run) and its position at the end of the run for the warm test")
 
     @model_validator(mode="after")
     def _finite(self) -> "LoadCases":
@@ -262,6 +263,27 @@ class FmuSettings(StrictModel):
         if type(value) is not int or value not in FMI_VERSIONS:  # 2.0, true, '3': refused
             raise InputValueError("", value, " or ".join(map(str, FMI_VERSIONS)))
         return value
+
+
+class UncertaintySettings(StrictModel):
+    """The prediction band of the load cases (:mod:`ballscrew_cosim.uncertainty`)."""
+
+    calibration_result: str | None = Field(
+        default=None, min_length=1,
+        description="result.json of a mechanical calibration, relative to the scenario file: the load cases get a "
+                    "+/- 2 sigma band (ballscrew run --calibration-result overrides it); default: no band")
+    nut_temperature_sigma_K: float = Field(
+        default=0.4, ge=0, le=50, allow_inf_nan=False,
+        description="standard uncertainty of the warm nut temperatures [K]; default from thesis Fig. 31: the "
+                    "calibrated thermal model's error on the test nut (T1, 500 rpm) is -1.30 % of about 28 degC")
+    spindle_temperature_sigma_K: float = Field(
+        default=1.0, ge=0, le=50, allow_inf_nan=False,
+        description="standard uncertainty of the warm spindle temperatures [K]; default from thesis §3.2: the "
+                    "spindle is measured only by a thermal camera of +/- 2 degC accuracy, read as 2 sigma")
+    load_test_position_sigma_mm: float = Field(
+        default=25.0, ge=0, le=1000, allow_inf_nan=False,
+        description="standard uncertainty of where the nut stood during the load tests [mm]; default assumed: "
+                    "the thesis does not say (test_rig.md), half a test-nut length")
 
 
 class InputFileWithRig(StrictModel):
@@ -319,6 +341,13 @@ class Scenario(InputFileWithRig):
     load_cases: LoadCases = Field(default_factory=LoadCases)
     outputs: OutputSettings = Field(default_factory=OutputSettings)
     fmu: FmuSettings = Field(default_factory=FmuSettings)
+    uncertainty: UncertaintySettings = Field(default_factory=UncertaintySettings)
+
+    @property
+    def calibration_result_path(self) -> Path | None:
+        """``uncertainty.calibration_result`` resolved against the scenario file, or None."""
+        value = self.uncertainty.calibration_result
+        return (self._base_dir / value).resolve() if value else None
 
     @field_validator("name", mode="before")
     @classmethod
@@ -372,13 +401,15 @@ class Scenario(InputFileWithRig):
         return t + KELVIN_OFFSET_K
 
     @property
-    def load_case_nut_position_m(self) -> float:
-        """Where the cold and the warm load cases are solved [m]: ``load_cases.nut_position_m`` or
-        the middle of the cycle's travel."""
+    def load_case_nut_positions_m(self) -> tuple[float, float]:
+        """Where the cold and the warm load cases are solved [m]: ``load_cases.nut_position_m`` for
+        both, else where a rig is load-tested, where the nut stands: the cold test before the run
+        at the cycle's start, the warm test right after it where the cycle ends."""
         if self.load_cases.nut_position_m is not None:
-            return float(self.load_cases.nut_position_m)
-        lo, hi = self.cycle().position_range_m()
-        return 0.5 * (lo + hi)
+            z = float(self.load_cases.nut_position_m)
+            return z, z
+        cycle = self.cycle()
+        return cycle.nut_position(0.0), cycle.nut_position(float(self.duration_s))
 
     @property
     def exchange_steps(self) -> int:
@@ -398,8 +429,7 @@ class Scenario(InputFileWithRig):
         """The operating cycle in SI units."""
         rig = self.rig_data
         oc = self.operating_cycle
-        lo, _ = rig.nut_center_range_m()
-        start = lo if oc.start_position_mm is None else oc.start_position_mm / 1000.0
+        start = rig.parking_position_m() if oc.start_position_mm is None else oc.start_position_mm / 1000.0
         return PendulumCycle(
             travel_length_m=oc.travel_length_mm / 1000.0,
             max_speed_rad_s=oc.max_speed_rpm * RPM_TO_RAD_S,
@@ -415,12 +445,12 @@ class Scenario(InputFileWithRig):
         data["rig"] = str(self.rig_path)
         if self.rig_overlay_path is not None:
             data["rig_overlay"] = str(self.rig_overlay_path)
+        if self.calibration_result_path is not None:
+            data["uncertainty"]["calibration_result"] = str(self.calibration_result_path)
         if data["operating_cycle"]["start_position_mm"] is None:
             data["operating_cycle"]["start_position_mm"] = self.cycle().start_position_m * 1000.0
         if data["initial_temperature_degC"] is None:
             data["initial_temperature_degC"] = self.ambient_degC
-        if data["load_cases"]["nut_position_m"] is None:
-            data["load_cases"]["nut_position_m"] = self.load_case_nut_position_m
         return data
 
 

@@ -80,8 +80,10 @@ SCALAR_INPUTS = (
 """(FMI name, unit, description) of the scalar inputs."""
 
 SCALAR_OUTPUTS = (
-    ("displacement", "m", "test nut relative to spindle, 0 at the cold preloaded unloaded state"),
+    ("displacement", "m", "test nut relative to the screw thread next to it, 0 at the cold preloaded unloaded state"),
     ("sensor_displacement", "m", "reading of the rig's displacement sensor, 0 at the same state"),
+    ("spindle_windup", "m", ("the spindle's twist at the test nut as axial thread shift (test nut relative to the "
+                             "spindle under it minus displacement)")),
     ("preload_force", "N", "force in the preload spacer"),
     ("nut_friction_torque", "N.m", "nut friction torque of the chosen friction model"),
     ("solver_residual", "N", "force residual of the last solve"),
@@ -286,7 +288,7 @@ class MechanicalAdapter(FmuModelAdapter):
 
     def _empty_result(self) -> dict:
         """The outputs before the first solve: no load, no balls, no element temperatures yet."""
-        return {"displacement": 0.0, "sensor_displacement": 0.0, "preload_force": float(self.rig.preload.force_N),
+        return {"displacement": 0.0, "sensor_displacement": 0.0, "spindle_windup": 0.0, "preload_force": float(self.rig.preload.force_N),
                 "nut_friction_torque": 0.0, "nut_friction_curve": np.zeros(self._curve_speeds.size),
                 "solver_residual": 0.0, "iterations": 0, "status": 0, **self._nan_result()}
 
@@ -310,6 +312,7 @@ class MechanicalAdapter(FmuModelAdapter):
                 balls[key] = arr[:, 0] if arr.ndim == 2 else arr.ravel()  # column 0: the ball-screw contact
             result = {"displacement": float(res.displacement_m), "preload_force": float(res.preload_force_N),
                       "sensor_displacement": float(res.sensor_displacement_m),
+                      "spindle_windup": float(res.spindle_windup_m),
                       "nut_friction_torque": float(res.nut_friction_torque_Nm),
                       "nut_friction_curve": np.array(res.nut_friction_curve_Nm, dtype=float),
                       "solver_residual": float(res.residual_N), "iterations": int(res.iterations), "status": 0,
@@ -318,8 +321,8 @@ class MechanicalAdapter(FmuModelAdapter):
         except Exception as exc:  # noqa: BLE001
             self._fail(f"mechanical solve failed: {type(exc).__name__}: {exc}")
             return
-        if not (all(math.isfinite(result[k]) for k in ("displacement", "sensor_displacement", "preload_force",
-                                                        "nut_friction_torque"))
+        if not (all(math.isfinite(result[k]) for k in ("displacement", "sensor_displacement", "spindle_windup",
+                                                        "preload_force", "nut_friction_torque"))
                 and np.all(np.isfinite(result["nut_friction_curve"]))):
             self._fail("mechanical solve gave non-finite results")
             return
@@ -333,7 +336,7 @@ class MechanicalAdapter(FmuModelAdapter):
         self._failed_message = message
         self.log(message, True)
         nan = float("nan")
-        self._result = {"displacement": nan, "sensor_displacement": nan, "preload_force": nan,
+        self._result = {"displacement": nan, "sensor_displacement": nan, "spindle_windup": nan, "preload_force": nan,
                         "nut_friction_torque": nan, "nut_friction_curve": np.full(self._curve_speeds.size, nan),
                         "solver_residual": nan, "iterations": 0, "status": 1, **self._nan_result()}
 

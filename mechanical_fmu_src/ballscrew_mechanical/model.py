@@ -15,10 +15,15 @@ then works on a small dense system, with all balls evaluated at once.
 
 Sign conventions: z from the motor-side spindle end. A positive ``axial_load_N`` pushes the test nut
 towards the motor (-z): it loads the test nut's balls and unloads the counter nut's. The reported
-``displacement_m`` is positive when the test nut moves towards the motor relative to the spindle
-point under its centre, zero at the cold, preloaded, unloaded state (MTPlus). ``sensor_displacement_m``
-is what the rig's displacement sensor reads (rig section ``displacement_sensor``, :meth:`sensor_reading`),
-in the same sign convention and zeroed at the same state.
+``displacement_m`` is positive when the test nut moves towards the motor relative to the screw
+thread next to it (the thread point at the nut centre: spindle u_z - P phi_z / 2 pi), zero at the
+cold, preloaded, unloaded state: what a sensor riding the thread at the nut reads, and the thesis'
+comparison quantity (§3.2, §6.5). The spindle is held in torsion only at the motor coupling, so
+under load it winds up between coupling and nut and the nut follows the thread;
+``spindle_windup_m`` is that part (test nut relative to the spindle point under it, minus
+``displacement_m``). ``sensor_displacement_m`` is what the rig's displacement sensor reads (rig
+section ``displacement_sensor``, :meth:`sensor_reading`), in the same sign convention and zeroed at
+the same state.
 
 Temperatures: every element has the temperature mapped from the coupling nodes (thesis §6.3);
 thermal strain is alpha (T - T_assembly), T_assembly the rig's ``assembly_temperature_degC`` at which
@@ -91,6 +96,8 @@ class MechanicalResult:
     preload_force_N: float
     nut_friction_torque_Nm: float
     sensor_displacement_m: float
+    spindle_windup_m: float            # displacement of the test nut relative to the spindle under it minus
+                                       # displacement_m: the thread's axial shift by the spindle's twist
     nut_friction_curve_Nm: np.ndarray  # (K,) at friction_curve_speeds_rad_s(rig)
     friction_components: dict
     balls: BallResults
@@ -124,7 +131,7 @@ class _Configuration:
     idx: np.ndarray            # (n, 24) indices into R
     flat_idx: np.ndarray       # (n, 24*24) indices into the flattened R x R tangent
     T: np.ndarray | None       # rigid-body map q -> u_R (rigid_axial) or None
-    disp_op: np.ndarray        # (len(R),) displacement output operator
+    disp_op: np.ndarray        # (len(R),) displacement output operator: thread at the test nut - test nut
     spacer_tn: int             # R index of the test-nut spacer face u_z
     spacer_cn: int
     load_tn: int               # R index of the test-nut centre u_z (external load)
@@ -134,6 +141,7 @@ class _Configuration:
     sensor_cold: dict = field(default_factory=dict)   # initial temperature -> raw sensor reading
     u_warm: np.ndarray | None = None
     touch_op: np.ndarray | None = None          # (len(R),) test-nut u_z at the sensor's touch point
+    under_nut_op: np.ndarray | None = None      # (len(R),) spindle u_z under the test-nut centre - test nut
 
 
 class MechanicalModel:
@@ -164,6 +172,7 @@ class MechanicalModel:
         self._measured_curve = FrictionCurve.measured(rig).torques_Nm
         self._friction_reference: dict = {}
         self.thread = rig.spindle.thread
+        self.thread_shift_per_rad_m = self.thread.lead_m / (2 * math.pi)
         self.tn, self.cn = rig.nuts.test_nut, rig.nuts.counter_nut
         self._build_bodies()
         self._build_constraints()
@@ -393,11 +402,16 @@ class MechanicalModel:
         tnb = self.bodies["nut"]
         centre_node = int(np.argmin(np.abs(tnb.node_z_m)))
         load_tn = g2r[tnb.dof(centre_node, UZ)]
-        disp_op = np.zeros(nR)
         e, w = s.locate([zpos_tn])
-        disp_op[load_tn] -= 1.0
-        disp_op[g2r[s.dof(e[0], UZ)]] += 1 - w[0]
-        disp_op[g2r[s.dof(e[0] + 1, UZ)]] += w[0]
+        under_nut_op = np.zeros(nR)   # spindle u_z under the test-nut centre minus the nut's u_z (MTPlus)
+        under_nut_op[load_tn] -= 1.0
+        under_nut_op[g2r[s.dof(e[0], UZ)]] += 1 - w[0]
+        under_nut_op[g2r[s.dof(e[0] + 1, UZ)]] += w[0]
+        # a right-hand thread (theta = 2 pi z / P) turned by phi_z moves axially by -P phi_z / (2 pi)
+        # where it meets a non-rotating nut: the thread point next to the nut rides along
+        disp_op = under_nut_op.copy()
+        disp_op[g2r[s.dof(e[0], RZ)]] -= (1 - w[0]) * self.thread_shift_per_rad_m
+        disp_op[g2r[s.dof(e[0] + 1, RZ)]] -= w[0] * self.thread_shift_per_rad_m
         T = None
         if self.options.body_model == "rigid_axial":
             T = np.zeros((nR, 2))
@@ -407,6 +421,7 @@ class MechanicalModel:
                 T[rows, k2] = 1.0
         cfg = _Configuration(nut_position_m, bs, nut_index, R, S, S_sp, X, C, lu, coef, idx, flat_idx, T,
                              disp_op, i_tn, i_cn, load_tn)
+        cfg.under_nut_op = under_nut_op
         touch_e, touch_w = tnb.locate([self.rig.displacement_sensor.touch_point_z_m])
         cfg.touch_op = np.zeros(nR)
         cfg.touch_op[g2r[tnb.dof(touch_e[0], UZ)]] += 1 - touch_w[0]
@@ -767,6 +782,7 @@ class MechanicalModel:
                     float(self.spacer_force(cfg, uu, overlap))) for k, uu in enumerate(history_u)]
         spindle_field = self._spindle_field(cfg, u, f_th)
         displacement = float(cfg.disp_op @ u - d_ref)
+        windup = float(cfg.under_nut_op @ (u - u_ref)) - displacement
         ch = contact_characteristics(st)
         balls = BallResults(ch.normal_force_N, ch.contact_angle_rad, ch.max_pressure_Pa, ch.semi_axis_a_m,
                             ch.semi_axis_b_m, self._ball_z(cfg),
@@ -777,34 +793,43 @@ class MechanicalModel:
             displacement_m=displacement, preload_force_N=float(self.spacer_force(cfg, u, overlap)),
             nut_friction_torque_Nm=torque_on_curve_Nm(self.curve_speeds_rad_s, curve, spindle_speed_rad_s),
             sensor_displacement_m=self.sensor_reading(cfg, u, spindle_field, T0, holder, displacement),
+            spindle_windup_m=windup,
             nut_friction_curve_Nm=curve, friction_components=components, balls=balls, iterations=iters,
             residual_N=res, axial_load_N=axial_load_N, nut_position_m=nut_position_m,
             spindle_speed_rad_s=spindle_speed_rad_s, job=job, load_steps=steps, element_temperatures_K=element_T,
             spindle_node_z_m=self.spindle.node_z_m.copy(), spindle_displacement_m=spindle_field, step_history=history)
 
     # ------------------------------------------------------------------ displacement sensor
+    def _thread_axial_displacement_m(self, z_m: float, spindle_field: np.ndarray) -> float:
+        """Axial displacement of the thread where a non-rotating nut at ``z_m`` meets it [m]:
+        u_z - P phi_z / (2 pi) of the spindle there (right-hand thread, theta = 2 pi z / P)."""
+        u_z = float(np.interp(z_m, self.spindle.node_z_m, spindle_field[:, UZ]))
+        phi_z = float(np.interp(z_m, self.spindle.node_z_m, spindle_field[:, RZ]))
+        return u_z - self.thread_shift_per_rad_m * phi_z
+
     def _sensor_raw(self, cfg, u_R: np.ndarray, spindle_field: np.ndarray) -> float:
-        """Spindle u_z under the support nut's centre minus the test nut's u_z at the touch point [m]
+        """Thread under the support nut's centre minus the test nut's u_z at the touch point [m]
         (positive: the test nut moved towards the motor relative to the support nut). The support
-        nut is not in the mechanical model (§6.1): it rides on the spindle and follows the spindle
-        point under its centre."""
+        nut is not in the mechanical model (§6.1) and carries no load: it rides the thread, so it
+        follows the thread's axial motion, spindle twist included
+        (:meth:`_thread_axial_displacement_m`)."""
         z_support = cfg.nut_position_m + self.rig.nuts.support_nut.center_offset_m
-        u_support = float(np.interp(z_support, self.spindle.node_z_m, spindle_field[:, UZ]))
-        return u_support - float(cfg.touch_op @ u_R)
+        return self._thread_axial_displacement_m(z_support, spindle_field) - float(cfg.touch_op @ u_R)
 
     def sensor_reading(self, cfg, u_R: np.ndarray, spindle_field: np.ndarray, initial_temperature_K: float,
                        holder_temperature_K: float, displacement_m: float) -> float:
         """What the rig's displacement sensor reads [m], zero at the cold unloaded reference state.
 
-        ``mount: spindle_under_nut``: the MTPlus quantity ``displacement_m``. ``mount: support_nut``
-        (the WZL LVDT, thesis §3.1-3.2): s = [u_z,spindle(z_support) - u_z,test nut(touch point)]
-        - [the same at the reference] + alpha_h (T_h - T_initial) L_h: the holder (length L_h,
-        expansion alpha_h) grows from the support nut towards the test nut by alpha_h (T_h -
-        T_assembly) L_h, which the sensor reads as the test nut moving towards the motor; at the
-        reference the holder is at the initial temperature. Same sign as ``displacement_m``.
+        ``mount: thread_at_test_nut``: ``displacement_m``, the test nut relative to the thread next
+        to it (thesis §3.2, §6.5). ``mount: support_nut`` (a holder on a support nut, thesis §3.1,
+        Fig. 19): s = [thread(z_support) - u_z,test nut(touch point)] - [the same at the reference]
+        + alpha_h (T_h - T_initial) L_h: the holder (length L_h, expansion alpha_h) grows from the
+        support nut towards the test nut, which the sensor reads as the test nut moving towards the
+        motor; at the reference the holder is at the initial temperature. Same sign as
+        ``displacement_m``.
         """
         sensor = self.rig.displacement_sensor
-        if sensor.mount == "spindle_under_nut":
+        if sensor.mount == "thread_at_test_nut":
             return displacement_m
         key = round(initial_temperature_K, 9)
         holder_alpha = self.rig.materials[sensor.holder_material].thermal_expansion_1_K

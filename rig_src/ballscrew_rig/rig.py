@@ -228,9 +228,26 @@ class Preload(StrictModel):
     spacer_length_m: float = PosFloat
 
 
-SensorMount = Literal["spindle_under_nut", "support_nut"]
-"""What the displacement sensor is fixed to: the spindle point under the test nut (MTPlus, thesis
-§6.5) or the support nut (the WZL rig's LVDT holder, thesis §3.1-3.2)."""
+SensorMount = Literal["thread_at_test_nut", "support_nut"]
+"""What the displacement sensor reads the test nut against: the screw thread next to the test nut
+(the thesis' comparison quantity, §3.2 and §6.5) or a support nut on the same thread that carries
+the sensor's holder (thesis §3.1, Fig. 19)."""
+
+
+class LoadTestApparatus(StrictModel):
+    """How the rig's load test applies its force (thesis §3.1: hydraulic actuators on a second ball
+    screw, load sensors between actuator and test nut).
+
+    ``force_offset_N``: force measured by the load sensor but not reaching the test nut's balls
+    (guide friction of the test-nut table, a zero offset of the load sensor): the nut carries
+    ``F - force_offset_N`` when the test reads ``F``.
+    """
+
+    force_offset_N: float = Field(default=0.0, ge=-1.0e5, le=1.0e5, allow_inf_nan=False)
+
+    def nut_load_N(self, applied_load_N: float) -> float:
+        """Axial load on the test nut's balls for a load-test reading ``applied_load_N`` [N]."""
+        return float(applied_load_N) - self.force_offset_N
 
 
 class DisplacementSensor(StrictModel):
@@ -240,7 +257,7 @@ class DisplacementSensor(StrictModel):
     test nut's touch point; ``holder_length_m`` is the holder length between the clamp and the
     sensor tip (its thermal growth is in the reading), ``holder_material`` a key of ``materials``,
     ``touch_point_z_m`` the touch point in the test nut's own frame (origin at its centre).
-    ``spindle_under_nut``: the MTPlus quantity (holder values unused).
+    ``thread_at_test_nut``: the test nut relative to the thread next to it (holder values unused).
     """
 
     mount: SensorMount
@@ -441,6 +458,7 @@ class Rig(StrictModel):
     nuts: Nuts
     preload: Preload
     displacement_sensor: DisplacementSensor
+    load_test: LoadTestApparatus = Field(default_factory=LoadTestApparatus)
     sockets: dict[str, Socket]
     tables: dict[str, Table]
     supports: dict[str, Support]
@@ -532,6 +550,12 @@ class Rig(StrictModel):
         right = max(n.center_offset_m + n.length_m / 2 for n in dict(self.nuts).values())
         tr = self.spindle.travel_region
         return tr.z_start_m - left, tr.z_end_m - right
+
+    def parking_position_m(self) -> float:
+        """Where the test nut stands when no cycle says otherwise [m]: the motor-side end of
+        :meth:`nut_center_range_m`, where a pendulum cycle starts by default and where a load test
+        before the run is made."""
+        return self.nut_center_range_m()[0]
 
 
 def load_rig(path: Path | str, overlay: Path | str | None = None) -> Rig:

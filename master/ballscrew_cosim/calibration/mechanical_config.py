@@ -1,14 +1,16 @@
 """Mechanical calibration files (``stage: mechanical``): rig values fitted to a cold load test.
 
-A file names the parameters (dotted keys of mechanical rig values, with bounds), the measured cold
-load test (CSV: ``axial_load_N``, ``displacement_um``, optional ``nut_position_m`` and ``weight``)
-and the sensor. Validated like the thermal calibration files (pydantic, unknown key -> closest key,
+A file names the parameters (dotted keys of mechanical rig values, with bounds, the load test's
+``load_test.force_offset_N`` among them) and the measured cold load test (CSV: ``axial_load_N`` as
+the load sensor reads it, ``displacement_um``, optional ``nut_position_m`` and ``weight``).
+Validated like the thermal calibration files (pydantic, unknown key -> closest key,
 :class:`ballscrew_rig.UserInputError`, exit 2); paths are relative to the file.
 
-Sensor: the rig file has no displacement-sensor section yet. The only sensor is the mechanical
-model's own displacement: the test nut relative to the spindle under it (axial, at the nut centre,
-relative to the unloaded cold equilibrium), i.e. an LVDT between nut flange and screw with the
-spindle side measured at the nut. Positive load pushes the test nut towards the motor.
+The model's value is what the rig's displacement sensor reads (rig section ``displacement_sensor``;
+the shipped rig: the test nut relative to the thread next to it), cold, zeroed at the unloaded
+state, with the load on the nut less the rig's ``load_test.force_offset_N``, and the nut where it is
+parked before a run (``load_test.nut_position_m``, default the rig's parking position, the start of
+a default cycle). Positive load pushes the test nut towards the motor.
 """
 from __future__ import annotations
 
@@ -26,13 +28,13 @@ from pydantic import Field, model_validator
 from ..scenario import InputFileWithRig, read_input_file
 
 MECHANICAL_PREFIXES = ("nuts.test_nut.", "nuts.counter_nut.", "preload.", "materials.steel.youngs_modulus_Pa",
-                       "materials.steel.poisson_ratio", "spindle.thread.")
-"""Rig keys the mechanical model reads (MechanicalModel: spindle beam, nut bodies, balls, spacer)."""
+                       "materials.steel.poisson_ratio", "spindle.thread.", "load_test.")
+"""Rig keys the mechanical model or the load test reads (MechanicalModel: spindle beam, nut bodies,
+balls, spacer; the load test: the force that does not reach the nut)."""
 NOT_FITTABLE = ("turns", "balls_per_turn", "center_offset_m", "z_start_m", "z_end_m", "lead_m")
 """Geometry that is counted or places bodies: not a calibration parameter."""
 BOTH_NUTS = ("groove_conformity", "contact_angle_deg")
 """The model needs one value for both loaded nuts: these keys of the test nut set the counter nut too."""
-SENSOR = "test_nut_relative_to_spindle"
 MAX_POINTS = 10000
 
 
@@ -70,9 +72,10 @@ class MechanicalBound(StrictModel):
 
 class LoadTest(StrictModel):
     data: str = Field(min_length=1, description="CSV: axial_load_N, displacement_um[, nut_position_m][, weight]")
-    sensor: Literal["test_nut_relative_to_spindle"] = Field(
-        default=SENSOR, description="the model's displacement: test nut relative to the spindle under it (the rig "
-        "file has no displacement-sensor section yet)")
+    nut_position_m: float | None = Field(
+        default=None, allow_inf_nan=False,
+        description="test-nut centre during the test [m from the motor-side spindle end] for rows without "
+                    "nut_position_m; default: where the nut is parked before a run (the rig's parking position)")
     initial_temperature_degC: float = Field(default=20.0, ge=-50, le=100, allow_inf_nan=False,
                                             description="rig temperature during the cold test")
 

@@ -22,8 +22,9 @@ Outputs in the output folder: ``result.json``, ``fit_table.csv`` (load, measured
 and at the calibrated values, residual), ``fit.png`` and ``rig_overlay.yaml`` (every calibrated
 value with ``source: calibrated: <data file>, <date>, ...``; ``load_rig(rig, overlay=...)`` reads it).
 
-The model: ``MechanicalModel(rig, options).solve(None, F, 0, z, initial_temperature_K=T0)``, cold, displacement
-of the test nut relative to the spindle under it. A parameter set at which the model fails
+The model: ``MechanicalModel(rig, options).solve(None, F - F_offset, 0, z, initial_temperature_K=T0)``, cold,
+what the rig's displacement sensor reads (:mod:`.mechanical_config`), ``F_offset`` the rig's
+``load_test.force_offset_N`` (a parameter like any other). A parameter set at which the model fails
 (no convergence, refused geometry) gets residuals of ``FAILED_RESIDUAL_UM`` per point.
 """
 from __future__ import annotations
@@ -80,9 +81,9 @@ class MechanicalProblem:
     names: list[str]
     targets: dict[str, list[str]]
     plain_rig: dict
-    loads_N: np.ndarray
+    loads_N: np.ndarray            # as the load sensor reads them
     measured_um: np.ndarray
-    positions_m: np.ndarray        # NaN: middle of the travel region
+    positions_m: np.ndarray        # test-nut centre per point
     weights: np.ndarray
     lower: np.ndarray
     upper: np.ndarray
@@ -100,9 +101,13 @@ class MechanicalProblem:
         plain, _ = strip_sources(raw)
         data = read_load_test(cal.data_path())
         b = [cal.parameters[n] for n in cal.names]
+        parked = cal.load_test.nut_position_m
+        if parked is None:
+            parked = validate_or_raise(Rig, plain, f"calibration '{cal.name}': rig").parking_position_m()
+        positions = data["nut_position_m"].fillna(parked).to_numpy()
         return cls(cal.names, {n: cal.targets(n) for n in cal.names}, plain,
                    data["axial_load_N"].to_numpy(), data["displacement_um"].to_numpy(),
-                   data["nut_position_m"].to_numpy(), data["weight"].to_numpy(),
+                   positions, data["weight"].to_numpy(),
                    np.array([x.lower for x in b]), np.array([x.upper for x in b]),
                    MechanicalOptions(**cal.model_options), cal.load_test.initial_temperature_degC + KELVIN_OFFSET_K,
                    where=f"calibration '{cal.name}'")
@@ -119,19 +124,20 @@ class MechanicalProblem:
         return validate_or_raise(Rig, plain, f"{self.where}: rig with {dict(zip(self.names, map(float, values)))}")
 
     def results(self, values: np.ndarray, loads_N: np.ndarray | None = None, positions_m: np.ndarray | None = None):
-        """Model results (one per load) at ``values``."""
+        """Model results (one per load-sensor reading, with its load on the nut) at ``values``."""
         from ballscrew_mechanical import MechanicalModel
 
         loads = self.loads_N if loads_N is None else loads_N
         pos = self.positions_m if positions_m is None else positions_m
-        model = MechanicalModel(self.rig_at(values), self.options)
+        rig = self.rig_at(values)
+        model = MechanicalModel(rig, self.options)
         self.evaluations += 1
-        return [model.solve(None, float(F), 0.0, None if not np.isfinite(z) else float(z),
-                            initial_temperature_K=self.initial_K) for F, z in zip(loads, pos)]
+        return [model.solve(None, rig.load_test.nut_load_N(F), 0.0, float(z), initial_temperature_K=self.initial_K)
+                for F, z in zip(loads, pos)]
 
     def curve_um(self, values: np.ndarray) -> np.ndarray:
-        """Model displacement [um] at every measured point."""
-        return np.array([r.displacement_m * 1e6 for r in self.results(values)])
+        """What the rig's displacement sensor reads [um] at every measured point."""
+        return np.array([r.sensor_displacement_m * 1e6 for r in self.results(values)])
 
     def residuals(self, values: np.ndarray) -> np.ndarray:
         """sqrt(w) (model - measured) [um]."""
@@ -183,12 +189,19 @@ def _from_scaled(p: MechanicalProblem, u: np.ndarray) -> np.ndarray:
     return p.lower + (np.asarray(u) - 1.0) * (p.upper - p.lower)
 
 
+def parameter_scale(p: MechanicalProblem, x: np.ndarray) -> np.ndarray:
+    """The size of each parameter for relative steps and "per 100 %" figures: |x|, but at least a
+    tenth of its bound span (a value near zero, such as a force offset, has no relative size)."""
+    return np.maximum(np.abs(x), 0.1 * (p.upper - p.lower))
+
+
 def jacobian_um(p: MechanicalProblem, x: np.ndarray, step: float = RELATIVE_STEP) -> np.ndarray:
     """Central-difference Jacobian of the weighted residuals [um per parameter unit] (one-sided at a
     bound)."""
     J = np.empty((len(p.loads_N), len(x)))
+    scale = parameter_scale(p, x)
     for j in range(len(x)):
-        h = step * max(abs(x[j]), 1e-12)
+        h = step * scale[j]
         hi, lo = min(x[j] + h, p.upper[j]), max(x[j] - h, p.lower[j])
         xp, xm = x.copy(), x.copy()
         xp[j], xm[j] = hi, lo
@@ -217,11 +230,12 @@ def identifiability(p: MechanicalProblem, x: np.ndarray, residuals: np.ndarray, 
     n, k = J.shape
     dof = max(n - k, 1)
     s2 = float(residuals @ residuals) / dof
-    scaled = J * np.abs(x)[None, :]
+    size = parameter_scale(p, x)
+    scaled = J * size[None, :]
     _, sv, vt = np.linalg.svd(scaled, full_matrices=False)
     cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf")
     # covariance in the scaled parameters (columns of comparable size), then back to units
-    cov = s2 * np.linalg.pinv(scaled.T @ scaled, rcond=1e-15, hermitian=True) * np.outer(np.abs(x), np.abs(x))
+    cov = s2 * np.linalg.pinv(scaled.T @ scaled, rcond=1e-15, hermitian=True) * np.outer(size, size)
     se = np.sqrt(np.clip(np.diag(cov), 0, None))
     with np.errstate(invalid="ignore", divide="ignore"):
         corr = cov / np.outer(se, se)
@@ -242,9 +256,10 @@ def identifiability(p: MechanicalProblem, x: np.ndarray, residuals: np.ndarray, 
     weak = [f"{names[i]} ({v[i]:+.2f})" for i in np.argsort(-np.abs(v)) if abs(v[i]) > 0.3]
     lines.append(f"Weakest direction (singular value {sv[-1]:.3g} um per 100 %): " + ", ".join(weak) + ".")
     for i in range(k):
-        rel = se[i] / abs(x[i]) if x[i] != 0 else float("inf")
+        rel = se[i] / size[i]
         if rel > 0.5:
-            lines.append(f"{names[i]} is not determined by these data (standard error {100 * rel:.0f} % of its value).")
+            lines.append(f"{names[i]} is not determined by these data (standard error {100 * rel:.0f} % of its "
+                         "size).")
         span = p.upper[i] - p.lower[i]
         if min(x[i] - p.lower[i], p.upper[i] - x[i]) < 1e-6 * span:
             lines.append(f"{names[i]} ends on a bound ({x[i]:.6g}): its standard error assumes an unbounded "
@@ -297,15 +312,19 @@ def calibrate_mechanical(cal: MechanicalCalibrationFile, out_dir: Path | None = 
     p = MechanicalProblem.from_file(cal)
     x_rig = p.rig_values
     p.check_range(x_rig, str(cal.data_path()))
+    sensor = p.rig_at(x_rig).displacement_sensor.mount
+    positions = ", ".join(f"{z * 1000:.1f}" for z in np.unique(p.positions_m))
     log(f"mechanical calibration '{cal.name}': {len(p.names)} parameters {p.names}, {len(p.loads_N)} load points, "
-        f"{cal.fit.starts} starts; sensor: {cal.load_test.sensor} (the model's displacement of the test nut relative "
-        "to the spindle under it; the rig file has no displacement-sensor section yet)")
+        f"{cal.fit.starts} starts; the model reads the rig's displacement sensor (mount {sensor}), cold, test nut "
+        f"at {positions} mm")
     f = fit(p, cal.fit, log=log)
     id_ = f.ident
     log(id_.statement)
     today = datetime.date.today().isoformat()
     result = {
-        "name": cal.name, "stage": "mechanical", "sensor": cal.load_test.sensor, "data": str(cal.data_path()),
+        "name": cal.name, "stage": "mechanical", "sensor": sensor, "data": cal.data_path().name,
+        "data_sha256": file_sha256(cal.data_path()), "rig": cal.rig_path.name, "rig_sha256": file_sha256(cal.rig_path),
+        "nut_positions_m": sorted({float(z) for z in p.positions_m}),
         "date": today, "parameters": p.names, "load_points": len(p.loads_N),
         "rig_values": {n: float(v) for n, v in zip(p.names, x_rig)},
         "calibrated_values": {n: float(v) for n, v in zip(p.names, f.values)},
@@ -314,7 +333,7 @@ def calibrate_mechanical(cal: MechanicalCalibrationFile, out_dir: Path | None = 
         "rms_residual_um": float(np.sqrt(np.mean(f.residuals_um ** 2))),
         "residual_variance_um2": id_.residual_variance_um2,
         "singular_values_um_per_100pct": [float(v) for v in id_.singular_values],
-        "condition_number": id_.condition_number,
+        "condition_number": id_.condition_number if np.isfinite(id_.condition_number) else None,
         "correlation": [[float(c) for c in row] for row in id_.correlation],
         "jacobian_um_per_unit": [[float(c) for c in row] for row in id_.jacobian],
         "not_separable": [{"a": a, "b": b, "correlation": c} for a, b, c in id_.not_separable],
@@ -324,15 +343,23 @@ def calibrate_mechanical(cal: MechanicalCalibrationFile, out_dir: Path | None = 
     if report_outputs:
         result.update(write_outputs(cal, p, f, out, today=today))
     result["wall_s"] = time.perf_counter() - t0
-    (out / "result.json").write_text(json.dumps(result, indent=2), encoding="utf-8")
+    (out / "result.json").write_text(json.dumps(result, indent=2, allow_nan=False), encoding="utf-8")
     result["result_json"] = str(out / "result.json")
     return result
+
+
+def file_sha256(path: Path) -> str:
+    """SHA-256 of a file's bytes (hex): ties a calibration result to its rig file and load test."""
+    import hashlib
+
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
 def write_outputs(cal: MechanicalCalibrationFile, p: MechanicalProblem, f: FitResult, out: Path, *,
                   today: str) -> dict:
     """Fit table (CSV), rig overlay (YAML, sources dated ``today``) and plot of the rig and fitted curves."""
     data_name = cal.data_path().name
+    sensor = p.rig_at(f.values).displacement_sensor.mount
     rig_curve, cal_curve = p.curve_um(p.rig_values), p.curve_um(f.values)
     table = pd.DataFrame({"axial_load_N": p.loads_N, "nut_position_m": p.positions_m, "weight": p.weights,
                           "measured_um": p.measured_um, "model_rig_um": rig_curve, "model_calibrated_um": cal_curve,
@@ -344,7 +371,7 @@ def write_outputs(cal: MechanicalCalibrationFile, p: MechanicalProblem, f: FitRe
             values[key] = {"value": float(v), "source": f"calibrated: {data_name}, {today}, 1 sigma {se:.4g} "
                                                            f"(calibration {cal.name}, parameter {name})"}
     overlay = write_overlay(out / "rig_overlay.yaml", values,
-                            {"rig": cal.rig, "data": str(cal.data_path()), "date": today, "calibration": cal.name},
+                            {"rig": cal.rig, "data": data_name, "date": today, "calibration": cal.name},
                             header="Rig overlay written by `ballscrew calibrate` (stage: mechanical).\n"
                                    "Use: ballscrew_rig.load_rig(rig_file, overlay='rig_overlay.yaml').")
     plot = out / "fit.png"
@@ -358,7 +385,7 @@ def write_outputs(cal: MechanicalCalibrationFile, p: MechanicalProblem, f: FitRe
         ax.plot(p.loads_N[o], rig_curve[o], "--", label="model, rig values")
         ax.plot(p.loads_N[o], cal_curve[o], "-", label="model, calibrated")
         ax.set_xlabel("axial load [N]")
-        ax.set_ylabel("displacement test nut - spindle [um]")
+        ax.set_ylabel(f"sensor reading ({sensor}) [um]")
         ax.legend()
         ax.grid(True, alpha=0.3)
         fig.tight_layout()
@@ -384,8 +411,9 @@ def twin_load_test(path: Path | str, rig_path: Path | str, values: dict[str, flo
     plain, _ = strip_sources(load_yaml_mapping(Path(rig_path), "rig"))
     names = list(values)
     loads = np.asarray(loads_N, float)
+    parked = validate_or_raise(Rig, plain, f"rig '{rig_path}'").parking_position_m()
     p = MechanicalProblem(names, {n: [n] for n in names}, plain, loads, np.zeros(len(loads)),
-                          np.full(len(loads), np.nan), np.ones(len(loads)), np.zeros(len(names)), np.ones(len(names)),
+                          np.full(len(loads), parked), np.ones(len(loads)), np.zeros(len(names)), np.ones(len(names)),
                           MechanicalOptions(**(model_options or {})), initial_temperature_degC + KELVIN_OFFSET_K)
     d = p.curve_um(np.array([values[n] for n in names]))
     d = d + np.random.default_rng(seed).normal(0.0, noise_um, len(d))
@@ -436,8 +464,11 @@ def propagate_band(p: MechanicalProblem, values: np.ndarray, covariance: np.ndar
 
     y0 = y(values)
     J = np.empty((len(y0), len(values)))
+    spread = np.sqrt(np.clip(np.diag(np.asarray(covariance, float)), 0, None))
     for j in range(len(values)):
-        h = step * max(abs(values[j]), 1e-12)
+        # a tenth of the parameter's standard deviation: the scale the band is linear over, and far
+        # above the Newton tolerance's noise (a relative step of a force offset near zero is not)
+        h = 0.1 * spread[j] if spread[j] > 0 else step * max(abs(values[j]), 1e-12)
         xp, xm = values.copy(), values.copy()
         xp[j] += h
         xm[j] -= h

@@ -165,6 +165,7 @@ def result_from_model(res: Any) -> MechanicalResult:
         residual_N=float(res.residual_N),
         nut_friction_curve_Nm=np.array(res.nut_friction_curve_Nm, dtype=float),
         sensor_displacement_m=float(res.sensor_displacement_m),
+        spindle_windup_m=float(res.spindle_windup_m),
         balls={k: screw_contact(v) for k, v in balls.items()},
     )
 

@@ -4,8 +4,8 @@ With N exchange steps the duration is cut into N equal chunks (NUH: N = 1):
 
 1. mechanics cold at t = 0 (every coupling temperature at the initial temperature, the sensor
    holder too): the friction load case with the nut where the cycle starts, and every load case of
-   the displacement test with the nut at ``load_cases.nut_position_m`` (default: the middle of the
-   travel);
+   the displacement test with the nut where it stands before the run (the cycle's start;
+   ``load_cases.nut_position_m`` overrides it), each load less the rig's ``load_test.force_offset_N``;
 2. for each chunk: the thermal model follows the operating cycle over the chunk
    (``ThermalModel.simulate`` / the thermal FMU's internal cycle) fed the ambient temperature and
    the nut friction torque curve of the last exchange (before the first: the cold state's); then
@@ -13,8 +13,8 @@ With N exchange steps the duration is cut into N equal chunks (NUH: N = 1):
    (sensor holder at the mean of T3 and T4), and its curve goes to the thermal model for the next
    chunk. With the unscaled measured Stribeck table that curve is the table, so nothing feeds back;
    scaled (``friction.scaling``) or from Steinert / Olaru it follows the contact state;
-3. mechanics warm at the end: every load case at the same nut position as cold (one experiment),
-   and the friction load case with the nut at the start, middle and end of its travel (thesis Fig. 52).
+3. mechanics warm at the end: every load case with the nut where the cycle ends (or at
+   ``load_cases.nut_position_m``), and the friction load case with the nut at the start, middle and end of its travel (thesis Fig. 52).
 
 Step 2 is the scenario's coupling algorithm (:mod:`.algorithms`: nuh, uh, iterative, adaptive)
 driving a :class:`~.session.Session` built on a frozen :class:`~.plan.CouplingPlan`.
@@ -40,6 +40,9 @@ from .session import Session
 @dataclass
 class LoadCaseResult:
     axial_load_N: float
+    """As the load test's load sensor reads it."""
+    nut_load_N: float
+    """What reaches the test nut's balls (rig ``load_test.force_offset_N``)."""
     cold: MechanicalResult
     warm: MechanicalResult
 
@@ -58,8 +61,8 @@ class CouplingResult:
     final_nut_position_m: float
     final_nut_friction_torque_Nm: float
     """The curve fed to the thermal side over the last interval, at the mechanics' (peak) speed."""
-    load_case_nut_position_m: float
-    """Where the cold and the warm load cases were solved."""
+    load_case_nut_positions_m: tuple[float, float]
+    """Where the cold and the warm load cases were solved (cold, warm)."""
     exchange_steps: int
     mechanical_solves: int = 0
     extras: dict = field(default_factory=dict)
@@ -108,7 +111,8 @@ def run_coupling(scenario: Scenario, thermal: ThermalSide, mechanical: Mechanica
     initial = thermal.coupling_temperatures()
     cold_temps = {k: np.full(len(initial[k]), plan.initial_K) for k in COUPLING_COMPONENTS}
     friction_cold = session.solve(cold_temps, plan.friction_load_N, session.position, "cold", plan.initial_K)
-    cold_cases = session.by_load(cold_temps, plan.initial_K, friction_cold, session.position, "cold")
+    cold_cases = session.by_load(cold_temps, plan.initial_K, friction_cold, session.position, "cold",
+                                 plan.cold_load_case_position_m)
     session.start(friction_cold)
 
     # 2. the coupling algorithm
@@ -126,7 +130,7 @@ def _warm(session: Session, friction_cold: MechanicalResult, cold_cases: list[Me
     state, temps = session.last.state, session.last.temperatures
     final_position = plan.cycle.nut_position(plan.duration_s)
     holder_K = session.sensor_holder_temperature_K()
-    warm_cases = session.by_load(temps, holder_K, state, final_position, "warm")
+    warm_cases = session.by_load(temps, holder_K, state, final_position, "warm", plan.warm_load_case_position_m)
     lo, hi = plan.cycle.position_range_m()
     travel = {}
     warnings = []
@@ -141,11 +145,12 @@ def _warm(session: Session, friction_cold: MechanicalResult, cold_cases: list[Me
             warnings.append(f"contact pressure with the nut at the {label} of its travel: {exc}")
     return CouplingResult(
         recorder=session.recorder,
-        load_cases=[LoadCaseResult(f, c, w) for f, c, w in zip(plan.loads_N, cold_cases, warm_cases)],
+        load_cases=[LoadCaseResult(f, fn, c, w) for f, fn, c, w in zip(plan.loads_N, plan.nut_loads_N, cold_cases,
+                                                                       warm_cases)],
         friction_cold=friction_cold, friction_warm=state, travel_positions=travel,
         final_thermal_outputs=session.thermal.outputs(), final_coupling_temperatures=temps,
         final_nut_position_m=final_position,
         final_nut_friction_torque_Nm=session.last.curve_fed.torque_Nm_at(plan.mechanics_speed_rad_s),
-        load_case_nut_position_m=plan.load_case_position_m,
+        load_case_nut_positions_m=(plan.cold_load_case_position_m, plan.warm_load_case_position_m),
         exchange_steps=session.index, mechanical_solves=session.solves,
         extras={"warnings": warnings, "algorithm": name, "algorithm_stats": stats})

@@ -26,9 +26,13 @@ class CouplingPlan:
     initial_K: float
     cycle: PendulumCycle
     loads_N: tuple[float, ...]
+    """The load test's loads as its load sensor reads them (``load_cases.axial_loads_N``)."""
+    nut_loads_N: tuple[float, ...]
+    """What of them reaches the test nut's balls (rig ``load_test.force_offset_N``)."""
     friction_load_N: float
-    load_case_position_m: float
-    """Test-nut centre of the cold and the warm load cases (``load_cases.nut_position_m``)."""
+    cold_load_case_position_m: float
+    warm_load_case_position_m: float
+    """Test-nut centre of the cold and the warm load cases (``Scenario.load_case_nut_positions_m``)."""
     mechanics_speed_rad_s: float
     curve_speeds_rad_s: np.ndarray
     """The K speeds of the exchanged friction curve (:func:`ballscrew_rig.friction_curve.friction_curve_speeds_rad_s`)."""
@@ -41,11 +45,13 @@ class CouplingPlan:
         lc = scenario.friction.load_case
         cycle = scenario.cycle()
         feeds_back = scenario.friction.source != "stribeck_table" or scenario.friction.scaling != "none"
+        loads = tuple(float(f) for f in scenario.load_cases.axial_loads_N)
+        cold_z, warm_z = scenario.load_case_nut_positions_m
         return cls(duration_s=float(scenario.duration_s), increment_s=float(scenario.thermal.time_increment_s),
                    ambient_K=scenario.ambient_K, initial_K=scenario.initial_temperature_K, cycle=cycle,
-                   loads_N=tuple(float(f) for f in scenario.load_cases.axial_loads_N),
+                   loads_N=loads, nut_loads_N=tuple(scenario.rig_data.load_test.nut_load_N(f) for f in loads),
                    friction_load_N=0.0 if lc == "preload_only" else float(lc),
-                   load_case_position_m=scenario.load_case_nut_position_m,
+                   cold_load_case_position_m=cold_z, warm_load_case_position_m=warm_z,
                    mechanics_speed_rad_s=cycle.peak_speed_rad_s,
                    curve_speeds_rad_s=friction_curve_speeds_rad_s(scenario.rig_data),
                    feeds_back=feeds_back, check_thermal=scenario.thermal.constant_temperatures_degC is None)

@@ -36,9 +36,10 @@ BALL_QUANTITIES = ("normal_force_N", "contact_angle_rad", "max_pressure_Pa", "se
 class MechanicalResult:
     """What the master keeps of one mechanical solve (SI units).
 
-    ``displacement_m`` is the MTPlus quantity (test-nut centre relative to the spindle point under
-    it), ``sensor_displacement_m`` what the rig's displacement sensor reads (zero at the cold
-    unloaded state at the initial temperature); ``nut_friction_curve_Nm`` the nut friction torque at
+    ``displacement_m`` is the test-nut centre relative to the screw thread next to it (no spindle
+    wind-up), ``spindle_windup_m`` the wind-up (the nut relative to the spindle point under it minus
+    ``displacement_m``), ``sensor_displacement_m`` what the rig's displacement sensor reads (zero at
+    the cold unloaded state at the initial temperature); ``nut_friction_curve_Nm`` the nut friction torque at
     the rig's curve speeds for this contact state, ``nut_friction_torque_Nm`` that curve at the
     spindle speed input.
     """
@@ -50,10 +51,12 @@ class MechanicalResult:
     residual_N: float
     nut_friction_curve_Nm: np.ndarray
     sensor_displacement_m: float
+    spindle_windup_m: float
     balls: dict[str, np.ndarray] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         return {"displacement_m": self.displacement_m, "sensor_displacement_m": self.sensor_displacement_m,
+                "spindle_windup_m": self.spindle_windup_m,
                 "preload_force_N": self.preload_force_N, "nut_friction_torque_Nm": self.nut_friction_torque_Nm,
                 "iterations": self.iterations, "residual_N": self.residual_N}
 

@@ -80,13 +80,13 @@ class Session:
         return res
 
     def by_load(self, temps: dict[str, np.ndarray], holder_K: float, state: MechanicalResult, state_position_m: float,
-                what: str) -> list[MechanicalResult]:
-        """Every load case with the nut at the plan's load-case position (``state``, the friction load
-        case at ``state_position_m``, is reused where it is one of them)."""
-        z = self.plan.load_case_position_m
-        reuse = abs(state_position_m - z) < 1e-12
-        return [state if reuse and load == self.plan.friction_load_N else self.solve(temps, load, z, what, holder_K)
-                for load in self.plan.loads_N]
+                what: str, position_m: float) -> list[MechanicalResult]:
+        """Every load case with the nut at ``position_m``, each with its load on the nut (the plan's
+        ``nut_loads_N``; ``state``, the friction load case at ``state_position_m``, is reused where
+        it is one of them)."""
+        reuse = abs(state_position_m - position_m) < 1e-12
+        return [state if reuse and load == self.plan.friction_load_N else
+                self.solve(temps, load, position_m, what, holder_K) for load in self.plan.nut_loads_N]
 
     def start(self, cold: MechanicalResult) -> None:
         """The cold state at t = 0 (recorded as exchange 0): its curve is fed over the first interval."""

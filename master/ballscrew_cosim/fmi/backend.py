@@ -539,7 +539,7 @@ class FmuMechanical(FmuSide):
         self._set = instance.real_setter(coupling_variables(node_counts) + ["axial_load", "spindle_speed",
                                                                             "nut_position", "sensor_holder_temperature"])
         self._get_scalars = instance.real_getter(["displacement", "preload_force", "nut_friction_torque",
-                                                  "solver_residual", "sensor_displacement"])
+                                                  "solver_residual", "sensor_displacement", "spindle_windup"])
         self._get_curve = instance.real_getter([curve_variable("torque", curve_points)])
         self._n_balls = n_balls
         self._get_balls = instance.real_getter(ball_variables(n_balls))
@@ -552,7 +552,7 @@ class FmuMechanical(FmuSide):
         self._set(values)
 
     def solve(self, balls: bool = True) -> MechanicalResult:
-        disp, preload, torque, residual, sensor = self._get_scalars().tolist()
+        disp, preload, torque, residual, sensor, windup = self._get_scalars().tolist()
         iterations, status = self.instance.get_integer(["solver_iterations", "solver_status"])
         if status != 0:
             raise SolverFailure(f"mechanical model failed: {self.instance.log.last_error()}")
@@ -563,6 +563,7 @@ class FmuMechanical(FmuSide):
         return MechanicalResult(displacement_m=disp, preload_force_N=preload, nut_friction_torque_Nm=torque,
                                 iterations=int(iterations), residual_N=residual,
                                 nut_friction_curve_Nm=self._get_curve(), sensor_displacement_m=sensor,
+                                spindle_windup_m=windup,
                                 balls=per_ball)
 
 

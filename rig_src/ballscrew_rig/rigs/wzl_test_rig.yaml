@@ -97,16 +97,26 @@ preload:
   spacer_length_m: {value: 0.009, source: "assumed: gap between test nut and counter nut bodies"}
 
 displacement_sensor:
-  # The LVDT of the WZL rig (thesis §3.1, Fig. 19; §3.2): the support nut carries it and it reads the
-  # test nut; it is zeroed before each test. So its reading holds the test nut's motion relative to
-  # the spindle point under the SUPPORT nut (the support nut rides on the spindle and is not in the
-  # mechanical model: it follows that spindle point), i.e. also the spindle's own strain between
-  # the two nuts, and the holder's thermal growth. `mount: spindle_under_nut` reports the MTPlus
-  # quantity instead (test-nut centre relative to the spindle point under it, thesis §6.5).
-  mount: support_nut
-  holder_length_m: {value: 0.120, source: "assumed: from the support nut's centre (nuts.support_nut.center_offset_m = -0.145 m) to the test nut's motor-side face (0.025 m from its centre); the thesis shows the holder only in Fig. 19"}
+  # The LVDT of the WZL rig (thesis §3.1-3.2, Fig. 19): held by the support nut, it "measures the
+  # relative displacement between the Test Nut and the Spindle" and is zeroed before each test; the
+  # thesis compares its reading with MTPlus' test nut relative to the spindle next to it (§6.5,
+  # Fig. 48). Fig. 19 is not in the text, so where the holder sits on the load path is unknown; the
+  # default reads what the thesis compares: the test nut relative to the screw thread next to it
+  # (no spindle wind-up: a point riding the thread turns with the spindle there). `mount:
+  # support_nut` models a holder clamped on a support nut that rides the thread at
+  # nuts.support_nut.center_offset_m: then the spindle's strain and twist between the two nuts and
+  # the holder's growth (holder at mean(T3, T4)) are in the reading.
+  mount: thread_at_test_nut
+  holder_length_m: {value: 0.120, source: "assumed: (mount support_nut only) from the support nut's centre (nuts.support_nut.center_offset_m = -0.145 m) to the test nut's motor-side face (0.025 m from its centre)"}
   holder_material: steel
-  touch_point_z_m: {value: -0.025, source: "assumed: the LVDT tip touches the test nut's motor-side face (test nut frame), the face that looks at the support nut (thesis Fig. 19)"}
+  touch_point_z_m: {value: -0.025, source: "assumed: (mount support_nut only) the LVDT tip touches the test nut's motor-side face (test nut frame), the face that looks at the support nut"}
+
+load_test:
+  # The load sensor sits between the hydraulic actuator and the test nut (thesis §3.2); part of the
+  # measured force can end in the test-nut table's guides instead of the balls, or the load sensor
+  # can read an offset. Calibrated on the rig's cold load test (scenarios/calibration_wzl_cold.yaml);
+  # the overlay scenarios/calibrated/wzl_cold/rig_overlay.yaml carries the value.
+  force_offset_N: {value: 0.0, source: "assumed: no force lost before the test nut (uncalibrated rig)"}
 
 sockets:
   test_nut_socket:
