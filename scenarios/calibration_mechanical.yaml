@@ -1,9 +1,10 @@
-# Mechanical calibration stage (issue 12): four `assumed` rig values fitted to a cold load test
+# Mechanical calibration stage: four `assumed` rig values fitted to a cold load test
 # (axial force against the LVDT reading, before the run) by bounded nonlinear least squares.
 # The load test below is a TWIN-EXPERIMENT file (the mechanical model at known values + 0.02 um
 # noise, see calibration_data/README.md), not a rig measurement: replace it with the rig's test.
-# Sensor: the rig file has no displacement-sensor section yet; the model's displacement is the test
-# nut relative to the spindle under it (axial, at the nut centre, from the unloaded cold state).
+# Sensor: what the rig's displacement_sensor reads (shipped rig: the test nut relative to the thread
+# next to it), cold, with the nut where it is parked before a run. The real test of the WZL rig is
+# calibrated by calibration_wzl_cold.yaml.
 # Output: results/calibration_mechanical/rig_overlay.yaml (load_rig(rig, overlay=...)).
 stage: mechanical
 name: calibration_mechanical
@@ -17,7 +18,6 @@ parameters:
   preload.spacer_stiffness_N_m: {lower: 2.0e9, upper: 5.0e10}
 load_test:
   data: calibration_data/twin_load_test.csv
-  sensor: test_nut_relative_to_spindle
   initial_temperature_degC: 20.0
 fit:
   starts: 2

@@ -26,9 +26,9 @@ more correlated (-0.988 here); the loads near lift-off separate them enough that
 samples agree with the linearised band (at -3000..7000 N the correlation was -0.997, the ratio 1.88)."""
 TRUTH = {"preload.force_N": 2900.0, "nuts.test_nut.contact_angle_deg": 47.0}
 ENV = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1")
-MC_RTOL = 0.45
-"""20 Monte Carlo samples: the sample standard deviation has a relative standard error of ~16 %;
-0.45 is ~2.8 of those (and the linearisation error on top)."""
+MC_RTOL = 0.3
+"""60 Monte Carlo samples: the sample standard deviation has a relative standard error of ~9 %;
+0.3 is ~3.3 of those (and the linearisation error on top)."""
 
 
 def _cli(*args, cwd):
@@ -72,14 +72,14 @@ def test_quick_run_has_bands_matching_monte_carlo(calibration):
     assert r.returncode == 0, r.stderr
     s = json.loads((tmp / "run" / "summary.json").read_text())
     u = s["uncertainty"]
-    assert u["sigma"] == 2.0 and u["method"] == "linearised"
+    assert u["sigma"] == 2.0 and u["method"].startswith("linearised") and u["band_meaningful"]
     assert set(u["parameters"]) == set(TRUTH)
     assert u["warnings"] == [], u["warnings"]
     mc = u["monte_carlo_check"]
     assert mc["failed_samples"] == 0
     lin, mcs = np.array(mc["linearised_sigma"]), np.array(mc["monte_carlo_sigma"])
     assert np.all(lin > 0)
-    # band half-width (2 sigma linearised) against 2 sigma of the Monte Carlo sample
+    # the calibration part of the band (2 sigma linearised) against 2 sigma of the Monte Carlo sample
     np.testing.assert_allclose(2 * mcs, 2 * lin, rtol=MC_RTOL)
     for lc in s["load_cases"]:
         for key in ("displacement_cold_um", "displacement_warm_um", "preload_cold_N", "preload_warm_N"):

@@ -154,14 +154,14 @@ def test_load_cases_cold_and_warm(quick):
     result = run_coupling(quick, thermal, mech)
     loads = [lc.axial_load_N for lc in result.load_cases]
     assert loads == [1000.0, 6000.0]
-    lo, hi = quick.cycle().position_range_m()
-    middle = 0.5 * (lo + hi)
-    assert result.load_case_nut_position_m == middle  # default: the middle of the travel
+    cycle = quick.cycle()
+    start, end = cycle.nut_position(0.0), cycle.nut_position(quick.duration_s)
+    assert result.load_case_nut_positions_m == (start, end)  # default: where the nut stands
     positions = {args[1]: args[3] for name, args in mech.calls if name == "set_inputs"}
-    assert positions[1000.0] == positions[6000.0] == middle  # the last solves: warm, at the same place
+    assert positions[1000.0] == positions[6000.0] == end  # the last solves: warm, where the cycle ends
     for lc in result.load_cases:
         # fake model: 2 nm/N plus 1.5 um/K of nut-minus-spindle temperature (+1 nm/m position)
-        assert math.isclose(lc.cold.displacement_m, 2e-9 * lc.axial_load_N + 1e-9 * middle, rel_tol=1e-12)
+        assert math.isclose(lc.cold.displacement_m, 2e-9 * lc.axial_load_N + 1e-9 * start, rel_tol=1e-12)
         assert lc.warm.displacement_m > lc.cold.displacement_m
     assert set(result.travel_positions) == {"start", "middle", "end"}
 
@@ -171,7 +171,7 @@ def test_load_case_position_key(quick):
     lo, _ = quick.cycle().position_range_m()
     scenario = variant(quick, load_cases__nut_position_m=lo)
     result = run_coupling(scenario, *fake_sides(scenario))
-    assert result.load_case_nut_position_m == lo
+    assert result.load_case_nut_positions_m == (lo, lo)
     for lc in result.load_cases:
         assert math.isclose(lc.cold.displacement_m, 2e-9 * lc.axial_load_N + 1e-9 * lo, rel_tol=1e-12)
 
@@ -187,8 +187,10 @@ def test_constant_temperatures_reach_the_mechanics(quick):
     assert np.all(temps[-1]["nut"] == 298.15) and np.all(temps[-1]["spindle"] == 294.15)
     assert np.all(temps[-1]["counternut"] == scenario.initial_temperature_K)
     lc = result.load_cases[0]
-    # 1.5 um/K times 4 K (cold and warm at the same nut position)
-    assert math.isclose(lc.warm.displacement_m - lc.cold.displacement_m, 1.5e-6 * 4.0, rel_tol=1e-9)
+    # 1.5 um/K times 4 K, and 1 nm/m of the move from the cold to the warm test position
+    cold_z, warm_z = result.load_case_nut_positions_m
+    assert math.isclose(lc.warm.displacement_m - lc.cold.displacement_m, 1.5e-6 * 4.0 + 1e-9 * (warm_z - cold_z),
+                        rel_tol=1e-9)
 
 
 @pytest.fixture()
@@ -208,10 +210,12 @@ def test_run_scenario_writes_every_result_file(quick, tmp_path, fake_run):
     for key in ("scenario", "coupling", "exchange_steps", "load_cases", "sensors_degC", "nut_friction_torque_Nm",
                 "heat_flows_W", "energy_balance_error", "wall_time_s"):
         assert key in summary
-    assert set(summary["load_cases"][0]) == {"axial_load_N", "displacement_cold_um", "displacement_warm_um",
-                                             "sensor_displacement_cold_um", "sensor_displacement_warm_um",
-                                             "preload_cold_N", "preload_warm_N"}
-    assert summary["load_case_nut_position_m"] == scenario.load_case_nut_position_m
+    assert set(summary["load_cases"][0]) == {"axial_load_N", "nut_load_N", "displacement_cold_um",
+                                             "displacement_warm_um", "sensor_displacement_cold_um",
+                                             "sensor_displacement_warm_um", "spindle_windup_cold_um",
+                                             "spindle_windup_warm_um", "preload_cold_N", "preload_warm_N"}
+    cold, warm = scenario.load_case_nut_positions_m
+    assert summary["load_case_nut_positions_m"] == {"cold": cold, "warm": warm}
     assert list(summary["sensors_degC"]) == [f"T{i}" for i in range(1, 19)]
     import pandas as pd
 

@@ -152,7 +152,7 @@ def test_fmi2_order_is_the_registration_order_of_before_issue_14(resources):
     before += ["axial_load", "spindle_speed", "nut_position", "sensor_holder_temperature", "mapping",
                "friction_model", "friction_parameters", "load_job", "friction_scaling", "minimum_nodes", "load_steps",
                "preload", "initial_temperature", "radial_thermal_expansion", "ring_compliance", "rig", "displacement",
-               "sensor_displacement", "preload_force", "nut_friction_torque", "solver_residual", "solver_iterations",
+               "sensor_displacement", "spindle_windup", "preload_force", "nut_friction_torque", "solver_residual", "solver_iterations",
                "solver_status"]
     before += [f"nut_friction_curve.{q}[{k + 1}]" for q in ("torque", "speed") for k in range(n_curve)]
     balls = [f"ball[{j + 1}].{n}" for n, *_ in BALL_OUTPUTS for j in range(n_balls)]

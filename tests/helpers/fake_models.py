@@ -103,6 +103,7 @@ class FakeResult:
     nut_friction_torque_Nm: float
     nut_friction_curve_Nm: np.ndarray
     sensor_displacement_m: float
+    spindle_windup_m: float
     friction_components: dict
     balls: dict
     iterations: int
@@ -111,7 +112,8 @@ class FakeResult:
 
 class FakeMechanicalModel:
     """Linear spring: displacement from load and from nut-minus-spindle mean temperature; the sensor
-    reads the displacement less 0.5 um/K of its holder above the initial temperature. The friction
+    reads the displacement less 0.5 um/K of its holder above the initial temperature; the wind-up
+    is 0.2 nm/N. The friction
     curve is the shipped rig's measured table, scaled by preload / 2000 N unless ``friction_scaling``
     is ``none`` (and ``friction_model`` ``stribeck_table``)."""
 
@@ -141,4 +143,5 @@ class FakeMechanicalModel:
                  "max_pressure_Pa": p, "semi_axis_a_m": np.full(n, 1e-3), "semi_axis_b_m": np.full(n, 2e-4),
                  "axial_position_m": x + nut_position_m}
         torque = float(np.interp(abs(spindle_speed_rad_s), self.measured.speeds_rad_s, curve))
-        return FakeResult(disp, preload, torque, curve, sensor, {"total": torque}, balls, 3, 1e-9)
+        windup = 0.2e-9 * axial_load_N
+        return FakeResult(disp, preload, torque, curve, sensor, windup, {"total": torque}, balls, 3, 1e-9)

@@ -31,14 +31,15 @@ def _validate(path: Path, capsys) -> tuple[int, str]:
 
 
 def test_defaults(tmp_path, rig_path):
-    """Defaults: the measured curve unscaled, radial expansion and ring compliance on, load cases in
-    the middle of the travel (start of the travel region + 300 mm / 2), written out resolved."""
+    """Defaults: the measured curve unscaled, radial expansion and ring compliance on, the cold load
+    test where the cycle starts (the start of the travel region) and the warm one where it ends;
+    the resolved file keeps the rule (no single position)."""
     sc = load_scenario(_scenario(tmp_path, rig_path))
     lo, _ = sc.rig_data.nut_center_range_m()
     assert sc.friction.scaling == "none"
     assert sc.mechanics.radial_thermal_expansion is True and sc.mechanics.ring_compliance is True
-    assert sc.load_case_nut_position_m == pytest.approx(lo + 0.15, abs=1e-12)
-    assert sc.resolved_dict()["load_cases"]["nut_position_m"] == sc.load_case_nut_position_m
+    assert sc.load_case_nut_positions_m == (pytest.approx(lo, abs=1e-12), sc.cycle().nut_position(sc.duration_s))
+    assert sc.resolved_dict()["load_cases"]["nut_position_m"] is None
 
 
 def test_keys_reach_both_backends(tmp_path, rig_path):

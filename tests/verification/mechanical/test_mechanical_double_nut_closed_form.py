@@ -16,15 +16,19 @@ LOADS_N = (1000.0, 2000.0, 3000.0, 4000.0, 5000.0, 6000.0)
 def test_cold_load_curve_matches_the_rigid_ring_double_nut_in_series_with_the_bars(rig, ring):
     """Cold 1-6 kN displacement and preload against the closed form (rigid-ring halves of Z equal
     Hertz balls at the exact contact geometry, in series with the spindle, nut and spacer bars,
-    plus the spindle's twist under F p / 2 pi). ring False with radial expansion off is the MTPlus
-    set-up; ring True adds the hand Lame ring spring to every ball of the closed form. Tolerance
-    3 % (issue 11); measured 0.7 %."""
+    plus the spindle's twist under F p / 2 pi). The twist is in the nut's motion relative to the
+    spindle under it (displacement + wind-up), not in the thread-relative displacement. ring False
+    with radial expansion off is the MTPlus set-up; ring True adds the hand Lame ring spring to every
+    ball of the closed form. Tolerance 3 %; measured 0.7 %."""
     closed = DoubleNut(rig, ring)
     model = MechanicalModel(rig, MechanicalOptions(radial_thermal_expansion=False, ring_compliance=ring))
+    tr = rig.spindle.travel_region
     for F in LOADS_N:
         F2, disp = closed.solve(F)
         r = model.solve(None, F)
-        assert r.displacement_m == pytest.approx(disp, rel=0.03)
+        twist = closed.spindle_torsion_displacement(F, 0.5 * (tr.z_start_m + tr.z_end_m))
+        assert r.displacement_m + r.spindle_windup_m == pytest.approx(disp, rel=0.03)
+        assert r.displacement_m == pytest.approx(disp - twist, rel=0.03)
         assert r.preload_force_N == pytest.approx(F2, rel=0.03)
 
 
