@@ -297,6 +297,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--dry-run", action="store_true", help="validate every combination and write the plan; run nothing")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_sweep)
+
+    from .results.cli import add_commands as add_results_commands  # compare, regress, report
+
+    add_results_commands(sub)
     return parser
 
 

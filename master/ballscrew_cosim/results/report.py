@@ -1,0 +1,231 @@
+"""``report.html``: one self-contained page of a run folder, for engineers who look rather than read.
+
+It reads the folder's files only (``summary.json``, ``timeseries.csv``, ``exchanges.csv``,
+``scenario.resolved.yaml``, ``plots/*.png``): warnings in a box at the top, the scenario in words
+(:mod:`.report_words`), the load cases, sensors over time, the temperature along the axis,
+displacement against load cold and warm (with the band when the summary has one), the final
+sensors and heat flows, the energy balance and the wall time. Figures drawn here are inline SVG,
+the run's PNGs inline base64; the page loads nothing (:mod:`.html`).
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .html import esc, figure_image, page, png_file_image, table, write_page
+from .inputs import SUMMARY, load_case_label, read_summary
+from .report_words import scenario_rows, versions_rows
+
+REPORT = "report.html"
+MAX_PLOT_POINTS = 1500
+"""Points per curve drawn in a figure (longer series are thinned evenly): keeps the page small."""
+AXIS_PLOT = "temperature_along_axis.png"
+DRAWN_HERE = ("sensors.png", "displacement_vs_load.png", AXIS_PLOT)
+"""The run's PNGs the report redraws or shows in its own section; the others go under "More figures"."""
+
+
+def number_text(key: str, value: float) -> str:
+    """How a number is shown: 4 decimals for um, 1 for N, 3 for degC, W and Nm, else 6 significant digits."""
+    if not math.isfinite(value):
+        return str(value)
+    for suffix, digits in (("_um", 4), ("_N", 1), ("_degC", 3), ("_W", 3), ("_Nm", 4), ("_s", 2)):
+        if key.split("[")[0].endswith(suffix) or f"{suffix}_" in key:
+            return f"{value:.{digits}f}"
+    return f"{value:.6g}"
+
+
+def _num(key: str, value: Any) -> Any:
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return (number_text(key, float(value)), value)
+    return value
+
+
+def _load(folder: Path) -> dict[str, Any]:
+    import pandas as pd
+    import yaml
+
+    data: dict[str, Any] = {"summary": read_summary(folder / SUMMARY, "results folder")}
+    for name in ("timeseries", "exchanges"):
+        p = folder / f"{name}.csv"
+        data[name] = pd.read_csv(p) if p.is_file() else None
+    p = folder / "scenario.resolved.yaml"
+    data["resolved"] = (yaml.safe_load(p.read_text(encoding="utf-8")) or {}) if p.is_file() else {}
+    return data
+
+
+def _warnings_box(summary: dict[str, Any]) -> str:
+    warnings = [str(w) for w in summary.get("warnings", [])]
+    if not warnings:
+        return '<div class="box ok" id="warnings">No warnings.</div>'
+    items = "".join(f"<li>{esc(w)}</li>" for w in warnings)
+    return f'<div class="box" id="warnings"><strong>{len(warnings)} warning(s)</strong><ul>{items}</ul></div>'
+
+
+def load_case_table(summary: dict[str, Any]) -> str:
+    """Quantities as rows, load cases as columns; lists (bands) split into ``[0]``, ``[1]``."""
+    cases = summary.get("load_cases", [])
+    keys: list[str] = []
+    for case in cases:
+        for k, v in case.items():
+            names = [f"{k}[{i}]" for i in range(len(v))] if isinstance(v, list) else [k]
+            keys.extend(n for n in names if n not in keys)
+    rows = []
+    for key in keys:
+        base, _, idx = key.partition("[")
+        row = [key]
+        for case in cases:
+            v = case.get(base)
+            row.append(_num(base, v[int(idx[:-1])] if idx and isinstance(v, list) else v))
+        rows.append(row)
+    head = ["quantity"] + [load_case_label(float(c.get("axial_load_N", math.nan))) for c in cases]
+    return table(head, rows, "load-cases")
+
+
+def mapping_table(values: dict[str, Any], cls: str, unit_key: str = "") -> str:
+    """A two-column table of a flat mapping (sensors, heat flows); ``unit_key`` decides the number format."""
+    return table(("name", "value"), [[k, _num(unit_key or k, v)] for k, v in values.items()], cls)
+
+
+def _thin(df):
+    step = max(1, math.ceil(len(df) / MAX_PLOT_POINTS))
+    return df.iloc[::step]
+
+
+def sensors_figure(ts) -> str:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..plots import SENSOR_GROUPS
+
+    df = _thin(ts)
+    fig, axes = plt.subplots(2, 2, figsize=(11, 6.4), sharex=True)
+    for ax, (title, names) in zip(axes.flat, SENSOR_GROUPS):
+        for name in names:
+            if f"{name}_degC" in df:
+                ax.plot(df["time_s"] / 3600.0, df[f"{name}_degC"], lw=1.2, label=name)
+        ax.set_title(title, fontsize="medium")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize="x-small", ncol=2)
+    for ax in axes[1]:
+        ax.set_xlabel("time [h]")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("temperature [degC]")
+    fig.suptitle("Sensors over time (cf. thesis Fig. 32)")
+    return figure_image(fig, "sensor temperatures over time")
+
+
+def displacement_figure(summary: dict[str, Any]) -> str:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cases = sorted(summary["load_cases"], key=lambda c: c["axial_load_N"])
+    loads = np.array([c["axial_load_N"] for c in cases], dtype=float)
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    for which, marker in (("cold", "o"), ("warm", "s")):
+        line, = ax.plot(loads, [c[f"displacement_{which}_um"] for c in cases], f"{marker}-", label=f"{which} (MTPlus)")
+        if all(f"sensor_displacement_{which}_um" in c for c in cases):
+            ax.plot(loads, [c[f"sensor_displacement_{which}_um"] for c in cases], f"{marker}--", mfc="none",
+                    color=line.get_color(), label=f"{which}, the rig's displacement sensor reads")
+        if all(f"displacement_{which}_um_band" in c for c in cases):
+            band = np.array([c[f"displacement_{which}_um_band"] for c in cases], dtype=float)
+            sigma = summary.get("uncertainty", {}).get("sigma", "")
+            ax.fill_between(loads, band[:, 0], band[:, 1], color=line.get_color(), alpha=0.25, lw=0,
+                            label=f"{which} band (+/- {sigma} sigma)")
+    ax.set_xlabel("axial load on the test nut [N]")
+    ax.set_ylabel("displacement [um]")
+    ax.set_title("Displacement against load, cold and warm (cf. thesis Fig. 48)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize="small")
+    return figure_image(fig, "displacement against load, cold and warm")
+
+
+def energy_figure(ts) -> str:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    df = _thin(ts)
+    t = df["time_s"] / 3600.0
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(11, 3.6))
+    ax.plot(t, df["stored_energy_J"] / 1e3, label="stored")
+    ax.plot(t, (df["heat_in_J"] - df["heat_out_J"]) / 1e3, "--", label="heat in - heat out")
+    ax.set_xlabel("time [h]")
+    ax.set_ylabel("energy [kJ]")
+    ax.legend()
+    ax.grid(alpha=0.3)
+    ax2.plot(t, df["energy_balance_rel"])
+    ax2.set_xlabel("time [h]")
+    ax2.set_ylabel("relative energy-balance error [-]")
+    ax2.grid(alpha=0.3)
+    fig.suptitle("Energy balance")
+    return figure_image(fig, "energy balance over time")
+
+
+def _axis_section(folder: Path) -> str:
+    png = folder / "plots" / AXIS_PLOT
+    if png.is_file():
+        return png_file_image(png, "temperature along the axis at the end of the run")
+    return ('<p class="muted" id="no-axis-plot">The temperature along the axis needs the FMUs\' node temperatures, '
+            "which a run folder keeps only as the plot <code>plots/temperature_along_axis.png</code>; this run "
+            "wrote no plots (<code>outputs.plots: false</code>).</p>")
+
+
+def _more_figures(folder: Path) -> list[str]:
+    pngs = [p for p in sorted((folder / "plots").glob("*.png")) if p.name not in DRAWN_HERE]
+    return ["<h2>More figures</h2>"] + [png_file_image(p, p.stem.replace("_", " ")) for p in pngs] if pngs else []
+
+
+def _energy_rows(summary: dict[str, Any], ts) -> list[list[Any]]:
+    rows = [[k, _num(k, summary[k])] for k in ("energy_balance_error", "stored_energy_J") if k in summary]
+    if ts is not None and len(ts) and {"heat_in_J", "heat_out_J"} <= set(ts.columns):
+        last = ts.iloc[-1]
+        rows += [["heat_in_J (end)", _num("heat_in_J", float(last["heat_in_J"]))],
+                 ["heat_out_J (end)", _num("heat_out_J", float(last["heat_out_J"]))]]
+    return rows
+
+
+def report_body(folder: Path, data: dict[str, Any]) -> str:
+    summary, ts = data["summary"], data["timeseries"]
+    name = summary.get("scenario") or data["resolved"].get("name") or folder.name
+    parts = [f"<h1>{esc(name)}</h1>", f"<p>{esc(data['resolved'].get('description', ''))}</p>",
+             _warnings_box(summary),
+             "<h2>Scenario</h2>", table(("what", "setting"), scenario_rows(data["resolved"], summary), "scenario"),
+             "<h2>Load cases</h2>",
+             (f"<p>Test nut at {summary.get('load_case_nut_position_m', math.nan) * 1000:.1f} mm. MTPlus: nut centre "
+             "to the spindle under it; sensor: what the rig's displacement sensor reads.</p>"),
+             load_case_table(summary), displacement_figure(summary) if summary.get("load_cases") else ""]
+    parts += ["<h2>Sensors over time</h2>", sensors_figure(ts) if ts is not None else "<p>no timeseries.csv</p>",
+              "<h3>Final sensors [degC]</h3>", mapping_table(summary.get("sensors_degC", {}), "sensors", "_degC"),
+              "<h2>Temperature along the axis</h2>", _axis_section(folder),
+              "<h2>Heat flows of the last increment [W]</h2>", mapping_table(summary.get("heat_flows_W", {}), "heat-flows", "_W"),
+              "<h2>Energy balance</h2>", table(("quantity", "value"), _energy_rows(summary, ts), "energy")]
+    if ts is not None and {"stored_energy_J", "heat_in_J", "heat_out_J", "energy_balance_rel"} <= set(ts.columns):
+        parts.append(energy_figure(ts))
+    friction = {k: v for k, v in summary.get("nut_friction_torque_Nm", {}).items()}
+    parts += ["<h2>Nut friction torque</h2>", mapping_table(friction, "friction", "_Nm"),
+              "<h2>Run</h2>", table(("quantity", "value"), [["wall_time_s", _num("wall_time_s", summary.get("wall_time_s", math.nan))],
+                                                          ["mechanical_solves", _num("n", summary.get("mechanical_solves", math.nan))]], "run"),
+              "<h3>Versions</h3>", table(("package", "version"), versions_rows(data["resolved"]), "versions")]
+    return "\n".join(parts + _more_figures(folder))
+
+
+def write_report(folder: Path | str) -> Path:
+    """Write ``report.html`` into the run folder ``folder`` (replacing one that is there).
+
+    Raises
+    ------
+    UserInputError
+        ``folder`` is not a run folder (no readable ``summary.json``).
+    """
+    folder = Path(folder)
+    data = _load(folder)
+    title = f"ballscrew report: {data['summary'].get('scenario', folder.name)}"
+    return write_page(folder / REPORT, page(title, report_body(folder, data)))
