@@ -9,7 +9,6 @@ from pathlib import Path
 
 import pytest
 import yaml
-
 from helpers import ROOT
 
 CHANGED = {"thermal": {"parameter_overrides": {"nut_screw_factor": 1.1}}, "mechanics": {"preload_N": 2600.0}}
@@ -20,7 +19,7 @@ def ballscrew(*args: str, cwd: Path | None = None, check: bool = False) -> subpr
     """The ``ballscrew`` CLI as a user runs it (a subprocess), output captured."""
     env = {**os.environ, "PYTHONWARNINGS": "ignore"}
     env.pop("BALLSCREW_TRACEBACK", None)
-    proc = subprocess.run([sys.executable, "-m", "ballscrew_cosim.cli", *args], capture_output=True, text=True,
+    proc = subprocess.run([sys.executable, "-m", "ballscrew_cosim.cli", *args], capture_output=True, text=True, check=False,
                           cwd=cwd, env=env, timeout=600)
     if check and proc.returncode != 0:
         raise AssertionError(f"ballscrew {' '.join(args)} -> {proc.returncode}\n{proc.stdout}\n{proc.stderr}")

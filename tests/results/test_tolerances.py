@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import pytest
-
 from ballscrew_cosim.results.compare import compare_scalar
 from ballscrew_cosim.results.tolerances import load_tolerances
 
