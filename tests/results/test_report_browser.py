@@ -91,9 +91,8 @@ def test_report_of_a_run_in_chromium(run_folder, browser, tmp_path):
     assert result["errors"] == [] and result["exception"] is None
     state = result["value"]
     _check_page(state, summary)
-    # 3 figures drawn by the report + the run's PNGs but sensors / displacement (redrawn): 6 - 2 + 3
-    assert len(state["images"]) == 3 + len([p for p in (folder / "plots").glob("*.png")
-                                            if p.name not in ("sensors.png", "displacement_vs_load.png")])
+    # every PNG the run drew (sensors, displacement, axis, pressures, friction) + the energy figure
+    assert len(state["images"]) == len(list((folder / "plots").glob("*.png"))) + 1 == 7
     assert "No warnings" in state["warnings"]
     assert shot.stat().st_size > 10_000 and shot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
@@ -118,7 +117,7 @@ def test_report_with_warnings_and_a_band(run_folder, browser, tmp_path):
     state = result["value"]
     _check_page(state, summary)
     assert "1 warning(s)" in state["warnings"] and "<b>here</b>" in state["warnings"]   # escaped, shown as text
-    assert len(state["images"]) == 3                # no plots/: the report's own three figures
+    assert len(state["images"]) == 3   # no plots/: the report draws sensors, displacement (with the band), energy
     assert not math.isnan(float(state["tables"]["load-cases"][-2][1]["value"]))
 
 

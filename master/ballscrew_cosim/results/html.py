@@ -51,7 +51,7 @@ def figure_image(fig: Any, alt: str) -> str:
     import matplotlib.pyplot as plt
 
     buf = io.BytesIO()
-    fig.savefig(buf, format="svg", bbox_inches="tight")
+    fig.savefig(buf, format="svg")   # not bbox_inches="tight": it draws the figure twice (half the report's time)
     plt.close(fig)
     return image(buf.getvalue(), "image/svg+xml", alt)
 
@@ -93,7 +93,7 @@ def overlay_figure(r) -> str:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(9, 3.6))
+    fig, ax = plt.subplots(figsize=(9, 3.6), layout="constrained")
     ref, cand, tube = r.reference_series, r.candidate_series, r.tube
     ax.fill_between(tube.time_s, tube.lower, tube.upper, color="tab:blue", alpha=0.2, lw=0,
                     label=f"tube (+/- {r.tolerance.time_s:g} s, +/- {r.allowed:.3g})")

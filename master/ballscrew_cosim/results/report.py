@@ -22,9 +22,11 @@ from .report_words import scenario_rows, versions_rows
 REPORT = "report.html"
 MAX_PLOT_POINTS = 1500
 """Points per curve drawn in a figure (longer series are thinned evenly): keeps the page small."""
-AXIS_PLOT = "temperature_along_axis.png"
-DRAWN_HERE = ("sensors.png", "displacement_vs_load.png", AXIS_PLOT)
-"""The run's PNGs the report redraws or shows in its own section; the others go under "More figures"."""
+AXIS_PLOT, SENSORS_PLOT, DISPLACEMENT_PLOT = "temperature_along_axis.png", "sensors.png", "displacement_vs_load.png"
+SHOWN_IN_SECTIONS = (SENSORS_PLOT, DISPLACEMENT_PLOT, AXIS_PLOT)
+"""The run's PNGs shown in their own sections; the others go under "More figures". A run with
+plots has drawn them already, so the report embeds them; without plots it draws sensors and
+displacement itself (from timeseries.csv and summary.json)."""
 
 
 def number_text(key: str, value: float) -> str:
@@ -103,7 +105,7 @@ def sensors_figure(ts) -> str:
     from ..plots import SENSOR_GROUPS
 
     df = _thin(ts)
-    fig, axes = plt.subplots(2, 2, figsize=(11, 6.4), sharex=True)
+    fig, axes = plt.subplots(2, 2, figsize=(11, 6.4), sharex=True, layout="constrained")
     for ax, (title, names) in zip(axes.flat, SENSOR_GROUPS):
         for name in names:
             if f"{name}_degC" in df:
@@ -127,7 +129,7 @@ def displacement_figure(summary: dict[str, Any]) -> str:
 
     cases = sorted(summary["load_cases"], key=lambda c: c["axial_load_N"])
     loads = np.array([c["axial_load_N"] for c in cases], dtype=float)
-    fig, ax = plt.subplots(figsize=(8, 4.5))
+    fig, ax = plt.subplots(figsize=(8, 4.5), layout="constrained")
     for which, marker in (("cold", "o"), ("warm", "s")):
         line, = ax.plot(loads, [c[f"displacement_{which}_um"] for c in cases], f"{marker}-", label=f"{which} (MTPlus)")
         if all(f"sensor_displacement_{which}_um" in c for c in cases):
@@ -154,7 +156,7 @@ def energy_figure(ts) -> str:
 
     df = _thin(ts)
     t = df["time_s"] / 3600.0
-    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(11, 3.6))
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(11, 3.6), layout="constrained")
     ax.plot(t, df["stored_energy_J"] / 1e3, label="stored")
     ax.plot(t, (df["heat_in_J"] - df["heat_out_J"]) / 1e3, "--", label="heat in - heat out")
     ax.set_xlabel("time [h]")
@@ -169,6 +171,12 @@ def energy_figure(ts) -> str:
     return figure_image(fig, "energy balance over time")
 
 
+def _run_plot_or(folder: Path, name: str, alt: str, draw) -> str:
+    """The run's ``plots/<name>`` inline if it is there, else what ``draw()`` returns."""
+    png = folder / "plots" / name
+    return png_file_image(png, alt) if png.is_file() else draw()
+
+
 def _axis_section(folder: Path) -> str:
     png = folder / "plots" / AXIS_PLOT
     if png.is_file():
@@ -179,7 +187,7 @@ def _axis_section(folder: Path) -> str:
 
 
 def _more_figures(folder: Path) -> list[str]:
-    pngs = [p for p in sorted((folder / "plots").glob("*.png")) if p.name not in DRAWN_HERE]
+    pngs = [p for p in sorted((folder / "plots").glob("*.png")) if p.name not in SHOWN_IN_SECTIONS]
     return ["<h2>More figures</h2>"] + [png_file_image(p, p.stem.replace("_", " ")) for p in pngs] if pngs else []
 
 
@@ -201,8 +209,12 @@ def report_body(folder: Path, data: dict[str, Any]) -> str:
              "<h2>Load cases</h2>",
              (f"<p>Test nut at {summary.get('load_case_nut_position_m', math.nan) * 1000:.1f} mm. MTPlus: nut centre "
              "to the spindle under it; sensor: what the rig's displacement sensor reads.</p>"),
-             load_case_table(summary), displacement_figure(summary) if summary.get("load_cases") else ""]
-    parts += ["<h2>Sensors over time</h2>", sensors_figure(ts) if ts is not None else "<p>no timeseries.csv</p>",
+             load_case_table(summary),
+             _run_plot_or(folder, DISPLACEMENT_PLOT, "displacement against load, cold and warm",
+                          lambda: displacement_figure(summary) if summary.get("load_cases") else "")]
+    parts += ["<h2>Sensors over time</h2>",
+              _run_plot_or(folder, SENSORS_PLOT, "sensor temperatures over time",
+                           lambda: sensors_figure(ts) if ts is not None else "<p>no timeseries.csv</p>"),
               "<h3>Final sensors [degC]</h3>", mapping_table(summary.get("sensors_degC", {}), "sensors", "_degC"),
               "<h2>Temperature along the axis</h2>", _axis_section(folder),
               "<h2>Heat flows of the last increment [W]</h2>", mapping_table(summary.get("heat_flows_W", {}), "heat-flows", "_W"),
