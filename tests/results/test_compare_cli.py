@@ -7,7 +7,7 @@ import shutil
 from xml.etree import ElementTree as ET
 
 import pytest
-from conftest import ballscrew
+from results_cli import ballscrew
 
 
 def _copy(src, dst):

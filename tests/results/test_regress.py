@@ -8,8 +8,8 @@ from xml.etree import ElementTree as ET
 
 import pytest
 from ballscrew_cosim import __version__
-from conftest import ballscrew
 from helpers import ROOT
+from results_cli import ballscrew
 
 SUITE = ROOT / "scenarios" / "regression"
 

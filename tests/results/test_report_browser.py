@@ -9,8 +9,8 @@ import shutil
 
 import pytest
 from ballscrew_cosim.results.report import number_text
-from browser import PageSession, chromium
-from conftest import ballscrew
+from results_browser import PageSession, chromium
+from results_cli import ballscrew
 
 needs_chromium = pytest.mark.skipif(chromium() is None, reason="chromium is not installed (Debian package 'chromium'; "
                                                               ".ci/run installs it when it runs as root)")

@@ -35,7 +35,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
                         check_scenario=not args.any_scenario)
     print(format_table(cmp, everything=not args.failures_only))
     if "json" in outputs:
-        outputs["json"].write_text(to_json(cmp) + "\n", encoding="utf-8")
+        write_page(outputs["json"], to_json(cmp) + "\n")
     if "junit" in outputs:
         write_junit(outputs["junit"], [suite_element(cmp)], name="ballscrew compare")
     if "html" in outputs:

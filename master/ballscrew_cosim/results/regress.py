@@ -96,7 +96,17 @@ def _execute(tasks: dict[str, tuple[str, str, int]], backend: str, serial: bool,
         n = max(1, len(client.scheduler_info(n_workers=-1).get("workers", {})))
         futures = [client.submit(execute_run, case, s, r, backend, key=f"ballscrew-regress-{case}-{time.time_ns()}",
                                  pure=False, retries=1) for case, (s, r, _) in tasks.items()]
-        return [f.result() for f in as_completed(futures)], n
+        return [_result_or_error(f) for f in as_completed(futures)], n
+
+
+def _result_or_error(future: Any) -> dict[str, Any]:
+    """A task's result, or an error record when the task itself failed (e.g. its workers died)."""
+    try:
+        return future.result()
+    except Exception as exc:  # noqa: BLE001 - one lost run is that run's error, not the suite's
+        case = future.key.removeprefix("ballscrew-regress-").rsplit("-", 1)[0]
+        return {"run_id": case, "status": "error", "message": f"{type(exc).__name__}: {exc}", "summary": None,
+                "files": {}}
 
 
 def _store(result: dict[str, Any], folder: Path) -> None:
