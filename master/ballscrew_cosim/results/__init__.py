@@ -1,8 +1,10 @@
-"""Results for people and for CI: compare two runs (scalars with tolerances, time series in a
+"""Results for people and for CI: compare two runs (numbers within tolerances, time series in a
 tolerance tube), regression suites with JUnit output, and a self-contained ``report.html``.
 
-Modules: :mod:`.tube` (the tube algorithm), :mod:`.tolerances` (the rules and their file),
-:mod:`.inputs` (reading a results folder or file), :mod:`.compare` (the verdict per quantity),
-:mod:`.junit`, :mod:`.html` (pages and inline figures), :mod:`.report` (``report.html``),
-:mod:`.regress` (suites), :mod:`.cli` (the ``compare``, ``regress`` and ``report`` commands).
+One job per module: :mod:`.tube` (the csv-compare / funnel tube), :mod:`.tolerances` (the rules,
+defaults in ``tolerances.yaml``), :mod:`.inputs` (reading a results folder, summary.json or CSV),
+:mod:`.compare` (the verdict per quantity), :mod:`.formats` (text table, JSON), :mod:`.junit`,
+:mod:`.html` (self-contained pages, inline figures, the compare page), :mod:`.report` and
+:mod:`.report_words` (``report.html``), :mod:`.suite` and :mod:`.regress` (suites),
+:mod:`.cli` (the ``compare``, ``regress`` and ``report`` commands).
 """
