@@ -113,3 +113,10 @@ def test_two_csv_files(run_folder, changed_folder):
     proc = ballscrew("compare", str(run_folder / "timeseries.csv"), str(changed_folder / "timeseries.csv"),
                      "--failures-only")
     assert proc.returncode == 1 and "timeseries.T1_degC" in proc.stdout
+
+
+def test_any_scenario_compares_runs_of_differently_named_scenarios(run_folder, tmp_path):
+    cand = _copy(run_folder, tmp_path / "cand")
+    _edit_summary(cand, lambda d: d.update(scenario="other"))
+    proc = ballscrew("compare", str(run_folder), str(cand), "--any-scenario")
+    assert proc.returncode == 0, proc.stdout + proc.stderr    # the same numbers; the name is not compared

@@ -19,6 +19,8 @@ from .inputs import ResultSet, Series, load_results
 from .tolerances import Tolerance, Tolerances, load_tolerances
 from .tube import TubeCheck, check_tube
 
+SCENARIO_KEY = "scenario"
+"""The summary key with the scenario's name: not compared when different scenarios are allowed."""
 MAX_NAMED = 10
 """How many missing keys a message names before it says "and N more"."""
 
@@ -128,7 +130,7 @@ def compare_sets(ref: ResultSet, cand: ResultSet, tol: Tolerances, check_scenari
     notes = check_comparable(ref, cand, tol, check_scenario)
     results = []
     for key, value in ref.scalars.items():
-        if not tol.ignored(key):
+        if not tol.ignored(key) and (check_scenario or key != SCENARIO_KEY):
             other = cand.scalars.get(key) if key in cand.scalars else cand.series.get(key)
             results.append(compare_scalar(key, value, other, tol.for_key(key)))
     for key, series in ref.series.items():
