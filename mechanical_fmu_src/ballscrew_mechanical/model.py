@@ -52,6 +52,8 @@ from .ring_compliance import ball_radial_compliance
 from .rigid_ring import rigid_body_operator
 
 COMPONENTS = ("spindle", "nut", "counternut")
+POLISH_STEPS = 2
+"""Newton steps after the force criterion (:meth:`MechanicalModel._polish`)."""
 
 
 class ConvergenceError(RuntimeError):
@@ -410,8 +412,10 @@ class MechanicalModel:
         # a right-hand thread (theta = 2 pi z / P) turned by phi_z moves axially by -P phi_z / (2 pi)
         # where it meets a non-rotating nut: the thread point next to the nut rides along
         disp_op = under_nut_op.copy()
-        disp_op[g2r[s.dof(e[0], RZ)]] -= (1 - w[0]) * self.thread_shift_per_rad_m
-        disp_op[g2r[s.dof(e[0] + 1, RZ)]] -= w[0] * self.thread_shift_per_rad_m
+        for node, weight in ((e[0], 1 - w[0]), (e[0] + 1, w[0])):
+            i_rz = g2r[s.dof(node, RZ)]
+            if i_rz >= 0:  # a held rotation does not move the thread
+                disp_op[i_rz] -= weight * self.thread_shift_per_rad_m
         T = None
         if self.options.body_model == "rigid_axial":
             T = np.zeros((nR, 2))
@@ -453,7 +457,8 @@ class MechanicalModel:
         return np.bincount(cfg.flat_idx.ravel(), blk.ravel(), nR * nR).reshape(nR, nR)
 
     def _newton(self, cfg, K, f_const, u0, label: str, max_iterations: int | None = None):
-        """Newton-Raphson with backtracking line search on the residual norm; force criterion.
+        """Newton-Raphson with backtracking line search on the residual norm; force criterion, then
+        :meth:`_polish`.
 
         Returns u, ball state, iterations, largest residual [N]. Raises :class:`ConvergenceError`
         naming the load step, the iterations and the residual.
@@ -466,45 +471,59 @@ class MechanicalModel:
         def residual(uv, tangent):
             st, fb, Jb = self._ball_forces(cfg, uv, tangent)
             r = f_const - K @ uv - fb
-            return r, st, Jb
+            return (r if T is None else T.T @ r), st, Jb
 
-        r, st, Jb = residual(u, True)
-        rq = r if T is None else T.T @ r
-        fresh = True
+        rq, st, Jb = residual(u, True)
         for it in range(max_it + 1):
             res = float(np.max(np.abs(rq)))
             if res <= o.force_tolerance_N:
-                return u, st, it, res
+                u, st, rq = self._polish(cfg, K, residual, u, st, rq)
+                return u, st, it, float(np.max(np.abs(rq)))
             if not math.isfinite(res):  # a NaN residual never recovers: fail now, not after all iterations
                 raise ConvergenceError(f"mechanical model: {label} did not converge: residual {res} after {it} "
                                        f"Newton iterations (non-finite; nut position {cfg.nut_position_m:.4f} m)")
             if it == max_it:
                 break
-            if not fresh:
-                Jb = self._ball_tangent(cfg, st)
-            J = K + Jb
-            if T is not None:
-                J = T.T @ J @ T
-            try:
-                cf = sla.cho_factor(J, check_finite=False)
-                dq = sla.cho_solve(cf, rq, check_finite=False)
-            except (np.linalg.LinAlgError, ValueError):
-                J = J + np.eye(len(J)) * 1e-9 * np.max(np.abs(np.diag(J)))
-                dq = np.linalg.lstsq(J, rq, rcond=None)[0]
-            du = dq if T is None else T @ dq
+            du = self._newton_step(cfg, K, st, Jb, rq)
             norm0 = np.linalg.norm(rq)
             t = 1.0
             for _ in range(30):
-                r_new, st_new, _ = residual(u + t * du, False)
-                rq_new = r_new if T is None else T.T @ r_new
+                rq_new, st_new, _ = residual(u + t * du, False)
                 if np.linalg.norm(rq_new) <= (1 - 1e-4 * t) * norm0:
                     break
                 t *= 0.5
-            u, r, st, rq, fresh = u + t * du, r_new, st_new, rq_new, False
+            u, st, rq, Jb = u + t * du, st_new, rq_new, None
         raise ConvergenceError(
             f"mechanical model: {label} did not converge: {max_it} Newton iterations, "
             f"residual {res:.4g} N > force tolerance {o.force_tolerance_N:g} N "
             f"(nut position {cfg.nut_position_m:.4f} m)")
+
+    def _newton_step(self, cfg, K, st, Jb, rq) -> np.ndarray:
+        """The Newton step du for the (reduced) residual ``rq``; the ball tangent ``Jb``, or from the
+        ball state ``st`` when None."""
+        J = K + (self._ball_tangent(cfg, st) if Jb is None else Jb)
+        T = cfg.T
+        if T is not None:
+            J = T.T @ J @ T
+        try:
+            dq = sla.cho_solve(sla.cho_factor(J, check_finite=False), rq, check_finite=False)
+        except (np.linalg.LinAlgError, ValueError):
+            J = J + np.eye(len(J)) * 1e-9 * np.max(np.abs(np.diag(J)))
+            dq = np.linalg.lstsq(J, rq, rcond=None)[0]
+        return dq if T is None else T @ dq
+
+    def _polish(self, cfg, K, residual, u, st, rq):
+        """Full Newton steps past the force criterion while each lowers the residual norm tenfold
+        (at most ``POLISH_STEPS``). Within the criterion Newton converges quadratically, so this
+        reaches round-off and the solution no longer depends on where the iteration started: a
+        solve after other solves and one on a fresh model agree to about 1e-12."""
+        for _ in range(POLISH_STEPS):
+            u_new = u + self._newton_step(cfg, K, st, None, rq)
+            rq_new, st_new, _ = residual(u_new, False)
+            if not np.linalg.norm(rq_new) < 0.1 * np.linalg.norm(rq):
+                break
+            u, st, rq = u_new, st_new, rq_new
+        return u, st, rq
 
     # ------------------------------------------------------------------ loads
     def _spacer_load(self, cfg, overlap_m: float, nR: int) -> np.ndarray:

@@ -47,7 +47,7 @@ def check_rig(rig: Any, where: str) -> None:
         The first inconsistency, naming the rig key, its value and what is allowed.
     """
     for check in (_thread, _nut_bores, _ball_tracks, _nut_pair, _nuts_side_by_side, _nut_system_fits_travel, _sockets, _bearing_seats,
-                  _blocks, _sensors, _mesh):
+                  _blocks, _sensors, _displacement_sensor, _mesh):
         problem = check(rig)
         if problem is not None:
             key, value, allowed = problem
@@ -268,6 +268,22 @@ def _sensors(rig: Any):
             if r < bore - tol:
                 return (f"sensors.{name}.x_m", s.x_m, f"a point outside the bore of {s.component}: hypot(x_m, y_m) "
                         f"= {r:.6g} m, at least the bore radius {bore:.6g} m (within {_mm(tol)})")
+    return None
+
+
+def _displacement_sensor(rig: Any):
+    """The LVDT's tip touches the test nut (its own frame, origin at the centre) and its holder is
+    no longer than the spindle (thesis §3.1: the holder reaches from the support nut to the test nut)."""
+    s, nut = rig.displacement_sensor, rig.nuts.test_nut
+    half = nut.length_m / 2
+    if not -half <= s.touch_point_z_m <= half:
+        return ("displacement_sensor.touch_point_z_m", s.touch_point_z_m,
+                f"a point of the test nut, -{half:.6g} to {half:.6g} m from its centre (nuts.test_nut.length_m / 2)")
+    if s.holder_length_m > rig.spindle.length_m:
+        return ("displacement_sensor.holder_length_m", s.holder_length_m,
+                f"at most the spindle length {rig.spindle.length_m:.6g} m")
+    if s.holder_material not in rig.materials:
+        return ("displacement_sensor.holder_material", s.holder_material, f"a key of materials: {', '.join(rig.materials)}")
     return None
 
 

@@ -21,6 +21,7 @@ import numpy as np
 import pandas as pd
 from ballscrew_rig import UserInputError
 from ballscrew_rig.overlay import numeric_keys
+from ballscrew_rig.rig import load_rig
 from ballscrew_rig.safe_yaml import check_input_path, load_yaml_mapping
 from ballscrew_rig.validation import StrictModel
 from pydantic import Field, model_validator
@@ -36,6 +37,8 @@ NOT_FITTABLE = ("turns", "balls_per_turn", "center_offset_m", "z_start_m", "z_en
 BOTH_NUTS = ("groove_conformity", "contact_angle_deg")
 """The model needs one value for both loaded nuts: these keys of the test nut set the counter nut too."""
 MAX_POINTS = 10000
+COLUMN_LIMITS = {"axial_load_N": 1.0e6, "displacement_um": 1.0e4, "nut_position_m": 100.0, "weight": 1.0e12}
+"""Largest magnitude of each load-test column: a ball-screw load test is within 1 MN and 1 cm."""
 
 
 NOT_READ = ("spindle.thread.contact_angle_deg", "spindle.thread.groove_depth_length_m")
@@ -165,6 +168,10 @@ def read_load_test(path: Path | str) -> pd.DataFrame:
             raise UserInputError(f"load test '{p}': column '{col}' has no finite number (NaN, empty or text, first "
                                  f"{text.iloc[bad[0]]!r}) in line(s) {_rows(bad)}; allowed: a finite number in "
                                  "every row")
+        big = np.flatnonzero(np.abs(values) > COLUMN_LIMITS[col])
+        if big.size:
+            raise UserInputError(f"load test '{p}': column '{col}' has {text.iloc[big[0]]!r} in line(s) {_rows(big)}; "
+                                 f"allowed: at most {COLUMN_LIMITS[col]:g} in magnitude")
         out[col] = values
     if "weight" in out:
         bad = np.flatnonzero(out["weight"] <= 0)
@@ -187,6 +194,7 @@ def load_mechanical_calibration(path: Path | str) -> MechanicalCalibrationFile:
     where = f"calibration '{path}'"
     if not cal.parameters:
         raise UserInputError(f"{where}: key 'parameters' is empty; allowed: at least one dotted rig key with bounds")
+    load_rig(cal.rig_path)  # the rig's own checks, as `ballscrew validate` makes them
     raw_rig = load_yaml_mapping(cal.rig_path, "rig")
     known = numeric_keys(raw_rig)
     mechanical = sorted(k for k in known if is_mechanical(k))

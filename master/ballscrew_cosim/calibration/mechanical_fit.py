@@ -42,6 +42,7 @@ import pandas as pd
 from ballscrew_rig import UserInputError
 from ballscrew_rig.overlay import write_overlay
 from ballscrew_rig.rig import Rig, strip_sources
+from ballscrew_rig.rig_checks import check_rig
 from ballscrew_rig.safe_yaml import load_yaml_mapping
 from ballscrew_rig.units import KELVIN_OFFSET_K
 from ballscrew_rig.validation import validate_or_raise
@@ -117,11 +118,15 @@ class MechanicalProblem:
         return np.array([_get(self.plain_rig, n) for n in self.names])
 
     def rig_at(self, values: np.ndarray) -> Rig:
+        """The rig with ``values``, validated and checked like a rig file (:func:`check_rig`)."""
         plain = copy.deepcopy(self.plain_rig)
         for name, v in zip(self.names, values):
             for key in self.targets[name]:
                 _set(plain, key, v)
-        return validate_or_raise(Rig, plain, f"{self.where}: rig with {dict(zip(self.names, map(float, values)))}")
+        where = f"{self.where}: rig with {dict(zip(self.names, map(float, values)))}"
+        rig = validate_or_raise(Rig, plain, where)
+        check_rig(rig, where)
+        return rig
 
     def results(self, values: np.ndarray, loads_N: np.ndarray | None = None, positions_m: np.ndarray | None = None):
         """Model results (one per load-sensor reading, with its load on the nut) at ``values``."""
@@ -237,6 +242,11 @@ def identifiability(p: MechanicalProblem, x: np.ndarray, residuals: np.ndarray, 
     # covariance in the scaled parameters (columns of comparable size), then back to units
     cov = s2 * np.linalg.pinv(scaled.T @ scaled, rcond=1e-15, hermitian=True) * np.outer(size, size)
     se = np.sqrt(np.clip(np.diag(cov), 0, None))
+    # a direction the data do not see (singular value 0, e.g. a test at 0 N only) has no finite
+    # variance; the pseudo-inverse would give it none: every parameter in it is undetermined
+    null = vt[sv <= 1e-12 * max(sv[0], 1e-300)]
+    undetermined = np.any(np.abs(null) > 1e-6, axis=0) if len(null) else np.zeros(k, bool)
+    se = np.where(undetermined, np.inf, se)
     with np.errstate(invalid="ignore", divide="ignore"):
         corr = cov / np.outer(se, se)
     corr = np.where(np.isfinite(corr), corr, 0.0)
@@ -257,7 +267,10 @@ def identifiability(p: MechanicalProblem, x: np.ndarray, residuals: np.ndarray, 
     lines.append(f"Weakest direction (singular value {sv[-1]:.3g} um per 100 %): " + ", ".join(weak) + ".")
     for i in range(k):
         rel = se[i] / size[i]
-        if rel > 0.5:
+        if not np.isfinite(rel):
+            lines.append(f"{names[i]} is not determined by these data at all (the curve does not change with it): "
+                         "no standard error.")
+        elif rel > 0.5:
             lines.append(f"{names[i]} is not determined by these data (standard error {100 * rel:.0f} % of its "
                          "size).")
         span = p.upper[i] - p.lower[i]
@@ -328,12 +341,12 @@ def calibrate_mechanical(cal: MechanicalCalibrationFile, out_dir: Path | None = 
         "date": today, "parameters": p.names, "load_points": len(p.loads_N),
         "rig_values": {n: float(v) for n, v in zip(p.names, x_rig)},
         "calibrated_values": {n: float(v) for n, v in zip(p.names, f.values)},
-        "standard_errors": {n: float(v) for n, v in zip(p.names, id_.standard_errors)},
+        "standard_errors": {n: _finite_or_none(v) for n, v in zip(p.names, id_.standard_errors)},
         "targets": p.targets, "cost_final": f.cost_um2,
         "rms_residual_um": float(np.sqrt(np.mean(f.residuals_um ** 2))),
         "residual_variance_um2": id_.residual_variance_um2,
         "singular_values_um_per_100pct": [float(v) for v in id_.singular_values],
-        "condition_number": id_.condition_number if np.isfinite(id_.condition_number) else None,
+        "condition_number": _finite_or_none(id_.condition_number),
         "correlation": [[float(c) for c in row] for row in id_.correlation],
         "jacobian_um_per_unit": [[float(c) for c in row] for row in id_.jacobian],
         "not_separable": [{"a": a, "b": b, "correlation": c} for a, b, c in id_.not_separable],
@@ -346,6 +359,11 @@ def calibrate_mechanical(cal: MechanicalCalibrationFile, out_dir: Path | None = 
     (out / "result.json").write_text(json.dumps(result, indent=2, allow_nan=False), encoding="utf-8")
     result["result_json"] = str(out / "result.json")
     return result
+
+
+def _finite_or_none(value: float) -> float | None:
+    """A number for result.json: JSON has no infinity (an undetermined standard error is null)."""
+    return float(value) if np.isfinite(value) else None
 
 
 def file_sha256(path: Path) -> str:

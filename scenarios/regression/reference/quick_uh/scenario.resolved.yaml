@@ -48,7 +48,7 @@ load_cases:
   axial_loads_N:
   - 1000.0
   - 6000.0
-  nut_position_m: 0.7999999999999999
+  nut_position_m: null
 outputs:
   record_every_s: 5.0
   plots: false
@@ -58,6 +58,11 @@ outputs:
     frame_interval_s: 300.0
 fmu:
   fmi_version: 2
+uncertainty:
+  calibration_result: null
+  nut_temperature_sigma_K: 0.4
+  spindle_temperature_sigma_K: 1.0
+  load_test_position_sigma_mm: 25.0
 versions:
   ballscrew_cosim: 0.1.0
   python: 3.11.7
