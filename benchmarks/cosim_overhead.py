@@ -101,7 +101,7 @@ def exchange_io_s(way: str, path: Path, repeats: int = 300) -> float:
         reads = time.perf_counter() - start
         start = time.perf_counter()
         for _ in range(repeats):
-            mechanical.set_inputs(temperatures, 0.0, 0.0, scenario.load_case_nut_position_m, scenario.ambient_K)
+            mechanical.set_inputs(temperatures, 0.0, 0.0, scenario.load_case_nut_positions_m[1], scenario.ambient_K)
         return (reads + time.perf_counter() - start) / repeats
     finally:
         thermal.close()
