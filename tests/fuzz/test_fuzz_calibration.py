@@ -40,75 +40,15 @@ from ballscrew_cosim.calibration.pso import ParticleSwarm
 
 from helpers import ROOT
 from helpers.calibration import write_small_calibration
-from helpers.fuzz import examples
+from helpers.fuzz import NASTY_TEXT, NASTY_VALUES, SCALES, assert_one_message, examples, mutated_document, paths_of, parent_of
 
 SCENARIOS = ROOT / "scenarios"
 THERMAL_FILES = ("calibration_bearings.yaml", "calibration_nuts.yaml")
-MECHANICAL_FILE = "calibration_mechanical.yaml"
+MECHANICAL_FILES = ("calibration_mechanical.yaml", "calibration_wzl_cold.yaml")
 LOGS = ("twin_500rpm.csv", "twin_1000rpm.csv")
 LOAD_TEST = "twin_load_test.csv"
 BALLSCREW = str(Path(sys.executable).parent / "ballscrew")
 HANG_BOUND_S = 600  # not a timing assertion: only the bound after which a hang counts as a failure
-
-
-def assert_one_message(exc: UserInputError) -> None:
-    message = str(exc)
-    event("refused")
-    assert message.strip() and "\n" not in message, repr(message)
-    assert "allowed" in message, message
-
-
-# -- mutation strategies ----------------------------------------------------------------------------
-
-NASTY_TEXT = st.sampled_from(["nan", "NaN", "inf", "-inf", "1e12", "-1e12", "1e308", "-1e308", "1e400", "0", "-0",
-                              "1e-300", "-5", "-300", "9999", "", " ", "abc", "1_0", "0x10", "1,5", "\x00", "é",
-                              "true", "null", "[1]"])
-NASTY_VALUES = st.one_of(
-    st.none(), st.booleans(), st.integers(-10 ** 20, 10 ** 20), st.floats(allow_nan=True, allow_infinity=True),
-    st.text(max_size=8), NASTY_TEXT, st.lists(st.integers(-3, 3), max_size=3),
-    st.builds(dict), st.builds(lambda: {"x": 1}))   # fresh objects: st.just would share one that a later edit mutates
-SCALES = st.sampled_from([0.0, -1.0, 1e-9, 1e-3, 0.5, 1.5, 10.0, 1e9, float("nan")])
-
-
-def _paths(node, prefix=()):
-    """Every key path of a nested YAML document (dict keys and list indices)."""
-    out = [prefix] if prefix else []
-    if isinstance(node, dict):
-        for k, v in node.items():
-            out += _paths(v, prefix + (k,))
-    elif isinstance(node, list):
-        for i, v in enumerate(node):
-            out += _paths(v, prefix + (i,))
-    return out
-
-
-def _parent(doc, path):
-    node = doc
-    for k in path[:-1]:
-        node = node[k]
-    return node
-
-
-@st.composite
-def mutated_document(draw, doc: dict) -> dict:
-    """1-3 edits of a YAML document: replace a value, scale a number, delete a key, add an unknown key."""
-    doc = copy.deepcopy(doc)
-    for _ in range(draw(st.integers(1, 3))):
-        paths = _paths(doc)
-        if not paths:
-            break
-        path = draw(st.sampled_from(paths))
-        parent, key = _parent(doc, path), path[-1]
-        op = draw(st.sampled_from(["replace", "scale", "delete", "add"]))
-        if op == "replace":
-            parent[key] = draw(NASTY_VALUES)
-        elif op == "scale" and isinstance(parent[key], (int, float)) and not isinstance(parent[key], bool):
-            parent[key] = parent[key] * draw(SCALES)
-        elif op == "delete":
-            del parent[key]
-        elif op == "add" and isinstance(parent[key], dict):
-            parent[key][draw(st.sampled_from(["extra", "lower", "upper", "name", "seed", "log"]))] = draw(NASTY_VALUES)
-    return doc
 
 
 @st.composite
@@ -208,9 +148,9 @@ def test_mutated_thermal_calibration_file_is_accepted_finite_or_refused_with_one
 
 
 @settings(max_examples=examples(25))
-@given(data=st.data())
-def test_mutated_mechanical_calibration_file_is_accepted_finite_or_refused_with_one_message(data):
-    doc = data.draw(mutated_document(_shipped(MECHANICAL_FILE)))
+@given(name=st.sampled_from(MECHANICAL_FILES), data=st.data())
+def test_mutated_mechanical_calibration_file_is_accepted_finite_or_refused_with_one_message(name, data):
+    doc = data.draw(mutated_document(_shipped(name)))
     with tempfile.TemporaryDirectory() as folder:
         path = _write(Path(folder), "cal.yaml", yaml.safe_dump(doc, allow_unicode=True))
         try:
@@ -285,8 +225,8 @@ def mutated_checkpoint(draw) -> str:
         return text[:i] if draw(st.booleans()) else text[:i] + draw(st.sampled_from("{}[],:\"0-9eE.aN ")) + text[i + 1:]
     doc = json.loads(text)
     for _ in range(draw(st.integers(1, 3))):
-        path = draw(st.sampled_from(_paths(doc)))
-        parent, key = _parent(doc, path), path[-1]
+        path = draw(st.sampled_from(paths_of(doc)))
+        parent, key = parent_of(doc, path), path[-1]
         op = draw(st.sampled_from(["replace", "scale", "delete", "truncate", "append"]))
         value = parent[key]
         if op == "replace":

@@ -32,6 +32,7 @@ from __future__ import annotations
 import copy
 import datetime
 import json
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -56,6 +57,8 @@ from .mechanical_config import (
 )
 
 FAILED_RESIDUAL_UM = 1.0e3
+PROGRESS_POINTS = 200
+"""Load tests of this many points show a progress bar per model curve (a solve is ~20 ms)."""
 RELATIVE_STEP = 1e-3
 """Central-difference step of the reported Jacobian, relative to the parameter value."""
 
@@ -137,8 +140,13 @@ class MechanicalProblem:
         rig = self.rig_at(values)
         model = MechanicalModel(rig, self.options)
         self.evaluations += 1
+        points = zip(loads, pos)
+        if len(loads) >= PROGRESS_POINTS:  # a long test takes minutes per curve: show it
+            from tqdm import tqdm
+            points = tqdm(points, total=len(loads), desc=f"model curve {self.evaluations}", unit="load",
+                          file=sys.stderr, leave=False)
         return [model.solve(None, rig.load_test.nut_load_N(F), 0.0, float(z), initial_temperature_K=self.initial_K)
-                for F, z in zip(loads, pos)]
+                for F, z in points]
 
     def curve_um(self, values: np.ndarray) -> np.ndarray:
         """What the rig's displacement sensor reads [um] at every measured point."""
