@@ -82,7 +82,8 @@ def test_adaptive_meets_its_tolerance_and_looser_takes_fewer_exchanges(reference
 
 def test_max_iterations_fails_with_exit_1_and_the_residual(tmp_path, capsys):
     data = yaml.safe_load(SCENARIO.read_text())
-    data.update(duration_s=120, rig="wzl_test_rig")
+    data.update(duration_s=120, rig="wzl_test_rig", rig_overlay=str(SCENARIO.parent / data["rig_overlay"]))
+    data.pop("uncertainty")
     data["coupling"] = {"algorithm": "iterative", "exchange_steps": 2,
                         "iteration": {"max_iterations": 2, "torque_tolerance_Nm": 1e-300, "temperature_tolerance_K": 1e-300}}
     path = tmp_path / "s.yaml"

@@ -33,12 +33,19 @@ def variant(**update):
 @pytest.fixture(scope="module")
 def runs():
     return {
-        "uniform": run(variant(ambient_degC=25.0, initial_temperature_degC=25.0, operating_cycle__max_speed_rpm=1e-3)),
+        # the load cases pinned to one nut position (the runs' cycles end in different places)
+        "uniform": run(variant(ambient_degC=25.0, initial_temperature_degC=25.0, operating_cycle__max_speed_rpm=1e-3,
+                               load_cases__nut_position_m=POSITION_M)),
         "constant": run(variant(ambient_degC=20.0, initial_temperature_degC=25.0,
-                                thermal__constant_temperatures_degC=ALL_25)),
+                                thermal__constant_temperatures_degC=ALL_25, load_cases__nut_position_m=POSITION_M)),
         "at_20": run(variant(ambient_degC=20.0, initial_temperature_degC=20.0,
-                             thermal__constant_temperatures_degC={k: 20.0 for k in ALL_25})),
+                             thermal__constant_temperatures_degC={k: 20.0 for k in ALL_25},
+                             load_cases__nut_position_m=POSITION_M)),
     }
+
+
+POSITION_M = 0.8
+"""Test-nut centre of every load case of these runs [m] (inside the quick cycle's travel)."""
 
 
 def _close(a, b):
