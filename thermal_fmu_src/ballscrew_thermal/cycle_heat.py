@@ -103,19 +103,22 @@ class SpeedPieces:
         breakpoints_rad_s
             Increasing speeds [rad/s] where P has a kink or a jump (step 2 of the module docstring).
         """
+        q = self.quadrature(breakpoints_rad_s)
+        return q.mean_W(np.asarray(power_W(q.flat_speed), dtype=float), np.asarray(power_W(q.node_speed), dtype=float))
+
+    def quadrature(self, breakpoints_rad_s=()) -> "PieceQuadrature":
+        """The speeds at which :meth:`mean_power_W` evaluates a source with kinks at
+        ``breakpoints_rad_s`` [rad/s], and its weights (a function of the cycle only: a caller
+        running many parameter sets on one cycle keeps it)."""
         w0, w1, dur = self.start_speed, self.end_speed, self.duration_s
         # pieces at constant speed (cruise, dwell): P(omega) times the length
         flat = np.flatnonzero(w0 == w1)
-        n = self.increment_s.size
-        energy = np.zeros(n)
-        energy += np.bincount(self.increment[flat], np.asarray(power_W(w0[flat]), dtype=float) * dur[flat], minlength=n)
         # ramps: Gauss-Legendre on the sub-pieces between the breakpoints
         piece, f0, f1 = self._ramp_sub_pieces(np.asarray(breakpoints_rad_s, dtype=float))
         frac = f0[:, None] + (f1 - f0)[:, None] * GAUSS_NODES[None, :]
         speed = w0[piece, None] + (w1 - w0)[piece, None] * frac
-        ramp = (np.asarray(power_W(speed), dtype=float) @ GAUSS_WEIGHTS) * np.abs(f1 - f0) * dur[piece]
-        energy += np.bincount(self.increment[piece], ramp, minlength=n)
-        return energy / self.increment_s
+        return PieceQuadrature(self.increment[flat], w0[flat], dur[flat], self.increment[piece], speed,
+                               np.abs(f1 - f0), dur[piece], self.increment_s)
 
     def _ramp_sub_pieces(self, breaks: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(piece index, start fraction, end fraction) of the sub-pieces of the pieces of changing
@@ -144,3 +147,42 @@ class SpeedPieces:
         return (np.concatenate([ramps[whole], ramps[cut][owner[:-1][same]]]),
                 np.concatenate([np.zeros(n_whole), node[:-1][same]]),
                 np.concatenate([np.ones(n_whole), node[1:][same]]))
+
+
+@dataclass(frozen=True)
+class PieceQuadrature:
+    """The quadrature of :meth:`SpeedPieces.mean_power_W` for one set of breakpoints: F flat pieces,
+    G ramp sub-pieces of B increments.
+
+    Attributes
+    ----------
+    flat_increment, flat_speed, flat_s
+        (F,) increment, |omega| [rad/s] and length [s] of each piece at constant speed.
+    ramp_increment
+        (G,) increment of each ramp sub-piece.
+    node_speed
+        (G, 3) |omega| at the Gauss nodes of each sub-piece [rad/s].
+    ramp_fraction, ramp_piece_s
+        (G,) the sub-piece's share of its piece [-] and the piece's length [s].
+    increment_s
+        (B,) the increments' lengths [s].
+    """
+
+    flat_increment: np.ndarray
+    flat_speed: np.ndarray
+    flat_s: np.ndarray
+    ramp_increment: np.ndarray
+    node_speed: np.ndarray
+    ramp_fraction: np.ndarray
+    ramp_piece_s: np.ndarray
+    increment_s: np.ndarray
+
+    def mean_W(self, flat_W: np.ndarray, node_W: np.ndarray) -> np.ndarray:
+        """(B,) mean power [W] of each increment from P at ``flat_speed`` (F,) and at ``node_speed``
+        (G, 3) [W]."""
+        n = self.increment_s.size
+        energy = np.zeros(n)
+        energy += np.bincount(self.flat_increment, flat_W * self.flat_s, minlength=n)
+        ramp = (node_W @ GAUSS_WEIGHTS) * self.ramp_fraction * self.ramp_piece_s
+        energy += np.bincount(self.ramp_increment, ramp, minlength=n)
+        return energy / self.increment_s

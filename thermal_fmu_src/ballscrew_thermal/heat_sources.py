@@ -57,11 +57,17 @@ def loose_bearing_heat_W(rig, params, speed_rad_s: float) -> float:
     the thesis' halving in Eq. 35 is not applied: all of it goes into the bearing dummy (§4.2.1).
     Zero at standstill. Vectorised over ``speed_rad_s``.
     """
+    return loose_bearing_heat_per_factor_W(rig, speed_rad_s) * params.loose_bearing_factor
+
+
+def loose_bearing_heat_per_factor_W(rig, speed_rad_s: float) -> float:
+    """:func:`loose_bearing_heat_W` at looseBearingFactor 1, M_rs |omega| [W] (the factor is applied
+    last, so a caller that keeps this and multiplies gets the same bits)."""
     w = np.abs(speed_rad_s)
     b = rig.bearings.loose
     n_rpm = w * RAD_S_TO_RPM
     m0 = palmgren_speed_torque_Nm(b.f0, b.grease_base_oil_viscosity_mm2_s, n_rpm, b.mean_diameter_mm)
-    return m0 * b.count * w * params.loose_bearing_factor
+    return m0 * b.count * w
 
 
 def fixed_bearing_heat_W(rig, params, speed_rad_s: float) -> float:
@@ -70,7 +76,12 @@ def fixed_bearing_heat_W(rig, params, speed_rad_s: float) -> float:
     The reference torque of the rig file is the torque of the pair as the thesis used it (one
     ZKLF3080-2RS-PE value); no halving (all heat into the dummy). Vectorised over ``speed_rad_s``.
     """
-    return rig.bearings.fixed.reference_torque_Nm * np.abs(speed_rad_s) * params.fix_bearing_factor
+    return fixed_bearing_heat_per_factor_W(rig, speed_rad_s) * params.fix_bearing_factor
+
+
+def fixed_bearing_heat_per_factor_W(rig, speed_rad_s: float) -> float:
+    """:func:`fixed_bearing_heat_W` at fixBearingFactor 1, M_r,ref |omega| [W] (factor applied last)."""
+    return rig.bearings.fixed.reference_torque_Nm * np.abs(speed_rad_s)
 
 
 def nut_screw_heat_W(nut_friction_torque_Nm: float, speed_rad_s: float, nut_screw_factor: float) -> float:

@@ -191,6 +191,29 @@ AREA_OVERRIDES = {
 """Contact areas of the equivalent bodies: the real areas, not the equivalent mesh's."""
 
 
+MAX_CACHED_NETWORKS = 4
+"""Rigs whose network :func:`network_of` keeps per process (the oldest is dropped first)."""
+_NETWORKS: dict[int, tuple[object, Network]] = {}
+
+
+def network_of(rig) -> Network:
+    """:func:`build_network` of ``rig``, built once per rig object in a process and shared.
+
+    The network is a pure function of the rig, and a ``Rig`` is frozen; a calibration builds one
+    ``ThermalModel`` per parameter set (thousands for one rig), and the meshes and finite-element
+    matrices were most of a model's construction. The entry keeps the rig alive, so its ``id`` is
+    not reused while cached. The shared network is read-only by contract (nothing writes into it).
+    """
+    entry = _NETWORKS.get(id(rig))
+    if entry is not None and entry[0] is rig:
+        return entry[1]
+    net = build_network(rig)
+    if len(_NETWORKS) >= MAX_CACHED_NETWORKS:
+        _NETWORKS.pop(next(iter(_NETWORKS)))
+    _NETWORKS[id(rig)] = (rig, net)
+    return net
+
+
 def build_network(rig) -> Network:
     """Meshes, matrices and the thermal network of the rig (matrices not yet scaled or combined)."""
     bodies = build_bodies(rig)

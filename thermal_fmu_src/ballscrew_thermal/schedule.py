@@ -13,8 +13,9 @@ import numpy as np
 
 from ballscrew_rig import UserInputError
 
-from .cycle_heat import SpeedPieces, geometric_breakpoints
-from .heat_sources import fixed_bearing_heat_W, loose_bearing_branch_speed_rad_s, loose_bearing_heat_W
+from .cycle_heat import PieceQuadrature, SpeedPieces, geometric_breakpoints
+from .heat_sources import (fixed_bearing_heat_per_factor_W, fixed_bearing_heat_W, loose_bearing_branch_speed_rad_s,
+                           loose_bearing_heat_per_factor_W, loose_bearing_heat_W)
 
 
 @dataclass(frozen=True)
@@ -54,24 +55,61 @@ def cycle_sources_W(system, pieces: SpeedPieces, nut_torque_Nm, torque_breaks_ra
     torque_breaks_rad_s
         Speeds [rad/s] where M_rn has kinks (a friction curve's speeds; empty: none known).
     """
-    p, rig = system.params, system.rig
-
-    def nut_power(w):
-        m = np.asarray(nut_torque_Nm(w), dtype=float)
-        bad = ~(np.isfinite(m) & (m >= 0))
-        if bad.any():
-            raise UserInputError(f"simulate 'nut_friction_torque_Nm' = {float(m[bad].flat[0])!r} N m at |omega| = "
-                                 f"{np.broadcast_to(w, m.shape)[bad].flat[0]:.6g} rad/s; allowed: finite torques >= 0")
-        return m * w * p.nut_screw_factor                                            # Eq. 33
-
-    return np.column_stack([
-        pieces.mean_power_W(lambda w: fixed_bearing_heat_W(rig, p, w)),
-        pieces.mean_power_W(lambda w: loose_bearing_heat_W(rig, p, w),
-                            geometric_breakpoints(loose_bearing_branch_speed_rad_s(rig), pieces.max_speed_rad_s)),
-        pieces.mean_power_W(nut_power, torque_breaks_rad_s)])
+    return CycleHeat.of(system.rig, pieces, nut_torque_Nm, torque_breaks_rad_s).sources_W(system.params)
 
 
-def build_schedule(system, speed, position, torque, sources_W, dts, *, path=None, speed_samples=None) -> Schedule:
+@dataclass(frozen=True)
+class CycleHeat:
+    """The sources of :func:`cycle_sources_W` per unit factor: for each of Q_fix, Q_loose, Q_ns its
+    quadrature and the source at fixBearingFactor, looseBearingFactor, nutScrewFactor 1 at the
+    quadrature's speeds. A function of the rig, the cycle and the torque only; the factors are
+    applied last (as in :mod:`ballscrew_thermal.heat_sources`), so :meth:`sources_W` gives the
+    bits of evaluating the sources for each parameter set."""
+
+    quadratures: tuple[PieceQuadrature, PieceQuadrature, PieceQuadrature]
+    per_factor_W: tuple[tuple[np.ndarray, np.ndarray], ...]     # (flat (F,), nodes (G, 3)) per source
+
+    @classmethod
+    def of(cls, rig, pieces: SpeedPieces, nut_torque_Nm, torque_breaks_rad_s) -> "CycleHeat":
+        """See :func:`cycle_sources_W` (``nut_torque_Nm`` checked here)."""
+        def nut_power(w):
+            m = np.asarray(nut_torque_Nm(w), dtype=float)
+            bad = ~(np.isfinite(m) & (m >= 0))
+            if bad.any():
+                raise UserInputError(f"simulate 'nut_friction_torque_Nm' = {float(m[bad].flat[0])!r} N m at |omega| "
+                                     f"= {np.broadcast_to(w, m.shape)[bad].flat[0]:.6g} rad/s; allowed: finite torques "
+                                     ">= 0")
+            return m * w                                                   # Eq. 33 without nutScrewFactor
+
+        loose_breaks = geometric_breakpoints(loose_bearing_branch_speed_rad_s(rig), pieces.max_speed_rad_s)
+        sources = ((lambda w: fixed_bearing_heat_per_factor_W(rig, w), ()),
+                   (lambda w: loose_bearing_heat_per_factor_W(rig, w), loose_breaks),
+                   (nut_power, torque_breaks_rad_s))
+        quads, powers = [], []
+        for power, breaks in sources:
+            q = pieces.quadrature(breaks)
+            quads.append(q)
+            powers.append((np.asarray(power(q.flat_speed), dtype=float), np.asarray(power(q.node_speed), dtype=float)))
+        return cls(tuple(quads), tuple(powers))
+
+    def sources_W(self, params) -> np.ndarray:
+        """(B, 3) Q_fix, Q_loose, Q_ns [W] for the factors of ``params``."""
+        factors = (params.fix_bearing_factor, params.loose_bearing_factor, params.nut_screw_factor)
+        return np.column_stack([q.mean_W(flat * f, nodes * f)
+                                for q, (flat, nodes), f in zip(self.quadratures, self.per_factor_W, factors)])
+
+
+def convection_speed_factors(system, speed, speed_samples=None) -> tuple[np.ndarray, np.ndarray]:
+    """(B, R, kinds) surface speed ** forced exponent and surface speed > 0 of every kind of surface
+    (``system.Convection``) at the R speed samples of each increment (``speed_samples`` (B, R)
+    [rad/s]; None: the (B,) ``speed``)."""
+    ws = np.abs(speed)[:, None] if speed_samples is None else np.abs(speed_samples)   # (B, R)
+    spd = ws[:, :, None] * system.convection.kind_scale                                # (B, R, kinds)
+    return spd ** system.convection.kind_exponent, spd > 0
+
+
+def build_schedule(system, speed, position, torque, sources_W, dts, *, path=None, speed_samples=None,
+                   speed_factors=None) -> Schedule:
     """The schedule of B increments.
 
     Parameters
@@ -91,14 +129,14 @@ def build_schedule(system, speed, position, torque, sources_W, dts, *, path=None
         (B, R) omega at equally spaced times of each increment; convection uses the time mean of h
         over them (an increment half dwell, half motion gets half the still, half the moving h).
         None: ``speed``.
+    speed_factors
+        :func:`convection_speed_factors` of ``speed`` and ``speed_samples`` if the caller has them.
     """
-    w = np.abs(speed)
     q_fix, q_loose, q_ns = sources_W.T
     inc = np.column_stack([dts, q_fix, q_loose, 0.5 * q_ns])
     # forced convection: speed^exponent of each (motion, exponent) kind of surface
-    ws = w[:, None] if speed_samples is None else np.abs(speed_samples)            # (B, R)
-    spd = ws[:, :, None] * system.convection.kind_scale                             # (B, R, kinds)
+    speed_power, moving = speed_factors or convection_speed_factors(system, speed, speed_samples)
     # the moving nut's overlaps with the segments are taken from its path in the compiled loop
     paths = np.ascontiguousarray(position[:, None] if path is None else path, dtype=float)
     return Schedule(speed=speed, position=position, torque=torque, q_ns=np.ascontiguousarray(q_ns), inc=inc,
-                    speed_power=spd ** system.convection.kind_exponent, moving=spd > 0, paths=paths)
+                    speed_power=speed_power, moving=moving, paths=paths)

@@ -11,10 +11,10 @@ import pandas as pd
 from ballscrew_rig import UserInputError
 from ballscrew_rig.friction_curve import FrictionCurve
 
-from .inputs import ThermalInputs, check_positions
+from .cycle_plan import cycle_plan
+from .inputs import ThermalInputs
 from .outputs import SENSOR_NAMES, balance_rel, outputs, stored_energy_J
-from .cycle_heat import SpeedPieces
-from .schedule import build_schedule, cycle_sources_W
+from .schedule import build_schedule
 from .state import ThermalState
 from .stepper import RunBuffers, ThermalStepper
 
@@ -42,7 +42,7 @@ def simulate(stepper: ThermalStepper, state: ThermalState, cycle, duration_s: fl
     """Run ``cycle`` from ``state`` (advanced in place); see ``ThermalModel.simulate``.
 
     Each internal increment [t, t + dt] gets the mean of every heat source over the cycle's speed
-    within it (:func:`~ballscrew_thermal.schedule.cycle_sources_W`: the time integral of
+    within it (:class:`~ballscrew_thermal.schedule.CycleHeat`: the time integral of
     M_rn(|omega(t)|) |omega(t)| and of the bearing heat, exact for the pendulum profile and a
     piecewise-linear torque curve), the nut path at ``nut_path_samples`` + 1 times for the moving
     contact and ``speed_samples`` speeds for convection; the record's inputs are the exact mean
@@ -54,32 +54,18 @@ def simulate(stepper: ThermalStepper, state: ThermalState, cycle, duration_s: fl
         raise UserInputError(f"simulate 'duration_s' = {duration_s!r}; allowed: a finite number > 0")
     if not (math.isfinite(record_every_s) and record_every_s > 0):
         raise UserInputError(f"simulate 'record_every_s' = {record_every_s!r}; allowed: a finite number > 0")
-    h = system.time_increment_s
-    n_inc = int(math.ceil(duration_s / h - 1e-9))
-    local = np.minimum(np.arange(n_inc + 1) * h, duration_s)
-    dts = np.diff(local)
-    # cycle time: 0 at the start of the call, plus the offset
-    tc = local + float(cycle_time_offset_s)
-    angle = np.asarray(cycle.angle_travelled(tc), dtype=float)
-    # rounded to 1e-9 rad/s so that equal speeds (cruise, dwell) compare equal despite round-off
-    mean_speed = np.round(np.diff(angle) / dts, 9)
-    mid = 0.5 * (tc[:-1] + tc[1:])
-    sign = np.sign(np.asarray(cycle.spindle_speed(mid), dtype=float))
-    speed = np.where(sign < 0, -mean_speed, mean_speed)
-    position = np.asarray(cycle.nut_position(mid), dtype=float)
-    frac = np.arange(system.nut_path_samples + 1) / system.nut_path_samples
-    path = np.asarray(cycle.nut_position(tc[:-1, None] + dts[:, None] * frac), dtype=float)
-    sub = (np.arange(system.speed_samples) + 0.5) / system.speed_samples
-    speed_samples = np.asarray(cycle.spindle_speed(tc[:-1, None] + dts[:, None] * sub), dtype=float)
-    n_rec = max(1, int(round(record_every_s / h)))
-    check_positions(path.ravel(), system.nuts.position_range_m)
     torque_at, breaks = nut_torque_function(nut_friction_torque_Nm)
-    sources = cycle_sources_W(system, SpeedPieces.of_cycle(cycle, tc), torque_at, breaks)
-    w = np.abs(mean_speed)
+    plan = cycle_plan(system, cycle, duration_s, cycle_time_offset_s, nut_friction_torque_Nm, torque_at, breaks)
+    h, dts = system.time_increment_s, plan.dts
+    n_inc = dts.size
+    n_rec = max(1, int(round(record_every_s / h)))
+    sources = plan.heat.sources_W(system.params)
+    w = np.abs(plan.mean_speed)
     torque = np.divide(sources[:, 2], system.params.nut_screw_factor * w, out=np.zeros(n_inc), where=w > 0)
-    ThermalInputs(0.0, float(position[0]), 0.0, float(ambient_temperature_K))  # validates the ambient
+    ThermalInputs(0.0, float(plan.position[0]), 0.0, float(ambient_temperature_K))  # validates the ambient
     amb = float(ambient_temperature_K)
-    sched = build_schedule(system, speed, position, torque, sources, dts, path=path, speed_samples=speed_samples)
+    sched = build_schedule(system, plan.speed, plan.position, torque, sources, dts, path=plan.path,
+                           speed_samples=plan.speed_samples, speed_factors=plan.speed_factors)
     first = {"time_s": state.time_s}
     first.update(outputs(system, state))
     # records after every n_rec increments and after the last: the compiled loop stores the

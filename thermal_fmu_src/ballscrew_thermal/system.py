@@ -28,7 +28,7 @@ from .air import air_property_rows
 from .convection import CASE_CODES, FORCED_EXPONENT, h_horizontal_gap, heat_transfer_coefficient
 from .geometry import COUPLING_BODIES
 from .kernel import NODE_ROWS, NUT_ROWS
-from .network import PARAMETER_FIELDS, Network, build_network
+from .network import PARAMETER_FIELDS, Network, network_of
 from .solver import BandedCholesky
 
 REFERENCE_DELTA_T_K = 2.0
@@ -207,7 +207,7 @@ def build_system(rig, params, time_increment_s: float, initial_temperature_K: fl
         The increment makes the lagged nut-screw conductance unstable (dt G / C >
         :data:`MAX_EXPLICIT_NUMBER` at the smallest segment capacity).
     """
-    net = build_network(rig)
+    net = network_of(rig)
     p = params
     n = net.n_nodes
     t0 = float(initial_temperature_K)
