@@ -106,6 +106,7 @@ def build_problem(cal: CalibrationFile) -> Problem:
                                  f"{duration:g} s (log '{path}') is shorter than one compare step of "
                                  f"{probe.record_every_s:g} s; allowed: a log and duration_s of at least one step")
         log, target = load_measured(path, cal.sensors, probe.times_s, pp.offset_window_s, cutoff, pp.filter.order)
+        _check_varies(cal, e.name, path, target)
         cases.append(ExperimentCase(e.name, cal.model, str(cal.rig_path), probe.cycle, e.time_increment_s, duration,
                                     probe.nut_friction_torque_Nm, log.ambient_degC + KELVIN_OFFSET_K, tuple(cal.sensors),
                                     e.compare_every_s))
@@ -118,6 +119,24 @@ def build_problem(cal: CalibrationFile) -> Problem:
     options = PsoOptions(particles=n, inertia=p.inertia, cognitive=p.cognitive, social=p.social,
                          max_velocity=p.max_velocity, refresh_after=p.refresh_after)
     return Problem(cal, cases, targets, box, options)
+
+
+CONSTANT_SPAN_K = 1e-9
+"""A measured sensor whose compared temperatures span no more than this [K] is constant (a log
+carries mK; the low-pass filter leaves round-off of about 1e-14 K on a constant input)."""
+
+
+def _check_varies(cal: CalibrationFile, experiment: str, path: Path, target: np.ndarray) -> None:
+    """Refuse a compared sensor whose measured temperatures are constant: R^2 (Eq. 53) divides by
+    their variance, so it is undefined (it came out as -inf), and such a sensor is a dead channel."""
+    span = np.ptp(target, axis=0)
+    flat = [s for s, d in zip(cal.sensors, span) if not d > CONSTANT_SPAN_K]
+    if flat:
+        raise UserInputError(
+            f"calibration '{cal.name}': experiment '{experiment}': log '{path}': sensor(s) {', '.join(flat)} read a "
+            f"constant temperature ({float(target[0, cal.sensors.index(flat[0])]):g} degC at every compared instant): "
+            "R^2 (Eq. 53) is undefined for a constant measurement; allowed: sensors whose log varies (remove the "
+            "constant ones from 'sensors')")
 
 
 def run_swarm(problem: Problem, evaluate: Callable[[list[dict[str, float]]], np.ndarray], iterations: int, *,
