@@ -75,3 +75,95 @@ def test_varying_logs_still_give_finite_r_squared(tmp_path):
     table = pd.read_csv(tmp_path / "out" / "index_table.csv", header=[0, 1, 2], index_col=0)
     r2 = table.xs("R^2", axis=1, level=2).to_numpy(dtype=float)
     assert r2.size and all(math.isfinite(v) for v in r2.ravel())
+
+
+# -- Ctrl-C while the local cluster starts its workers ------------------------------------------------
+
+START_DELAYS_S = (0.0, 0.4, 1.0, 2.0)
+"""When the Ctrl-C comes, after the command's first child process appeared (the local cluster's
+start takes 2-5 s on this machine: every delay falls inside it or at its end)."""
+
+
+def _children(pid: int) -> list[psutil.Process]:
+    try:
+        return psutil.Process(pid).children(recursive=True)
+    except psutil.NoSuchProcess:
+        return []
+
+
+def _alive(pids: set[int], bound_s: float = 60.0) -> list[int]:
+    """PIDs of ``pids`` still running (not zombies) after waiting up to ``bound_s`` (a hang bound)."""
+    end = time.monotonic() + bound_s
+    while True:
+        alive = []
+        for pid in pids:
+            try:
+                if psutil.Process(pid).status() != psutil.STATUS_ZOMBIE:
+                    alive.append(pid)
+            except psutil.NoSuchProcess:
+                pass
+        if not alive or time.monotonic() > end:
+            return alive
+        time.sleep(0.2)
+
+
+def _ctrl_c_during_start(args: list[str], delay_s: float) -> tuple[subprocess.Popen, str, str, set[int]]:
+    """Start ``ballscrew args`` in its own process group, wait for its first child, wait ``delay_s``
+    more, send SIGINT to the group (a terminal's Ctrl-C); return the process, its output and every
+    child PID seen."""
+    proc = subprocess.Popen([BALLSCREW, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV,
+                            start_new_session=True)
+    seen: set[int] = set()
+    try:
+        end = time.monotonic() + HANG_BOUND_S
+        while not seen and proc.poll() is None and time.monotonic() < end:
+            seen |= {c.pid for c in _children(proc.pid)}
+            time.sleep(0.01)
+        assert seen, "the command started no process (no local cluster?)"
+        stop = time.monotonic() + delay_s
+        while time.monotonic() < stop:
+            seen |= {c.pid for c in _children(proc.pid)}
+            time.sleep(0.01)
+        os.killpg(proc.pid, signal.SIGINT)
+        while proc.poll() is None and time.monotonic() < end:   # children that start after the signal
+            seen |= {c.pid for c in _children(proc.pid)}
+            time.sleep(0.05)
+        out, err = proc.communicate(timeout=HANG_BOUND_S)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    return proc, out, err, seen
+
+
+def _assert_interrupted(proc: subprocess.Popen, err: str, seen: set[int]) -> None:
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert proc.returncode == 130, err[-3000:]
+    assert len(lines) == 1 and lines[0] == "interrupted (SIGINT)" and "Traceback" not in err, err[-3000:]
+    assert _alive(seen) == []
+
+
+@pytest.mark.timeout(600)
+@pytest.mark.parametrize("delay_s", START_DELAYS_S)
+def test_ctrl_c_while_the_cluster_of_a_calibration_starts_exits_130_leaving_nothing(tmp_path, delay_s):
+    # before: a Ctrl-C in these seconds was ignored (SIG_IGN while the workers were spawned) and the
+    # calibration went on iterating
+    path = write_small_calibration(tmp_path, iterations=500, executor="dask")
+    out = tmp_path / "out"
+    proc, stdout, err, seen = _ctrl_c_during_start(["calibrate", str(path), "--out", str(out)], delay_s)
+    _assert_interrupted(proc, err, seen)
+    assert not out.exists()                       # created by this run, nothing in it: removed
+    assert "iteration 2/" not in stdout
+
+
+@pytest.mark.timeout(600)
+@pytest.mark.parametrize("delay_s", START_DELAYS_S)
+def test_ctrl_c_while_the_cluster_of_a_sweep_starts_exits_130_leaving_no_table(tmp_path, delay_s):
+    # before: the sweep ran every run and exited 0
+    from helpers.sweep import write_sweep
+
+    path = write_sweep(tmp_path, {"grid": {"ambient_degC": [15, 20, 25, 30], "operating_cycle.max_speed_rpm": [500, 1000]}})
+    out = tmp_path / "out"
+    proc, _, err, seen = _ctrl_c_during_start(["sweep", str(path), "--out", str(out), "--workers", "2",
+                                               "--no-progress"], delay_s)
+    _assert_interrupted(proc, err, seen)
+    assert not (out / "results.csv").exists() and not (out / "sweep_summary.json").exists()

@@ -213,7 +213,21 @@ def calibrate(cal: CalibrationFile, *, scheduler: str | None = None, out_dir: Pa
     """
     t_start = time.perf_counter()
     out = Path(out_dir) if out_dir is not None else cal.output_path()
+    created = not out.exists()
     out.mkdir(parents=True, exist_ok=True)
+    try:
+        return _calibrate(cal, out, t_start, scheduler=scheduler, resume=resume, executor=executor, workers=workers,
+                          on_iteration=on_iteration, report_outputs=report_outputs, log=log)
+    except KeyboardInterrupt:
+        if created and not any(out.iterdir()):    # interrupted before the first checkpoint: nothing left
+            out.rmdir()
+        raise
+
+
+def _calibrate(cal: CalibrationFile, out: Path, t_start: float, *, scheduler: str | None, resume: bool,
+               executor: str | None, workers: int | None, on_iteration: Callable[[SwarmState], None] | None,
+               report_outputs: bool, log: Callable[[str], None]) -> dict:
+    """:func:`calibrate` into the existing folder ``out`` (timed from ``t_start``)."""
     problem = build_problem(cal)
     mode = executor or ("dask" if scheduler else cal.dask.executor)
     address = scheduler or cal.dask.scheduler

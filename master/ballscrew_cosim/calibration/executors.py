@@ -12,9 +12,13 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import shlex
+import shutil
 import signal
+import tempfile
 import threading
 from collections.abc import Callable, Iterator, Sequence
+from pathlib import Path
 
 import numpy as np
 
@@ -156,20 +160,66 @@ def check_scheduler(address: str, timeout_s: float = CONNECT_TIMEOUT_S) -> dict:
     return reply
 
 
+HELD_SIGNALS = (signal.SIGTERM, signal.SIGINT)
+"""Signals recorded instead of handled while the local cluster starts (SIGINT last: see below)."""
+_IGNORE_SIGINT_SCRIPT = """#!/bin/sh
+# a worker process of a ballscrew local Dask cluster: SIGINT ignored, then this Python
+trap "" INT
+exec {python} "$@"
+"""
+
+
 @contextlib.contextmanager
-def _children_ignore_sigint() -> Iterator[None]:
-    """SIGINT ignored while the local cluster spawns its workers: they inherit the ignored signal
-    (and Python and asyncio then install no KeyboardInterrupt handler in them), so a Ctrl-C at the
-    terminal, sent to the whole process group, interrupts only this process, which then stops the
-    workers itself, without a traceback from each of them. Only in the main thread."""
-    if threading.current_thread() is not threading.main_thread():
+def _workers_ignore_sigint() -> Iterator[None]:
+    """Every process that ``multiprocessing`` spawns meanwhile (the local cluster's workers, also a
+    worker the nanny restarts) starts through a shell script that ignores SIGINT and then execs this
+    Python: an ignored signal stays ignored across exec, so Python installs no KeyboardInterrupt
+    handler in the workers. A Ctrl-C at the terminal, sent to the whole process group, then
+    interrupts only this process, which stops the workers itself, without a traceback from each of
+    them. (Before, SIGINT was ignored in this process while the cluster started, so that its
+    children inherited it: a Ctrl-C in those 2-5 s was lost.) POSIX only; elsewhere a no-op."""
+    import multiprocessing.spawn as mp_spawn
+
+    if os.name != "posix":
         yield
         return
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    python = mp_spawn.get_executable()
+    folder = Path(tempfile.mkdtemp(prefix="ballscrew-dask-"))
+    script = folder / "python"
+    script.write_text(_IGNORE_SIGINT_SCRIPT.format(python=shlex.quote(os.fsdecode(python))), encoding="utf-8")
+    script.chmod(0o700)
+    mp_spawn.set_executable(str(script))
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, signal.default_int_handler if previous is None else previous)
+        mp_spawn.set_executable(python)
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+@contextlib.contextmanager
+def _signals_held() -> Iterator[None]:
+    """SIGINT and SIGTERM recorded instead of handled inside the block, raised again at its end (only
+    in the main thread): a KeyboardInterrupt inside ``LocalCluster()`` would leave its half-started
+    processes without anyone to close them; after the block the caller has the cluster to close."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    received: list[int] = []
+
+    def record(signum: int, frame: object) -> None:
+        received.append(signum)
+
+    previous = {s: signal.signal(s, record) for s in HELD_SIGNALS}
+    try:
+        yield
+    finally:
+        # SIGINT's handler back last: a KeyboardInterrupt from the previous SIGINT handler (run by a
+        # signal just arriving) cannot skip restoring SIGTERM's
+        for s in HELD_SIGNALS:
+            signal.signal(s, previous[s] if previous[s] is not None else
+                          signal.default_int_handler if s == signal.SIGINT else signal.SIG_DFL)
+        for s in dict.fromkeys(received):
+            signal.raise_signal(s)
 
 
 @contextlib.contextmanager
@@ -200,8 +250,15 @@ def dask_client(scheduler: str | None = None, workers: int | None = None) -> Ite
             client.close()
         return
     n = workers or os.cpu_count() or 1
-    with _children_ignore_sigint():
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
-                               host="127.0.0.1", env=dict(SINGLE_THREAD_ENV), silence_logs=QUIET_LOGS)
-    with cluster, Client(cluster) as client:
-        yield client
+    cluster = None
+    with _workers_ignore_sigint():
+        try:
+            with _signals_held():
+                cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
+                                       host="127.0.0.1", env=dict(SINGLE_THREAD_ENV), silence_logs=QUIET_LOGS)
+            # a signal that came during the start is raised here, with the cluster in ``cluster``
+            with Client(cluster) as client:
+                yield client
+        finally:
+            if cluster is not None:
+                cluster.close()
