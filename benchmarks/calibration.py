@@ -12,20 +12,29 @@ with 2 workers, from the end of the first iteration (which includes the per-work
 model's network, cached afterwards) to the end of the last, so cluster start-up is not counted.
 
 Prints, last, one JSON line: {"parameters", "particles", "iterations", "evaluations", "wall_s",
-"workers", "speedup_2_workers"}.
+"workers", "speedup_2_workers", "s_per_evaluation", "serial_share", "load_average"}:
+
+- ``s_per_evaluation``: wall seconds per evaluation (one particle, one speed) on 1 worker in the
+  speedup run, everything included (task, scheduler, client, checkpoint);
+- ``serial_share``: the Karp-Flatt serial fraction of the speedup run, e = (1/S - 1/p) / (1 - 1/p)
+  with S the speedup on p = 2 workers (0: perfectly parallel; it also grows when the machine is
+  shared, since the two workers then do not get two cores);
+- ``load_average``: the 1-minute load average before and after the run (the machine is shared).
 """
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def timed_iterations(cal, workers: int, iterations: int, out: Path) -> float:
-    """Seconds from the end of iteration 1 to the end of iteration ``iterations`` with ``workers``."""
+def timed_iterations(cal, workers: int, iterations: int, out: Path) -> tuple[float, int]:
+    """Seconds from the end of iteration 1 to the end of iteration ``iterations`` with ``workers``,
+    and the evaluations (particles x experiments) in that span."""
     from ballscrew_cosim.calibration.calibrate import calibrate
 
     stamps = {}
@@ -35,9 +44,29 @@ def timed_iterations(cal, workers: int, iterations: int, out: Path) -> float:
 
     short = cal.model_copy(update={"pso": cal.pso.model_copy(update={"iterations": iterations})})
     short._base_dir = cal.base_dir
-    calibrate(short, out_dir=out, resume=False, executor="dask", workers=workers, on_iteration=stamp,
-              report_outputs=False, log=lambda s: None)
-    return stamps[iterations] - stamps[1]
+    result = calibrate(short, out_dir=out, resume=False, executor="dask", workers=workers, on_iteration=stamp,
+                       report_outputs=False, log=lambda s: None)
+    per_iteration = result["particles"] * len(result["experiments"])
+    return stamps[iterations] - stamps[1], per_iteration * (iterations - 1)
+
+
+def karp_flatt(speedup: float, workers: int) -> float:
+    """Serial fraction e = (1/S - 1/p) / (1 - 1/p) of a speedup S on p workers (Karp and Flatt 1990)."""
+    return (1.0 / speedup - 1.0 / workers) / (1.0 - 1.0 / workers)
+
+
+def speedup_run(cal, iterations: int, out: Path) -> dict:
+    """1- and 2-worker timing of ``iterations`` (the first untimed): t1_s, t2_s, speedup, s/evaluation, serial share."""
+    t1, evaluations = timed_iterations(cal, 1, iterations, out / "speedup_1")
+    t2, _ = timed_iterations(cal, 2, iterations, out / "speedup_2")
+    speedup = t1 / t2
+    return {"t1_s": round(t1, 2), "t2_s": round(t2, 2), "timed_iterations": iterations - 1,
+            "speedup_2_workers": round(speedup, 3), "s_per_evaluation": round(t1 / evaluations, 4),
+            "serial_share": round(karp_flatt(speedup, 2), 3)}
+
+
+def load_average() -> float:
+    return round(os.getloadavg()[0], 2)
 
 
 def main() -> None:
@@ -54,20 +83,17 @@ def main() -> None:
     args = parser.parse_args()
     out = Path(args.out)
     cal = load_calibration(args.file)
+    load_before = load_average()
     if args.speedup_only:
-        t1 = timed_iterations(cal, 1, args.speedup_iterations, out / "speedup_1")
-        t2 = timed_iterations(cal, 2, args.speedup_iterations, out / "speedup_2")
-        print(json.dumps({"t1_s": round(t1, 2), "t2_s": round(t2, 2), "timed_iterations": args.speedup_iterations - 1,
-                          "speedup_2_workers": round(t1 / t2, 3)}))
+        timing = speedup_run(cal, args.speedup_iterations, out)
+        print(json.dumps({**timing, "load_average": [load_before, load_average()]}))
         return
     report = run_twin(Path(args.file), out / "twin", iterations=args.iterations, executor="dask", workers=2)
-    speedup = None
+    timing = {"speedup_2_workers": None, "s_per_evaluation": None, "serial_share": None}
     if not args.no_speedup:
-        t1 = timed_iterations(cal, 1, args.speedup_iterations, out / "speedup_1")
-        t2 = timed_iterations(cal, 2, args.speedup_iterations, out / "speedup_2")
-        speedup = t1 / t2
-        print(f"speedup run ({args.speedup_iterations - 1} timed iterations): 1 worker {t1:.1f} s, "
-              f"2 workers {t2:.1f} s, ratio {speedup:.2f}")
+        timing = speedup_run(cal, args.speedup_iterations, out)
+        print(f"speedup run ({timing['timed_iterations']} timed iterations): 1 worker {timing['t1_s']:.1f} s, "
+              f"2 workers {timing['t2_s']:.1f} s, ratio {timing['speedup_2_workers']:.2f}")
     print(json.dumps({k: report[k] for k in ("truth", "start", "recovered", "relative_error", "tolerance_rel",
                                              "within_tolerance", "best_cost", "start_cost")}, indent=1))
     ident = report["identifiability"]
@@ -75,7 +101,8 @@ def main() -> None:
     c = report["calibration"]
     print(json.dumps({"parameters": len(report["truth"]), "particles": c["particles"], "iterations": c["iterations"],
                       "evaluations": c["evaluations"], "wall_s": round(c["wall_s"], 1), "workers": c["workers"],
-                      "speedup_2_workers": None if speedup is None else round(speedup, 3)}))
+                      "speedup_2_workers": timing["speedup_2_workers"], "s_per_evaluation": timing["s_per_evaluation"],
+                      "serial_share": timing["serial_share"], "load_average": [load_before, load_average()]}))
 
 
 if __name__ == "__main__":

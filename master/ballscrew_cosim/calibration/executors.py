@@ -69,6 +69,8 @@ class DaskEvaluator:
         self.cases = list(cases)
         self._cases = client.scatter(self.cases, broadcast=True, hash=True)
         self._targets = client.scatter([np.asarray(t) for t in targets], broadcast=True, hash=True)
+        increments = [c.duration_s / c.time_increment_s for c in self.cases]
+        self._longest_first = sorted(range(len(self.cases)), key=lambda j: -increments[j])
 
     @property
     def workers(self) -> int:
@@ -77,8 +79,14 @@ class DaskEvaluator:
     def __call__(self, params: Sequence[dict[str, float]]) -> np.ndarray:
         from distributed import wait
 
-        futures = [self.client.submit(evaluate_case, c, p, t, pure=True, retries=self.retries)
-                   for p in params for c, t in zip(self._cases, self._targets)]
+        # longest experiments first (most increments; the tasks of an experiment cost about the same):
+        # the iteration then ends on short tasks and the workers idle less while the last ones run
+        n_cases = len(self.cases)
+        futures = [None] * (len(params) * n_cases)
+        for j in self._longest_first:
+            for i, p in enumerate(params):
+                futures[i * n_cases + j] = self.client.submit(evaluate_case, self._cases[j], p, self._targets[j],
+                                                              pure=True, retries=self.retries)
         while True:
             signal_name = self.stop() if self.stop is not None else None
             if signal_name:
@@ -90,7 +98,6 @@ class DaskEvaluator:
             except TimeoutError:
                 continue
         results = self.client.gather(futures)
-        n_cases = len(self.cases)
         return np.array([results[i * n_cases:(i + 1) * n_cases] for i in range(len(params))])
 
 
