@@ -20,6 +20,10 @@ Prints, last, one JSON line: {"parameters", "particles", "iterations", "evaluati
   with S the speedup on p = 2 workers (0: perfectly parallel; it also grows when the machine is
   shared, since the two workers then do not get two cores);
 - ``load_average``: the 1-minute load average before and after the run (the machine is shared).
+
+``--profile N``: instead, the CPU milliseconds per particle (both speeds) of N random parameter sets
+in this process, split into model build, the cycle's heat integral, the stepper's compiled loop, the
+stepper's Python between blocks and the rest (one JSON line).
 """
 from __future__ import annotations
 
@@ -65,11 +69,58 @@ def speedup_run(cal, iterations: int, out: Path) -> dict:
             "serial_share": round(karp_flatt(speedup, 2), 3)}
 
 
+def profile_evaluations(cal, particles: int, seed: int = 1) -> dict:
+    """CPU milliseconds per particle (both speeds) of ``particles`` random parameter sets evaluated in
+    this process, split into the parts of a task (single-threaded BLAS, as on a worker; CPU time, so
+    that other load on a shared machine inflates it less than wall time)."""
+    import numpy as np
+
+    import ballscrew_cosim.calibration.models as models
+    import ballscrew_thermal.model as thermal_model
+    import ballscrew_thermal.schedule as schedule
+    import ballscrew_thermal.simulate as simulate
+    import ballscrew_thermal.stepper as stepper
+    from ballscrew_cosim.calibration.calibrate import build_problem
+
+    problem = build_problem(cal)
+    params = problem.parameters(np.random.default_rng(seed).random((particles, len(problem.names))))
+    for c, t in zip(problem.cases, problem.targets):
+        models.evaluate_case(c, params[0], t)                # imports, compiled code, caches
+    spent: dict[str, float] = {}
+
+    def timed(owner, name: str, part: str) -> None:
+        function = getattr(owner, name)
+
+        def wrapper(*args, **kwargs):
+            t0 = time.process_time()
+            try:
+                return function(*args, **kwargs)
+            finally:
+                spent[part] = spent.get(part, 0.0) + time.process_time() - t0
+        setattr(owner, name, wrapper)
+
+    timed(stepper, "run_increments", "stepper_compiled_loop")
+    timed(stepper.ThermalStepper, "run", "stepper")
+    timed(thermal_model, "build_system", "model_build")
+    timed(simulate, "cycle_plan", "cycle_heat")
+    timed(schedule.CycleHeat, "sources_W", "cycle_heat")
+    timed(models, "evaluate_case", "total")
+    for p in params:
+        for c, t in zip(problem.cases, problem.targets):
+            models.evaluate_case(c, p, t)
+    ms = {k: 1000.0 * v / particles for k, v in spent.items()}
+    ms["stepper_python"] = ms.pop("stepper") - ms["stepper_compiled_loop"]
+    ms["rest"] = ms["total"] - sum(v for k, v in ms.items() if k != "total")
+    return {k: round(v, 1) for k, v in ms.items()}
+
+
 def load_average() -> float:
     return round(os.getloadavg()[0], 2)
 
 
 def main() -> None:
+    for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):   # as on a worker (before numpy)
+        os.environ.setdefault(name, "1")
     from ballscrew_cosim.calibration.config import load_calibration
     from ballscrew_cosim.calibration.twin import run_twin
 
@@ -80,10 +131,17 @@ def main() -> None:
     parser.add_argument("--out", default=str(ROOT / "results" / "benchmark_calibration"))
     parser.add_argument("--no-speedup", action="store_true")
     parser.add_argument("--speedup-only", action="store_true", help="only the 1- and 2-worker timing")
+    parser.add_argument("--profile", type=int, metavar="PARTICLES", default=0,
+                        help="only the CPU time per particle of a task's parts, over this many parameter sets")
     args = parser.parse_args()
     out = Path(args.out)
     cal = load_calibration(args.file)
     load_before = load_average()
+    if args.profile:
+        ms = profile_evaluations(cal, args.profile)
+        print(json.dumps({"particles": args.profile, "ms_cpu_per_particle": ms,
+                          "load_average": [load_before, load_average()]}))
+        return
     if args.speedup_only:
         timing = speedup_run(cal, args.speedup_iterations, out)
         print(json.dumps({**timing, "load_average": [load_before, load_average()]}))
