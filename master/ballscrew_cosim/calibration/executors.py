@@ -261,7 +261,7 @@ def dask_client(scheduler: str | None = None, workers: int | None = None) -> Ite
     with _workers_ignore_sigint():
         try:
             with _signals_held():
-                cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
+                cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
                                        host="127.0.0.1", env=dict(SINGLE_THREAD_ENV), silence_logs=QUIET_LOGS)
             # a signal that came during the start is raised here, with the cluster in ``cluster``
             with Client(cluster) as client:
