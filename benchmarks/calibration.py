@@ -12,20 +12,33 @@ with 2 workers, from the end of the first iteration (which includes the per-work
 model's network, cached afterwards) to the end of the last, so cluster start-up is not counted.
 
 Prints, last, one JSON line: {"parameters", "particles", "iterations", "evaluations", "wall_s",
-"workers", "speedup_2_workers"}.
+"workers", "speedup_2_workers", "s_per_evaluation", "serial_share", "load_average"}:
+
+- ``s_per_evaluation``: wall seconds per evaluation (one particle, one speed) on 1 worker in the
+  speedup run, everything included (task, scheduler, client, checkpoint);
+- ``serial_share``: the Karp-Flatt serial fraction of the speedup run, e = (1/S - 1/p) / (1 - 1/p)
+  with S the speedup on p = 2 workers (0: perfectly parallel; it also grows when the machine is
+  shared, since the two workers then do not get two cores);
+- ``load_average``: the 1-minute load average before and after the run (the machine is shared).
+
+``--profile N``: instead, the CPU milliseconds per particle (both speeds) of N random parameter sets
+in this process, split into model build, the cycle's heat integral, the stepper's compiled loop, the
+stepper's Python between blocks and the rest (one JSON line).
 """
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def timed_iterations(cal, workers: int, iterations: int, out: Path) -> float:
-    """Seconds from the end of iteration 1 to the end of iteration ``iterations`` with ``workers``."""
+def timed_iterations(cal, workers: int, iterations: int, out: Path) -> tuple[float, int]:
+    """Seconds from the end of iteration 1 to the end of iteration ``iterations`` with ``workers``,
+    and the evaluations (particles x experiments) in that span."""
     from ballscrew_cosim.calibration.calibrate import calibrate
 
     stamps = {}
@@ -35,12 +48,79 @@ def timed_iterations(cal, workers: int, iterations: int, out: Path) -> float:
 
     short = cal.model_copy(update={"pso": cal.pso.model_copy(update={"iterations": iterations})})
     short._base_dir = cal.base_dir
-    calibrate(short, out_dir=out, resume=False, executor="dask", workers=workers, on_iteration=stamp,
-              report_outputs=False, log=lambda s: None)
-    return stamps[iterations] - stamps[1]
+    result = calibrate(short, out_dir=out, resume=False, executor="dask", workers=workers, on_iteration=stamp,
+                       report_outputs=False, log=lambda s: None)
+    per_iteration = result["particles"] * len(result["experiments"])
+    return stamps[iterations] - stamps[1], per_iteration * (iterations - 1)
+
+
+def karp_flatt(speedup: float, workers: int) -> float:
+    """Serial fraction e = (1/S - 1/p) / (1 - 1/p) of a speedup S on p workers (Karp and Flatt 1990)."""
+    return (1.0 / speedup - 1.0 / workers) / (1.0 - 1.0 / workers)
+
+
+def speedup_run(cal, iterations: int, out: Path) -> dict:
+    """1- and 2-worker timing of ``iterations`` (the first untimed): t1_s, t2_s, speedup, s/evaluation, serial share."""
+    t1, evaluations = timed_iterations(cal, 1, iterations, out / "speedup_1")
+    t2, _ = timed_iterations(cal, 2, iterations, out / "speedup_2")
+    speedup = t1 / t2
+    return {"t1_s": round(t1, 2), "t2_s": round(t2, 2), "timed_iterations": iterations - 1,
+            "speedup_2_workers": round(speedup, 3), "s_per_evaluation": round(t1 / evaluations, 4),
+            "serial_share": round(karp_flatt(speedup, 2), 3)}
+
+
+def profile_evaluations(cal, particles: int, seed: int = 1) -> dict:
+    """CPU milliseconds per particle (both speeds) of ``particles`` random parameter sets evaluated in
+    this process, split into the parts of a task (single-threaded BLAS, as on a worker; CPU time, so
+    that other load on a shared machine inflates it less than wall time)."""
+    import numpy as np
+
+    import ballscrew_cosim.calibration.models as models
+    import ballscrew_thermal.model as thermal_model
+    import ballscrew_thermal.schedule as schedule
+    import ballscrew_thermal.simulate as simulate
+    import ballscrew_thermal.stepper as stepper
+    from ballscrew_cosim.calibration.calibrate import build_problem
+
+    problem = build_problem(cal)
+    params = problem.parameters(np.random.default_rng(seed).random((particles, len(problem.names))))
+    for c, t in zip(problem.cases, problem.targets):
+        models.evaluate_case(c, params[0], t)                # imports, compiled code, caches
+    spent: dict[str, float] = {}
+
+    def timed(owner, name: str, part: str) -> None:
+        function = getattr(owner, name)
+
+        def wrapper(*args, **kwargs):
+            t0 = time.process_time()
+            try:
+                return function(*args, **kwargs)
+            finally:
+                spent[part] = spent.get(part, 0.0) + time.process_time() - t0
+        setattr(owner, name, wrapper)
+
+    timed(stepper, "run_increments", "stepper_compiled_loop")
+    timed(stepper.ThermalStepper, "run", "stepper")
+    timed(thermal_model, "build_system", "model_build")
+    timed(simulate, "cycle_plan", "cycle_heat")
+    timed(schedule.CycleHeat, "sources_W", "cycle_heat")
+    timed(models, "evaluate_case", "total")
+    for p in params:
+        for c, t in zip(problem.cases, problem.targets):
+            models.evaluate_case(c, p, t)
+    ms = {k: 1000.0 * v / particles for k, v in spent.items()}
+    ms["stepper_python"] = ms.pop("stepper") - ms["stepper_compiled_loop"]
+    ms["rest"] = ms["total"] - sum(v for k, v in ms.items() if k != "total")
+    return {k: round(v, 1) for k, v in ms.items()}
+
+
+def load_average() -> float:
+    return round(os.getloadavg()[0], 2)
 
 
 def main() -> None:
+    for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):   # as on a worker (before numpy)
+        os.environ.setdefault(name, "1")
     from ballscrew_cosim.calibration.config import load_calibration
     from ballscrew_cosim.calibration.twin import run_twin
 
@@ -51,23 +131,27 @@ def main() -> None:
     parser.add_argument("--out", default=str(ROOT / "results" / "benchmark_calibration"))
     parser.add_argument("--no-speedup", action="store_true")
     parser.add_argument("--speedup-only", action="store_true", help="only the 1- and 2-worker timing")
+    parser.add_argument("--profile", type=int, metavar="PARTICLES", default=0,
+                        help="only the CPU time per particle of a task's parts, over this many parameter sets")
     args = parser.parse_args()
     out = Path(args.out)
     cal = load_calibration(args.file)
+    load_before = load_average()
+    if args.profile:
+        ms = profile_evaluations(cal, args.profile)
+        print(json.dumps({"particles": args.profile, "ms_cpu_per_particle": ms,
+                          "load_average": [load_before, load_average()]}))
+        return
     if args.speedup_only:
-        t1 = timed_iterations(cal, 1, args.speedup_iterations, out / "speedup_1")
-        t2 = timed_iterations(cal, 2, args.speedup_iterations, out / "speedup_2")
-        print(json.dumps({"t1_s": round(t1, 2), "t2_s": round(t2, 2), "timed_iterations": args.speedup_iterations - 1,
-                          "speedup_2_workers": round(t1 / t2, 3)}))
+        timing = speedup_run(cal, args.speedup_iterations, out)
+        print(json.dumps({**timing, "load_average": [load_before, load_average()]}))
         return
     report = run_twin(Path(args.file), out / "twin", iterations=args.iterations, executor="dask", workers=2)
-    speedup = None
+    timing = {"speedup_2_workers": None, "s_per_evaluation": None, "serial_share": None}
     if not args.no_speedup:
-        t1 = timed_iterations(cal, 1, args.speedup_iterations, out / "speedup_1")
-        t2 = timed_iterations(cal, 2, args.speedup_iterations, out / "speedup_2")
-        speedup = t1 / t2
-        print(f"speedup run ({args.speedup_iterations - 1} timed iterations): 1 worker {t1:.1f} s, "
-              f"2 workers {t2:.1f} s, ratio {speedup:.2f}")
+        timing = speedup_run(cal, args.speedup_iterations, out)
+        print(f"speedup run ({timing['timed_iterations']} timed iterations): 1 worker {timing['t1_s']:.1f} s, "
+              f"2 workers {timing['t2_s']:.1f} s, ratio {timing['speedup_2_workers']:.2f}")
     print(json.dumps({k: report[k] for k in ("truth", "start", "recovered", "relative_error", "tolerance_rel",
                                              "within_tolerance", "best_cost", "start_cost")}, indent=1))
     ident = report["identifiability"]
@@ -75,7 +159,8 @@ def main() -> None:
     c = report["calibration"]
     print(json.dumps({"parameters": len(report["truth"]), "particles": c["particles"], "iterations": c["iterations"],
                       "evaluations": c["evaluations"], "wall_s": round(c["wall_s"], 1), "workers": c["workers"],
-                      "speedup_2_workers": None if speedup is None else round(speedup, 3)}))
+                      "speedup_2_workers": timing["speedup_2_workers"], "s_per_evaluation": timing["s_per_evaluation"],
+                      "serial_share": timing["serial_share"], "load_average": [load_before, load_average()]}))
 
 
 if __name__ == "__main__":

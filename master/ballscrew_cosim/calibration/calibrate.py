@@ -106,6 +106,7 @@ def build_problem(cal: CalibrationFile) -> Problem:
                                  f"{duration:g} s (log '{path}') is shorter than one compare step of "
                                  f"{probe.record_every_s:g} s; allowed: a log and duration_s of at least one step")
         log, target = load_measured(path, cal.sensors, probe.times_s, pp.offset_window_s, cutoff, pp.filter.order)
+        _check_varies(cal, e.name, path, target)
         cases.append(ExperimentCase(e.name, cal.model, str(cal.rig_path), probe.cycle, e.time_increment_s, duration,
                                     probe.nut_friction_torque_Nm, log.ambient_degC + KELVIN_OFFSET_K, tuple(cal.sensors),
                                     e.compare_every_s))
@@ -118,6 +119,24 @@ def build_problem(cal: CalibrationFile) -> Problem:
     options = PsoOptions(particles=n, inertia=p.inertia, cognitive=p.cognitive, social=p.social,
                          max_velocity=p.max_velocity, refresh_after=p.refresh_after)
     return Problem(cal, cases, targets, box, options)
+
+
+CONSTANT_SPAN_K = 1e-9
+"""A measured sensor whose compared temperatures span no more than this [K] is constant (a log
+carries mK; the low-pass filter leaves round-off of about 1e-14 K on a constant input)."""
+
+
+def _check_varies(cal: CalibrationFile, experiment: str, path: Path, target: np.ndarray) -> None:
+    """Refuse a compared sensor whose measured temperatures are constant: R^2 (Eq. 53) divides by
+    their variance, so it is undefined (it came out as -inf), and such a sensor is a dead channel."""
+    span = np.ptp(target, axis=0)
+    flat = [s for s, d in zip(cal.sensors, span) if not d > CONSTANT_SPAN_K]
+    if flat:
+        raise UserInputError(
+            f"calibration '{cal.name}': experiment '{experiment}': log '{path}': sensor(s) {', '.join(flat)} read a "
+            f"constant temperature ({float(target[0, cal.sensors.index(flat[0])]):g} degC at every compared instant): "
+            "R^2 (Eq. 53) is undefined for a constant measurement; allowed: sensors whose log varies (remove the "
+            "constant ones from 'sensors')")
 
 
 def run_swarm(problem: Problem, evaluate: Callable[[list[dict[str, float]]], np.ndarray], iterations: int, *,
@@ -194,7 +213,21 @@ def calibrate(cal: CalibrationFile, *, scheduler: str | None = None, out_dir: Pa
     """
     t_start = time.perf_counter()
     out = Path(out_dir) if out_dir is not None else cal.output_path()
+    created = not out.exists()
     out.mkdir(parents=True, exist_ok=True)
+    try:
+        return _calibrate(cal, out, t_start, scheduler=scheduler, resume=resume, executor=executor, workers=workers,
+                          on_iteration=on_iteration, report_outputs=report_outputs, log=log)
+    except KeyboardInterrupt:
+        if created and not any(out.iterdir()):    # interrupted before the first checkpoint: nothing left
+            out.rmdir()
+        raise
+
+
+def _calibrate(cal: CalibrationFile, out: Path, t_start: float, *, scheduler: str | None, resume: bool,
+               executor: str | None, workers: int | None, on_iteration: Callable[[SwarmState], None] | None,
+               report_outputs: bool, log: Callable[[str], None]) -> dict:
+    """:func:`calibrate` into the existing folder ``out`` (timed from ``t_start``)."""
     problem = build_problem(cal)
     mode = executor or ("dask" if scheduler else cal.dask.executor)
     address = scheduler or cal.dask.scheduler
