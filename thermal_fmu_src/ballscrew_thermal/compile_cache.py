@@ -19,17 +19,27 @@ locator list (``_CacheImpl._locator_classes``, the extension point numba's own
 ``NUMBA_CACHE_LOCATOR_CLASSES`` setting feeds; ``CacheImpl``, ``_CacheImpl`` before numba 0.63)
 when this module is imported. The source stamp is the content hash itself (older numba used the
 file's modification time, which differs in every unpacked copy).
+
+A cache folder this process cannot write (a shared ``BALLSCREW_CACHE_DIR`` of another user, a
+read-only mount) is not an error: the kernels are then cached in a private temporary folder of this
+process only (removed at exit; a native FMU host, which never finalises Python, leaves it in the
+temporary folder), and one warning on stderr names the folder and why (without the fallback numba
+raised "cannot cache function 'film_air': no locator available" when the package was imported, so
+even ``ballscrew validate`` failed).
 """
 from __future__ import annotations
 
+import atexit
 import hashlib
 import os
+import shutil
+import sys
+import tempfile
 from pathlib import Path
 
+from ballscrew_rig.paths import user_cache_dir
 from numba.core import caching
 from numba.core.caching import _CacheLocator, _SourceFileBackedLocatorMixin
-
-from ballscrew_rig.paths import user_cache_dir
 
 _PACKAGE_DIR = Path(__file__).resolve().parent
 COMPILED_SOURCES = ("convection.py", "kernel.py")
@@ -70,9 +80,36 @@ class ContentKeyedCacheLocator(_SourceFileBackedLocatorMixin, _CacheLocator):
 
     @classmethod
     def from_function(cls, py_func, py_file):
-        if Path(py_file).resolve().parent != _PACKAGE_DIR:
+        if Path(py_file).resolve().parent != _PACKAGE_DIR or not os.path.exists(py_file):
             return None
-        return super().from_function(py_func, py_file)
+        locator = cls(py_func, py_file)
+        try:
+            locator.ensure_cache_path()
+        except OSError as exc:
+            try:
+                locator._cache_path = os.fspath(_process_cache_dir(exc) / Path(locator._cache_path).name)
+                locator.ensure_cache_path()
+            except OSError:
+                return None  # not even a temporary folder: numba's own locators (or its error)
+        return locator
+
+
+_PROCESS_CACHE: list[Path] = []
+"""The private temporary cache folder of this process, once made (see the module docstring)."""
+
+
+def _process_cache_dir(reason: OSError) -> Path:
+    """A temporary folder for this process's compiled kernels (made once, removed at exit), with one
+    warning on stderr naming the unusable cache folder and ``reason``."""
+    if not _PROCESS_CACHE:
+        folder = Path(tempfile.mkdtemp(prefix="ballscrew-numba-"))
+        atexit.register(shutil.rmtree, folder, ignore_errors=True)
+        _PROCESS_CACHE.append(folder)
+        print(f"warning: the compiled-kernel cache folder {user_cache_dir() / 'numba'} cannot be written "
+              f"({type(reason).__name__}: {reason.strerror or reason}); the thermal kernels are compiled for this "
+              "process only (about 10 s each time); set BALLSCREW_CACHE_DIR to a folder you can write to keep "
+              "them", file=sys.stderr)
+    return _PROCESS_CACHE[0]
 
 
 _LOCATORS = (getattr(caching, "CacheImpl", None) or caching._CacheImpl)._locator_classes
