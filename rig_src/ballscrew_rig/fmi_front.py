@@ -21,6 +21,13 @@ Refused (fmiError, one message):
   the end of the last successful step; relative tolerance :data:`TIME_RELATIVE_TOLERANCE`), and a
   step after which an output is not finite (the FMU's time does not advance).
 
+- ``fmiDeSerializeFMUstate`` of bytes that are not a state this FMU serialised (the host gets no
+  state; the instance stays usable, a state saved before can be restored), and ``fmiSetFMUstate``
+  of anything but a state of this FMU. The deserialisation is a class method in pythonfmu(3): it
+  cannot log or refuse for an instance, so it returns a :class:`RefusedState` and leaves the reason
+  for this thread in :data:`_PENDING_REFUSAL`; the loader's refusal read right after it (same
+  thread) logs the reason through the instance and reports the refusal.
+
 A step that cannot run (before initialisation, a step size that is not finite and > 0, what the
 adapter's ``advance`` rejects, e.g. a non-finite input) returns fmiDiscard with an error message;
 the instance stays usable.
@@ -33,6 +40,7 @@ from __future__ import annotations
 
 import math
 import pickle
+import threading
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -52,8 +60,25 @@ backwards) is at least one step size."""
 REFUSED_VALUE = {"Real": math.nan, "Integer": 0, "Boolean": False, "String": ""}
 """What a refused get returns for each value of the call, by kind."""
 CONVERT = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
+STATE_FUNCTIONS = {
+    "fmi2": {"get": "fmi2GetFMUstate", "set": "fmi2SetFMUstate", "serialize": "fmi2SerializeFMUstate",
+             "deserialize": "fmi2DeSerializeFMUstate"},
+    "fmi3": {"get": "fmi3GetFMUState", "set": "fmi3SetFMUState", "serialize": "fmi3SerializeFMUState",
+             "deserialize": "fmi3DeserializeFMUState"},
+}
+"""The FMU-state functions' names by FMI version prefix (for messages; the standards spell them differently)."""
 SERIALISATION_VERSION = 2
 """Layout of a serialised state: {"variables", "model", "fmu_time", "version"} (after the adapter's tag)."""
+_PENDING_REFUSAL = threading.local()
+"""``message``: why the last deserialisation on this thread was refused (see the module docstring)."""
+
+
+@dataclass(frozen=True)
+class RefusedState:
+    """What fmiDeSerializeFMUstate returns for bytes that are not a state of this FMU (the loader
+    frees it and gives the host none); ``fmiSetFMUstate`` refuses it."""
+
+    reason: str
 
 
 @dataclass(frozen=True)
@@ -232,6 +257,10 @@ class FrontEndRules:
     def _guarded_get(self, vrs, kind: str) -> list:
         vrs = list(vrs)
         if kind == "Integer" and vrs == [REFUSAL_VALUE_REFERENCE]:
+            pending = getattr(_PENDING_REFUSAL, "message", None)
+            if pending:  # right after a refused deserialisation (module docstring)
+                _PENDING_REFUSAL.message = None
+                self.refuse(pending)
             refused, self._refused = self._refused, 0  # the loader's refusal read (a host's read: the same)
             return [refused]
         self._refused = 0
@@ -314,6 +343,13 @@ class FrontEndRules:
                 "initialized": self._initialized, "version": SERIALISATION_VERSION}
 
     def _set_fmu_state(self, state):
+        self._refused = 0
+        if not (isinstance(state, dict) and state.get("version") == SERIALISATION_VERSION):
+            reason = state.reason if isinstance(state, RefusedState) else f"a {type(state).__name__}"
+            names = STATE_FUNCTIONS[self.FUNCTION_PREFIX]
+            self.refuse(f"{names['set']}: not an FMU state of this FMU ({reason}); allowed: a state from "
+                        f"{names['get']} or {names['deserialize']}; the instance is unchanged")
+            return
         specs = {spec.name: spec for spec in self._settable_specs}
         for name, value in state["variables"].items():
             specs[name].setter(np.array(value, dtype=float) if specs[name].size is not None else value)
@@ -330,7 +366,22 @@ class FrontEndRules:
 
     @classmethod
     def _fmu_state_from_bytes(cls, data: bytes):
-        data = bytes(data)
+        """fmiDeSerializeFMUstate: the state, or a :class:`RefusedState` with the reason pending for
+        the loader's refusal read (never an exception: see the module docstring)."""
+        _PENDING_REFUSAL.message = None
+        try:
+            return cls._parse_state(bytes(data))
+        except Exception as exc:  # noqa: BLE001 - refused, never raised (see the module docstring)
+            why = str(exc) if isinstance(exc, ValueError) else f"{type(exc).__name__}: {exc}"
+            names = STATE_FUNCTIONS[cls.FUNCTION_PREFIX]
+            message = (f"{names['deserialize']} of {len(data)} bytes refused: {why}; allowed: the bytes of "
+                       f"{names['serialize']} of this FMU; no state was made, the instance is unchanged (a state "
+                       "saved before can be restored)")
+            _PENDING_REFUSAL.message = message
+            return RefusedState(message)
+
+    @classmethod
+    def _parse_state(cls, data: bytes) -> dict:
         tag = cls.ADAPTER.STATE_TAG
         if not data.startswith(tag):
             raise ValueError(f"not a serialised state of this FMU (expected the tag {tag!r})")

@@ -3,13 +3,13 @@ honest FMI status for a bad environment, bad parameters and fixed parameters set
 from __future__ import annotations
 
 import ast
-import importlib.metadata as metadata
 import json
 import re
 import subprocess
 import sys
 import textwrap
 import zipfile
+from importlib import metadata
 from pathlib import Path
 
 import pytest
@@ -67,7 +67,7 @@ def _extract(fmu: Path, folder: Path) -> Path:
 def _run_in_child(code: str) -> subprocess.CompletedProcess:
     """Run ``code`` in a new interpreter started in tests/ (so ``helpers`` is importable, as ``-c``
     puts the working folder first on the path)."""
-    return subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True, text=True, timeout=300,
+    return subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True, text=True, timeout=300, check=False,
                           cwd=ROOT / "tests")
 
 
@@ -190,11 +190,11 @@ print("DIFF", values["b"] - values["a"])
     assert diff == pytest.approx(1000.0, abs=1e-6)  # the patched build ran its own code, A its own
 
 
-def test_a_python_exception_gives_fmi2error_and_later_calls_are_refused_not_crashed(built_fmus, tmp_path):
-    """pythonfmu turns a Python exception into fmi2Fatal and has then released the slave object it
-    would use again (issue 13: the next call segfaulted the host). An unknown value reference no
-    longer raises (GuardedSlave refuses it, tests/fmu/test_fmu_conformance.py); bytes that are no
-    state of this FMU in fmi2DeSerializeFMUstate still do (the slave's state reader raises)."""
+def test_bytes_that_are_no_state_give_fmi2error_and_the_instance_stays_usable(built_fmus, tmp_path):
+    """FMPy as the host: fmi2DeSerializeFMUstate of bytes that are no state of this FMU used to make
+    the slave raise, which pythonfmu turns into fmi2Fatal after releasing the slave object (the loader
+    then refused every later call: "cannot be used any more"). The slave now refuses them: fmi2Error
+    with a message, and the instance reads and steps on (FMI 2.0 allows calls after fmi2Error)."""
     folder = _extract(built_fmus["BallScrewMechanical"], tmp_path / "mech")
     proc = _run_in_child(CHILD_HELPERS + f"""
 log = []
@@ -224,8 +224,8 @@ print("EXIT")
 """)
     assert proc.returncode == 0, proc.stderr[-2000:]  # the host survives and exits normally
     assert f"DESERIALIZE {FMI2_ERROR}" in proc.stdout, proc.stdout
-    assert proc.stdout.count(f"STATUS {FMI2_ERROR}") == 3 and f"STEP {FMI2_ERROR}" in proc.stdout, proc.stdout
-    assert "cannot be used any more" in proc.stdout and "EXIT" in proc.stdout
+    assert proc.stdout.count("STATUS 0") == 3 and "STEP" not in proc.stdout, proc.stdout  # usable
+    assert "fmi2DeSerializeFMUstate of 23 bytes refused" in proc.stdout and "EXIT" in proc.stdout
 
 
 def test_second_instance_from_a_new_unpack_after_the_first_folder_was_deleted(built_fmus, tmp_path):

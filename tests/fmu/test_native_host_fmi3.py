@@ -262,20 +262,6 @@ def test_what_pythonfmu3_does_not_implement_is_an_error_not_an_abort(driver, fmu
     assert full.status == OK and len(full.value.split()) == n  # the instance is fine
 
 
-def test_python_exception_makes_only_that_instance_unusable(driver, fmus3):
-    """Bytes that are not a state of the FMU: the slave raises; pythonfmu3 has then released its
-    objects, so the loader refuses every later call of that instance (instead of a crash) and frees
-    only its wrapper; a new instance works."""
-    fmu = fmus3["BallScrewThermal"]
-    run = run_script(driver, fmu, _initialised(fmu) + ["deserializeText garbage", "step 0 1", "free"]
-                     + _initialised(fmu) + ["step 0 1", "free"])
-    assert run.returncode == 0, run.stderr
-    deserialize, step = run.calls[3], run.calls[4]
-    assert deserialize.status == ERROR and "not a serialised state" in deserialize.errors()[0]
-    assert step.status == ERROR and "cannot be used any more" in step.errors()[0]
-    assert run.calls[-2].status == OK  # the new instance steps
-
-
 FMPY_CATEGORIES = """
 import json, sys
 from fmpy import read_model_description

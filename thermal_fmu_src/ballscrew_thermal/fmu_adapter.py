@@ -10,8 +10,9 @@ per element (``spindle.T[1]`` ...), in FMI 3 one Float64 array (``spindle.T``). 
 Real variable (declared in modelDescription.xml by ``ballscrew build-fmus``).
 
 Robustness (the front ends, :mod:`ballscrew_rig.fmi2_guard` and :mod:`ballscrew_rig.fmi3_guard`): a
-non-finite input, a step <= 0 or a
-step before initialisation makes ``DoStep`` return Discard with an error log message; the instance
+non-finite input (the friction-curve torques included, in both modes), a step <= 0, a step of more
+than :data:`MAX_INCREMENTS_PER_STEP` internal increments or a step before initialisation makes
+``DoStep`` return Discard with an error log message; the instance
 stays usable. A parameter that cannot initialise the model (non-finite or <= 0) fails
 ``ExitInitializationMode``, and a fixed parameter set after initialisation fails its ``Set*``, each
 with one message (the call is refused with Error).
@@ -65,6 +66,11 @@ CYCLE_PARAMETERS = (
     ("cycle_start_position", "m", "test-nut centre at t = 0 of the internal cycle"),
 )
 """(FMI name, unit, description) of the internal cycle's parameters (``PendulumCycle`` in this order)."""
+MAX_INCREMENTS_PER_STEP = 1_000_000
+"""Most internal increments one communication step may take. The time stepping holds per-increment
+arrays of a whole step (measured: about 1.6 kB per increment in internal-cycle mode, 0.3 kB with held
+inputs), so a step of 1e9 increments would allocate gigabytes before it failed; 1e6 is 11.6 days at
+the default 1 s increment (about 1.6 GB at most). A larger step returns Discard at once."""
 POSITIVE_PARAMETERS = tuple(n for n, *_ in THERMAL_PARAMETERS) + ("time_increment", "initial_temperature")
 """Real parameters that must be finite and > 0 to build the model."""
 
@@ -217,12 +223,28 @@ class ThermalAdapter(FmuModelAdapter):
             value = self._values[name]
             if not isinstance(value, (int, float)) or not math.isfinite(value):
                 return f"input {name} = {value!r} at t = {current_time}; allowed: a finite number"
+        # the curve is an input in both modes: a non-finite one is refused even where it is not used
+        # (docs/fmu.md: Discard for every non-finite input); only the cycle needs it >= 0
+        allowed = np.isfinite(self._curve_torques)
         if self._cycle is not None:
-            bad = np.flatnonzero(~(np.isfinite(self._curve_torques) & (self._curve_torques >= 0)))
-            if bad.size:
-                return (f"input {FRICTION_CURVE_VARIABLE}.torque[{bad[0] + 1}] = {float(self._curve_torques[bad[0]])!r} at "
-                        f"t = {current_time}; allowed: a finite torque >= 0")
+            allowed &= self._curve_torques >= 0
+        bad = np.flatnonzero(~allowed)
+        if bad.size:
+            what = "a finite torque >= 0" if self._cycle is not None else "a finite torque"
+            return (f"input {FRICTION_CURVE_VARIABLE}.torque[{bad[0] + 1}] = {float(self._curve_torques[bad[0]])!r} at "
+                    f"t = {current_time}; allowed: {what}")
         return ""
+
+    def _too_many_increments(self, step_size: float) -> str:
+        """Error message if the step needs more than :data:`MAX_INCREMENTS_PER_STEP` internal
+        increments, else "" (checked before anything is allocated)."""
+        increment = float(self._values["time_increment"])
+        count = math.ceil(step_size / increment - 1e-9)
+        if count <= MAX_INCREMENTS_PER_STEP:
+            return ""
+        return (f"communication step size {step_size!r} s is {count:.6g} internal increments of time_increment = "
+                f"{increment!r} s; allowed: at most {MAX_INCREMENTS_PER_STEP} increments per step (a step of at "
+                f"most {MAX_INCREMENTS_PER_STEP * increment:.6g} s; split it into smaller steps); the step was not made")
 
     def advance(self, current_time: float, step_size: float) -> bool:
         """One communication step: ``simulate`` along the cycle (internal-cycle mode) or ``step``
@@ -232,7 +254,7 @@ class ThermalAdapter(FmuModelAdapter):
         if self._model is None:
             self.log("step after terminate: the model was released; allowed: reset and initialise again", True)
             return False
-        message = self._bad_input(current_time)
+        message = self._too_many_increments(step_size) or self._bad_input(current_time)
         if message:
             self.log(message, True)
             return False

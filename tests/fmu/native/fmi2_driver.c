@@ -18,6 +18,8 @@
  *   setReal|setInteger|setBoolean|setString VR VALUE (VALUE NULL: a NULL string)
  *   getReal|getInteger|getBoolean|getString VR      step T|now H
  *   getState  setState  freeState  serialize  deserialize (one FMU state slot, one byte buffer)
+ *   deserializeText TEXT (deserialise the bytes of TEXT: not a state of the FMU)
+ *   freeKeep (fmi2FreeInstance, but the later calls use the freed instance: what no host may do)
  * Every log message is printed as "log STATUS MESSAGE" (newlines as spaces) when it arrives, every
  * call as "= COMMAND STATUS [VALUE]" after it returned (instantiate: 0, or 3 for NULL). "step now H"
  * steps from the driver's idea of the FMU's time: the last setup's START plus the H of every step
@@ -213,6 +215,10 @@ static int run_script(const char *dir, const char *id) {
                             &callbacks, 0, 0 /* loggingOn: errors and warnings are logged anyway */);
             report(call, c ? fmi2OK : fmi2Error);
             continue;
+        } else if (!strcmp(call, "freeKeep")) { /* free, keep the handle: the next calls use a freed instance */
+            free_instance(c);
+            report(call, fmi2OK);
+            continue;
         } else if (!strcmp(call, "free")) {
             free_instance(c);
             c = NULL;
@@ -270,6 +276,7 @@ static int run_script(const char *dir, const char *id) {
                 s = serialize(c, state, bytes, n_bytes);
             }
         } else if (!strcmp(call, "deserialize")) s = deserialize(c, bytes, bytes ? n_bytes : 0, &state);
+        else if (!strcmp(call, "deserializeText")) s = deserialize(c, a, strlen(a), &state);
         else {
             fprintf(stderr, "cannot parse the script line: %s", line);
             return 1;

@@ -22,6 +22,7 @@
  *   getFloat32 VR N (a type pythonfmu3 does not implement)   enterEventMode   updateDiscreteStates
  *   step T|now H      getState  setState  freeState  serialize  deserialize (one state, one buffer)
  *   deserializeText TEXT (deserialise the bytes of TEXT: not a state of the FMU)
+ *   freeKeep (fmi3FreeInstance, but the later calls use the freed instance: what no host may do)
  *   rss (prints "= rss 0 KIB": the driver's resident set size from /proc/self/status)
  * Every log message is printed as "log STATUS MESSAGE" (newlines as spaces) when it arrives, every
  * call as "= COMMAND STATUS [VALUE ...]" after it returned (instantiate: 0, or 3 for NULL). "step
@@ -230,6 +231,10 @@ static int run_script(const char *dir, const char *id) {
             c = f.instantiate(id, strcmp(a, "NULL") ? a : NULL, resources, fmi3False, fmi3False, fmi3False,
                               fmi3False, NULL, 0, NULL, script_logger, NULL);
             report(call, c ? fmi3OK : fmi3Error);
+            continue;
+        } else if (!strcmp(call, "freeKeep")) { /* free, keep the handle: the next calls use a freed instance */
+            f.free_instance(c);
+            report(call, fmi3OK);
             continue;
         } else if (!strcmp(call, "free")) {
             f.free_instance(c);

@@ -39,6 +39,16 @@
  *   - Arguments pythonfmu would dereference unchecked (a NULL array for n > 0 values, a NULL
  *     string in fmi2SetString, a NULL FMU state or size pointer) make the call return fmi2Error
  *     with a message, before pythonfmu sees them; the instance stays usable.
+ *   - Every instance it hands out is in a set (loader_common.h): a call with a freed instance (or
+ *     one the loader never returned), fmi2FreeInstance twice included, returns fmi2Error (or
+ *     nothing) with a message on stderr; pythonfmu never sees it (it would work on freed memory).
+ *   - fmi2DeSerializeFMUstate of bytes that are not a state of the FMU is refused by the slave
+ *     (ballscrew_rig/fmi_front.py: it returns a placeholder and the reason), which the loader frees:
+ *     fmi2Error, the host's FMU-state pointer unchanged, the instance usable (a state saved before
+ *     can be restored). fmi2SetFMUstate is refusable too.
+ *   - Messages longer than LOG_MESSAGE_LIMIT bytes are cut at a UTF-8 character boundary (FMPy's
+ *     FMI 2 logger proxy formats into 2048 bytes and cut one inside a character, which its
+ *     logger then failed to decode).
  *   - pythonfmu answers a Python exception with fmi2Fatal, but it has then already released the
  *     slave object it will release again in fmi2FreeInstance / fmi2Reset and call into on the next
  *     call (a crash of the host). Such an instance is reported as fmi2Error (other instances are
@@ -47,12 +57,15 @@
  */
 #define _GNU_SOURCE
 #include "python_embedding.h" /* load_python(), fail(), own_folder(), read_first_line() */
+#include "loader_common.h"    /* live_add(), live_check(), live_or_refuse(), utf8_prefix() */
 
 #include <pthread.h>
 
 #define PYTHONFMU_LIBRARY "libpythonfmu-export.so"
 #define GUID_FILE "model_guid.txt"
 #define EXPORT __attribute__((visibility("default")))
+#define LOG_MESSAGE_LIMIT 2047 /* bytes: FMPy's FMI 2 logger proxy formats into char[2048] */
+#define CUT_MARK " [message cut]"
 
 /* The FMI 2.0 types this file needs (fmi2TypesPlatform.h, fmi2FunctionTypes.h). */
 typedef void *fmi2Component;
@@ -108,10 +121,11 @@ typedef struct {
     X(fmi2GetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[]),   \
       (c, vr, n, v), ARRAYS(n, vr, v))                                                              \
     X(fmi2DoStep, (fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior), (c, t, h, noSetPrior), \
-      NO_CHECK)
+      NO_CHECK)                                                                                     \
+    X(fmi2SetFMUstate, (fmi2Component c, fmi2FMUstate s), (c, s), POINTERS(s, s))
 
-/* The other fmi2* functions that take an instance (fmi2SetDebugLogging and fmi2FreeFMUstate are
- * handled on their own). */
+/* The other fmi2* functions that take an instance (fmi2SetDebugLogging, fmi2FreeFMUstate and
+ * fmi2DeSerializeFMUstate are handled on their own). */
 #define FMI2_PLAIN_FUNCTIONS(X)                                                                     \
     X(fmi2SetupExperiment, (fmi2Component c, fmi2Boolean tolDefined, fmi2Real tol, fmi2Real start, \
                             fmi2Boolean stopDefined, fmi2Real stop),                                \
@@ -120,13 +134,10 @@ typedef struct {
     X(fmi2Terminate, (fmi2Component c), (c), NO_CHECK)                                             \
     X(fmi2Reset, (fmi2Component c), (c), NO_CHECK)                                                 \
     X(fmi2GetFMUstate, (fmi2Component c, fmi2FMUstate *s), (c, s), POINTERS(s, s))                 \
-    X(fmi2SetFMUstate, (fmi2Component c, fmi2FMUstate s), (c, s), POINTERS(s, s))                  \
     X(fmi2SerializedFMUstateSize, (fmi2Component c, fmi2FMUstate s, size_t *size), (c, s, size),   \
       POINTERS(s, size))                                                                            \
     X(fmi2SerializeFMUstate, (fmi2Component c, fmi2FMUstate s, fmi2Byte b[], size_t size),          \
       (c, s, b, size), POINTERS(s, b))                                                              \
-    X(fmi2DeSerializeFMUstate, (fmi2Component c, const fmi2Byte b[], size_t size, fmi2FMUstate *s), \
-      (c, b, size, s), POINTERS(b, s))                                                              \
     X(fmi2GetDirectionalDerivative,                                                                 \
       (fmi2Component c, const fmi2ValueReference u[], size_t nu, const fmi2ValueReference z[],      \
        size_t nz, const fmi2Real du[], fmi2Real dz[]),                                              \
@@ -157,6 +168,7 @@ static fmi2Component (*p_fmi2Instantiate)(fmi2String, fmi2Type, fmi2String, fmi2
                                           const fmi2CallbackFunctions *, fmi2Boolean, fmi2Boolean);
 static void (*p_fmi2FreeInstance)(fmi2Component);
 static fmi2Status (*p_fmi2FreeFMUstate)(fmi2Component, fmi2FMUstate *);
+static fmi2Status (*p_fmi2DeSerializeFMUstate)(fmi2Component, const fmi2Byte[], size_t, fmi2FMUstate *);
 
 /* "a NULL string" if fmi2SetString got one (pythonfmu would read it), else the array check. */
 static const char *null_string(size_t n, const fmi2ValueReference vr[], const fmi2String v[]) {
@@ -184,8 +196,10 @@ static int load_pythonfmu(const char *folder) {
     FMI2_PLAIN_FUNCTIONS(RESOLVE)
     if (!(p_fmi2Instantiate = dlsym(lib, "fmi2Instantiate")) ||
         !(p_fmi2FreeInstance = dlsym(lib, "fmi2FreeInstance")) ||
-        !(p_fmi2FreeFMUstate = (fmi2Status(*)(fmi2Component, fmi2FMUstate *))dlsym(lib, "fmi2FreeFMUstate")))
-        return fail("%s lacks fmi2Instantiate, fmi2FreeInstance or fmi2FreeFMUstate", file);
+        !(p_fmi2FreeFMUstate = (fmi2Status(*)(fmi2Component, fmi2FMUstate *))dlsym(lib, "fmi2FreeFMUstate")) ||
+        !(p_fmi2DeSerializeFMUstate = (fmi2Status(*)(fmi2Component, const fmi2Byte[], size_t, fmi2FMUstate *))
+              dlsym(lib, "fmi2DeSerializeFMUstate")))
+        return fail("%s lacks fmi2Instantiate, fmi2FreeInstance, fmi2FreeFMUstate or fmi2DeSerializeFMUstate", file);
     void (*release_state)(void) = (void (*)(void))dlsym(lib, "finalizePythonInterpreter");
     if (!release_state || atexit(release_state))
         return fail("%s lacks finalizePythonInterpreter (not pythonfmu 0.7?)", file);
@@ -226,14 +240,18 @@ typedef struct {
  * Python loggers without its C proxy), where a '%' shows doubled. */
 static void emit(const fmi2CallbackFunctions *host, fmi2String name, fmi2Status status,
                  fmi2String category, const char *text) {
-    char *escaped = malloc(2 * strlen(text) + 1);
+    /* formatted, the doubled '%' is one again: the cut counts the bytes the host's formatting gives */
+    size_t keep = strlen(text) > LOG_MESSAGE_LIMIT ? utf8_prefix(text, LOG_MESSAGE_LIMIT - strlen(CUT_MARK))
+                                                  : strlen(text);
+    char *escaped = malloc(2 * keep + sizeof CUT_MARK);
     if (!escaped) return;
     char *out = escaped;
-    for (const char *in = text; *in; in++) {
+    for (const char *in = text; in < text + keep; in++) {
         if (*in == '%') *out++ = '%';
         *out++ = *in;
     }
     *out = '\0';
+    if (keep < strlen(text)) strcat(escaped, CUT_MARK);
     host->logger(host->componentEnvironment, name, status, category, escaped);
     free(escaped);
 }
@@ -292,10 +310,10 @@ EXPORT fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String 
     }
     if (!guid || strcmp(guid, model_guid)) {
         char message[sizeof model_guid + sizeof guid_file + 512];
-        snprintf(message, sizeof message, "fmi2Instantiate: the GUID %s%.256s%s does not match this FMU's "
+        snprintf(message, sizeof message, "fmi2Instantiate: the GUID %s%.*s%s does not match this FMU's "
                  "GUID \"%s\" (%s); allowed: the guid of the modelDescription.xml of the unpacked FMU (an "
-                 "FMU of another build?)", guid ? "\"" : "", guid ? guid : "NULL", guid ? "\"" : "",
-                 model_guid, guid_file);
+                 "FMU of another build?)", guid ? "\"" : "", guid ? (int)utf8_prefix(guid, 256) : 4,
+                 guid ? guid : "NULL", guid ? "\"" : "", model_guid, guid_file);
         if (functions && functions->logger)
             emit(functions, name, fmi2Error, "logStatusError", message);
         else
@@ -311,6 +329,11 @@ EXPORT fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String 
     w->logging_on = loggingOn;
     snprintf(w->name, sizeof w->name, "%s", name ? name : "");
     w->inner = p_fmi2Instantiate(name, type, guid, resources, &w->ours, visible, 1);
+    if (w->inner && live_add(w)) {
+        log_error(w, "fmi2Instantiate: out of memory");
+        p_fmi2FreeInstance(w->inner);
+        w->inner = NULL;
+    }
     if (!w->inner) {
         free(w);
         return NULL;
@@ -318,15 +341,24 @@ EXPORT fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String 
     return w;
 }
 
+/* The instance c, or NULL (with a message) if it is not a live instance of this loader. */
+static instance *live(fmi2Component c, const char *function) {
+    return live_or_refuse(c, function) ? (instance *)c : NULL;
+}
+
 EXPORT void fmi2FreeInstance(fmi2Component c) {
     instance *w = (instance *)c;
     if (!w) return;
+    if (!live_check(w, 1)) {
+        live_or_refuse(w, "fmi2FreeInstance"); /* the message (it is not live) */
+        return;
+    }
     if (!w->unusable) p_fmi2FreeInstance(w->inner);
     free(w);
 }
 
 EXPORT fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cat[]) {
-    instance *w = (instance *)c;
+    instance *w = live(c, "fmi2SetDebugLogging");
     (void)n;
     (void)cat;
     if (!w) return fmi2Error;
@@ -345,7 +377,7 @@ static fmi2Status refuse_arguments(const instance *w, const char *function, cons
 /* FMI 2.0: a NULL *s is ignored, and *s is NULL afterwards (pythonfmu leaves it dangling, so a
  * host's next fmi2SetFMUstate with it read freed memory: found by the FMI-call fuzzer). */
 EXPORT fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *s) {
-    instance *w = (instance *)c;
+    instance *w = live(c, "fmi2FreeFMUstate");
     if (!w) return fmi2Error;
     if (!s || !*s) return fmi2OK;
     if (w->unusable) return refuse_unusable(w, "fmi2FreeFMUstate");
@@ -354,10 +386,27 @@ EXPORT fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *s) {
     return status;
 }
 
+/* The host's *s is set only for a state of the FMU; bytes the slave refuses give it nothing (the
+ * slave's placeholder is freed here; see the top). */
+EXPORT fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte b[], size_t size, fmi2FMUstate *s) {
+    instance *w = live(c, "fmi2DeSerializeFMUstate");
+    if (!w) return fmi2Error;
+    if (w->unusable) return refuse_unusable(w, "fmi2DeSerializeFMUstate");
+    if (!b || !s) return refuse_arguments(w, "fmi2DeSerializeFMUstate", "a NULL byte buffer or FMU-state pointer");
+    fmi2FMUstate made = NULL;
+    fmi2Status status = refusal(w, p_fmi2DeSerializeFMUstate(w->inner, b, size, &made));
+    if (status <= fmi2Warning) {
+        *s = made;
+        return status;
+    }
+    if (made && !w->unusable) p_fmi2FreeFMUstate(w->inner, &made);
+    return status;
+}
+
 /* The forwarders: unwrap the instance (parameter c is rebound to pythonfmu's instance). */
 #define FORWARD(name, params, args, check, after)                     \
     EXPORT fmi2Status name params {                                   \
-        instance *w = (instance *)c;                                  \
+        instance *w = live(c, #name);                                 \
         if (!w) return fmi2Error;                                     \
         if (w->unusable) return refuse_unusable(w, #name);            \
         const char *why = check;                                      \

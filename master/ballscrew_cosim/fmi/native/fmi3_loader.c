@@ -59,6 +59,13 @@
  *     always, other messages only with loggingOn and (if categories were given) their category.
  *     It never calls a NULL logMessage. fmi3Fatal from a slave is reported as fmi3Error (one
  *     instance failed, not the FMU). FMI 3 messages are not format strings: passed as they are.
+ *   - A call with a freed instance (or one the loader never returned), fmi3FreeInstance twice
+ *     included, would make pythonfmu3 work on freed memory: the loader keeps the instances it hands
+ *     out in a set (loader_common.h) and refuses any other with fmi3Error and a message on stderr.
+ *   - fmi3DeserializeFMUState of bytes that are not a state of the FMU: the slave refuses it
+ *     (ballscrew_rig/fmi_front.py: a placeholder and the reason, never a Python exception, which
+ *     would lose the instance); the loader frees the placeholder and leaves the host's state as it
+ *     was, so a state saved before can still be restored.
  *   - A refused call (the slave sets its Int32 variable REFUSAL_VARIABLE, see
  *     ballscrew_rig/fmi3_guard.py) returns fmi3Error: read after fmi3EnterInitializationMode,
  *     fmi3ExitInitializationMode, fmi3Get* / fmi3Set*, fmi3DoStep and the FMU-state calls.
@@ -66,6 +73,7 @@
  */
 #define _GNU_SOURCE
 #include "python_embedding.h"
+#include "loader_common.h" /* live_add(), live_check(), live_or_refuse(), utf8_prefix() */
 
 #include <math.h>
 #include <pthread.h>
@@ -330,7 +338,7 @@ static fmi3Status refuse(const instance *w, const char *function, const char *wh
 
 /* The instance c as the loader's wrapper, or NULL (after a message) if it cannot take a call. */
 static instance *usable(fmi3Instance c, const char *function) {
-    instance *w = (instance *)c;
+    instance *w = live_or_refuse(c, function) ? (instance *)c : NULL;
     if (w && w->unusable) {
         refuse(w, function, "an earlier call of this instance failed with a Python exception (see the "
                "log), so it cannot be used any more; free it and instantiate a new one");
@@ -561,10 +569,11 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String name, fmi3String token, fmi3
         return NULL;
     }
     if (!token || strcmp(token, model_token)) {
-        snprintf(message, sizeof message, "fmi3InstantiateCoSimulation: the instantiationToken %s%.256s%s does "
+        snprintf(message, sizeof message, "fmi3InstantiateCoSimulation: the instantiationToken %s%.*s%s does "
                  "not match this FMU's \"%s\" (%s); allowed: the instantiationToken of the modelDescription.xml "
-                 "of the unpacked FMU (an FMU of another build?)", token ? "\"" : "", token ? token : "NULL",
-                 token ? "\"" : "", model_token, token_file);
+                 "of the unpacked FMU (an FMU of another build?)", token ? "\"" : "",
+                 token ? (int)utf8_prefix(token, 256) : 4, token ? token : "NULL", token ? "\"" : "", model_token,
+                 token_file);
         host_error(environment, logger, message);
         return NULL;
     }
@@ -582,6 +591,11 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String name, fmi3String token, fmi3
     w->event_mode = event_mode_used;
     w->inner = p_fmi3InstantiateCoSimulation(name, token, resource_path ? resource_path : resources, visible,
                                              fmi3True, fmi3False, fmi3False, NULL, 0, w, filter_logger, NULL);
+    if (w->inner && live_add(w)) {
+        host_error(environment, logger, "fmi3InstantiateCoSimulation: out of memory");
+        p_fmi3FreeInstance(w->inner);
+        w->inner = NULL;
+    }
     if (!w->inner) {
         free(w);
         return NULL;
@@ -599,6 +613,10 @@ static void free_categories(instance *w) {
 void fmi3FreeInstance(fmi3Instance c) {
     instance *w = (instance *)c;
     if (!w) return;
+    if (!live_check(w, 1)) {
+        live_or_refuse(w, "fmi3FreeInstance"); /* the message (it is not live) */
+        return;
+    }
     if (!w->unusable) p_fmi3FreeInstance(w->inner);
     free_categories(w);
     free(w);
@@ -764,7 +782,10 @@ fmi3Status fmi3DeserializeFMUState(fmi3Instance c, const fmi3Byte bytes[], size_
     if (!bytes || !state) return refuse(w, "fmi3DeserializeFMUState", "a NULL byte buffer or FMUState pointer");
     fmi3FMUState made = NULL;
     fmi3Status s = refusal(w, p_fmi3DeserializeFMUState(w->inner, bytes, size, &made));
-    if (s > fmi3Warning) return s;
+    if (s > fmi3Warning) { /* refused: the slave's placeholder is not the host's (see the top) */
+        if (made && !w->unusable) p_fmi3FreeFMUState(w->inner, &made);
+        return s;
+    }
     if (*state) { /* FMI 3: overwrite it (pythonfmu3 would drop it without releasing it) */
         fmi3Status freed = checked(w, p_fmi3FreeFMUState(w->inner, state));
         if (freed > fmi3Warning) return freed;
