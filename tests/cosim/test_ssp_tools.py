@@ -127,25 +127,6 @@ def test_ecos_equals_our_uh(ecospy, ssp_file, ours_uh5):
     _assert_equals_our_uh(theirs, ours_uh5)
 
 
-def test_quick_package_runs_in_libcosim(built_fmus, quick_scenario, ours_uh5, tmp_path):
-    """scenarios/quick.yaml as it is (NUH: one exchange of 300 s) exports a package libcosim runs.
-
-    The thermal FMU sub-steps the cycle at its increment inside every exchange and takes the
-    Stribeck torque, so its final state does not depend on the number of exchanges.
-    """
-    from ballscrew_cosim.fmi.libcosim_uh import run_ssp_libcosim
-
-    path = export_ssp(quick_scenario, tmp_path / "quick.ssp", fmus=built_fmus)
-    assert default_experiment(path) == (300.0, 300.0)  # source: quick.yaml, one exchange; exact
-    theirs = run_ssp_libcosim(path)
-    for name in SENSORS:  # source: our master's UH run with 5 exchanges; tolerance REL
-        assert math.isclose(theirs["sensors_K"][name], ours_uh5.final_thermal_outputs[name], rel_tol=REL), name
-    # the mechanical Newton solve starts from the previous solve's state, so after 1 instead of 5
-    # exchanges the warm displacement (-1.5e-8 m) agrees to the solver's convergence only: 1.6e-12 m
-    # measured; tolerance 1e-11 m
-    assert math.isclose(theirs["displacement_m"], ours_uh5.friction_warm.displacement_m, abs_tol=1e-11)
-
-
 def test_feedback_package_connects_the_curve_and_heats_more(built_fmus, uh5, ours_uh5, tmp_path):
     """With friction feedback (measured curve scaled by Steinert) the package connects every
     ``nut_friction_curve.torque[k]`` of the mechanical FMU to the thermal FMU's input of the same

@@ -21,8 +21,9 @@ MTPlus displacement and the preload are observed here.
 
 Where the tools look (read in their sources):
 
-- communication step: ``ssd:DefaultExperiment`` (start and stop time) carries the OSP annotation
-  ``osp:Algorithm/osp:FixedStepAlgorithm baseStepSize`` = the scenario's exchange step, which
+- communication step: ``ssd:DefaultExperiment`` (start and stop time, :func:`package_experiment`)
+  carries the OSP annotation ``osp:Algorithm/osp:FixedStepAlgorithm baseStepSize`` = the scenario's
+  exchange step (NUH: the thermal increment, one step past the duration), which
   libcosim's ``from_ssp_file`` reads (libcosim ``src/cosim/ssp/ssp_parser.cpp``). SSP 1.0 has no
   standard step attribute; FMPy and ecos take the step as an argument (:func:`default_experiment`).
 - parameters: both SSV files hold one ParameterSet of the same name (:data:`PARAMETER_SET`) with
@@ -73,6 +74,26 @@ OBSERVED_OUTPUTS = {THERMAL: SENSORS, MECHANICAL: ["displacement", "preload_forc
 
 def _q(prefix: str, tag: str) -> str:
     return f"{{{NS[prefix]}}}{tag}"
+
+
+def package_experiment(scenario: Scenario) -> tuple[float, float]:
+    """(stop time, fixed communication step) [s] of the scenario's package: (duration, exchange step);
+    NUH: (duration + h, h) with h the thermal time increment (``duration / ceil(duration / increment)``).
+
+    The tools step both FMUs and then transfer the outputs (Jacobi), so the mechanics shows the
+    temperatures and the nut position of one step before. NUH's one exchange as the step showed the
+    cold mechanics at the stop time. NUH does not feed friction back and the thermal FMU follows the
+    cycle exactly on its increment grid whatever the step, so the package steps at the increment and
+    ends one increment after the duration: a host run to the stop time shows the warm mechanics of
+    NUH exactly (the temperatures and position at the duration); the thermal outputs at the stop time
+    are one increment later, those at the duration are the row before. The mechanics is solved once
+    per increment on the way. With friction feedback the thermal FMU then gets the curve every
+    increment (UH at the increment), where ``ballscrew run``'s NUH holds the cold curve over the run.
+    """
+    if scenario.coupling.algorithm == "nuh":
+        step = scenario.duration_s / math.ceil(scenario.duration_s / scenario.thermal.time_increment_s - 1e-9)
+        return scenario.duration_s + step, step
+    return float(scenario.duration_s), scenario.duration_s / scenario.exchange_steps
 
 
 def ssp_parameters(scenario: Scenario) -> dict[str, dict[str, object]]:
@@ -203,7 +224,7 @@ def _ssd(scenario: Scenario, node_counts: dict[str, int], step_s: float) -> byte
     for a, ac, b, bc in connections(node_counts, n_curve, version):
         etree.SubElement(connections_el, _q("ssd", "Connection"), startElement=a, startConnector=ac,
                          endElement=b, endConnector=bc)
-    _default_experiment(root, float(scenario.duration_s), step_s)
+    _default_experiment(root, package_experiment(scenario)[0], step_s)
     return etree.tostring(root, pretty_print=True, xml_declaration=True, encoding="UTF-8")
 
 
@@ -242,7 +263,8 @@ def export_ssp(scenario: Scenario, out_path: Path, fmus: dict[str, Path] | None 
     Parameters
     ----------
     scenario
-        The scenario; its exchange step (duration / exchange_steps) is the communication step, its
+        The scenario; its exchange step (duration / exchange_steps; NUH: the thermal increment and one
+        step past the duration, :func:`package_experiment`) is the communication step, its
         ``fmu.fmi_version`` the FMI version of the FMUs packed.
     out_path
         Target ``.ssp`` file.
@@ -263,7 +285,7 @@ def export_ssp(scenario: Scenario, out_path: Path, fmus: dict[str, Path] | None 
     if scenario.thermal.constant_temperatures_degC is not None:
         raise UserInputError("thermal.constant_temperatures_degC replaces the thermal FMU; allowed in an SSP export: "
                              "no constant temperatures (remove the key)")
-    step = scenario.duration_s / scenario.exchange_steps
+    step = package_experiment(scenario)[1]
     if not math.isfinite(step) or step <= 0:  # pragma: no cover - the scenario schema forbids it
         raise UserInputError(f"exchange step {step}; allowed: > 0")
     try:
