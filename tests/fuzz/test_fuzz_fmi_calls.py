@@ -6,14 +6,18 @@ Sequences: instantiate (the right GUID, another one, NULL), setupExperiment with
 enter / exit initialisation in any order, fmi2Set* / fmi2Get* of random value references of every
 type (known ones of the right and of another type, 0, unknown ones) with extreme values (NaN, inf,
 1e308, negative, NULL strings...), fmi2DoStep at the FMU's time or elsewhere with steps of 0,
-negative, NaN, tiny and huge sizes, get / set / free / serialise / deserialise the FMU state,
-reset, terminate, free. Excluded: calls on an instance the host has freed (or never got: a refused
-instantiate), which no host may make and no FMU can detect.
+negative, NaN, tiny and huge sizes, get / set / free / serialise / deserialise the FMU state (also
+bytes that are no state), reset, terminate, free, and calls on an instance the host has freed
+(``freeKeep``: free, then go on calling with the freed handle, a second free included), which no
+host may make but the loader detects. Excluded: calls on an instance never made (a refused
+instantiate: NULL, which the FMU cannot tell from a host that checks nothing).
 
 Property (FMI 2.0 §2.1.3 and issue 13): the process exits by itself with code 0 within
 :data:`TIMEOUT_S`; every call returns fmi2OK, fmi2Warning, fmi2Discard or fmi2Error (never
 fmi2Fatal: our FMUs have no state shared between instances that a call could corrupt); every
-fmi2Discard or fmi2Error comes with a log message of that severity, logged during that call.
+fmi2Discard or fmi2Error comes with a log message of that severity, logged during that call; a
+call on a freed instance returns fmi2Error and the loader says so on stderr (the host's logger
+belonged to the freed instance).
 
 Budget: ``helpers.fuzz`` profiles. CI: derandomised, 6 sequences of up to 14 calls per FMU (5 to
 30 s in all, depending on the machine's load); ``pytest --fuzz-long --timeout=0``: 240 per FMU
@@ -24,11 +28,18 @@ from __future__ import annotations
 import subprocess
 
 import pytest
+from helpers.fmi_calls import (
+    DISCARD,
+    ERROR,
+    FMU_NAMES,
+    OK,
+    run_script,
+    script_driver,
+    unpacked_fmus,
+)
+from helpers.fuzz import examples
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
-from helpers.fmi_calls import DISCARD, ERROR, FMU_NAMES, OK, run_script, script_driver, unpacked_fmus
-from helpers.fuzz import examples
 
 __all__ = ["script_driver", "unpacked_fmus"]  # fixtures used here
 
@@ -45,13 +56,17 @@ VALUES = {"Real": REAL_VALUES, "Integer": INTEGER_VALUES, "Boolean": BOOLEAN_VAL
 TIMES = ["now", "now", "now", "0", "-1", "nan", "inf", "1e300"]
 STEPS = ["1", "1", "10", "0.001", "0", "-1", "nan", "inf", "1e-12", "1e12", "1e300"]
 STARTS = ["0", "0", "10", "-5", "nan", "1e300"]
-PLAIN = ["enter", "exit", "terminate", "reset", "getState", "setState", "freeState", "serialize", "deserialize"]
+PLAIN = ["enter", "exit", "terminate", "reset", "getState", "setState", "freeState", "serialize", "deserialize",
+         "deserializeText garbage", "deserializeText %s%n"]
+STALE = "not a live instance"
+"""What the loader writes on stderr for a call on a freed instance."""
 
 
 @st.composite
 def call_sequences(draw, fmu):
     """Script lines for one process: instantiate first; after a free or a refused instantiate the
-    next call is an instantiate again (no call on a NULL or freed instance)."""
+    next call is an instantiate again (no call on a NULL instance); after a ``freeKeep`` the calls go
+    on with the freed handle until a free or an instantiate."""
     by_type = {t: [v.valueReference for v in fmu.variables.values() if v.type == t] for t in VALUES}
     unknown = max(v.valueReference for v in fmu.variables.values()) + 1
     lines, alive = [], False
@@ -61,11 +76,12 @@ def call_sequences(draw, fmu):
             lines.append(f"instantiate {guid}")
             alive = guid == fmu.guid
             continue
-        kind = draw(st.sampled_from(["set", "set", "get", "get", "step", "step", "setup", "plain", "plain", "free"]))
+        kind = draw(st.sampled_from(["set", "set", "get", "get", "step", "step", "setup", "plain", "plain", "free",
+                                     "freeKeep", "instantiate"]))
         if kind in ("set", "get"):
             typ = draw(st.sampled_from(list(VALUES)))
             own = by_type[typ] or [unknown]
-            vr = draw(st.one_of(st.sampled_from(own), st.sampled_from(own), st.sampled_from(sum(by_type.values(), [])),
+            vr = draw(st.one_of(st.sampled_from(own), st.sampled_from(own), st.sampled_from([r for refs in by_type.values() for r in refs]),
                                 st.sampled_from([0, unknown, 2**32 - 1])))
             tail = f" {draw(st.sampled_from(VALUES[typ]))}" if kind == "set" else ""
             lines.append(f"{kind}{typ} {vr}{tail}")
@@ -75,6 +91,10 @@ def call_sequences(draw, fmu):
             lines.append(f"setup {draw(st.sampled_from(STARTS))}")
         elif kind == "plain":
             lines.append(draw(st.sampled_from(PLAIN)))
+        elif kind == "freeKeep":
+            lines.append("freeKeep")  # the handle stays: the next calls use a freed instance
+        elif kind == "instantiate":
+            lines.append(f"instantiate {fmu.guid}")  # a new instance (the old one, if live, stays live)
         else:
             lines.append("free")
             alive = False
@@ -91,11 +111,18 @@ def check_property(fmu, lines: list[str], driver) -> None:
     context = f"{fmu.id} calls {lines}: stderr {run.stderr[-1500:]!r}"
     assert run.returncode == 0, f"exit code {run.returncode} (negative: killed by that signal); {context}"
     assert len(run.calls) == len(lines), f"{len(run.calls)} of {len(lines)} calls returned; {context}"
+    freed, stale_calls = False, 0  # freed: the driver's handle is a freed instance
     for line, call in zip(lines, run.calls):
         assert OK <= call.status <= ERROR, f"{line}: status {call.status}; {context}"
-        if call.status in (DISCARD, ERROR):
+        command = line.split()[0]
+        if freed and command != "instantiate":
+            stale_calls += 1  # a free / freeKeep of it is void (reported 0), every other call fmi2Error
+            assert command in ("free", "freeKeep") or call.status == ERROR, f"{line} on a freed instance; {context}"
+        elif call.status in (DISCARD, ERROR):
             assert any(status >= DISCARD for status, _ in call.messages), \
                 f"{line}: status {call.status} without an error message; {context}"
+        freed = command == "freeKeep" or (freed and command not in ("free", "instantiate"))
+    assert stale_calls == 0 or run.stderr.count(STALE) == stale_calls, f"one message per refused call; {context}"
 
 
 @pytest.mark.parametrize("name", FMU_NAMES)

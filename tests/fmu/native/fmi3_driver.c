@@ -234,6 +234,7 @@ static int run_script(const char *dir, const char *id) {
             continue;
         } else if (!strcmp(call, "freeKeep")) { /* free, keep the handle: the next calls use a freed instance */
             f.free_instance(c);
+            state = NULL; /* freed with the instance: only the instance handle is kept */
             report(call, fmi3OK);
             continue;
         } else if (!strcmp(call, "free")) {
