@@ -1,6 +1,7 @@
-"""Fuzzer of the FMI calls (issue 13): random FMI 2.0 call sequences on both FMUs, each run by the
-native C host (tests/fmu/native/fmi2_driver.c, script mode) in its own process with an empty
-environment, so a crash of the host is seen as a death by a signal and a hang as a timeout.
+"""Fuzzer of the FMI calls (issue 13): random FMI 2.0 and 3.0 call sequences on both FMUs, each run
+by the native C host (tests/fmu/native/fmi2_driver.c or fmi3_driver.c, script mode) in its own
+process with an empty environment, so a crash of the host is seen as a death by a signal and a hang
+as a timeout.
 
 Sequences: instantiate (the right GUID, another one, NULL), setupExperiment with odd start times,
 enter / exit initialisation in any order, fmi2Set* / fmi2Get* of random value references of every
@@ -19,7 +20,7 @@ fmi2Discard or fmi2Error comes with a log message of that severity, logged durin
 call on a freed instance returns fmi2Error and the loader says so on stderr (the host's logger
 belonged to the freed instance).
 
-Budget: ``helpers.fuzz`` profiles. CI: derandomised, 6 sequences of up to 14 calls per FMU (5 to
+Budget: ``helpers.fuzz`` profiles. CI: derandomised, 6 sequences (FMI 3.0: 4) of up to 14 calls per FMU (5 to
 30 s in all, depending on the machine's load); ``pytest --fuzz-long --timeout=0``: 240 per FMU
 (about 30 min; the project's 600 s pytest-timeout per test would stop it).
 """
@@ -35,13 +36,15 @@ from helpers.fmi_calls import (
     OK,
     run_script,
     script_driver,
+    script_driver3,
     unpacked_fmus,
+    unpacked_fmus3,
 )
 from helpers.fuzz import examples
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-__all__ = ["script_driver", "unpacked_fmus"]  # fixtures used here
+__all__ = ["script_driver", "script_driver3", "unpacked_fmus", "unpacked_fmus3"]  # fixtures used here
 
 TIMEOUT_S = 120.0
 """Bound of one sequence's process: start-up (~1 s), a thermal initialisation (a few s) and a few
@@ -133,5 +136,68 @@ def test_random_fmi_call_sequences_never_crash_hang_or_fail_silently(script_driv
     @given(call_sequences(fmu))
     def sequences(lines):
         check_property(fmu, lines, script_driver)
+
+    sequences()
+
+
+FMI3_TYPES = {"Float64": REAL_VALUES, "Int32": INTEGER_VALUES, "Boolean": BOOLEAN_VALUES, "String": STRING_VALUES}
+PLAIN3 = ["exit", "terminate", "reset", "getState", "setState", "freeState", "serialize", "deserialize",
+          "deserializeText garbage"]
+
+
+def _count(var) -> int:
+    return int(var.dimensions[0].start) if var.dimensions else 1
+
+
+@st.composite
+def call_sequences3(draw, fmu):
+    """FMI 3.0 script lines (tests/fmu/native/fmi3_driver.c): the lifecycle, Float64 get / set with
+    the right and a wrong nValues, the other types, steps, FMU states, free and calls after free."""
+    by_type = {t: [v for v in fmu.variables.values() if v.type == t] for t in FMI3_TYPES}
+    lines, alive = [], False
+    for _ in range(draw(st.integers(1, MAX_CALLS))):
+        if not alive:
+            guid = draw(st.sampled_from([fmu.guid] * 4 + ["0", "NULL"]))
+            lines.append(f"instantiate {guid}")
+            alive = guid == fmu.guid
+            continue
+        kind = draw(st.sampled_from(["set", "get", "step", "step", "enter", "plain", "plain", "free", "freeKeep",
+                                     "instantiate"]))
+        if kind in ("set", "get"):
+            typ = draw(st.sampled_from(list(FMI3_TYPES)))
+            var = draw(st.sampled_from(by_type[typ] or by_type["Float64"]))
+            if typ == "Float64" or not by_type[typ]:
+                n = draw(st.sampled_from([_count(var)] * 3 + [_count(var) + 1, max(_count(var) - 1, 0)]))
+                tail = f" {draw(st.sampled_from(REAL_VALUES))}" if kind == "set" else ""
+                lines.append(f"{kind}Float64 {var.valueReference} {n}{tail}")
+            else:
+                tail = f" {draw(st.sampled_from(FMI3_TYPES[typ]))}" if kind == "set" else ""
+                lines.append(f"{kind}{typ} {var.valueReference}{tail}")
+        elif kind == "step":
+            lines.append(f"step {draw(st.sampled_from(TIMES))} {draw(st.sampled_from(STEPS))}")
+        elif kind == "enter":
+            lines.append(f"enter {draw(st.sampled_from(STARTS))}")
+        elif kind == "plain":
+            lines.append(draw(st.sampled_from(PLAIN3)))
+        elif kind == "instantiate":
+            lines.append(f"instantiate {fmu.guid}")
+        else:
+            lines.append(kind)
+            alive = kind == "freeKeep"  # the freed handle stays in use
+    if alive and draw(st.booleans()):
+        lines.append("free")
+    return lines
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_random_fmi3_call_sequences_never_crash_hang_or_fail_silently(script_driver3, unpacked_fmus3, name):
+    """The same property for the FMI 3.0 FMUs in the FMI 3.0 C host (fmi3Error for a call on a freed
+    instance, fmi3Discard / fmi3Error always with a message)."""
+    fmu = unpacked_fmus3[name]
+
+    @settings(max_examples=examples(4))
+    @given(call_sequences3(fmu))
+    def sequences(lines):
+        check_property(fmu, lines, script_driver3)
 
     sequences()
