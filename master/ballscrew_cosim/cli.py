@@ -126,10 +126,10 @@ def _cmd_build_fmus(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from .run import default_output_folder, run_scenario, summary_text
-    from .scenario import load_scenario
+    from .run import default_output_folder, simulate, summary_text
+    from .scenario import Scenario
 
-    scenario = load_scenario(args.scenario)
+    scenario = Scenario.from_file(args.scenario)
     if args.fmi_version is not None:
         version = _fmi_version("--fmi-version", args.fmi_version)
         if args.backend != "fmu":
@@ -137,12 +137,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
                                  "--fmi-version only with --backend fmu (the in-process backend has no FMUs)")
         scenario = scenario.with_fmi_version(version)
     out = Path(args.out) if args.out else default_output_folder(scenario.name)
-    summary = run_scenario(scenario, out, backend=args.backend, progress=not args.no_progress,
-                           calibration_result=args.calibration_result)
-    print(summary_text(summary))
-    for w in summary.get("uncertainty", {}).get("warnings", []):
+    result = simulate(scenario, args.backend, out=out, progress=not args.no_progress,
+                      calibration_result=args.calibration_result)
+    print(summary_text(result.summary.to_dict()))
+    for w in (result.summary.uncertainty or {}).get("warnings", []):
         print(f"warning: {w}", file=sys.stderr)
-    print(f"results in {out}/  (wall time {summary.get('wall_time_s', float('nan')):.1f} s)")
+    print(f"results in {out}/  (wall time {result.summary.wall_time_s:.1f} s)")
     return EXIT_OK
 
 

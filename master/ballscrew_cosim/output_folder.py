@@ -30,7 +30,7 @@ from pathlib import Path
 
 from ballscrew_rig import UserInputError
 
-RUN_FILES = frozenset({"timeseries.csv", "exchanges.csv", "scenario.resolved.yaml", "summary.json"})
+RUN_FILES = frozenset({"timeseries.csv", "exchanges.csv", "scenario.resolved.yaml", "summary.json", "report.html"})
 """The files ``ballscrew run`` writes at the top of its folder."""
 RUN_PLOT_DIR, RUN_PLOT_SUFFIXES = "plots", (".png", ".gif")
 

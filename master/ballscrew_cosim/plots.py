@@ -12,6 +12,7 @@ from ballscrew_rig.units import KELVIN_OFFSET_K  # noqa: E402
 
 from .coupling.master import CouplingResult  # noqa: E402
 from .coupling.protocol import MechanicalResult  # noqa: E402
+from .results.figures import SENSOR_GROUPS  # noqa: E402,F401 - the panels of the sensor plot
 from .scenario import Scenario  # noqa: E402
 
 
@@ -47,15 +48,6 @@ def _save(fig, path: Path) -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
-
-
-SENSOR_GROUPS = (
-    ("nuts and socket", ("T1", "T2", "T3", "T4", "T9", "T10")),
-    ("tables", ("T5", "T6", "T7", "T8")),
-    ("bearing supports", ("T13", "T14", "T15", "T16")),
-    ("spindle surface and ambient", ("T17", "T18", "T11", "T12")),
-)
-"""Sensors per panel, grouped by where they sit (thesis §3.2, Fig. 21), so no colour repeats."""
 
 
 def _sensors(result: CouplingResult, path: Path) -> Path:

@@ -1,135 +1,186 @@
-"""``ballscrew run``: one scenario end to end, with its result files.
+"""``ballscrew run`` and :func:`simulate`: one scenario end to end, as a
+:class:`~ballscrew_cosim.results.run_result.RunResult` and, with an output folder, its files.
 
-Writes to ``out_dir``: ``timeseries.csv``, ``exchanges.csv``, ``scenario.resolved.yaml``,
-``plots/*.png`` (and ``plots/temperature_field.gif`` when asked) and ``summary.json`` (DESIGN.md
-lists its keys), all into a staging folder beside ``out_dir`` that replaces it at the end
-(:mod:`.output_folder`): ``out_dir`` holds one run's complete files or the previous run's; an
-interrupted or failed run leaves nothing.
+:func:`simulate` is the one code path: the Python API calls it, ``ballscrew run`` calls it through
+:func:`run_scenario`. With ``out`` it writes ``timeseries.csv``, ``exchanges.csv``,
+``scenario.resolved.yaml``, ``plots/*.png`` (and ``plots/temperature_field.gif`` when asked),
+``summary.json`` (DESIGN.md lists its keys) and ``report.html``, all into a staging folder beside
+``out`` that replaces it at the end (:mod:`.output_folder`): ``out`` holds one run's complete files
+or the previous run's; an interrupted or failed run leaves nothing.
 """
 from __future__ import annotations
 
 import json
 import math
 import platform
+import signal
 import sys
+import threading
 import time
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Iterator, Literal
 
 import numpy as np
-import yaml
 
 from ballscrew_rig import UserInputError
 from ballscrew_rig.units import KELVIN_OFFSET_K
 
-from . import __version__
+from . import __version__, interrupts
 from .coupling.master import CouplingResult, run_coupling
 from .coupling.protocol import HEAT_FLOW_NAMES, SENSOR_NAMES, SolverFailure
 from .coupling.recorder import FRAME_SPOOL_DIR
 from .interrupts import guard_calls
 from .output_folder import OutputFolder, write_text_umask
+from .results.run_result import LiveRun, RunResult, RunSummary
 from .scenario import Scenario
 from .coupling.sides import make_sides
 
-__all__ = ["SolverFailure", "check_before_run", "default_output_folder", "run_scenario", "summary_dict"]
+__all__ = ["SolverFailure", "check_before_run", "default_output_folder", "run_scenario", "simulate", "summary_dict"]
+
+Backend = Literal["fmu", "inprocess"]
+BACKENDS = ("fmu", "inprocess")
 
 
-
-def run_scenario(scenario: Scenario, out_dir: Path, backend: Literal["fmu", "inprocess"] = "fmu",
-                 progress: bool = True, calibration_result: Path | str | None = None) -> dict:
-    """Run NUH or UH as the scenario says and write the result files.
+def simulate(scenario: Scenario, backend: Backend = "fmu", *, algorithm: str | None = None,
+             exchange_steps: int | None = None, out: Path | str | None = None, progress: bool = False,
+             calibration_result: Path | str | None = None, report: bool = True) -> RunResult:
+    """Run NUH, UH, iterative or adaptive coupling as the scenario says; the result in memory, and its
+    files in ``out`` when given.
 
     Parameters
     ----------
     scenario
-        A validated scenario (:func:`ballscrew_cosim.scenario.load_scenario`).
-    out_dir
-        Result folder: created, or replaced as a whole if it holds a previous run's files
-        (:class:`~ballscrew_cosim.output_folder.OutputFolder`: checked and locked before the
-        simulation, written beside it and renamed into place at the end).
+        A validated scenario (:func:`ballscrew_cosim.load_scenario`, :func:`ballscrew_cosim.scenario_from_dict`).
     backend
         ``"fmu"``: the two FMUs through FMPy (built if missing or stale), of the FMI version
-        ``scenario.fmu.fmi_version``; ``"inprocess"``: the model objects directly. All give the same numbers.
+        ``scenario.fmu.fmi_version``; ``"inprocess"``: the model objects directly. Both give the same numbers.
+    algorithm, exchange_steps
+        Shortcuts for ``scenario.with_changes(**{"coupling.algorithm": ..., "coupling.exchange_steps": ...})``
+        (``"nuh"``, ``"uh"``, ``"iterative"``, ``"adaptive"``), validated as the file is.
+    out
+        Result folder: created, or replaced as a whole if it holds a previous run's files
+        (:class:`~ballscrew_cosim.output_folder.OutputFolder`: checked and locked before the
+        simulation, written beside it and renamed into place at the end); None writes nothing
+        (:meth:`RunResult.to_folder` writes the same files later).
     progress
-        Show a tqdm progress bar on stderr.
+        Show tqdm progress bars on stderr.
     calibration_result
         result.json of a mechanical calibration (default: the scenario's
         ``uncertainty.calibration_result``): the load cases get +/- 2 sigma bands of cold and warm
-        displacement and preload from its covariance, the thermal uncertainty and the load-test
-        position (:mod:`ballscrew_cosim.uncertainty`); the scenario's rig must be the calibration's
-        and carry the calibrated values (``rig_overlay``).
-
-    Returns
-    -------
-    dict
-        The summary (as written to ``summary.json``).
+        displacement and preload (:mod:`ballscrew_cosim.uncertainty`); the scenario's rig must be the
+        calibration's and carry the calibrated values (``rig_overlay``).
+    report
+        Write ``report.html`` into ``out`` (:func:`ballscrew_cosim.results.report.write_report`).
 
     Raises
     ------
     SolverFailure
-        A model failed (exit code 1).
+        A model failed (exit code 1 of the CLI).
     UserInputError
-        A user mistake (exit code 2).
+        A user mistake (exit code 2), before the simulation starts.
+    KeyboardInterrupt
+        Ctrl-C (SIGINT), raised between two model calls; ``out`` is left as it was.
     """
-    if backend not in ("fmu", "inprocess"):
+    coupling = {k: v for k, v in (("coupling.algorithm", algorithm), ("coupling.exchange_steps", exchange_steps))
+                if v is not None}
+    if coupling:
+        scenario = scenario.with_changes(**coupling)
+    if backend not in BACKENDS:
         raise UserInputError(f"backend '{backend}'; allowed: 'fmu' or 'inprocess'")
     check_before_run(scenario)
-    calibration = None
+    calibration = _calibration(scenario, calibration_result)  # checked before the run: a mistake costs no time
+    with _interrupts_between_model_calls():
+        if out is None:
+            return _execute(scenario, backend, progress, calibration, spool=None)
+        with OutputFolder(out) as folder:  # locked, checked and staged before the simulation
+            result = _execute(scenario, backend, progress, calibration, spool=folder.staging)
+            result.write_files(folder.staging, report=report)
+            folder.commit()
+        return result
+
+
+def run_scenario(scenario: Scenario, out_dir: Path, backend: Backend = "fmu", progress: bool = True,
+                 calibration_result: Path | str | None = None, report: bool = True) -> dict:
+    """:func:`simulate` into ``out_dir``; returns the summary as written to ``summary.json``."""
+    result = simulate(scenario, backend, out=out_dir, progress=progress, calibration_result=calibration_result,
+                      report=report)
+    return result.summary.to_dict()
+
+
+def _calibration(scenario: Scenario, calibration_result: Path | str | None) -> Any:  # noqa: ANN401
+    """The calibration of the band (or None), checked against the scenario's rig."""
     if calibration_result is None:
         calibration_result = scenario.calibration_result_path
-    if calibration_result is not None:  # checked before the run: a mistake costs no run time
-        from .coupling.sides import mechanical_rig
-        from .uncertainty import check_rig_carries_calibration, load_calibration_result
+    if calibration_result is None:
+        return None
+    from .coupling.sides import mechanical_rig
+    from .uncertainty import check_rig_carries_calibration, load_calibration_result
 
-        calibration = load_calibration_result(calibration_result)
-        check_rig_carries_calibration(mechanical_rig(scenario), calibration, f"scenario '{scenario.name}'",
-                                      scenario.rig_path)
+    calibration = load_calibration_result(calibration_result)
+    check_rig_carries_calibration(mechanical_rig(scenario), calibration, f"scenario '{scenario.name}'",
+                                  scenario.rig_path)
+    return calibration
 
-    with OutputFolder(out_dir) as folder:  # locked, checked and staged before the simulation
-        stage = folder.staging
-        start = time.perf_counter()
-        thermal, mechanical, info = make_sides(scenario, backend)
-        bars = _ProgressBars(scenario, progress)
-        guard_calls(thermal)  # a signal inside a model call is raised when the call has returned
-        guard_calls(mechanical, {"solve": bars.solved})
-        spool = FRAME_SPOOL_DIR.set(stage)
-        try:
-            result = run_coupling(scenario, thermal, mechanical, bars.advanced)
-        except (SolverFailure, UserInputError):
-            raise
-        except (ArithmeticError, RuntimeError, ValueError, np.linalg.LinAlgError) as exc:
-            raise SolverFailure(f"{type(exc).__name__}: {exc}") from exc
-        finally:
-            FRAME_SPOOL_DIR.reset(spool)
-            bars.close()
-            thermal.close()
-            mechanical.close()
-        try:
-            bands = None
-            if calibration is not None:
-                from .uncertainty import prediction_bands
 
-                try:
-                    bands = prediction_bands(scenario, result, info["coupling_nodes"], calibration)
-                except (ArithmeticError, RuntimeError, ValueError, np.linalg.LinAlgError) as exc:
-                    raise SolverFailure(f"uncertainty band: {type(exc).__name__}: {exc}") from exc
-            wall = time.perf_counter() - start
+def _execute(scenario: Scenario, backend: str, progress: bool, calibration: Any,  # noqa: ANN401
+             spool: Path | None) -> RunResult:
+    """The co-simulation and the band; GIF frames spool into ``spool`` (None: the temporary folder)."""
+    start = time.perf_counter()
+    thermal, mechanical, info = make_sides(scenario, backend)
+    bars = _ProgressBars(scenario, progress)
+    guard_calls(thermal)  # a signal inside a model call is raised when the call has returned
+    guard_calls(mechanical, {"solve": bars.solved})
+    token = FRAME_SPOOL_DIR.set(spool)
+    try:
+        result = run_coupling(scenario, thermal, mechanical, bars.advanced)
+    except (SolverFailure, UserInputError):
+        raise
+    except (ArithmeticError, RuntimeError, ValueError, np.linalg.LinAlgError) as exc:
+        raise SolverFailure(f"{type(exc).__name__}: {exc}") from exc
+    finally:
+        FRAME_SPOOL_DIR.reset(token)
+        bars.close()
+        thermal.close()
+        mechanical.close()
+    try:
+        bands = None
+        if calibration is not None:
+            from .uncertainty import prediction_bands
 
-            result.recorder.timeseries_frame().to_csv(stage / "timeseries.csv", index=False, float_format="%.10g")
-            result.recorder.exchanges_frame().to_csv(stage / "exchanges.csv", index=False, float_format="%.10g")
-            resolved = scenario.resolved_dict()
-            resolved["versions"] = versions(info)
-            (stage / "scenario.resolved.yaml").write_text(yaml.safe_dump(resolved, sort_keys=False), encoding="utf-8")
-            if scenario.outputs.plots or scenario.outputs.gif.enabled:
-                from .plots import write_plots
+            try:
+                bands = prediction_bands(scenario, result, info["coupling_nodes"], calibration)
+            except (ArithmeticError, RuntimeError, ValueError, np.linalg.LinAlgError) as exc:
+                raise SolverFailure(f"uncertainty band: {type(exc).__name__}: {exc}") from exc
+        wall = time.perf_counter() - start
+        resolved = scenario.resolved_dict()
+        resolved["versions"] = versions(info)
+        return RunResult(summary=RunSummary.from_dict(summary_dict(scenario, result, wall, backend, bands)),
+                         timeseries=result.recorder.timeseries_frame(), exchanges=result.recorder.exchanges_frame(),
+                         resolved_scenario=resolved, live=LiveRun(scenario, result, info["coupling_nodes"], bands))
+    except BaseException:
+        result.recorder.frames.close()
+        raise
 
-                write_plots(scenario, result, info["coupling_nodes"], stage / "plots", bands=bands)
-        finally:
-            result.recorder.frames.close()
-        summary = summary_dict(scenario, result, wall, backend, bands)
-        write_json_atomically(stage / "summary.json", summary)
-        folder.commit()
-    return summary
+
+@contextmanager
+def _interrupts_between_model_calls() -> Iterator[None]:
+    """For the block, Ctrl-C (SIGINT) raises KeyboardInterrupt only between model calls
+    (:mod:`.interrupts`; a KeyboardInterrupt inside an FMU call came back as a solver failure); the
+    previous handler afterwards. SIGTERM keeps its handler (a notebook kernel's stays its own; the
+    CLI installs its own). Outside the main thread (a Dask worker) signals are not ours to handle."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
+    interrupts.install()
+    if previous[1] is not None:
+        signal.signal(signal.SIGTERM, previous[1])
+    try:
+        yield
+    finally:
+        if previous[0] is not None:
+            signal.signal(signal.SIGINT, previous[0])
 
 
 def summary_dict(scenario: Scenario, result: CouplingResult, wall_time_s: float, backend: str,

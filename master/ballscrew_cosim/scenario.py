@@ -417,6 +417,31 @@ class Scenario(InputFileWithRig):
             return 1
         return int(self.coupling.exchange_steps or (4 if self.coupling.algorithm == "adaptive" else 1))
 
+    _where: str = PrivateAttr(default="scenario")
+    """How error messages name this scenario (``scenario '<file>'``; :meth:`from_file` sets it)."""
+
+    @classmethod
+    def from_file(cls, path: Path | str) -> "Scenario":
+        """:func:`load_scenario`; :meth:`with_changes` then names the file in its errors, as the CLI does."""
+        scenario = load_scenario(path)
+        scenario._where = f"scenario '{path}'"
+        return scenario
+
+    @classmethod
+    def from_dict(cls, data: dict, base_dir: Path | str = ".") -> "Scenario":
+        """A scenario from the mapping a scenario file holds, validated as the file is; relative paths
+        (``rig``, ``rig_overlay``, ``uncertainty.calibration_result``) resolve against ``base_dir``."""
+        from .api import scenario_from_dict
+
+        return scenario_from_dict(data, base_dir=base_dir)
+
+    def with_changes(self, **changes: object) -> "Scenario":
+        """This scenario with keys changed, validated as the file is (:func:`ballscrew_cosim.api.with_changes`:
+        ``duration_s=600``, ``**{"operating_cycle.max_speed_rpm": 1000}``)."""
+        from .api import with_changes
+
+        return with_changes(self, changes)
+
     def with_fmi_version(self, version: int) -> "Scenario":
         """This scenario with ``fmu.fmi_version`` replaced (``ballscrew run --fmi-version``; same folder and rig)."""
         return self.model_copy(update={"fmu": FmuSettings(fmi_version=version)})

@@ -47,12 +47,14 @@ def image(data: bytes, mime: str, alt: str, cls: str = "") -> str:
 
 
 def figure_image(fig: Any, alt: str) -> str:
-    """A matplotlib figure as an inline SVG ``<img>`` (vector: sharp at any zoom); the figure is closed."""
-    import matplotlib.pyplot as plt
+    """A matplotlib figure (made without pyplot, :mod:`.figures`) as an inline SVG ``<img>`` (vector:
+    sharp at any zoom)."""
+    import matplotlib
 
     buf = io.BytesIO()
-    fig.savefig(buf, format="svg")   # not bbox_inches="tight": it draws the figure twice (half the report's time)
-    plt.close(fig)
+    # a fixed id salt and no date: the same figure gives the same bytes (a report written again is the same file)
+    with matplotlib.rc_context({"svg.hashsalt": "ballscrew"}):
+        fig.savefig(buf, format="svg", metadata={"Date": None})   # not bbox_inches="tight": it draws twice
     return image(buf.getvalue(), "image/svg+xml", alt)
 
 
@@ -88,12 +90,10 @@ def write_page(path: Path, text: str) -> Path:
 
 def overlay_figure(r) -> str:
     """Reference, candidate and the tube of one failing series, the points outside marked."""
-    import matplotlib
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(9, 3.6), layout="constrained")
+    fig = Figure(figsize=(9, 3.6), layout="constrained")
+    ax = fig.subplots()
     ref, cand, tube = r.reference_series, r.candidate_series, r.tube
     ax.fill_between(tube.time_s, tube.lower, tube.upper, color="tab:blue", alpha=0.2, lw=0,
                     label=f"tube (+/- {r.tolerance.time_s:g} s, +/- {r.allowed:.3g})")

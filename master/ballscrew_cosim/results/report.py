@@ -13,15 +13,12 @@ import math
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
+from . import figures
 from .html import esc, figure_image, page, png_file_image, table, write_page
 from .inputs import SUMMARY, load_case_label, read_summary
 from .report_words import scenario_rows, versions_rows
 
 REPORT = "report.html"
-MAX_PLOT_POINTS = 1500
-"""Points per curve drawn in a figure (longer series are thinned evenly): keeps the page small."""
 AXIS_PLOT, SENSORS_PLOT, DISPLACEMENT_PLOT = "temperature_along_axis.png", "sensors.png", "displacement_vs_load.png"
 SHOWN_IN_SECTIONS = (SENSORS_PLOT, DISPLACEMENT_PLOT, AXIS_PLOT)
 """The run's PNGs shown in their own sections; the others go under "More figures". A run with
@@ -91,86 +88,6 @@ def mapping_table(values: dict[str, Any], cls: str, unit_key: str = "") -> str:
     return table(("name", "value"), [[k, _num(unit_key or k, v)] for k, v in values.items()], cls)
 
 
-def _thin(df):
-    step = max(1, math.ceil(len(df) / MAX_PLOT_POINTS))
-    return df.iloc[::step]
-
-
-def sensors_figure(ts) -> str:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from ..plots import SENSOR_GROUPS
-
-    df = _thin(ts)
-    fig, axes = plt.subplots(2, 2, figsize=(11, 6.4), sharex=True, layout="constrained")
-    for ax, (title, names) in zip(axes.flat, SENSOR_GROUPS):
-        for name in names:
-            if f"{name}_degC" in df:
-                ax.plot(df["time_s"] / 3600.0, df[f"{name}_degC"], lw=1.2, label=name)
-        ax.set_title(title, fontsize="medium")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize="x-small", ncol=2)
-    for ax in axes[1]:
-        ax.set_xlabel("time [h]")
-    for ax in axes[:, 0]:
-        ax.set_ylabel("temperature [degC]")
-    fig.suptitle("Sensors over time (cf. thesis Fig. 32)")
-    return figure_image(fig, "sensor temperatures over time")
-
-
-def displacement_figure(summary: dict[str, Any]) -> str:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    cases = sorted(summary["load_cases"], key=lambda c: c["axial_load_N"])
-    loads = np.array([c["axial_load_N"] for c in cases], dtype=float)
-    fig, ax = plt.subplots(figsize=(8, 4.5), layout="constrained")
-    for which, marker in (("cold", "o"), ("warm", "s")):
-        line, = ax.plot(loads, [c[f"displacement_{which}_um"] for c in cases], f"{marker}-", label=f"{which} (MTPlus)")
-        if all(f"sensor_displacement_{which}_um" in c for c in cases):
-            ax.plot(loads, [c[f"sensor_displacement_{which}_um"] for c in cases], f"{marker}--", mfc="none",
-                    color=line.get_color(), label=f"{which}, the rig's displacement sensor reads")
-        if all(f"displacement_{which}_um_band" in c for c in cases):
-            band = np.array([c[f"displacement_{which}_um_band"] for c in cases], dtype=float)
-            sigma = summary.get("uncertainty", {}).get("sigma", "")
-            ax.fill_between(loads, band[:, 0], band[:, 1], color=line.get_color(), alpha=0.25, lw=0,
-                            label=f"{which} band (+/- {sigma} sigma)")
-    ax.set_xlabel("axial load on the test nut [N]")
-    ax.set_ylabel("displacement [um]")
-    ax.set_title("Displacement against load, cold and warm (cf. thesis Fig. 48)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize="small")
-    return figure_image(fig, "displacement against load, cold and warm")
-
-
-def energy_figure(ts) -> str:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    df = _thin(ts)
-    t = df["time_s"] / 3600.0
-    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(11, 3.6), layout="constrained")
-    ax.plot(t, df["stored_energy_J"] / 1e3, label="stored")
-    ax.plot(t, (df["heat_in_J"] - df["heat_out_J"]) / 1e3, "--", label="heat in - heat out")
-    ax.set_xlabel("time [h]")
-    ax.set_ylabel("energy [kJ]")
-    ax.legend()
-    ax.grid(alpha=0.3)
-    ax2.plot(t, df["energy_balance_rel"])
-    ax2.set_xlabel("time [h]")
-    ax2.set_ylabel("relative energy-balance error [-]")
-    ax2.grid(alpha=0.3)
-    fig.suptitle("Energy balance")
-    return figure_image(fig, "energy balance over time")
-
-
 def _run_plot_or(folder: Path, name: str, alt: str, draw) -> str:
     """The run's ``plots/<name>`` inline if it is there, else what ``draw()`` returns."""
     png = folder / "plots" / name
@@ -200,6 +117,16 @@ def _energy_rows(summary: dict[str, Any], ts) -> list[list[Any]]:
     return rows
 
 
+def _nut_positions_text(summary: dict[str, Any]) -> str:
+    pos = summary.get("load_case_nut_positions_m") or {}
+    where = " and ".join(f"{pos[k] * 1000:.1f} mm ({k})" for k in ("cold", "warm")
+                         if isinstance(pos.get(k), (int, float)))
+    sensor = summary.get("displacement_sensor")
+    return (f"<p>Test nut at {esc(where or 'an unknown position')}. MTPlus: the test nut relative to the thread "
+            "next to it; sensor: what the rig's displacement sensor reads"
+            + (f" (mounted on the {esc(sensor)})" if sensor else "") + ".</p>")
+
+
 def report_body(folder: Path, data: dict[str, Any]) -> str:
     summary, ts = data["summary"], data["timeseries"]
     name = summary.get("scenario") or data["resolved"].get("name") or folder.name
@@ -207,21 +134,23 @@ def report_body(folder: Path, data: dict[str, Any]) -> str:
              _warnings_box(summary),
              "<h2>Scenario</h2>", table(("what", "setting"), scenario_rows(data["resolved"], summary), "scenario"),
              "<h2>Load cases</h2>",
-             (f"<p>Test nut at {summary.get('load_case_nut_position_m', math.nan) * 1000:.1f} mm. MTPlus: nut centre "
-             "to the spindle under it; sensor: what the rig's displacement sensor reads.</p>"),
+             _nut_positions_text(summary),
              load_case_table(summary),
              _run_plot_or(folder, DISPLACEMENT_PLOT, "displacement against load, cold and warm",
-                          lambda: displacement_figure(summary) if summary.get("load_cases") else "")]
+                          lambda: (figure_image(figures.displacement_figure(summary),
+                                                "displacement against load, cold and warm")
+                                   if summary.get("load_cases") else ""))]
     parts += ["<h2>Sensors over time</h2>",
               _run_plot_or(folder, SENSORS_PLOT, "sensor temperatures over time",
-                           lambda: sensors_figure(ts) if ts is not None else "<p>no timeseries.csv</p>"),
-              "<h3>Final sensors [degC]</h3>", mapping_table(summary.get("sensors_degC", {}), "sensors", "_degC"),
+                           lambda: (figure_image(figures.sensors_figure(ts), "sensor temperatures over time")
+                                    if ts is not None else "<p>no timeseries.csv</p>")),
+              "<h3>Final sensors [degC]</h3>", mapping_table(summary.get("sensors_degC") or {}, "sensors", "_degC"),
               "<h2>Temperature along the axis</h2>", _axis_section(folder),
-              "<h2>Heat flows of the last increment [W]</h2>", mapping_table(summary.get("heat_flows_W", {}), "heat-flows", "_W"),
+              "<h2>Heat flows of the last increment [W]</h2>", mapping_table(summary.get("heat_flows_W") or {}, "heat-flows", "_W"),
               "<h2>Energy balance</h2>", table(("quantity", "value"), _energy_rows(summary, ts), "energy")]
     if ts is not None and {"stored_energy_J", "heat_in_J", "heat_out_J", "energy_balance_rel"} <= set(ts.columns):
-        parts.append(energy_figure(ts))
-    friction = {k: v for k, v in summary.get("nut_friction_torque_Nm", {}).items()}
+        parts.append(figure_image(figures.energy_figure(ts), "energy balance over time"))
+    friction = dict(summary.get("nut_friction_torque_Nm") or {})
     parts += ["<h2>Nut friction torque</h2>", mapping_table(friction, "friction", "_Nm"),
               "<h2>Run</h2>", table(("quantity", "value"), [["wall_time_s", _num("wall_time_s", summary.get("wall_time_s", math.nan))],
                                                           ["mechanical_solves", _num("n", summary.get("mechanical_solves", math.nan))]], "run"),
