@@ -29,7 +29,8 @@ _EXPORTS = {
     "UserInputError": "api",
     "SolverFailure": "run",
 }
-__all__ = ["__version__", *_EXPORTS]
+__all__ = ["RunResult", "RunSummary", "Scenario", "SolverFailure", "UserInputError", "__version__", "load_scenario",
+           "scenario_from_dict", "simulate"]
 
 if TYPE_CHECKING:
     from ballscrew_rig import UserInputError
@@ -40,7 +41,7 @@ if TYPE_CHECKING:
     from .scenario import Scenario
 
 
-def __getattr__(name: str) -> Any:  # noqa: ANN401
+def __getattr__(name: str) -> Any:
     module = _EXPORTS.get(name)
     if module is None:
         raise AttributeError(f"module 'ballscrew_cosim' has no attribute '{name}'")

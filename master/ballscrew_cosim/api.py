@@ -95,7 +95,7 @@ def with_changes(scenario: Scenario, changes: dict[str, Any]) -> Scenario:
     return new
 
 
-def _set(node: dict[str, Any], parts: list[str], value: Any, model: Any) -> None:  # noqa: ANN401
+def _set(node: dict[str, Any], parts: list[str], value: Any, model: Any) -> None:
     """Set ``value`` at ``parts`` below ``node`` (mappings merged key by key); ``model`` (the pydantic
     class of ``node``, or None for a free mapping) maps an alias to its field so that the two names of
     one field (``coupling.algorithm``, ``coupling.method``) are never both set."""

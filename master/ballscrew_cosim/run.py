@@ -17,12 +17,12 @@ import signal
 import sys
 import threading
 import time
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Iterator, Literal
+from typing import Any, Literal
 
 import numpy as np
-
 from ballscrew_rig import UserInputError
 from ballscrew_rig.units import KELVIN_OFFSET_K
 
@@ -30,11 +30,11 @@ from . import __version__, interrupts
 from .coupling.master import CouplingResult, run_coupling
 from .coupling.protocol import HEAT_FLOW_NAMES, SENSOR_NAMES, SolverFailure
 from .coupling.recorder import FRAME_SPOOL_DIR
+from .coupling.sides import make_sides
 from .interrupts import guard_calls
 from .output_folder import OutputFolder, write_text_umask
 from .results.run_result import LiveRun, RunResult, RunSummary
 from .scenario import Scenario
-from .coupling.sides import make_sides
 
 __all__ = ["SolverFailure", "check_before_run", "default_output_folder", "run_scenario", "simulate", "summary_dict"]
 
@@ -108,7 +108,7 @@ def run_scenario(scenario: Scenario, out_dir: Path, backend: Backend = "fmu", pr
     return result.summary.to_dict()
 
 
-def _calibration(scenario: Scenario, calibration_result: Path | str | None) -> Any:  # noqa: ANN401
+def _calibration(scenario: Scenario, calibration_result: Path | str | None) -> Any:
     """The calibration of the band (or None), checked against the scenario's rig."""
     if calibration_result is None:
         calibration_result = scenario.calibration_result_path
@@ -123,7 +123,7 @@ def _calibration(scenario: Scenario, calibration_result: Path | str | None) -> A
     return calibration
 
 
-def _execute(scenario: Scenario, backend: str, progress: bool, calibration: Any,  # noqa: ANN401
+def _execute(scenario: Scenario, backend: str, progress: bool, calibration: Any,
              spool: Path | None) -> RunResult:
     """The co-simulation and the band; GIF frames spool into ``spool`` (None: the temporary folder)."""
     start = time.perf_counter()

@@ -24,18 +24,18 @@ MAX_PLOT_POINTS = 1500
 """Points per curve drawn (longer series are thinned evenly): keeps the report page small."""
 
 
-def _figure(figsize: tuple[float, float]) -> Any:  # noqa: ANN401
+def _figure(figsize: tuple[float, float]) -> Any:
     from matplotlib.figure import Figure
 
     return Figure(figsize=figsize, layout="constrained")
 
 
-def _thin(df: Any) -> Any:  # noqa: ANN401
+def _thin(df: Any) -> Any:
     step = max(1, math.ceil(len(df) / MAX_PLOT_POINTS))
     return df.iloc[::step]
 
 
-def sensors_figure(ts: Any) -> Any:  # noqa: ANN401
+def sensors_figure(ts: Any) -> Any:
     """The sensors T1-T18 over time [degC], in the panels of :data:`SENSOR_GROUPS`."""
     df = _thin(ts)
     fig = _figure((11, 6.4))
@@ -55,7 +55,7 @@ def sensors_figure(ts: Any) -> Any:  # noqa: ANN401
     return fig
 
 
-def displacement_figure(summary: dict[str, Any]) -> Any:  # noqa: ANN401
+def displacement_figure(summary: dict[str, Any]) -> Any:
     """Displacement against load [um], cold and warm, the sensor's reading and the band when there is one."""
     cases = sorted(summary["load_cases"], key=lambda c: c["axial_load_N"])
     loads = np.array([c["axial_load_N"] for c in cases], dtype=float)
@@ -79,7 +79,7 @@ def displacement_figure(summary: dict[str, Any]) -> Any:  # noqa: ANN401
     return fig
 
 
-def energy_figure(ts: Any) -> Any:  # noqa: ANN401
+def energy_figure(ts: Any) -> Any:
     """Stored energy against heat in minus heat out [kJ], and the relative energy-balance error, over time."""
     df = _thin(ts)
     t = df["time_s"] / 3600.0
@@ -99,7 +99,7 @@ def energy_figure(ts: Any) -> Any:  # noqa: ANN401
     return fig
 
 
-def friction_figure(ts: Any, exchanges: Any) -> Any:  # noqa: ANN401
+def friction_figure(ts: Any, exchanges: Any) -> Any:
     """The nut friction torque fed to the thermal model and the mechanical model's at the exchanges [N m]."""
     df = _thin(ts)
     fig = _figure((8, 4))

@@ -60,7 +60,7 @@ class RunSummary:
     _data: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any], where: str = "summary") -> "RunSummary":
+    def from_dict(cls, data: dict[str, Any], where: str = "summary") -> RunSummary:
         """The typed summary of a ``summary.json`` mapping (kept as it is for :meth:`to_dict`).
 
         Raises
@@ -85,8 +85,8 @@ class RunSummary:
 class LiveRun:
     """What only a run in this process has: the coupling's result, for the plots of the folder."""
 
-    scenario: "Scenario"
-    coupling: "CouplingResult"
+    scenario: Scenario
+    coupling: CouplingResult
     coupling_nodes: dict[str, Any]
     bands: dict[str, Any] | None
 
@@ -97,15 +97,15 @@ class RunResult:
     ``resolved_scenario`` (``scenario.resolved.yaml``: every key with its default, and the versions)."""
 
     summary: RunSummary
-    timeseries: "pd.DataFrame"
-    exchanges: "pd.DataFrame"
+    timeseries: pd.DataFrame
+    exchanges: pd.DataFrame
     resolved_scenario: dict[str, Any]
     live: LiveRun | None = field(default=None, repr=False)
     plot_files: dict[str, bytes] = field(default_factory=dict, repr=False)
     """``plots/*`` of a folder read by :meth:`from_folder` (relative path -> bytes)."""
 
     @property
-    def load_cases(self) -> "pd.DataFrame":
+    def load_cases(self) -> pd.DataFrame:
         """One row per axial load: the columns of the summary's load cases (``axial_load_N``,
         ``displacement_cold_um``, ...); a band ``<q>_band`` as ``<q>_band_lo`` and ``<q>_band_hi``,
         its parts ``<q>_sigma_parts`` as ``<q>_sigma_<source>``."""
@@ -160,7 +160,7 @@ class RunResult:
             return folder.commit()
 
     @classmethod
-    def from_folder(cls, path: Path | str) -> "RunResult":
+    def from_folder(cls, path: Path | str) -> RunResult:
         """A run folder of ``ballscrew run`` (or :meth:`to_folder`) read back.
 
         Raises
@@ -190,25 +190,25 @@ class RunResult:
         return cls(summary, frames[0], frames[1], resolved, plot_files=plots)
 
     # -- figures -------------------------------------------------------------------------------
-    def plot_sensors(self) -> "Figure":
+    def plot_sensors(self) -> Figure:
         """The sensors T1-T18 over time [degC] (cf. thesis Fig. 32)."""
         from .figures import sensors_figure
 
         return sensors_figure(self.timeseries)
 
-    def plot_displacement(self) -> "Figure":
+    def plot_displacement(self) -> Figure:
         """Displacement against load [um], cold and warm, with the band when there is one (cf. Fig. 48)."""
         from .figures import displacement_figure
 
         return displacement_figure(self.summary.to_dict())
 
-    def plot_energy_balance(self) -> "Figure":
+    def plot_energy_balance(self) -> Figure:
         """Stored energy against heat in minus heat out, and the relative error, over time."""
         from .figures import energy_figure
 
         return energy_figure(self.timeseries)
 
-    def plot_friction_torque(self) -> "Figure":
+    def plot_friction_torque(self) -> Figure:
         """Nut friction torque fed to the thermal model and the mechanical model's at the exchanges [N m]."""
         from .figures import friction_figure
 
