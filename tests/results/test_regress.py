@@ -79,6 +79,8 @@ def test_update_rebaselines_with_version_and_time(tmp_path):
     assert before <= dt.datetime.fromisoformat(baseline["written_utc"]) <= dt.datetime.now(dt.UTC)
     ran = json.loads((tmp_path / "out" / "runs" / "quick_nuh" / "summary.json").read_text())
     assert json.loads((ref / "summary.json").read_text()) == ran
+    # the run's page is in runs/ (a CI artifact), not in the reference (it changes with every run's wall time)
+    assert (tmp_path / "out" / "runs" / "quick_nuh" / "report.html").is_file() and not (ref / "report.html").exists()
     assert ballscrew("regress", str(suite), "--serial", "--out", str(tmp_path / "out2")).returncode == 0
 
 

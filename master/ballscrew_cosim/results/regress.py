@@ -109,12 +109,19 @@ def _result_or_error(future: Any) -> dict[str, Any]:
                 "files": {}}
 
 
-def _store(result: dict[str, Any], folder: Path) -> None:
-    """A task's files and summary into ``folder`` (replaced as a whole)."""
+REFERENCE_SKIPS = frozenset({"report.html"})
+"""Run files a reference folder does not keep: the page is made from the others (``ballscrew report``)
+and changes with every run (wall time), so it would only fill the reference's diffs."""
+
+
+def _store(result: dict[str, Any], folder: Path, skip: frozenset[str] = frozenset()) -> None:
+    """A task's files (but ``skip``) and summary into ``folder`` (replaced as a whole)."""
     tmp = folder.with_name(f".{folder.name}.partial")
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir(parents=True)
     for name, data in result["files"].items():
+        if name in skip:
+            continue
         (tmp / name).parent.mkdir(parents=True, exist_ok=True)
         (tmp / name).write_bytes(data)
     (tmp / SUMMARY).write_text(json.dumps(result["summary"], indent=2) + "\n", encoding="utf-8")
@@ -157,7 +164,7 @@ def run_suite(suite: Suite, out_dir: Path, *, backend: str | None = None, serial
             continue
         _store(res, out_dir / "runs" / case)
         if update:
-            _store(res, suite.reference(case))
+            _store(res, suite.reference(case), skip=REFERENCE_SKIPS)
             (suite.reference(case) / BASELINE_FILE).write_text(json.dumps(_baseline(suite, case, backend), indent=2)
                                                                + "\n", encoding="utf-8")
         else:
