@@ -11,19 +11,18 @@ import subprocess
 import sys
 from pathlib import Path
 
+import ballscrew_cosim as bc
 import pytest
 import yaml
-from helpers import ROOT
-
-import ballscrew_cosim as bc
 from ballscrew_cosim.results.run_result import RunSummary
+from helpers import ROOT
 
 QUICK = ROOT / "scenarios" / "quick.yaml"
 
 
 def cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
     """``ballscrew`` as a user runs it."""
-    return subprocess.run([sys.executable, "-m", "ballscrew_cosim.cli", *args], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "ballscrew_cosim.cli", *args], capture_output=True, text=True, check=False,
                           cwd=cwd, timeout=600)
 
 
@@ -220,7 +219,7 @@ def test_figures_are_drawn_without_pyplot(cli_folder):
     code = (f"import sys, ballscrew_cosim as bc; r = bc.RunResult.from_folder({str(cli_folder)!r}); "
             "figs = [r.plot_sensors(), r.plot_displacement(), r.plot_energy_balance(), r.plot_friction_torque()]; "
             "print([sum(len(a.lines) for a in f.axes) for f in figs], 'matplotlib.pyplot' in sys.modules)")
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, check=False)
     assert proc.returncode == 0, proc.stderr
     # 18 sensors; MTPlus and sensor, cold and warm; stored, heat in - out, the error; torque to thermal, at exchanges
     lines, pyplot = proc.stdout.split("] ")
@@ -234,5 +233,5 @@ def test_top_level_names_resolve_and_import_loads_no_numpy():
         assert getattr(bc, name) is not None, name
     assert set(bc.__all__) == {*bc._EXPORTS, "__version__"}
     proc = subprocess.run([sys.executable, "-c", "import sys, ballscrew_cosim; print('numpy' in sys.modules)"],
-                          capture_output=True, text=True, timeout=60, env={**os.environ})
+                          capture_output=True, text=True, timeout=60, check=False)
     assert proc.stdout.strip() == "False"   # the CLI sets the BLAS threads before NumPy loads

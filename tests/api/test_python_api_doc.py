@@ -12,7 +12,7 @@ import re
 from helpers import ROOT
 
 DOC = ROOT / "docs" / "python_api.md"
-BLOCK = re.compile(r"^```(\w+)\n(.*?)^```$", re.S | re.M)
+BLOCK = re.compile(r"^```(\w+)\n(.*?)^```$", re.DOTALL | re.MULTILINE)
 NUMBER = re.compile(r"[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
 REL_TOL = 1e-3
 """Numbers as printed on the page: rounded there, and the models' results move by solver noise only."""
