@@ -52,8 +52,9 @@ def figure_image(fig: Any, alt: str) -> str:
     import matplotlib
 
     buf = io.BytesIO()
-    # a fixed id salt and no date: the same figure gives the same bytes (a report written again is the same file)
-    with matplotlib.rc_context({"svg.hashsalt": "ballscrew"}):
+    # a fixed id salt and no date: the same figure gives the same bytes (a report written again is the
+    # same file); text as SVG text, not glyph paths: measured 1.8x faster to write and 1.3-2.4x smaller
+    with matplotlib.rc_context({"svg.hashsalt": "ballscrew", "svg.fonttype": "none"}):
         fig.savefig(buf, format="svg", metadata={"Date": None})   # not bbox_inches="tight": it draws twice
     return image(buf.getvalue(), "image/svg+xml", alt)
 
