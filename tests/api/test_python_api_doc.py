@@ -37,8 +37,11 @@ def same_output(printed: str, expected: str) -> bool:
         if re.fullmatch(r"[-+]?\d+", want):
             if int(got) != int(want):
                 return False
-        elif not math.isclose(float(got), float(want), rel_tol=REL_TOL, abs_tol=0.5 * 10 ** -len(want.split(".")[1])):
-            return False
+        else:
+            # half the last printed digit of a fixed-point number (rounded on the page); relative only with an exponent
+            shown = 0.5 * 10 ** -len(want.split(".")[1]) if "." in want and "e" not in want.lower() else 0.0
+            if not math.isclose(float(got), float(want), rel_tol=REL_TOL, abs_tol=shown):
+                return False
     return True
 
 
@@ -48,6 +51,7 @@ def test_same_output_can_fail():
     assert not same_output("T1 23.10 degC", "T1 22.97 degC")
     assert not same_output("T2 22.97 degC", "T1 22.97 degC")
     assert not same_output("T1 22.97 K", "T1 22.97 degC")
+    assert same_output("below 1e-6: True", "below 1e-6: True") and not same_output("below 1e-5", "below 1e-6")
 
 
 def test_every_python_block_of_the_page_runs_and_prints_what_it_shows(tmp_path):
