@@ -16,6 +16,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import argparse  # noqa: E402
 import json  # noqa: E402
+import math  # noqa: E402
 import signal  # noqa: E402
 import sys  # noqa: E402
 from pathlib import Path  # noqa: E402
@@ -38,6 +39,23 @@ def _output_file(option: str, value: str) -> Path:
     return path
 
 
+def _output_folder(option: str, value: str | None) -> Path | None:
+    """A folder the command will write (created if missing): it must not be a file."""
+    if value is None:
+        return None
+    path = Path(value)
+    if path.exists() and not path.is_dir():
+        raise UserInputError(f"{option} '{value}' is a file, not a folder; allowed: a folder (created if missing)")
+    return path
+
+
+def _positive(option: str, value: float) -> float:
+    """A tolerance or size option: a finite number > 0."""
+    if not (math.isfinite(value) and value > 0):
+        raise UserInputError(f"{option} {value}; allowed: a finite number > 0")
+    return value
+
+
 def _cmd_validate(args: argparse.Namespace) -> int:
     from .run import check_before_run
     from .scenario import load_scenario
@@ -54,13 +72,14 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 
 
 def _cmd_schema(args: argparse.Namespace) -> int:
+    from .output_folder import write_text_umask
     from .scenario import Scenario
 
     text = json.dumps(Scenario.model_json_schema(), indent=2)
     if args.output:
         path = _output_file("-o/--output", args.output)
         try:
-            path.write_text(text + "\n", encoding="utf-8")
+            write_text_umask(path, text + "\n")  # all of it or, on a full disk, the previous file
         except OSError as exc:
             raise UserInputError(f"-o/--output '{args.output}' cannot be written ({exc.strerror}); "
                                  "allowed: a writable file path") from None
@@ -106,6 +125,7 @@ def _cmd_build_fmus(args: argparse.Namespace) -> int:
     from ballscrew_rig.paths import resolve_rig_reference
 
     from .fmi.build import build_fmus
+    from .output_folder import reported_if_full
 
     fmi_version = _fmi_version("--fmi-version", args.fmi_version)
     out = Path(args.out)
@@ -119,7 +139,8 @@ def _cmd_build_fmus(args: argparse.Namespace) -> int:
     except OSError as exc:
         raise UserInputError(f"--out '{args.out}' cannot be created ({exc.strerror}); allowed: a writable "
                              "folder path") from None
-    built = build_fmus(out, force=args.force, rig_path=rig_path, fmi_version=fmi_version)
+    with reported_if_full(out, "the FMUs there are kept as they were"):
+        built = build_fmus(out, force=args.force, rig_path=rig_path, fmi_version=fmi_version)
     for name, path in built.items():
         print(f"{name}: {path}")
     return EXIT_OK
@@ -162,9 +183,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_convergence(args: argparse.Namespace) -> int:
-    from .coupling.convergence import convergence_study, format_table, write_study
+    from .coupling.convergence import convergence_study, default_study_folder, format_table, write_study
+    from .output_folder import CONVERGENCE, OutputFolder
     from .scenario import load_scenario
 
+    tol_um, tol_K = _positive("--tolerance-um", args.tolerance_um), _positive("--tolerance-K", args.tolerance_K)
+    out = _output_folder("--out", args.out)
     scenario = load_scenario(args.scenario)
     try:
         exchanges = [int(x) for x in args.exchanges.split(",") if x.strip()]
@@ -176,9 +200,11 @@ def _cmd_convergence(args: argparse.Namespace) -> int:
         raise UserInputError(f"--exchanges '{args.exchanges}': {max(exchanges)} exchanges are shorter than "
                              f"thermal.time_increment_s = {scenario.thermal.time_increment_s}; allowed: at most "
                              f"{int(scenario.duration_s // scenario.thermal.time_increment_s)}")
-    study = convergence_study(scenario, exchanges, backend=args.backend, tol_um=args.tolerance_um, tol_K=args.tolerance_K)
-    out = Path(args.out) if args.out else Path("results") / scenario.name / "convergence"
-    paths = write_study(study, out)
+    out = out or default_study_folder(scenario.name)
+    with OutputFolder(out, CONVERGENCE) as folder:  # locked, checked and staged before the study
+        study = convergence_study(scenario, exchanges, backend=args.backend, tol_um=tol_um, tol_K=tol_K)
+        paths = folder.relocate(write_study(study, folder.staging))
+        folder.commit()
     print(format_table(study))
     print(f"table and runs in {paths['json']}; plot {paths['png']}")
     return EXIT_OK
@@ -196,8 +222,8 @@ def _cmd_export_ssp(args: argparse.Namespace) -> int:
 def _cmd_calibrate(args: argparse.Namespace) -> int:
     from .calibration.calibrate import calibrate_from_file
 
-    calibrate_from_file(Path(args.file), scheduler=args.scheduler,
-                        out_dir=Path(args.out) if args.out else None, resume=not args.no_resume)
+    calibrate_from_file(Path(args.file), scheduler=args.scheduler, out_dir=_output_folder("--out", args.out),
+                        resume=not args.no_resume)
     return EXIT_OK
 
 
@@ -205,8 +231,9 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     from .sweep import run_sweep, write_plan
     from .sweep_config import load_sweep
 
+    out = _output_folder("--out", args.out)
     sweep = load_sweep(Path(args.sweep))
-    out = Path(args.out) if args.out else Path("results") / sweep.name
+    out = out or Path("results") / sweep.name
     if args.workers is not None and args.workers < 1:
         raise UserInputError(f"--workers {args.workers}; allowed: an integer >= 1")
     if args.dry_run:
@@ -219,10 +246,20 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     print(f"{res['runs']} runs: {res['ran']} ran, {res['reused']} reused, {res['failed']} failed "
           f"({res['workers']} worker(s), {res['wall_time_s']:.1f} s); table {res['table']['csv']}"
           + (f" and {res['table']['parquet']}" if str(res['table']['parquet']).endswith(".parquet") else
-             f"; Parquet {res['table']['parquet']}") + f"; plots in {out}/plots/")
+             f"; Parquet {res['table']['parquet']}") + f"; {_plots_note(sweep, res, out)}")
     for run_id, message in list(res["failures"].items())[:10]:
         print(f"failed run {run_id}: {message}", file=sys.stderr)
     return EXIT_SOLVER_FAILURE if res["failed"] else EXIT_OK
+
+
+def _plots_note(sweep: object, res: dict, out: Path) -> str:
+    """Where the plots are, or why there are none (a folder that was not written is not named)."""
+    if res["plots"]:
+        return f"{len(res['plots'])} plot(s) in {out}/plots/"
+    if not sweep.spec.plots.enabled:
+        return "no plots (plots.enabled: false)"
+    return (f"no plots (no successful run has a load case of {sweep.plot_load_case_N():g} N, or no axis "
+            "has two values)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -314,20 +351,32 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         return _interrupted()
     except Exception as exc:  # noqa: BLE001 - the boundary: one line, never a traceback
-        from ballscrew_mechanical import ConvergenceError
+        return _failure(exc)
 
-        from .coupling.protocol import SolverFailure
 
-        if interrupts.interrupted():  # a failure the signal caused (e.g. inside a library call)
-            return _interrupted()
-        if isinstance(exc, (SolverFailure, ConvergenceError)):
-            print(f"solver failure: {exc}", file=sys.stderr)
-        else:
-            print(f"internal error: {type(exc).__name__}: {exc} (please report it; "
-                  f"BALLSCREW_TRACEBACK=1 shows where)", file=sys.stderr)
-            if os.environ.get("BALLSCREW_TRACEBACK"):
-                raise
-        return EXIT_SOLVER_FAILURE
+def _failure(exc: Exception) -> int:
+    """The one line for an exception that reached the boundary: a full disk (exit 2, the file it hit),
+    a solver failure (its message, exit 1) or an internal error (exit 1)."""
+    from ballscrew_mechanical import ConvergenceError
+
+    from . import interrupts
+    from .coupling.protocol import SolverFailure
+    from .output_folder import is_no_space, no_space_error
+
+    if interrupts.interrupted():  # a failure the signal caused (e.g. inside a library call)
+        return _interrupted()
+    if is_no_space(exc):
+        print(f"error: {no_space_error(exc.filename or 'an output', exc, 'the output may be incomplete')}",
+              file=sys.stderr)
+        return EXIT_USER_ERROR
+    if isinstance(exc, (SolverFailure, ConvergenceError)):
+        print(f"solver failure: {exc}", file=sys.stderr)
+    else:
+        print(f"internal error: {type(exc).__name__}: {exc} (please report it; "
+              f"BALLSCREW_TRACEBACK=1 shows where)", file=sys.stderr)
+        if os.environ.get("BALLSCREW_TRACEBACK"):
+            raise exc
+    return EXIT_SOLVER_FAILURE
 
 
 def _interrupted() -> int:

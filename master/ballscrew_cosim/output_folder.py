@@ -26,13 +26,59 @@ import fcntl
 import os
 import secrets
 import shutil
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from ballscrew_rig import UserInputError
 
 RUN_FILES = frozenset({"timeseries.csv", "exchanges.csv", "scenario.resolved.yaml", "summary.json"})
 """The files ``ballscrew run`` writes at the top of its folder."""
 RUN_PLOT_DIR, RUN_PLOT_SUFFIXES = "plots", (".png", ".gif")
+NO_SPACE_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EFBIG})
+"""A full file system, a full quota, a file larger than the file system allows (write(2))."""
+
+
+@dataclass(frozen=True)
+class FolderKind:
+    """What a command writes into its folder: the files at the top, and subfolders with the
+    suffixes of the files inside them; ``what`` names the command in messages ("a previous run's folder")."""
+
+    what: str
+    files: frozenset[str]
+    folders: dict[str, tuple[str, ...]] = field(default_factory=dict)
+
+
+RUN = FolderKind("run", RUN_FILES, {RUN_PLOT_DIR: RUN_PLOT_SUFFIXES})
+CONVERGENCE = FolderKind("convergence study", frozenset({"convergence.json", "convergence.png"}))
+MECHANICAL_CALIBRATION = FolderKind(
+    "mechanical calibration", frozenset({"result.json", "fit_table.csv", "rig_overlay.yaml", "fit.png"}))
+
+
+def is_no_space(exc: BaseException) -> bool:
+    """True for an OSError that says the device (or the quota) is full."""
+    return isinstance(exc, OSError) and exc.errno in NO_SPACE_ERRNOS
+
+
+def no_space_error(target: Path | str, exc: OSError, kept: str = "nothing partial is left") -> UserInputError:
+    """One message for a full disk while writing ``target`` (a folder or a file); ``kept`` says what
+    remains as it was."""
+    where = f" (writing '{exc.filename}')" if exc.filename else ""
+    return UserInputError(f"'{target}' cannot be written: {exc.strerror or 'no space left on device'}{where}; "
+                          f"{kept}; allowed: free space on its file system, or an output on another one")
+
+
+@contextmanager
+def reported_if_full(target: Path | str, kept: str = "nothing partial is left") -> Iterator[None]:
+    """Turn a full-disk OSError inside the block into :func:`no_space_error` (a user-facing message)."""
+    try:
+        yield
+    except OSError as exc:
+        if is_no_space(exc):
+            raise no_space_error(target, exc, kept) from None
+        raise
 
 
 def _kind(path: Path) -> str:
@@ -43,18 +89,19 @@ def _kind(path: Path) -> str:
     return "a file" if path.is_file() else "a special file"
 
 
-def _foreign_entry(out: Path) -> tuple[Path, str] | None:
-    """The first entry of ``out`` no run writes (name or kind), or None."""
+def _foreign_entry(out: Path, folder_kind: FolderKind = RUN) -> tuple[Path, str] | None:
+    """The first entry of ``out`` the command of ``folder_kind`` does not write (name or kind), or None."""
     for entry in sorted(out.iterdir()):
         if entry.name.startswith(".nfs"):
             continue
         kind = _kind(entry)
-        if entry.name in RUN_FILES and kind == "a file":
+        if entry.name in folder_kind.files and kind == "a file":
             continue
-        if entry.name == RUN_PLOT_DIR and kind == "a folder":
-            for plot in sorted(entry.iterdir()):
-                if not (plot.suffix in RUN_PLOT_SUFFIXES and _kind(plot) == "a file"):
-                    return plot, _kind(plot)
+        if entry.name in folder_kind.folders and kind == "a folder":
+            suffixes = folder_kind.folders[entry.name]
+            for inner in sorted(entry.iterdir()):
+                if not (inner.suffix in suffixes and _kind(inner) == "a file"):
+                    return inner, _kind(inner)
             continue
         return entry, kind
     return None
@@ -102,8 +149,14 @@ class FolderLock:
             os.close(fd)
             raise UserInputError(f"output folder '{self.folder}' is being written by another {self.what} (process "
                                  f"{holder}); allowed: wait for it to finish, or choose another --out") from None
-        os.ftruncate(fd, 0)
-        os.pwrite(fd, f"{os.getpid()}\n".encode("ascii"), 0)
+        try:
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"{os.getpid()}\n".encode("ascii"), 0)
+        except OSError as exc:
+            os.close(fd)
+            raise UserInputError(f"output folder '{self.folder}' cannot be written ({exc.strerror}: "
+                                 f"'{lock_path}'); allowed: a folder you can write to, on a file system with "
+                                 "free space") from None
         self._fd = fd
         return self
 
@@ -120,17 +173,18 @@ class OutputFolder:
     Leaving the block without :meth:`commit` (an exception, Ctrl-C) removes the staging folder.
     """
 
-    def __init__(self, out: Path | str) -> None:
+    def __init__(self, out: Path | str, kind: FolderKind = RUN) -> None:
         out = Path(out)
         self.out = out.resolve() if out.is_symlink() else Path(os.path.abspath(out))
         self.parent = self.out.parent
+        self.kind = kind
         self.staging: Path | None = None
-        self._lock = FolderLock(self.out)
+        self._lock = FolderLock(self.out, kind.what)
         self._committed = False
 
     def _refuse(self, what: str) -> UserInputError:
         return UserInputError(f"output folder '{self.out}' {what}; allowed: a new folder, an empty one or "
-                              "a previous run's folder (it is replaced as a whole) that you can write to")
+                              f"a previous {self.kind.what}'s folder (it is replaced as a whole) that you can write to")
 
     def __enter__(self) -> "OutputFolder":
         if not self.out.name or self.out == self.parent:
@@ -151,10 +205,10 @@ class OutputFolder:
 
     def _check_and_stage(self) -> None:
         if self.out.is_dir():
-            foreign = _foreign_entry(self.out)
+            foreign = _foreign_entry(self.out, self.kind)
             if foreign is not None:
                 path, kind = foreign
-                raise self._refuse(f"holds '{path.relative_to(self.out)}' ({kind}), which no run writes")
+                raise self._refuse(f"holds '{path.relative_to(self.out)}' ({kind}), which no {self.kind.what} writes")
             if not os.access(self.out, os.W_OK | os.X_OK):
                 raise self._refuse("is not writable")
         for stale in self.parent.glob(f".{self.out.name}.partial-*"):  # a killed run's (we hold the lock)
@@ -201,17 +255,50 @@ class OutputFolder:
                     shutil.rmtree(self.staging, ignore_errors=True)
         finally:
             self._lock.__exit__()
+        if is_no_space(exc):  # the staging folder is gone: the previous folder is as it was
+            kept = "the previous folder is kept as it was" if self.out.exists() else "nothing was written"
+            raise no_space_error(self.out, exc, kept) from None
+
+    def relocate(self, data: Any) -> Any:  # noqa: ANN401
+        """``data`` (nested dicts, lists, strings) with the staging folder's path replaced by the final
+        folder's, for results that name the files they wrote."""
+        assert self.staging is not None, "relocate() outside the with block"
+        if isinstance(data, dict):
+            return {k: self.relocate(v) for k, v in data.items()}
+        if isinstance(data, (list, tuple)):
+            return type(data)(self.relocate(v) for v in data)
+        if isinstance(data, str):
+            return data.replace(str(self.staging), str(self.out))
+        return data
 
 
 def write_text_umask(path: Path, text: str) -> None:
     """Write ``text`` to a new file beside ``path``, fsync it and rename it over ``path`` (mode from the umask)."""
+    write_bytes_umask(path, text.encode("utf-8"))
+
+
+def write_bytes_umask(path: Path, data: bytes) -> None:
+    """:func:`write_text_umask` for bytes: ``path`` holds the old content or all of ``data``, never a part."""
     tmp = path.parent / f".{path.name}.{os.getpid()}-{secrets.token_hex(4)}.tmp"
     try:
         fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+@contextmanager
+def atomic_path(path: Path) -> Iterator[Path]:
+    """A new path beside ``path`` to write to (for writers that take a path: pandas, matplotlib); renamed
+    over ``path`` when the block ends, removed if it raises: ``path`` is the old file or the whole new one."""
+    tmp = path.parent / f".{path.name}.{os.getpid()}-{secrets.token_hex(4)}.tmp"
+    try:
+        yield tmp
         os.replace(tmp, path)
     except BaseException:
         tmp.unlink(missing_ok=True)

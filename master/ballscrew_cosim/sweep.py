@@ -29,7 +29,8 @@ import sys
 import tempfile
 import time
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -39,6 +40,7 @@ from ballscrew_rig import UserInputError
 
 from .run import write_json_atomically
 from .sweep_config import PlannedRun, Sweep, load_sweep
+from .sweep_folder import reusable_summary
 
 __all__ = ["execute_run", "load_sweep", "run_sweep", "sweep_from_file", "write_plan"]
 
@@ -92,38 +94,14 @@ def execute_run(run_id: str, scenario_text: str, rig_text: str, backend: str) ->
     return out
 
 
-_RIG_MEMO: dict[str, Any] = {}
-_RIG_MEMO_SIZE = 4
-
-
-def _fmi_version_of(scenario_text: str) -> int:
-    """The FMI version a run's scenario asks for (key ``fmu.fmi_version``, validated with the plan; default 2)."""
-    from .scenario import FmuSettings
-
-    doc = yaml.safe_load(scenario_text) or {}
-    return int((doc.get("fmu") or {}).get("fmi_version", FmuSettings().fmi_version))
-
-
 def _load_run_scenario(path: Path, rig_text: str) -> Any:
-    """:func:`ballscrew_cosim.scenario.load_scenario` with the rig parsed once per content.
-
-    Parsing the rig file is a tenth of a short run; a ``Rig`` is frozen, so runs with the same
-    rig content may read one parsed object. Bounded (the last few rigs): a worker's memory does not
-    grow with the sweep.
-    """
-    import hashlib
-
-    from ballscrew_rig import load_rig
-
-    from .scenario import Scenario, read_input_file
-    from .scenario import check_travel
+    """:func:`ballscrew_cosim.scenario.load_scenario` with the rig parsed once per content
+    (:func:`ballscrew_cosim.sweep_config.rig_from_text`: parsing the rig file is a tenth of a short run)."""
+    from .scenario import Scenario, check_travel, read_input_file
+    from .sweep_config import rig_from_text
 
     scenario = read_input_file(Scenario, path, "scenario")
-    digest = hashlib.sha256(rig_text.encode("utf-8")).hexdigest()
-    rig = _RIG_MEMO.pop(digest, None) or load_rig(scenario.rig_path)
-    _RIG_MEMO[digest] = rig                       # most recent last
-    while len(_RIG_MEMO) > _RIG_MEMO_SIZE:
-        _RIG_MEMO.pop(next(iter(_RIG_MEMO)))
+    rig = rig_from_text(rig_text)
     scenario._rig = rig
     check_travel(scenario, rig, f"scenario '{path.name}'")
     return scenario
@@ -155,17 +133,35 @@ def run_sweep(sweep: Sweep, out_dir: Path | str, *, scheduler: str | None = None
     dict
         What ``sweep_summary.json`` holds: counts, paths, wall time, workers.
     """
-    from .output_folder import FolderLock
+    from .output_folder import reported_if_full
 
     out_dir = Path(out_dir)
+    with _sweep_folder(out_dir, sweep, "runs"):  # two sweeps into one folder would mix their runs and table
+        with reported_if_full(out_dir, "the runs finished so far are kept (a resume reuses them)"):
+            return _run_sweep_locked(sweep, out_dir, scheduler=scheduler, workers=workers, client=client,
+                                     executor=executor, progress=progress, resume=resume, on_result=on_result)
+
+
+@contextmanager
+def _sweep_folder(out_dir: Path, sweep: Sweep, subfolder: str = "") -> Iterator[None]:
+    """Lock the sweep folder, check that it is (or can become) this sweep's, before any run, and create
+    it (with ``subfolder``)."""
+    from .output_folder import FolderLock
+    from .sweep_folder import check_sweep_folder
+
     try:
-        (out_dir / "runs").mkdir(parents=True, exist_ok=True)
+        out_dir.parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise UserInputError(f"output folder '{out_dir}' cannot be created ({exc.strerror}); "
                              "allowed: a writable folder path") from None
-    with FolderLock(out_dir, "sweep"):  # two sweeps into one folder would mix their runs and table
-        return _run_sweep_locked(sweep, out_dir, scheduler=scheduler, workers=workers, client=client,
-                                 executor=executor, progress=progress, resume=resume, on_result=on_result)
+    with FolderLock(out_dir, "sweep"):
+        check_sweep_folder(out_dir, sweep.identity())
+        try:
+            (out_dir / subfolder).mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise UserInputError(f"output folder '{out_dir}' cannot be created ({exc.strerror}); "
+                                 "allowed: a writable folder path") from None
+        yield
 
 
 def _run_sweep_locked(sweep: Sweep, out_dir: Path, *, scheduler: str | None, workers: int | None, client: Any,
@@ -176,13 +172,13 @@ def _run_sweep_locked(sweep: Sweep, out_dir: Path, *, scheduler: str | None, wor
     if executor not in ("dask", "serial"):
         raise UserInputError(f"executor '{executor}'; allowed: 'dask' or 'serial'")
     t0 = time.perf_counter()
-    write_plan(sweep, out_dir)
+    _write_plan(sweep, out_dir)
     unique = sweep.unique_runs()
     records: dict[str, dict[str, Any]] = {}
     todo: list[PlannedRun] = []
     for run in unique:
         folder = out_dir / "runs" / run.run_id
-        summary = _existing_summary(folder) if resume else None
+        summary = reusable_summary(folder, run.run_id, run.axial_loads_N) if resume else None
         if summary is not None:
             records[run.run_id] = {"status": STATUS_OK, "message": "", "summary": summary, "reused": True}
         else:
@@ -201,11 +197,7 @@ def _run_sweep_locked(sweep: Sweep, out_dir: Path, *, scheduler: str | None, wor
     n_workers = 1
     try:
         if todo and sweep.spec.backend == "fmu":
-            from .fmi.backend import default_fmu_dir
-            from .fmi.build import build_fmus
-
-            for fmi_version in sorted({_fmi_version_of(run.scenario_text) for run in todo}):
-                build_fmus(default_fmu_dir(), fmi_version=fmi_version)  # once, before the workers look for them
+            _build_fmus_for(todo)  # once, before the workers look for them
         if executor == "serial":
             for run in todo:
                 store(execute_run(run.run_id, run.scenario_text, run.rig_text, sweep.spec.backend))
@@ -289,16 +281,40 @@ def _run_on_dask(client: Any, sweep: Sweep, todo: list[PlannedRun], store: Calla
 
 # -- files -----------------------------------------------------------------------------------
 def write_plan(sweep: Sweep, out_dir: Path) -> None:
-    """Write `plan.csv` (combination -> run id, axis values) and `sweep.resolved.yaml` into `out_dir`."""
+    """``ballscrew sweep --dry-run``: check the folder like a sweep (locked, this sweep's) and write the plan."""
+    from .output_folder import reported_if_full
+
+    with _sweep_folder(Path(out_dir), sweep), reported_if_full(out_dir, "the previous plan is kept"):
+        _write_plan(sweep, Path(out_dir))
+
+
+def _write_plan(sweep: Sweep, out_dir: Path) -> None:
+    """Write `plan.csv` (combination -> run id, axis values) and `sweep.resolved.yaml` (with the plan's
+    identity, :meth:`~ballscrew_cosim.sweep_config.Sweep.identity`) into `out_dir`, each whole."""
     import pandas as pd
 
-    out_dir.mkdir(parents=True, exist_ok=True)
+    from .output_folder import atomic_path, write_text_umask
+
     rows = [{"combination": r.index, "run_id": r.run_id,
              **{k: _cell(v) for k, v in r.values.items()}} for r in sweep.runs]
-    pd.DataFrame(rows).to_csv(out_dir / "plan.csv", index=False)
-    resolved = {"sweep_file": str(sweep.path), "base": str(sweep.base_path),
+    with atomic_path(out_dir / "plan.csv") as tmp:
+        pd.DataFrame(rows).to_csv(tmp, index=False)
+    resolved = {"sweep_file": str(sweep.path), "base": str(sweep.base_path), "sweep_id": sweep.identity(),
                 **sweep.spec.model_dump(mode="json"), "runs": len(sweep.unique_runs())}
-    (out_dir / "sweep.resolved.yaml").write_text(yaml.safe_dump(resolved, sort_keys=False), encoding="utf-8")
+    write_text_umask(out_dir / "sweep.resolved.yaml", yaml.safe_dump(resolved, sort_keys=False))
+
+
+def _build_fmus_for(todo: list[PlannedRun]) -> None:
+    """Build the FMUs the runs need (their rig: backend ``fmu`` has no rig axes, so one rig; each FMI
+    version they ask for) where the workers' :func:`ballscrew_cosim.fmi.backend.make_fmu_sides` looks."""
+    from .fmi.backend import fmu_dir_for
+    from .fmi.build import build_fmus
+
+    with tempfile.TemporaryDirectory(prefix="ballscrew_sweep_fmus_") as tmp:
+        rig_file = Path(tmp) / "rig.yaml"
+        rig_file.write_text(todo[0].rig_text, encoding="utf-8")
+        for fmi_version in sorted({run.fmi_version for run in todo}):
+            build_fmus(fmu_dir_for(rig_file), rig_path=rig_file, fmi_version=fmi_version)
 
 
 def _write_inputs(run: PlannedRun, folder: Path) -> None:
@@ -309,27 +325,25 @@ def _write_inputs(run: PlannedRun, folder: Path) -> None:
 
 
 def _write_if_changed(path: Path, text: str) -> None:
+    from .output_folder import write_text_umask
+
     if not path.is_file() or path.read_text(encoding="utf-8") != text:
-        path.write_text(text, encoding="utf-8")
-
-
-def _existing_summary(folder: Path) -> dict | None:
-    try:
-        return json.loads((folder / "summary.json").read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return None
+        write_text_umask(path, text)
 
 
 def _store_result(folder: Path, result: dict[str, Any]) -> dict[str, Any]:
+    """Write one run's files (each whole; its sealed ``summary.json`` last) or its ``failure.json``."""
+    from .output_folder import write_bytes_umask
+    from .sweep_folder import seal_summary
+
     folder.mkdir(parents=True, exist_ok=True)
     status, message = result.get("status", "error"), result.get("message", "")
     if status == STATUS_OK:
         for name, data in result.get("files", {}).items():
             target = folder / name
             target.parent.mkdir(parents=True, exist_ok=True)
-            target.write_bytes(data)
-        summary = dict(result["summary"])
-        summary["sweep_worker"] = result.get("worker", "")
+            write_bytes_umask(target, data)
+        summary = seal_summary({**result["summary"], "sweep_worker": result.get("worker", "")}, result["run_id"])
         write_json_atomically(folder / "summary.json", summary)
         (folder / "failure.json").unlink(missing_ok=True)
         return {"status": status, "message": "", "summary": summary, "reused": False}

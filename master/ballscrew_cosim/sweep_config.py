@@ -32,7 +32,6 @@ from __future__ import annotations
 import copy
 import difflib
 import hashlib
-import itertools
 import json
 import math
 import re
@@ -42,111 +41,24 @@ from pathlib import Path
 from typing import Any, Literal
 
 import yaml
-from pydantic import Field, ValidationError, ValidationInfo, field_validator, model_validator
+from pydantic import Field, model_validator
 
 from ballscrew_rig import Rig, UserInputError, load_rig, load_yaml_mapping
+from ballscrew_rig.units import RAD_S_TO_RPM
 from ballscrew_rig.paths import resolve_path
 from ballscrew_rig.safe_yaml import check_input_path
 from ballscrew_rig.validation import StrictModel, model_in, validate_or_raise
 
 from . import __version__
 from .scenario import Scenario, check_travel, load_scenario
+from .sweep_axes import (MAX_RUNS, RangeAxis, SampleDesign, SampleRange, _short, combination_count,
+                         iter_combinations, parse_axis)
 
 RIG_PREFIX = "rig."
-MAX_RUNS = 100_000
 NOT_AXES = {"name": "the sweep names each run", "description": "not a simulation input",
-            "rig": "rig values are swept through 'rig.<key>', e.g. rig.preload.force_N"}
-
-
-class RangeAxis(StrictModel):
-    """Evenly spaced values from ``start`` to ``stop`` (both included): ``num`` values, or every ``step``."""
-
-    start: float = Field(allow_inf_nan=False)
-    stop: float = Field(allow_inf_nan=False)
-    num: int | None = Field(default=None, ge=2, le=10000, description="number of values, ends included")
-    step: float | None = Field(default=None, gt=0, allow_inf_nan=False, description="spacing (linear only)")
-    spacing: Literal["linear", "log"] = "linear"
-
-    @model_validator(mode="after")
-    def _one_of(self) -> RangeAxis:
-        if (self.num is None) == (self.step is None):
-            raise ValueError("allowed: exactly one of 'num' (number of values) or 'step' (their spacing)")
-        if self.spacing == "log":
-            if self.step is not None:
-                raise ValueError("spacing 'log' with 'step'; allowed: 'num' with spacing 'log'")
-            if not (self.start > 0 and self.stop > 0):
-                raise ValueError(f"spacing 'log' from {self.start} to {self.stop}; allowed: start and stop > 0")
-        if self.step is not None:
-            n = (self.stop - self.start) / self.step
-            if n < 0 or n > 10000:
-                raise ValueError(f"step {self.step} from {self.start} to {self.stop} gives {n:.0f} values; "
-                                 "allowed: stop >= start and at most 10000 values")
-        return self
-
-    def values(self) -> list[float]:
-        if self.step is not None:
-            n = math.floor((self.stop - self.start) / self.step + 1e-9) + 1
-            return [_tidy(self.start + i * self.step) for i in range(n)]
-        n = self.num or 2
-        if self.spacing == "log":
-            a, b = math.log(self.start), math.log(self.stop)
-            return [_tidy(math.exp(a + (b - a) * i / (n - 1))) for i in range(n)]
-        return [_tidy(self.start + (self.stop - self.start) * i / (n - 1)) for i in range(n)]
-
-
-class SampleRange(StrictModel):
-    """A continuous sample axis: values between ``low`` and ``high``."""
-
-    low: float = Field(allow_inf_nan=False)
-    high: float = Field(allow_inf_nan=False)
-    spacing: Literal["linear", "log"] = "linear"
-    integer: bool = Field(default=False, description="round down to whole numbers (each equally likely)")
-
-    @model_validator(mode="after")
-    def _ordered(self) -> SampleRange:
-        if not self.low < self.high:
-            raise ValueError(f"low = {self.low} is not below high = {self.high}; allowed: low < high")
-        if self.spacing == "log" and self.low <= 0:
-            raise ValueError(f"spacing 'log' from low = {self.low}; allowed: low > 0")
-        return self
-
-    def value(self, u: float) -> float:
-        if self.integer:
-            lo, hi = math.ceil(self.low), math.floor(self.high)
-            return float(min(hi, lo + math.floor(u * (hi - lo + 1))))
-        if self.spacing == "log":
-            a, b = math.log(self.low), math.log(self.high)
-            return _tidy(math.exp(a + (b - a) * u))
-        return _tidy(self.low + (self.high - self.low) * u)
-
-
-
-
-class SampleDesign(StrictModel):
-    """A Latin hypercube or Sobol sample (``scipy.stats.qmc``) of ``size`` points over its axes."""
-
-    method: Literal["latin_hypercube", "sobol"]
-    size: int = Field(ge=1, le=MAX_RUNS, description="number of sample points")
-    seed: int = Field(default=0, ge=0, description="seed of the (scrambled) design: same seed, same points")
-    axes: dict[str, Any] = Field(min_length=1, description="axis key -> {low, high[, spacing, integer]} or a list of choices")
-
-    @field_validator("size")
-    @classmethod
-    def _power_of_two(cls, size: int, info: ValidationInfo) -> int:
-        if info.data.get("method") == "sobol" and size & (size - 1):
-            raise ValueError(f"allowed with method 'sobol': a power of 2 (keeps the Sobol sequence balanced), "
-                             f"e.g. {1 << max(0, size.bit_length() - 1)} or {1 << size.bit_length()}")
-        return size
-
-    def unit_points(self) -> list[list[float]]:
-        from scipy.stats import qmc
-
-        d = len(self.axes)
-        if self.method == "sobol":
-            pts = qmc.Sobol(d, scramble=True, seed=self.seed).random_base2(int(math.log2(self.size)))
-        else:
-            pts = qmc.LatinHypercube(d, seed=self.seed).random(self.size)
-        return pts.tolist()
+            "rig": "rig values are swept through 'rig.<key>', e.g. rig.preload.force_N",
+            "rig_overlay": "the base scenario's overlay is applied to every run's rig; rig values are swept "
+                           "through 'rig.<key>'"}
 
 
 class PlotSettings(StrictModel):
@@ -185,19 +97,83 @@ class SweepFile(StrictModel):
         return list(self.grid) + list(self.sample.axes if self.sample else {})
 
 
+@dataclass(frozen=True)
+class _Base:
+    """What every run of a sweep starts from: the sweep file, the base scenario as a mapping (without
+    its ``rig`` and ``rig_overlay`` keys, plots off), the base rig as a mapping (the overlay applied)
+    and as text (decoded once: every run without rig axes shares this one string)."""
+
+    spec: SweepFile
+    scenario_raw: dict
+    rig_raw: dict
+    rig_text: str
+
+    def changes(self, values: dict[str, Any]) -> dict[str, Any]:
+        return {**self.spec.fixed, **values}
+
+    def scenario_doc(self, values: dict[str, Any], what: str = "") -> dict:
+        """The run's scenario mapping: the base with the fixed keys and ``values`` set (no name yet)."""
+        doc = copy.deepcopy(self.scenario_raw)
+        for key, value in self.changes(values).items():
+            if not key.startswith(RIG_PREFIX):
+                try:
+                    _set_path(doc, _split(key), value)
+                except (IndexError, KeyError, TypeError):
+                    raise UserInputError(f"{what}: key '{key}' indexes past a list of the base scenario; allowed: "
+                                         "an index of a list the base scenario file itself holds") from None
+        doc["name"], doc["rig"] = self.spec.name, "rig.yaml"
+        return doc
+
+    def rig_text_for(self, values: dict[str, Any]) -> str:
+        """The run's rig file: the base rig's text, or with rig axes the base with those values replaced."""
+        rig_changes = {k[len(RIG_PREFIX):]: v for k, v in self.changes(values).items() if k.startswith(RIG_PREFIX)}
+        if not rig_changes:
+            return self.rig_text            # byte for byte: the FMUs recognise their embedded rig
+        new_rig = copy.deepcopy(self.rig_raw)
+        for key, value in rig_changes.items():
+            _set_rig_value(new_rig, _split(key), value, f"sweep '{self.spec.name}': {RIG_PREFIX}{key} = {_short(value)}")
+        return ("# Resolved by `ballscrew sweep` from the base rig with "
+                + ", ".join(f"{RIG_PREFIX}{k} = {_short(v)}" for k, v in rig_changes.items()) + "\n"
+                + yaml.safe_dump(new_rig, sort_keys=False, allow_unicode=True))
+
+
 @dataclass
 class PlannedRun:
-    """One combination of axis values, resolved and validated."""
+    """One combination of axis values, validated; its scenario and rig texts are made when asked for
+    (a plan of 100000 runs holds no text per run)."""
 
     index: int
     values: dict[str, Any]
     run_id: str
-    scenario_text: str
-    rig_text: str
-    scenario: Scenario = field(repr=False)
+    axial_loads_N: tuple[float, ...]
+    load_case_nut_position_m: float
+    speed_final_rpm: float
+    fmi_version: int
+    base: _Base = field(repr=False)
 
     def label(self) -> str:
         return ", ".join(f"{k} = {_short(v)}" for k, v in self.values.items())
+
+    def scenario_doc(self) -> dict:
+        doc = self.base.scenario_doc(self.values)
+        doc["name"] = f"{self.base.spec.name}_{self.run_id[:10]}"
+        doc["description"] = f"sweep '{self.base.spec.name}' combination {self.index}: {self.label()}"
+        return doc
+
+    @property
+    def scenario_text(self) -> str:
+        return yaml.safe_dump(self.scenario_doc(), sort_keys=False, allow_unicode=True)
+
+    @property
+    def rig_text(self) -> str:
+        return self.base.rig_text_for(self.values)
+
+    @property
+    def scenario(self) -> Scenario:
+        """The run's scenario, validated again (with its rig)."""
+        scenario = validate_or_raise(Scenario, self.scenario_doc(), "scenario")
+        scenario._rig = rig_from_text(self.rig_text)
+        return scenario
 
 
 @dataclass
@@ -224,11 +200,36 @@ class Sweep:
             seen.setdefault(r.run_id, r)
         return list(seen.values())
 
+    def identity(self) -> str:
+        """Content hash of the whole plan (name, axes, every combination's run id in order): a sweep
+        folder holds the runs and the table of one plan."""
+        payload = {"name": self.name, "axes": self.axes, "runs": [r.run_id for r in self.runs]}
+        return hashlib.sha256(json.dumps(payload, separators=(",", ":")).encode("utf-8")).hexdigest()[:16]
+
     def plot_load_case_N(self) -> float:
         if self.spec.plots.load_case_N is not None:
             return float(self.spec.plots.load_case_N)
-        loads = self.runs[0].scenario.load_cases.axial_loads_N
-        return float(min(loads, key=abs))
+        return float(min(self.runs[0].axial_loads_N, key=abs))
+
+
+_RIG_MEMO: dict[str, Rig] = {}
+_RIG_MEMO_SIZE = 64
+
+
+def rig_from_text(text: str) -> Rig:
+    """The rig of a rig file's text (parsed and checked by :func:`ballscrew_rig.load_rig`); the last
+    few distinct texts are kept parsed (a ``Rig`` is frozen), so memory does not grow with the sweep."""
+    digest = hashlib.sha256(text.encode("utf-8")).hexdigest()
+    rig = _RIG_MEMO.pop(digest, None)
+    if rig is None:
+        with tempfile.TemporaryDirectory(prefix="ballscrew_sweep_rig_") as tmp:
+            p = Path(tmp) / "rig.yaml"
+            p.write_text(text, encoding="utf-8")
+            rig = load_rig(p)
+    _RIG_MEMO[digest] = rig                       # most recent last
+    while len(_RIG_MEMO) > _RIG_MEMO_SIZE:
+        _RIG_MEMO.pop(next(iter(_RIG_MEMO)))
+    return rig
 
 
 def load_sweep(path: Path | str) -> Sweep:
@@ -241,116 +242,106 @@ def load_sweep(path: Path | str) -> Sweep:
     """
     path = Path(path)
     where = f"sweep '{path}'"
-    raw = load_yaml_mapping(path, "sweep")
-    spec: SweepFile = validate_or_raise(SweepFile, raw, where)
+    spec: SweepFile = validate_or_raise(SweepFile, load_yaml_mapping(path, "sweep"), where)
     base_path = resolve_path(path.resolve().parent, spec.base)
     try:
         check_input_path(base_path, "scenario", "a scenario YAML file path relative to the sweep file")
     except UserInputError as exc:
         raise UserInputError(f"{where}: key 'base' has value '{spec.base}', but {exc}") from None
     base_scn = load_scenario(base_path)
-    base_raw = load_yaml_mapping(base_path, "scenario")
-    rig_path = base_scn.rig_path
-    rig_bytes = rig_path.read_bytes()
-    rig_raw = load_yaml_mapping(rig_path, "rig")
-
+    base = _read_base(spec, base_scn, load_yaml_mapping(base_path, "scenario"))
     for section, keys in (("fixed", spec.fixed), ("grid", spec.grid),
                           ("sample.axes", spec.sample.axes if spec.sample else {})):
         for key in keys:
-            _check_key(key, rig_raw, f"{where}: key '{section}.{key}'")
+            _check_key(key, base.rig_raw, f"{where}: key '{section}.{key}'")
             if key.startswith(RIG_PREFIX) and spec.backend == "fmu":
                 raise UserInputError(
                     f"{where}: key '{section}.{key}' changes the rig, but backend 'fmu' runs the FMUs, which embed "
                     "one rig; allowed: backend 'inprocess', or a scenario key (the preload: mechanics.preload_N)")
 
-    grid_axes = {k: _parse_axis(v, RangeAxis, f"grid.{k}", where) for k, v in spec.grid.items()}
-    sample_axes = {k: _parse_axis(v, SampleRange, f"sample.axes.{k}", where)
+    grid_axes = {k: parse_axis(v, RangeAxis, f"grid.{k}", where) for k, v in spec.grid.items()}
+    sample_axes = {k: parse_axis(v, SampleRange, f"sample.axes.{k}", where)
                    for k, v in (spec.sample.axes if spec.sample else {}).items()}
-    combos = _combinations(spec, grid_axes, sample_axes)
-    if len(combos) > MAX_RUNS:
-        raise UserInputError(f"{where}: the axes give {len(combos)} runs; allowed: at most {MAX_RUNS}")
+    count = combination_count(grid_axes, spec.sample)     # before any combination is made
+    if count > MAX_RUNS:
+        raise UserInputError(f"{where}: the axes give {count} runs; allowed: at most {MAX_RUNS}")
+    _check_plot_axes(spec, grid_axes, sample_axes, where)
+    runs = [_plan_run(base, index, values, f"{where}: combination {index} ("
+                      + ", ".join(f"{k} = {_short(v)}" for k, v in values.items()) + ")")
+            for index, values in enumerate(iter_combinations(grid_axes, spec.sample, sample_axes))]
+    _check_plot_load(spec, runs, where)
+    return Sweep(spec=spec, path=path.resolve(), base_path=base_path, runs=runs)
 
-    # the base as the user wrote it; plots off in the runs unless the sweep file says otherwise
+
+def _read_base(spec: SweepFile, base_scn: Scenario, base_raw: dict) -> _Base:
+    """The base of every run: the scenario as the user wrote it, plots off in the runs, and its rig
+    with its ``rig_overlay`` applied (a run's folder has no overlay file: the run's rig carries the values)."""
+    from ballscrew_rig.overlay import apply_overlay, write_rig_with_overlay
+
+    rig_path, overlay = base_scn.rig_path, base_scn.rig_overlay_path
+    rig_raw = load_yaml_mapping(rig_path, "rig")
+    if overlay is None:
+        rig_text = rig_path.read_bytes().decode("utf-8")
+    else:  # the text `ballscrew run` embeds in the FMUs for this scenario: the same FMUs serve both
+        rig_raw = apply_overlay(rig_raw, overlay)
+        with tempfile.TemporaryDirectory(prefix="ballscrew_sweep_rig_") as tmp:
+            rig_text = write_rig_with_overlay(rig_path, overlay, Path(tmp) / "rig.yaml").read_text(encoding="utf-8")
     base_raw = copy.deepcopy(base_raw)
     base_raw.setdefault("outputs", {})
     if isinstance(base_raw["outputs"], dict):
         base_raw["outputs"]["plots"] = False
         if isinstance(base_raw["outputs"].get("gif"), dict):
             base_raw["outputs"]["gif"]["enabled"] = False
-    base_raw.pop("rig", None)
-
-    base = _Base(scenario_raw=base_raw, rig_raw=rig_raw, rig_bytes=rig_bytes)
-    rigs: dict[str, Rig] = {}
-    runs = []
-    for index, values in enumerate(combos):
-        changes = {**spec.fixed, **values}
-        what = f"{where}: combination {index} ({', '.join(f'{k} = {_short(v)}' for k, v in values.items())})"
-        runs.append(_plan_run(spec, base, index, values, changes=changes, rigs=rigs, what=what))
-    return Sweep(spec=spec, path=path.resolve(), base_path=base_path, runs=runs)
+    for key in ("rig", "rig_overlay"):
+        base_raw.pop(key, None)
+    return _Base(spec=spec, scenario_raw=base_raw, rig_raw=rig_raw, rig_text=rig_text)
 
 
-@dataclass(frozen=True)
-class _Base:
-    """What every run of a sweep starts from: the base scenario as a mapping (without its ``rig`` key,
-    plots off) and the base rig as a mapping and as the file's bytes."""
-
-    scenario_raw: dict
-    rig_raw: dict
-    rig_bytes: bytes
-
-
-def _plan_run(spec: SweepFile, base: _Base, index: int, values: dict[str, Any], *, changes: dict[str, Any],
-              rigs: dict[str, Rig], what: str) -> PlannedRun:
-    """Run ``index`` of the sweep: ``base`` with ``changes`` (fixed keys and this run's ``values``); the
-    rig of every distinct rig text is loaded once into the cache ``rigs``; ``what`` names the run in errors."""
-    scn_raw = copy.deepcopy(base.scenario_raw)
-    rig_changes = {k[len(RIG_PREFIX):]: v for k, v in changes.items() if k.startswith(RIG_PREFIX)}
-    for key, value in changes.items():
-        if not key.startswith(RIG_PREFIX):
-            try:
-                _set_path(scn_raw, _split(key), value)
-            except (IndexError, KeyError, TypeError):
-                raise UserInputError(f"{what}: key '{key}' indexes past a list of the base scenario; allowed: "
-                                     "an index of a list the base scenario file itself holds") from None
-    if rig_changes:
-        new_rig = copy.deepcopy(base.rig_raw)
-        for key, value in rig_changes.items():
-            _set_rig_value(new_rig, _split(key), value, f"sweep '{spec.name}': {RIG_PREFIX}{key} = {_short(value)}")
-        rig_text = ("# Resolved by `ballscrew sweep` from the base rig with "
-                    + ", ".join(f"{RIG_PREFIX}{k} = {_short(v)}" for k, v in rig_changes.items()) + "\n"
-                    + yaml.safe_dump(new_rig, sort_keys=False, allow_unicode=True))
-    else:
-        rig_text = base.rig_bytes.decode("utf-8")      # byte for byte: the FMUs recognise their embedded rig
-    rig_digest = hashlib.sha256(rig_text.encode("utf-8")).hexdigest()
-    rig = rigs.get(rig_digest)
-    if rig is None:
-        with tempfile.TemporaryDirectory(prefix="ballscrew_sweep_rig_") as tmp:
-            p = Path(tmp) / "rig.yaml"
-            p.write_text(rig_text, encoding="utf-8")
-            try:
-                rig = load_rig(p)
-            except UserInputError as exc:
-                raise UserInputError(f"{what}: the rig is invalid: {_strip_where(str(exc))}") from None
-        rigs[rig_digest] = rig
-
-    scn_raw["name"] = spec.name      # replaced by the run's name below
-    scn_raw["rig"] = "rig.yaml"
+def _plan_run(base: _Base, index: int, values: dict[str, Any], what: str) -> PlannedRun:
+    """Run ``index`` of the sweep, validated (scenario, rig, travel); ``what`` names it in errors."""
+    doc = base.scenario_doc(values, what)
+    rig_text = base.rig_text_for(values)
     try:
-        scenario = validate_or_raise(Scenario, scn_raw, "scenario")
+        rig = rig_from_text(rig_text)
+    except UserInputError as exc:
+        raise UserInputError(f"{what}: the rig is invalid: {_strip_where(str(exc))}") from None
+    try:
+        scenario = validate_or_raise(Scenario, doc, "scenario")
     except UserInputError as exc:
         raise UserInputError(f"{what}: {_strip_where(str(exc))}") from None
     scenario._rig = rig
     check_travel(scenario, rig, what)
+    rig_digest = hashlib.sha256(rig_text.encode("utf-8")).hexdigest()
+    return PlannedRun(index=index, values=values, run_id=run_hash(scenario, rig_digest, base.spec.backend),
+                      axial_loads_N=tuple(float(f) for f in scenario.load_cases.axial_loads_N),
+                      load_case_nut_position_m=float(scenario.load_case_nut_position_m),
+                      speed_final_rpm=abs(scenario.cycle().spindle_speed(scenario.duration_s)) * RAD_S_TO_RPM,
+                      fmi_version=int(scenario.fmu.fmi_version), base=base)
 
-    run_id = run_hash(scenario, rig_digest, spec.backend)
-    scn_raw["name"] = f"{spec.name}_{run_id[:10]}"
-    scn_raw["description"] = (f"sweep '{spec.name}' combination {index}: "
-                              + ", ".join(f"{k} = {_short(v)}" for k, v in values.items()))
-    scenario = scenario.model_copy(update={"name": scn_raw["name"], "description": scn_raw["description"]})
-    scenario._rig = rig
-    text = yaml.safe_dump(scn_raw, sort_keys=False, allow_unicode=True)
-    return PlannedRun(index=index, values=values, run_id=run_id, scenario_text=text, rig_text=rig_text,
-                      scenario=scenario)
+
+def _check_plot_axes(spec: SweepFile, grid_axes: dict, sample_axes: dict, where: str) -> None:
+    """``plots.map_axes`` must name two different numeric axes of this sweep."""
+    pair = spec.plots.map_axes
+    if pair is None:
+        return
+    axes = {**grid_axes, **sample_axes}
+    numeric = [k for k, a in axes.items()
+               if not isinstance(a, list) or all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in a)]
+    for key in pair:
+        if key not in numeric or pair[0] == pair[1]:
+            raise UserInputError(f"{where}: key 'plots.map_axes' has value {list(pair)}; allowed: two different "
+                                 f"numeric axes of this sweep ({', '.join(numeric) or 'none'})")
+
+
+def _check_plot_load(spec: SweepFile, runs: list[PlannedRun], where: str) -> None:
+    """``plots.load_case_N`` must be a load case of some run (else the plots would show no rows)."""
+    load = spec.plots.load_case_N
+    if load is None or not spec.plots.enabled:
+        return
+    loads = sorted({f for r in runs for f in r.axial_loads_N})
+    if not any(math.isclose(load, f, rel_tol=1e-9, abs_tol=1e-9) for f in loads):
+        raise UserInputError(f"{where}: key 'plots.load_case_N' has value {load:g}; allowed: an axial load of the "
+                             f"runs' load cases ({', '.join(f'{f:g}' for f in loads[:20])})")
 
 
 def run_hash(scenario: Scenario, rig_sha256: str, backend: str) -> str:
@@ -365,45 +356,6 @@ def run_hash(scenario: Scenario, rig_sha256: str, backend: str) -> str:
 
 
 # -- expansion ---------------------------------------------------------------------------------
-def _parse_axis(value: Any, model: type[StrictModel], key: str, where: str) -> Any:
-    """A list (kept), or a mapping validated as ``model`` (a range); one message naming the axis."""
-    if isinstance(value, list):
-        if not value:
-            raise UserInputError(f"{where}: key '{key}' is an empty list; allowed: at least one value")
-        return value
-    if not isinstance(value, dict):
-        raise UserInputError(f"{where}: key '{key}' has value {_short(value)}; allowed: a list of values or a "
-                             f"mapping with keys {', '.join(model.model_fields)}")
-    try:
-        axis = model.model_validate(value)
-    except ValidationError as exc:
-        err = exc.errors(include_url=False)[0]
-        sub = ".".join(str(p) for p in err.get("loc", ()))
-        full = key + (f".{sub}" if sub else "")
-        if err.get("type") == "extra_forbidden":
-            raise UserInputError(f"{where}: unknown key '{full}'. allowed keys here: "
-                                 f"{', '.join(model.model_fields)}") from None
-        msg = str(err.get("msg", "invalid value")).removeprefix("Value error, ")
-        raise UserInputError(f"{where}: key '{full}' has value {_short(err.get('input'))}; {msg}") from None
-    return axis.values() if isinstance(axis, RangeAxis) else axis
-
-
-def _combinations(spec: SweepFile, grid_axes: dict[str, list], sample_axes: dict[str, Any]) -> list[dict[str, Any]]:
-    grid_keys = list(grid_axes)
-    grid = [dict(zip(grid_keys, combo)) for combo in itertools.product(*grid_axes.values())] if grid_keys else [{}]
-    if spec.sample is None:
-        return grid
-    keys = list(sample_axes)
-    points = []
-    for u in spec.sample.unit_points():
-        point = {}
-        for key, x in zip(keys, u):
-            axis = sample_axes[key]
-            point[key] = axis[min(len(axis) - 1, int(x * len(axis)))] if isinstance(axis, list) else axis.value(x)
-        points.append(point)
-    return [{**g, **p} for g in grid for p in points]
-
-
 # -- keys --------------------------------------------------------------------------------------
 _KEY_PART = re.compile(r"^([^.\[\]]+)((?:\[\d+\])*)$")
 
@@ -524,12 +476,3 @@ def _strip_where(message: str) -> str:
     return re.sub(r"^rig file '[^']*': ", "", message)
 
 
-def _short(value: Any, limit: int = 60) -> str:
-    text = json.dumps(value, separators=(",", ":")) if isinstance(value, (dict, list)) else (
-        f"{value:g}" if isinstance(value, float) else str(value))
-    return text if len(text) <= limit else text[: limit - 3] + "..."
-
-
-def _tidy(x: float) -> float:
-    """12 significant digits: 0.1 * 3 is 0.3 in the table and in the run's hash."""
-    return float(f"{x:.12g}")

@@ -30,8 +30,6 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ballscrew_rig.units import RAD_S_TO_RPM
-
 from .coupling.protocol import SENSOR_NAMES
 from .sweep_config import Sweep
 
@@ -52,10 +50,11 @@ def build_table(sweep: Sweep, records: dict[str, dict[str, Any]]) -> pd.DataFram
         rec = records.get(run.run_id, {"status": "not_run", "message": "", "summary": None, "reused": False})
         head = {"combination": run.index, "run_id": run.run_id, "status": rec["status"],
                 "message": rec.get("message", ""), "reused": bool(rec.get("reused", False))}
-        where = _load_case_positions(run.scenario)
+        where = {"load_case_nut_position_mm": 1000.0 * run.load_case_nut_position_m,
+                 "speed_final_rpm": run.speed_final_rpm}
         summary = rec.get("summary")
         if summary is None:
-            for load in run.scenario.load_cases.axial_loads_N:
+            for load in run.axial_loads_N:
                 rows.append({**head, **run.values, "axial_load_N": float(load), **where})
             continue
         rows.extend({**head, **run.values, **r, **where} for r in summary_rows(summary))
@@ -68,15 +67,6 @@ def build_table(sweep: Sweep, records: dict[str, dict[str, Any]]) -> pd.DataFram
     for col in ("status", "message", "run_id"):
         df[col] = df[col].astype(str)
     return df
-
-
-def _load_case_positions(scenario: Any) -> dict[str, float]:
-    """Where the displacement test happens: cold and warm load cases with the nut at one position
-    (``load_cases.nut_position_m``, default the middle of the travel), so warm - cold is the thermal
-    effect alone."""
-    end = scenario.duration_s
-    return {"load_case_nut_position_mm": 1000.0 * scenario.load_case_nut_position_m,
-            "speed_final_rpm": abs(scenario.cycle().spindle_speed(end)) * RAD_S_TO_RPM}
 
 
 def summary_rows(summary: dict[str, Any]) -> list[dict[str, Any]]:
@@ -125,13 +115,17 @@ def summary_rows(summary: dict[str, Any]) -> list[dict[str, Any]]:
 
 def write_table(df: pd.DataFrame, out_dir: Path) -> dict[str, Path | str]:
     """``results.csv`` always; ``results.parquet`` when a Parquet engine (pyarrow) is installed."""
+    from .output_folder import atomic_path
+
     out: dict[str, Path | str] = {}
     csv = out_dir / "results.csv"
-    df.to_csv(csv, index=False)          # shortest round-trip floats: the CSV holds the same numbers
+    with atomic_path(csv) as tmp:        # each file whole: the old table or the new one
+        df.to_csv(tmp, index=False)      # shortest round-trip floats: the CSV holds the same numbers
     out["csv"] = csv
     pq = out_dir / "results.parquet"
     try:
-        df.to_parquet(pq, index=False)
+        with atomic_path(pq) as tmp:
+            df.to_parquet(tmp, index=False)
         out["parquet"] = pq
     except ImportError:
         pq.unlink(missing_ok=True)
@@ -170,7 +164,7 @@ def write_plots(sweep: Sweep, df: pd.DataFrame, plot_dir: Path) -> list[Path]:
             fig.legend(handles, labels, title=title, loc="outside right upper", fontsize=8, title_fontsize=8)
         fig.suptitle(f"sweep {sweep.name}: load case {load:g} N, {len(rows)} runs")
         path = plot_dir / f"axis_{_safe(key)}.png"
-        fig.savefig(path, dpi=110)
+        _save(fig, path)
         plt.close(fig)
         paths.append(path)
     pair = _map_axes(sweep, rows, axes)
@@ -182,10 +176,17 @@ def write_plots(sweep: Sweep, df: pd.DataFrame, plot_dir: Path) -> list[Path]:
         others = [k for k in axes if k not in pair]
         fig.suptitle(f"sweep {sweep.name}: load case {load:g} N" + (f", mean over {', '.join(others)}" if others else ""))
         path = plot_dir / f"map_{_safe(a)}__{_safe(b)}.png"
-        fig.savefig(path, dpi=110)
+        _save(fig, path)
         plt.close(fig)
         paths.append(path)
     return paths
+
+
+def _save(fig: Any, path: Path) -> None:
+    from .output_folder import atomic_path
+
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
 
 
 def _axis_panel(ax: Any, rows: pd.DataFrame, key: str, others: list[str], col: str) -> str:

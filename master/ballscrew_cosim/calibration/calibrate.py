@@ -292,9 +292,28 @@ def calibrate_from_file(path: Path, scheduler: str | None = None, out_dir: Path 
     """
     from ballscrew_rig.safe_yaml import load_yaml_mapping
 
-    if load_yaml_mapping(Path(path), "calibration").get("stage") == "mechanical":
-        from .mechanical_fit import calibrate_mechanical_from_file  # rig values from a cold load test
-
-        return calibrate_mechanical_from_file(Path(path), out_dir=out_dir)
+    raw = load_yaml_mapping(Path(path), "calibration")
+    if "stage" in raw and raw["stage"] != "mechanical":  # a wrong value, not an unknown key
+        raise UserInputError(f"calibration '{path}': key 'stage' has value {raw['stage']!r}; allowed: 'mechanical' "
+                             "(rig values from a cold load test), or no 'stage' key (a thermal PSO stage)")
+    if raw.get("stage") == "mechanical":
+        return _calibrate_mechanical_staged(Path(path), out_dir)
     cal = load_calibration(path)
     return calibrate(cal, scheduler=scheduler, out_dir=out_dir, resume=resume)
+
+
+def _calibrate_mechanical_staged(path: Path, out_dir: Path | None) -> dict:
+    """A mechanical calibration written like a run's folder (:class:`~ballscrew_cosim.output_folder.OutputFolder`):
+    locked, checked and staged before the fit, moved into place whole at the end."""
+    from ..output_folder import MECHANICAL_CALIBRATION, OutputFolder
+    from .mechanical_config import load_mechanical_calibration
+    from .mechanical_fit import calibrate_mechanical  # rig values from a cold load test
+
+    cal = load_mechanical_calibration(path)
+    with OutputFolder(out_dir or cal.output_path(), MECHANICAL_CALIBRATION) as folder:
+        result = folder.relocate(calibrate_mechanical(cal, out_dir=folder.staging))
+        result_json = folder.staging / "result.json"   # it names the files it wrote: the final folder's
+        result_json.write_text(json.dumps(folder.relocate(json.loads(result_json.read_text(encoding="utf-8"))),
+                                          indent=2), encoding="utf-8")
+        folder.commit()
+    return result

@@ -142,3 +142,12 @@ def write_study(study: dict[str, Any], out_dir: Path) -> dict[str, Path]:
     plt.close(fig)
     del duration
     return {"json": json_path, "png": png}
+
+
+def default_study_folder(scenario_name: str) -> Path:
+    """``results/<scenario name>_convergence``: beside the run's default folder ``results/<name>``,
+    not inside it (a folder inside made a later ``ballscrew run`` refuse the run's folder)."""
+    from ..run import default_output_folder
+
+    run_folder = default_output_folder(scenario_name)
+    return run_folder.with_name(f"{run_folder.name}_convergence")
