@@ -8,6 +8,7 @@ and what is allowed.
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 from typing import Literal, TypeVar
 
@@ -43,6 +44,8 @@ MIN_TIME_INCREMENT_S = 1e-6
 MAX_THERMAL_INCREMENTS = 10_000_000
 """Most thermal increments of a run: each is one implicit solve (about 0.3 ms for the shipped mesh,
 so 1e7 are about an hour of wall time)."""
+MAX_DURATION_S = 30 * 86400
+"""Longest simulated time of a run, and longest dwell at a reversal [s] (30 days)."""
 MAX_RECORDS = 1_000_000
 """Most rows of timeseries.csv (about 60 columns, 0.5 KB a row in memory: 500 MB)."""
 MAX_GIF_FRAMES = 1000
@@ -63,7 +66,9 @@ class OperatingCycle(StrictModel):
     acceleration_rpm_s: float = Field(
         default=3000.0, gt=0, allow_inf_nan=False,
         description="spindle acceleration and deceleration [rpm/s] (default: 500 rpm reached in 1/6 s)")
-    dwell_s: float = Field(default=0.5, ge=0, allow_inf_nan=False, description="stand-still at each reversal [s]")
+    dwell_s: float = Field(default=0.5, ge=0, le=MAX_DURATION_S, allow_inf_nan=False,
+                           description="stand-still at each reversal [s]; at most the longest duration_s (1e308 "
+                                       "overflowed the cycle period to inf and its phase to NaN)")
     start_position_mm: float | None = Field(
         default=None, allow_inf_nan=False,
         description="test-nut centre at t = 0 [mm from the motor-side spindle end]; default: start of the travel region")
@@ -167,9 +172,11 @@ class CouplingSettings(StrictModel):
     @model_validator(mode="before")
     @classmethod
     def _one_name(cls, data):
-        if isinstance(data, dict) and "method" in data and "algorithm" in data and data["method"] != data["algorithm"]:
-            raise ValueError(f"method = {data['method']!r} and algorithm = {data['algorithm']!r} disagree; allowed: "
-                             "one of the two keys (method is the older name of algorithm)")
+        if isinstance(data, dict) and "method" in data and "algorithm" in data:
+            if data["method"] != data["algorithm"]:
+                raise ValueError(f"method = {data['method']!r} and algorithm = {data['algorithm']!r} disagree; "
+                                 "allowed: one of the two keys (method is the older name of algorithm)")
+            data = {k: v for k, v in data.items() if k != "method"}  # one key named twice, not an unknown one
         return data
 
     @property
@@ -283,7 +290,8 @@ class InputFileWithRig(StrictModel):
     def rig_overlay_path(self) -> Path | None:
         """The rig overlay file (``rig_overlay`` key; scenarios only), resolved, or None."""
         overlay = getattr(self, "rig_overlay", None)
-        return (self._base_dir / overlay).resolve() if overlay else None
+        # absolute, not resolve(): resolving a symlink loop raised RuntimeError before the file check
+        return Path(os.path.abspath(self._base_dir / overlay)) if overlay else None
 
     @property
     def rig_data(self) -> Rig:
@@ -302,7 +310,7 @@ class Scenario(InputFileWithRig):
         default=None, min_length=1,
         description="rig overlay file whose values replace the rig's (e.g. rig_overlay.yaml written by a "
                     "mechanical calibration), relative to the scenario file")
-    duration_s: float = Field(gt=0, le=30 * 86400, allow_inf_nan=False, description="simulated time [s]")
+    duration_s: float = Field(gt=0, le=MAX_DURATION_S, allow_inf_nan=False, description="simulated time [s]")
     ambient_degC: float = Field(
         default=20.0, ge=MIN_TEMPERATURE_DEGC, le=100, allow_inf_nan=False,
         description="air and ground [degC]; from -43 degC: the air property table starts at 230 K")

@@ -701,9 +701,13 @@ def unpacked_dir(fmu_path: Path) -> Path:
     target.parent.mkdir(parents=True, exist_ok=True)
     tmp = target.parent / f".{fmu_path.stem}-{os.getpid()}-{os.urandom(4).hex()}"
     tmp.mkdir()  # mode from the umask (mkdtemp made 0700: another user's run could not load the FMU)
-    with zipfile.ZipFile(fmu_path) as zf:
-        zf.extractall(tmp)
-    (tmp / ".complete").write_text(digest)
+    try:
+        with zipfile.ZipFile(fmu_path) as zf:
+            zf.extractall(tmp)
+        (tmp / ".complete").write_text(digest)
+    except BaseException:  # a full disk: no half-unpacked copy left in the cache
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
     try:
         os.replace(tmp, target)
     except OSError:  # another process was faster: use its folder

@@ -47,6 +47,7 @@ from pathlib import Path
 from ballscrew_rig.units import KELVIN_OFFSET_K, RAD_S_TO_RPM
 from ballscrew_rig.vocabulary import FMI_VERSIONS
 
+from ..output_folder import write_text_umask
 from .embedding import (
     OWN_PACKAGES,
     EmbeddingError,
@@ -197,11 +198,21 @@ def build_fmus(out_dir: Path, force: bool = False, rig_path: Path | None = None,
             raise RuntimeError(f"building the FMI {fmi_version} FMUs failed: {proc.stderr.strip().splitlines()[-1:]}\n"
                                f"{proc.stderr[-4000:]}")
         for name, target in paths.items():
-            built = Path(tmp) / "out" / f"{name}.fmu"
-            shutil.copyfile(built, target.with_suffix(".fmu.part"))
-            os.replace(target.with_suffix(".fmu.part"), target)
-    stamp.write_text(json.dumps({"sha256": digest, "fmus": {n: p.name for n, p in paths.items()}}, indent=2))
+            _copy_whole(Path(tmp) / "out" / f"{name}.fmu", target)
+    write_text_umask(stamp, json.dumps({"sha256": digest, "fmus": {n: p.name for n, p in paths.items()}}, indent=2))
     return paths
+
+
+def _copy_whole(source: Path, target: Path) -> None:
+    """Copy ``source`` to ``target`` through a file beside it: ``target`` is the old FMU or the whole new
+    one, and a failed copy (a full disk) leaves no ``.fmu.part``."""
+    part = target.with_suffix(".fmu.part")
+    try:
+        shutil.copyfile(source, part)
+        os.replace(part, target)
+    except BaseException:
+        part.unlink(missing_ok=True)
+        raise
 
 
 def fmu_version_info(out_dir: Path, fmi_version: int = 2) -> dict[str, str]:
@@ -472,14 +483,18 @@ def _zip_entries(fmu: Path) -> dict[str, bytes]:
 
 def _write_zip(fmu: Path, entries: dict[str, bytes]) -> None:
     tmp = fmu.with_suffix(".tmp")
-    with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as zf:
-        for fname, data in entries.items():
-            info = zipfile.ZipInfo(fname, date_time=time.localtime()[:6])
-            info.compress_type = zipfile.ZIP_DEFLATED
-            # rw-r--r-- (rwxr-xr-x for the shared libraries): unpacked, the umask decides (writestr's 0600 did not)
-            info.external_attr = (0o755 if fname.endswith(".so") else 0o644) << 16
-            zf.writestr(info, data)
-    os.replace(tmp, fmu)
+    try:
+        with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+            for fname, data in entries.items():
+                info = zipfile.ZipInfo(fname, date_time=time.localtime()[:6])
+                info.compress_type = zipfile.ZIP_DEFLATED
+                # rw-r--r-- (rwxr-xr-x for the shared libraries): unpacked, the umask decides (writestr's 0600 did not)
+                info.external_attr = (0o755 if fname.endswith(".so") else 0o644) << 16
+                zf.writestr(info, data)
+        os.replace(tmp, fmu)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def computed_at_initialisation(variable) -> bool:

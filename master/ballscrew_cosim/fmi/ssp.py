@@ -56,6 +56,7 @@ from ballscrew_rig.friction_curve import friction_curve_speeds_rad_s
 from .backend import (FloatVariable, coupling_variables, curve_variable, mechanical_parameters_fmi,
                       read_coupling_table, thermal_parameters_fmi)
 from ..coupling.protocol import COUPLING_COMPONENTS
+from ..output_folder import is_no_space, no_space_error
 from ..scenario import Scenario
 
 NS = {
@@ -282,10 +283,17 @@ def export_ssp(scenario: Scenario, out_path: Path, fmus: dict[str, Path] | None 
     counts = {c: len(table[c]) for c in COUPLING_COMPONENTS}
     params = ssp_parameters(scenario)
     tmp = out_path.with_suffix(".ssp.part")
-    with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as zf:
-        zf.writestr("SystemStructure.ssd", _ssd(scenario, counts, step))
-        for name, fmu in FMU_NAMES.items():
-            zf.write(fmus[fmu], f"resources/{fmu}.fmu")
-            zf.writestr(f"resources/{name}.ssv", _ssv(params[name], fmu_start_values(fmus[fmu])))
-    tmp.replace(out_path)
+    try:
+        with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+            zf.writestr("SystemStructure.ssd", _ssd(scenario, counts, step))
+            for name, fmu in FMU_NAMES.items():
+                zf.write(fmus[fmu], f"resources/{fmu}.fmu")
+                zf.writestr(f"resources/{name}.ssv", _ssv(params[name], fmu_start_values(fmus[fmu])))
+        tmp.replace(out_path)
+    except BaseException as exc:
+        tmp.unlink(missing_ok=True)   # the previous package (if any) is kept as it was
+        if is_no_space(exc):
+            raise no_space_error(out_path, exc, "no part of the package is left; a previous file there is kept") \
+                from None
+        raise
     return out_path
