@@ -149,9 +149,11 @@ def write_plots(sweep: Sweep, df: pd.DataFrame, plot_dir: Path) -> list[Path]:
     rows = df[(df["status"] == "ok") & np.isclose(df["axial_load_N"].astype(float), load)]
     if rows.empty:
         return []
+    axes = [k for k in sweep.axes if rows[k].nunique() > 1]
+    if not axes:  # one value per axis: nothing to plot against (and no empty plots folder)
+        return []
     plot_dir.mkdir(parents=True, exist_ok=True)
     paths = []
-    axes = [k for k in sweep.axes if rows[k].nunique() > 1]
     for key in axes:
         fig, panels = plt.subplots(1, 2, figsize=(12, 4.2), layout="constrained")
         for ax, (col, label) in zip(panels, QUANTITIES):
