@@ -27,6 +27,12 @@ from ballscrew_rig.vocabulary import FMI_VERSIONS  # noqa: E402
 
 EXIT_OK, EXIT_SOLVER_FAILURE, EXIT_USER_ERROR, EXIT_INTERRUPTED = 0, 1, 2, 130
 
+# At import, not in main(): Dask's worker processes import this module again (multiprocessing spawn
+# runs the console script as __mp_main__), and a relaunched tracker may be theirs.
+from .interrupts import quiet_resource_tracker  # noqa: E402
+
+quiet_resource_tracker()
+
 
 def _output_file(option: str, value: str) -> Path:
     """A file the command will write: its folder must exist and it must not be a folder."""

@@ -78,3 +78,43 @@ def guard_calls(side: Any, on_call: dict[str, Any] | None = None) -> Any:  # noq
 
         setattr(side, name, call)
     return side
+
+
+def quiet_resource_tracker() -> None:
+    """Keep the multiprocessing resource tracker (started by Dask's local cluster) off the terminal.
+
+    A tracker killed under a run is relaunched by the next semaphore call, and the new one printed a
+    ``KeyError`` traceback for every semaphore the dead one had registered (CPython 3.11,
+    ``multiprocessing/resource_tracker.py`` ``main``), after a ``UserWarning``. With this, a tracker
+    starts with its stderr on ``/dev/null`` and a relaunch says so in one line. Idempotent; it
+    wraps the process's tracker (``resource_tracker._resource_tracker``, no public hook exists).
+    """
+    import os
+    import sys
+    import warnings
+    from multiprocessing import resource_tracker
+
+    tracker = resource_tracker._resource_tracker
+    original = tracker.ensure_running
+    if getattr(original, "quiet", False):
+        return
+
+    def ensure_running() -> None:
+        if tracker._fd is not None and tracker._check_alive():
+            return  # running: nothing to start, fd 2 untouched
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            devnull, saved = os.open(os.devnull, os.O_WRONLY), os.dup(2)
+            try:
+                os.dup2(devnull, 2)  # the tracker inherits fd 2 when it is spawned
+                original()
+            finally:
+                os.dup2(saved, 2)
+                os.close(saved)
+                os.close(devnull)
+        if any("died unexpectedly" in str(w.message) for w in caught):
+            print("warning: the multiprocessing resource tracker was killed; a new one runs (semaphores the old one "
+                  "tracked may stay in /dev/shm until reboot)", file=sys.stderr)
+
+    ensure_running.quiet = True  # type: ignore[attr-defined]
+    tracker.ensure_running = ensure_running
