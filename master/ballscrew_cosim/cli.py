@@ -315,7 +315,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--tolerance-K", type=float, default=0.01, help="sensor tolerance [K] (default 0.01)")
     p.add_argument("--backend", choices=["fmu", "inprocess"], default="inprocess",
                    help="the model objects in-process (default) or the FMUs through FMPy")
-    p.add_argument("--out", help="output folder (default: results/<scenario name>/convergence)")
+    p.add_argument("--out", help="output folder (default: results/<scenario name>_convergence)")
     p.set_defaults(func=_cmd_convergence)
 
     p = sub.add_parser("export-ssp", help="write an SSP package (both FMUs, connections, parameters)")
