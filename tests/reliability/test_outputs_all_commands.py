@@ -107,9 +107,11 @@ def test_a_full_disk_is_one_message_and_keeps_the_previous_output(small_disk, tm
     first = ballscrew(*args)
     assert first.returncode == 0, first.stderr
     before = {str(p.relative_to(out)): p.read_bytes() for p in sorted(out.rglob("*")) if p.is_file()}
-    if command == "sweep":  # a new run of the same sweep must write again
-        for summary in out.glob("runs/*/summary.json"):
-            summary.unlink()
+    if command == "sweep":  # a new run of the same sweep must write its run folder again
+        import shutil
+
+        for run_folder in out.glob("runs/*"):
+            shutil.rmtree(run_folder)
         before = {str(p.relative_to(out)): p.read_bytes() for p in sorted(out.rglob("*")) if p.is_file()}
     fill(2)  # the lock file and the staging folder fit, the results do not
     one_message(ballscrew(*args), 2, str(out), "No space left")
@@ -123,10 +125,11 @@ def test_a_full_disk_is_one_message_and_keeps_the_previous_output(small_disk, tm
         new = {k for k in after if k not in before}
         assert {k: v for k, v in after.items() if k not in tables and k not in new} == \
             {k: v for k, v in before.items() if k not in tables}
-        for name in new:  # only a finished run's sealed summary may be new
-            assert name.endswith("summary.json"), name
-            doc = json.loads(after[name])
-            assert doc["sweep_run"]["sha256"] == summary_digest(doc)
+        for name in new:  # only a run's files, each whole (leftovers() below); a summary only sealed
+            assert name.startswith("runs/"), name
+            if name.endswith("summary.json"):
+                doc = json.loads(after[name])
+                assert doc["sweep_run"]["sha256"] == summary_digest(doc)
         assert list(pd.read_csv(out / "results.csv")["run_id"]) == \
             list(pd.read_csv(out / "plan.csv")["run_id"].repeat(2))  # two load cases per run
     else:
