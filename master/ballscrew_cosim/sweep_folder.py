@@ -108,8 +108,11 @@ def _check_identity(out: Path, identity: str) -> None:
     except (OSError, ValueError, yaml.YAMLError):
         doc = None
     found = doc.get("sweep_id") if isinstance(doc, dict) else None
+    name = doc.get("name") if isinstance(doc, dict) else None
+    if found is None:
+        raise _refuse(out, f"holds a sweep.resolved.yaml without a plan identity (sweep '{name}' of an earlier "
+                           "version, or a damaged file), so whose runs it holds is unknown")
     if found != identity:
-        name = doc.get("name") if isinstance(doc, dict) else None
         raise _refuse(out, f"holds the runs of another sweep ('{name}', plan {found}; this one is plan {identity})")
 
 
