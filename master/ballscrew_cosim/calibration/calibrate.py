@@ -298,8 +298,12 @@ def calibrate_from_file(path: Path, scheduler: str | None = None, out_dir: Path 
                              "(rig values from a cold load test), or no 'stage' key (a thermal PSO stage)")
     if raw.get("stage") == "mechanical":
         return _calibrate_mechanical_staged(Path(path), out_dir)
+    from ..output_folder import reported_if_full
+
     cal = load_calibration(path)
-    return calibrate(cal, scheduler=scheduler, out_dir=out_dir, resume=resume)
+    with reported_if_full(out_dir or cal.output_path(), "the checkpoint of the last whole iteration is kept "
+                                                         "(the calibration resumes from it)"):
+        return calibrate(cal, scheduler=scheduler, out_dir=out_dir, resume=resume)
 
 
 def _calibrate_mechanical_staged(path: Path, out_dir: Path | None) -> dict:
