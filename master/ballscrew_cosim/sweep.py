@@ -19,7 +19,7 @@ Outputs in ``OUT``: ``plan.csv`` (combination -> run id and axis values), ``swee
 ``runs/<id>/`` (``scenario.yaml``, ``rig.yaml``, ``summary.json`` or ``failure.json``,
 ``timeseries.csv``, ``exchanges.csv``, ``scenario.resolved.yaml``), ``results.parquet`` and
 ``results.csv`` (one row per combination and load case, :mod:`ballscrew_cosim.sweep_report`),
-``plots/*.png`` and ``sweep_summary.json``.
+``plots/*.png``, ``sweep_summary.json`` and ``report.html`` (:mod:`ballscrew_cosim.results.sweep_page`).
 """
 from __future__ import annotations
 
@@ -74,7 +74,8 @@ def execute_run(run_id: str, scenario_text: str, rig_text: str, backend: str) ->
         (folder / "rig.yaml").write_text(rig_text, encoding="utf-8")
         try:
             scenario = _load_run_scenario(folder / "scenario.yaml", rig_text)
-            out["summary"] = run_scenario(scenario, folder / "out", backend=backend, progress=False)
+            # no report.html per run (about 2 s each): the sweep folder gets one page for all runs
+            out["summary"] = run_scenario(scenario, folder / "out", backend=backend, progress=False, report=False)
         except (SolverFailure, ConvergenceError) as exc:
             out.update(status="solver_failure", message=str(exc))
         except UserInputError as exc:
@@ -235,6 +236,9 @@ def _run_sweep_locked(sweep: Sweep, out_dir: Path, *, scheduler: str | None, wor
         "plots": [str(p) for p in plots],
     }
     write_json_atomically(out_dir / "sweep_summary.json", result)
+    from .results.sweep_page import write_sweep_report
+
+    write_sweep_report(out_dir)  # from the files above: one page for the whole sweep
     return result
 
 

@@ -141,7 +141,8 @@ class PlannedRun:
     values: dict[str, Any]
     run_id: str
     axial_loads_N: tuple[float, ...]
-    load_case_nut_position_m: float
+    load_case_nut_positions_m: tuple[float, float]
+    """(cold, warm) test-nut centre of the load cases (:attr:`Scenario.load_case_nut_positions_m`)."""
     speed_final_rpm: float
     fmi_version: int
     base: _Base = field(repr=False)
@@ -309,7 +310,7 @@ def _plan_run(base: _Base, index: int, values: dict[str, Any], what: str) -> Pla
     rig_digest = hashlib.sha256(rig_text.encode("utf-8")).hexdigest()
     return PlannedRun(index=index, values=values, run_id=run_hash(scenario, rig_digest, base.spec.backend),
                       axial_loads_N=tuple(float(f) for f in scenario.load_cases.axial_loads_N),
-                      load_case_nut_position_m=float(scenario.load_case_nut_position_m),
+                      load_case_nut_positions_m=scenario.load_case_nut_positions_m,
                       speed_final_rpm=abs(scenario.cycle().spindle_speed(scenario.duration_s)) * RAD_S_TO_RPM,
                       fmi_version=int(scenario.fmu.fmi_version), base=base)
 

@@ -29,7 +29,8 @@ from ballscrew_rig import UserInputError
 
 from .output_folder import _kind
 
-SWEEP_FILES = frozenset({"plan.csv", "sweep.resolved.yaml", "results.csv", "results.parquet", "sweep_summary.json"})
+SWEEP_FILES = frozenset({"plan.csv", "sweep.resolved.yaml", "results.csv", "results.parquet", "sweep_summary.json",
+                         "report.html"})
 SWEEP_PLOTS, SWEEP_RUNS = "plots", "runs"
 RUN_ENTRY_FILES = frozenset({"scenario.yaml", "rig.yaml", "summary.json", "failure.json", "timeseries.csv",
                              "exchanges.csv", "scenario.resolved.yaml"})

@@ -7,9 +7,10 @@ the axis key, its unit in the key), then per load case ``axial_load_N``, ``displ
 ``preload_warm_N``, ``preload_loss_N`` (cold - warm; negative: the warm drive gained preload),
 ``preload_loss_pct``, ``stiffness_cold_N_um`` and ``stiffness_warm_N_um`` (load / displacement),
 ``sensor_displacement_cold_um`` and ``sensor_displacement_warm_um`` (what the rig's displacement
-sensor reads, beside the MTPlus ``displacement_*_um``), ``load_case_nut_position_mm`` (where the cold
-and the warm load cases are both solved: ``load_cases.nut_position_m``, default the middle of the
-travel), ``speed_final_rpm`` (the spindle speed at the end),
+sensor reads, beside ``displacement_*_um``, the test nut relative to the thread next to it),
+``cold_nut_position_mm`` and ``warm_nut_position_mm`` (where the load cases are solved: where the
+cycle starts and where it ends, or both at ``load_cases.nut_position_m``), ``speed_final_rpm`` (the
+spindle speed at the end),
 the nut friction torque (``nut_friction_torque_Nm`` fed to the thermal model at the end, and the
 mechanical model's cold and warm values), the final sensors ``T1_degC`` .. ``T18_degC``, the heat
 flows of the last increment ``*_W``, ``energy_balance_error``, ``stored_energy_J``, ``coupling_method``,
@@ -34,7 +35,7 @@ from .coupling.protocol import SENSOR_NAMES
 from .sweep_config import Sweep
 
 RESULT_COLUMNS = (
-    "axial_load_N", "load_case_nut_position_mm", "speed_final_rpm", "displacement_cold_um", "displacement_warm_um",
+    "axial_load_N", "cold_nut_position_mm", "warm_nut_position_mm", "speed_final_rpm", "displacement_cold_um", "displacement_warm_um",
     "thermal_displacement_um", "sensor_displacement_cold_um", "sensor_displacement_warm_um",
     "preload_cold_N", "preload_warm_N", "preload_loss_N", "preload_loss_pct",
     "stiffness_cold_N_um", "stiffness_warm_N_um",
@@ -50,7 +51,8 @@ def build_table(sweep: Sweep, records: dict[str, dict[str, Any]]) -> pd.DataFram
         rec = records.get(run.run_id, {"status": "not_run", "message": "", "summary": None, "reused": False})
         head = {"combination": run.index, "run_id": run.run_id, "status": rec["status"],
                 "message": rec.get("message", ""), "reused": bool(rec.get("reused", False))}
-        where = {"load_case_nut_position_mm": 1000.0 * run.load_case_nut_position_m,
+        where = {"cold_nut_position_mm": 1000.0 * run.load_case_nut_positions_m[0],
+                 "warm_nut_position_mm": 1000.0 * run.load_case_nut_positions_m[1],
                  "speed_final_rpm": run.speed_final_rpm}
         summary = rec.get("summary")
         if summary is None:

@@ -221,10 +221,11 @@ def test_figures_are_drawn_without_pyplot(cli_folder):
             "print([sum(len(a.lines) for a in f.axes) for f in figs], 'matplotlib.pyplot' in sys.modules)")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, check=False)
     assert proc.returncode == 0, proc.stderr
-    # 18 sensors; MTPlus and sensor, cold and warm; stored, heat in - out, the error; torque to thermal, at exchanges
+    # 18 sensors; the displacement cold and warm (the shipped rig's sensor reads it: no second pair of
+    # lines); stored, heat in - out, the error; torque to thermal, at exchanges
     lines, pyplot = proc.stdout.split("] ")
     counts = [int(x) for x in lines.strip("[").split(",")]
-    assert counts == [18, 4, 3, 2]
+    assert counts == [18, 2, 3, 2]
     assert pyplot.strip() == "False"
 
 

@@ -61,14 +61,18 @@ def displacement_figure(summary: dict[str, Any]) -> Any:
     loads = np.array([c["axial_load_N"] for c in cases], dtype=float)
     fig = _figure((8, 4.5))
     ax = fig.subplots()
+    uncertainty = summary.get("uncertainty") or {}
+    draw_band = uncertainty.get("band_meaningful", True)  # a band its warnings call meaningless is not drawn
+    sensor_differs = summary.get("displacement_sensor") != "thread_at_test_nut"
     for which, marker in (("cold", "o"), ("warm", "s")):
-        line, = ax.plot(loads, [c[f"displacement_{which}_um"] for c in cases], f"{marker}-", label=f"{which} (MTPlus)")
-        if all(f"sensor_displacement_{which}_um" in c for c in cases):
+        line, = ax.plot(loads, [c[f"displacement_{which}_um"] for c in cases], f"{marker}-",
+                        label=f"{which} (test nut to the thread next to it)")
+        if sensor_differs and all(f"sensor_displacement_{which}_um" in c for c in cases):
             ax.plot(loads, [c[f"sensor_displacement_{which}_um"] for c in cases], f"{marker}--", mfc="none",
                     color=line.get_color(), label=f"{which}, the rig's displacement sensor reads")
-        if all(f"displacement_{which}_um_band" in c for c in cases):
+        if draw_band and all(f"displacement_{which}_um_band" in c for c in cases):
             band = np.array([c[f"displacement_{which}_um_band"] for c in cases], dtype=float)
-            sigma = (summary.get("uncertainty") or {}).get("sigma", "")
+            sigma = uncertainty.get("sigma", "")
             ax.fill_between(loads, band[:, 0], band[:, 1], color=line.get_color(), alpha=0.25, lw=0,
                             label=f"{which} band (+/- {sigma} sigma)")
     ax.set_xlabel("axial load on the test nut [N]")

@@ -122,8 +122,8 @@ def _nut_positions_text(summary: dict[str, Any]) -> str:
     where = " and ".join(f"{pos[k] * 1000:.1f} mm ({k})" for k in ("cold", "warm")
                          if isinstance(pos.get(k), (int, float)))
     sensor = summary.get("displacement_sensor")
-    return (f"<p>Test nut at {esc(where or 'an unknown position')}. MTPlus: the test nut relative to the thread "
-            "next to it; sensor: what the rig's displacement sensor reads"
+    return (f"<p>Test nut at {esc(where or 'an unknown position')}. Displacement: the test nut relative to the "
+            "thread next to it; sensor: what the rig's displacement sensor reads"
             + (f" (mounted on the {esc(sensor)})" if sensor else "") + ".</p>")
 
 
