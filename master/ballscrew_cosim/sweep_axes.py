@@ -128,7 +128,12 @@ def parse_axis(value: Any, model: type[StrictModel], key: str, where: str) -> An
         if err.get("type") == "extra_forbidden":
             raise UserInputError(f"{where}: unknown key '{full}'. allowed keys here: "
                                  f"{', '.join(model.model_fields)}") from None
+        if err.get("type") == "missing":
+            raise UserInputError(f"{where}: key '{key}' has no '{sub}'; allowed: a mapping with keys "
+                                 f"{', '.join(model.model_fields)}") from None
         msg = str(err.get("msg", "invalid value")).removeprefix("Value error, ")
+        if "allowed" not in msg:  # pydantic's own text (a type, a bound) names no alternative
+            msg = f"{msg}; allowed: a mapping with keys {', '.join(model.model_fields)} of valid values"
         raise UserInputError(f"{where}: key '{full}' has value {_short(err.get('input'))}; {msg}") from None
     return axis.values() if isinstance(axis, RangeAxis) else axis
 

@@ -573,9 +573,11 @@ def load_rig(path: Path | str, overlay: Path | str | None = None) -> Rig:
         from .overlay import apply_overlay
         raw = apply_overlay(raw, overlay)
     plain, sources = strip_sources(raw)
-    rig = validate_or_raise(Rig, plain, f"rig file '{path}'")
-    from .rig_checks import check_rig  # geometry across sections (issue 13)
-    check_rig(rig, f"rig file '{path}'")
+    # a value from the overlay is named with the overlay: that is the file the user must change
+    where = f"rig file '{path}'" + (f" with overlay '{overlay}'" if overlay is not None else "")
+    rig = validate_or_raise(Rig, plain, where)
+    from .rig_checks import check_rig  # geometry across sections
+    check_rig(rig, where)
     rig._sources = sources
     rig._path = path.resolve()
     return rig

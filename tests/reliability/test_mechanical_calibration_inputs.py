@@ -81,3 +81,15 @@ def test_a_displacement_sensor_off_the_rig_is_refused_by_validate_and_calibrate(
     r = _cli("calibrate", cal, "--out", tmp_path / "out", cwd=tmp_path)
     assert r.returncode == 2 and f"displacement_sensor.{key}" in r.stderr, r.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_an_overlay_value_the_rig_checks_refuse_names_the_overlay(tmp_path):
+    """A value that only the overlay brings in is named with the overlay file, not only the shipped
+    rig (the user has to change the overlay)."""
+    overlay = tmp_path / "ov.yaml"
+    overlay.write_text("values:\n  displacement_sensor.touch_point_z_m: {value: 5.0, source: 'assumed: test'}\n")
+    scenario = yaml.safe_load((ROOT / "scenarios" / "quick.yaml").read_text())
+    scenario["rig_overlay"] = str(overlay)
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump(scenario))
+    r = _cli("validate", tmp_path / "s.yaml", cwd=tmp_path)
+    assert r.returncode == 2 and str(overlay) in r.stderr and "touch_point_z_m" in r.stderr, r.stderr

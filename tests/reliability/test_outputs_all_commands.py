@@ -199,7 +199,8 @@ def test_mechanical_calibration_is_written_whole_and_names_its_final_files(tmp_p
     proc = ballscrew("calibrate", str(mechanical_calibration(tmp_path)), "--out", str(out))
     assert proc.returncode == 0, proc.stderr
     result = json.loads((out / "result.json").read_text())
-    assert result["rig_overlay"] == str(out / "rig_overlay.yaml")  # the folder's, not the staging folder's
+    # the folder's own files by name (no staging folder's path, and the folder can move)
+    assert result["rig_overlay"] == "rig_overlay.yaml" and result["fit_table"] == "fit_table.csv"
     assert sorted(p.name for p in out.iterdir()) == ["fit.png", "fit_table.csv", "result.json", "rig_overlay.yaml"]
     assert not [p for p in tmp_path.iterdir() if ".partial-" in p.name]
 

@@ -348,9 +348,6 @@ def _calibrate_mechanical_staged(path: Path, out_dir: Path | None) -> dict:
 
     cal = load_mechanical_calibration(path)
     with OutputFolder(out_dir or cal.output_path(), MECHANICAL_CALIBRATION) as folder:
-        result = folder.relocate(calibrate_mechanical(cal, out_dir=folder.staging))
-        result_json = folder.staging / "result.json"   # it names the files it wrote: the final folder's
-        result_json.write_text(json.dumps(folder.relocate(json.loads(result_json.read_text(encoding="utf-8"))),
-                                          indent=2, allow_nan=False), encoding="utf-8")
+        result = folder.relocate(calibrate_mechanical(cal, out_dir=folder.staging))  # result.json: names only
         folder.commit()
     return result

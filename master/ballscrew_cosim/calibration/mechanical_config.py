@@ -41,6 +41,11 @@ COLUMN_LIMITS = {"axial_load_N": 1.0e6, "displacement_um": 1.0e4, "nut_position_
 """Largest magnitude of each load-test column: a ball-screw load test is within 1 MN and 1 cm."""
 
 
+STIFFNESS_KEYS = ("preload.force_N", "nuts.test_nut.contact_angle_deg", "nuts.test_nut.groove_conformity",
+                  "spindle.thread.groove_conformity", "preload.spacer_stiffness_N_m",
+                  "materials.steel.youngs_modulus_Pa", "load_test.force_offset_N")
+"""Rig values that move a cold load curve alike (the Hertz stiffness and the offset): the report
+names those a calibration holds at their sourced rig values."""
 NOT_READ = ("spindle.thread.contact_angle_deg", "spindle.thread.groove_depth_length_m")
 """Keys under the prefixes that the mechanical model does not read (it takes the nuts' contact angle)."""
 

@@ -50,6 +50,7 @@ from ballscrew_rig.validation import validate_or_raise
 from scipy.optimize import least_squares
 
 from .mechanical_config import (
+    STIFFNESS_KEYS,
     FitSettings,
     MechanicalCalibrationFile,
     load_mechanical_calibration,
@@ -338,6 +339,8 @@ def calibrate_mechanical(cal: MechanicalCalibrationFile, out_dir: Path | None = 
     log(f"mechanical calibration '{cal.name}': {len(p.names)} parameters {p.names}, {len(p.loads_N)} load points, "
         f"{cal.fit.starts} starts; the model reads the rig's displacement sensor (mount {sensor}), cold, test nut "
         f"at {positions} mm")
+    held = held_values(cal, p)
+    log("held at the rig's values: " + "; ".join(f"{k} = {v['value']:.6g} ({v['source']})" for k, v in held.items()))
     f = fit(p, cal.fit, log=log)
     id_ = f.ident
     log(id_.statement)
@@ -346,6 +349,7 @@ def calibrate_mechanical(cal: MechanicalCalibrationFile, out_dir: Path | None = 
         "name": cal.name, "stage": "mechanical", "sensor": sensor, "data": cal.data_path().name,
         "data_sha256": file_sha256(cal.data_path()), "rig": cal.rig_path.name, "rig_sha256": file_sha256(cal.rig_path),
         "nut_positions_m": sorted({float(z) for z in p.positions_m}),
+        "held_at_rig_values": held,
         "date": today, "parameters": p.names, "load_points": len(p.loads_N),
         "rig_values": {n: float(v) for n, v in zip(p.names, x_rig)},
         "calibrated_values": {n: float(v) for n, v in zip(p.names, f.values)},
@@ -364,9 +368,23 @@ def calibrate_mechanical(cal: MechanicalCalibrationFile, out_dir: Path | None = 
     if report_outputs:
         result.update(write_outputs(cal, p, f, out, today=today))
     result["wall_s"] = time.perf_counter() - t0
-    (out / "result.json").write_text(json.dumps(result, indent=2, allow_nan=False), encoding="utf-8")
+    # the file names its own folder's files by name, so the folder can move (it ships in scenarios/)
+    on_disk = {k: (Path(v).name if k in ("fit_table", "rig_overlay") else [Path(x).name for x in v] if k == "plots"
+                   else v) for k, v in result.items()}
+    (out / "result.json").write_text(json.dumps(on_disk, indent=2, allow_nan=False), encoding="utf-8")
     result["result_json"] = str(out / "result.json")
     return result
+
+
+def held_values(cal: MechanicalCalibrationFile, p: MechanicalProblem) -> dict[str, dict]:
+    """The stiffness-like rig values (:data:`STIFFNESS_KEYS`) this calibration does not fit, with
+    their rig value and source: what the fitted values are conditional on."""
+    from ballscrew_rig.rig import load_rig
+
+    fitted = {key for name in p.names for key in p.targets[name]}
+    sources = load_rig(cal.rig_path).sources
+    return {k: {"value": _get(p.plain_rig, k), "source": sources.get(k, "")} for k in STIFFNESS_KEYS
+            if k not in fitted}
 
 
 def _finite_or_none(value: float) -> float | None:
