@@ -86,6 +86,7 @@ def test_the_calibration_recovers_a_twin_of_the_rig_test(tmp_path):
     doc = yaml.safe_load(CALIBRATION.read_text())
     doc["rig"] = str(default_rig_path())
     doc["load_test"]["data"] = "twin.csv"
+    doc["fit"]["starts"] = 1  # the real file's other starts end at the same optimum (its result.json)
     (tmp_path / "twin.yaml").write_text(yaml.safe_dump(doc, sort_keys=False))
     cal = load_mechanical_calibration(tmp_path / "twin.yaml")
     p = MechanicalProblem.from_file(cal)
