@@ -41,6 +41,23 @@ from .balls import NUT, SCREW
 ROELANDS_P0_PA = 1.96e8
 """Roelands pressure constant: 1 / 5.1e-9 Pa."""
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(12)
+_ROLLING_NEWTON_STEPS = 6
+"""Newton steps of :func:`pure_rolling_distance` (quadratic from |y - y*| < 0.01: round-off after 4)."""
+
+
+def _drilling_quadrature():
+    """Points (rho, cos phi, sin phi, sqrt(1 - rho^2)) and weights (rho w_rho w_phi) of the 12 x 12
+    Gauss-Legendre rule on the quarter ellipse in elliptic polar coordinates (flattened, 144)."""
+    rho = 0.5 * (_GL_X + 1)            # radial in [0, 1]
+    phi = 0.25 * np.pi * (_GL_X + 1)   # angle in [0, pi/2]
+    wr, wp = 0.5 * _GL_W, 0.25 * np.pi * _GL_W
+    R, P = np.meshgrid(rho, phi, indexing="ij")
+    Wt = (np.outer(wr, wp) * R).ravel()   # Jacobian rho (times a b in the moment)
+    R, P = R.ravel(), P.ravel()
+    return R * np.cos(P), R * np.sin(P), np.sqrt(np.clip(1 - R ** 2, 0, None)), Wt
+
+
+_DRILL_X, _DRILL_Z, _DRILL_P, _DRILL_W = _drilling_quadrature()
 
 
 # --------------------------------------------------------------------------- lubricant and geometry
@@ -110,16 +127,20 @@ def pure_rolling_distance(a_m, ball_diameter_m):
     """Distance d of the pure-rolling points from the contact centre, root of Eq. 17 in (0, a) [m].
 
     d^5 - 5/3 d^3 (D^2 + a^2) + 5 d D^2 a^2 - 5/3 D^2 a^3 = 0 with D the ball diameter
-    (test_rig.md erratum); solved by bisection (f(0) < 0 < f(a) for a < D). About 0.347 a.
+    (test_rig.md erratum). In y = d / a and e = (a / D)^2 this is
+    g(y) = e y^5 - 5/3 (1 + e) y^3 + 5 y - 5/3 = 0, with g(0) < 0 < g(1) for e < 1 and g' > 0 on
+    (0, 1): Newton from the Heathcote value y = 0.347 (e -> 0) converges monotonically (g is concave
+    there) to round-off in a few steps, all contacts at once. About 0.347 a.
     """
     a = np.asarray(a_m, float)
-    D2 = ball_diameter_m ** 2
-    lo, hi = np.zeros_like(a), a.copy()
-    for _ in range(50):
-        d = 0.5 * (lo + hi)
-        f = d ** 5 - 5 / 3 * d ** 3 * (D2 + a ** 2) + 5 * d * D2 * a ** 2 - 5 / 3 * D2 * a ** 3
-        lo, hi = np.where(f < 0, d, lo), np.where(f < 0, hi, d)
-    return 0.5 * (lo + hi)
+    e = (a / ball_diameter_m) ** 2
+    y = np.full_like(a, 0.3473)
+    for _ in range(_ROLLING_NEWTON_STEPS):
+        y2 = y * y
+        g = ((e * y2 - 5 / 3 * (1 + e)) * y2 + 5) * y - 5 / 3
+        dg = (5 * e * y2 - 5 * (1 + e)) * y2 + 5
+        y = y - g / dg
+    return y * a
 
 
 def lubricant_film_factor(composite_roughness_m):
@@ -160,7 +181,7 @@ def steinert(ch, omega_rad_s, *, ball_diameter_m, pitch_diameter_m, conformity, 
     k = np.where(b > 0, a / np.where(b > 0, b, 1.0), ch.ellipticity)
     D = ball_diameter_m
     speeds = np.abs(np.asarray(omega_rad_s, float))
-    Rx, Ry = rolling_radii(D, pitch_diameter_m, conformity, ch.contact_angle_rad, helix_angle_rad)
+    Rx, _Ry = rolling_radii(D, pitch_diameter_m, conformity, ch.contact_angle_rad, helix_angle_rad)
     u, roll_ratio, spin_ratio = kinematics(D, pitch_diameter_m, ch.contact_angle_rad, speeds)   # u (..., n)
     eta0 = lubricant_dynamic_viscosity(lubricant, lubricant_temperature_K)
     alpha_p = lubricant.pressure_viscosity_coefficient_1_Pa
@@ -225,17 +246,13 @@ def drilling_ehd_moment(a, b, p_max, h, spin_speed, *, eta0, alpha_p, limiting_s
     M(s) = 4 a b [sum_{t_j <= s} c_L p_j r_j w_j + s sum_{t_j > s} eta_j r_j^2 w_j]
     (h = 0: s = inf, all capped).
     """
-    rho = 0.5 * (_GL_X + 1)            # radial in [0, 1]
-    phi = 0.25 * np.pi * (_GL_X + 1)   # angle in [0, pi/2]
-    wr, wp = 0.5 * _GL_W, 0.25 * np.pi * _GL_W
-    R, P = np.meshgrid(rho, phi, indexing="ij")
-    Wt = (np.outer(wr, wp) * R).ravel()   # Jacobian rho (times a b below)
-    R, P = R.ravel(), P.ravel()
+    Wt = _DRILL_W
+    a, b, p_max = np.broadcast_arrays(*(np.asarray(v, float) for v in (a, b, p_max)))
     a_, b_ = a[..., None], b[..., None]
-    x = b_ * R * np.cos(P)
-    z = a_ * R * np.sin(P)
+    x = b_ * _DRILL_X
+    z = a_ * _DRILL_Z
     r = np.sqrt(x ** 2 + z ** 2)
-    p = p_max[..., None] * np.sqrt(np.clip(1 - R ** 2, 0, None))
+    p = p_max[..., None] * _DRILL_P
     eta = roelands_viscosity(eta0, p, alpha_p)
     fluid = eta * r * r * Wt                          # fluid shear moment per unit s = omega_B / h
     capped = limiting_shear_coefficient * p * r * Wt  # capped shear moment
@@ -247,12 +264,21 @@ def drilling_ehd_moment(a, b, p_max, h, spin_speed, *, eta0, alpha_p, limiting_s
     fluid_above = np.concatenate([np.cumsum(fluid[..., ::-1], axis=-1)[..., ::-1], zero], axis=-1)  # j >= k
     with np.errstate(divide="ignore", invalid="ignore"):
         s = np.where(h > 0, spin_speed / np.where(h > 0, h, 1.0), np.inf)
-    k = np.sum(t <= s[..., None], axis=-1)[..., None]   # number of capped points per contact and speed
-    shape = k.shape[:-1] + capped_below.shape[-1:]
-    fluid_k = np.take_along_axis(np.broadcast_to(fluid_above, shape), k, axis=-1)[..., 0]
-    capped_k = np.take_along_axis(np.broadcast_to(capped_below, shape), k, axis=-1)[..., 0]
+    contacts = a.size
+    s_flat = np.broadcast_to(s, np.broadcast_shapes(s.shape, a.shape)).reshape(-1, contacts)   # (speeds, contacts)
+    t_flat = t.reshape(contacts, -1)
+    # number of capped points per speed and contact: t is sorted per contact (one binary search each)
+    k = np.empty(s_flat.shape, dtype=np.intp)
+    for c in range(contacts):
+        k[:, c] = np.searchsorted(t_flat[c], s_flat[:, c], side="right")
+    cols = np.arange(contacts)[None, :]
+    fluid_k = fluid_above.reshape(contacts, -1)[cols, k].reshape(s_flat.shape)
+    capped_k = capped_below.reshape(contacts, -1)[cols, k].reshape(s_flat.shape)
+    shape = np.broadcast_shapes(s.shape, a.shape)
+    s_b = s_flat.reshape(shape)
+    fluid_k, capped_k = fluid_k.reshape(shape), capped_k.reshape(shape)
     with np.errstate(invalid="ignore"):   # s = inf only where fluid_k = 0
-        return 4 * a * b * (capped_k + np.where(fluid_k > 0, s * fluid_k, 0.0))
+        return 4 * a * b * (capped_k + np.where(fluid_k > 0, s_b * fluid_k, 0.0))
 
 
 # --------------------------------------------------------------------------- Olaru
@@ -334,10 +360,10 @@ def nut_friction_torque(model, ch, omega_rad_s, element_T: dict, *, friction_mod
         return out + ({},) if details else out
     th = rig.spindle.thread
     T_oil = o.lubricant_temperature_K if o.lubricant_temperature_K is not None else float(np.mean(element_T["nut"]))
-    kw = dict(ball_diameter_m=th.ball_diameter_m, pitch_diameter_m=th.nominal_diameter_m,
-              conformity=(th.groove_conformity, rig.nuts.test_nut.groove_conformity),
-              helix_angle_rad=th.helix_angle_rad, E_eff=model.E / (1 - model.nu ** 2), lubricant=rig.lubricant,
-              lubricant_temperature_K=T_oil)
+    kw = {"ball_diameter_m": th.ball_diameter_m, "pitch_diameter_m": th.nominal_diameter_m,
+              "conformity": (th.groove_conformity, rig.nuts.test_nut.groove_conformity),
+              "helix_angle_rad": th.helix_angle_rad, "E_eff": model.E / (1 - model.nu ** 2), "lubricant": rig.lubricant,
+              "lubricant_temperature_K": T_oil}
     if fm == "steinert":
         t, comps, diag = steinert(ch, omega_rad_s, params=rig.friction.steinert, adjusted=adjusted,
                                   limiting_shear_coefficient=o.limiting_shear_stress_coefficient, **kw)
