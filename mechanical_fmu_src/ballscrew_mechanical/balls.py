@@ -80,7 +80,10 @@ class BallSet:
         return (self.conformity_screw + self.conformity_nut - 1.0) * self.ball_diameter_m
 
     def contact_constants(self, contact_angle_rad):
-        """Hertz geometry of both contacts and the series constant K(alpha) [N/m^1.5]."""
+        """Hertz geometry of both contacts and the series constant K(alpha) [N/m^1.5].
+
+        The ellipticity of the screw and the nut contacts of all balls is solved in one call,
+        started from the last call's (:func:`.hertz.ellipticity_exact`)."""
         eta = self.compliance_1_Pa
         sr_s, F_s = hertz.groove_curvatures(self.ball_diameter_m, self.pitch_diameter_m,
                                             self.conformity_screw, contact_angle_rad, True,
@@ -88,11 +91,15 @@ class BallSet:
         sr_n, F_n = hertz.groove_curvatures(self.ball_diameter_m, self.pitch_diameter_m,
                                             self.conformity_nut, contact_angle_rad, False,
                                             self.helix_angle_rad)
+        n = np.size(sr_s)
         ks = getattr(self, "_k_start", None)
         if ks is not None and ks[0].shape != np.shape(sr_s):
             ks = None
-        g_s = hertz.contact_geometry(sr_s, F_s, eta, None if ks is None else ks[0])
-        g_n = hertz.contact_geometry(sr_n, F_n, eta, None if ks is None else ks[1])
+        g = hertz.contact_geometry(np.concatenate([np.ravel(sr_s), np.ravel(sr_n)]),
+                                   np.concatenate([np.ravel(F_s), np.ravel(F_n)]), eta,
+                                   None if ks is None else np.concatenate(ks))
+        g_s, g_n = (hertz.ContactGeometry(g.sum_rho_1_m[sl], g.ellipticity[sl], g.K[sl], g.E[sl], eta)
+                    for sl in (slice(0, n), slice(n, 2 * n)))
         self._k_start = (g_s.ellipticity, g_n.ellipticity)
         return g_s, g_n, hertz.combined_stiffness(g_s.stiffness_N_m1_5, g_n.stiffness_N_m1_5)
 
@@ -229,7 +236,7 @@ def contact_characteristics(state: BallState) -> ContactCharacteristics:
     Q = state.normal_force_N
     a_s, b_s, p_s, d_s = hertz.contact_ellipse(state.geometry_screw, Q)
     a_n, b_n, p_n, d_n = hertz.contact_ellipse(state.geometry_nut, Q)
-    two = lambda x, y: np.stack([x, y], axis=1)  # noqa: E731
+    two = lambda x, y: np.stack([x, y], axis=1)
     return ContactCharacteristics(
         two(Q, Q), two(state.contact_angle_rad, state.contact_angle_rad), two(a_s, a_n), two(b_s, b_n),
         two(p_s, p_n), two(state.geometry_screw.ellipticity, state.geometry_nut.ellipticity), two(d_s, d_n))

@@ -45,19 +45,11 @@ _ROLLING_NEWTON_STEPS = 6
 """Newton steps of :func:`pure_rolling_distance` (quadratic from |y - y*| < 0.01: round-off after 4)."""
 
 
-def _drilling_quadrature():
-    """Points (rho, cos phi, sin phi, sqrt(1 - rho^2)) and weights (rho w_rho w_phi) of the 12 x 12
-    Gauss-Legendre rule on the quarter ellipse in elliptic polar coordinates (flattened, 144)."""
-    rho = 0.5 * (_GL_X + 1)            # radial in [0, 1]
-    phi = 0.25 * np.pi * (_GL_X + 1)   # angle in [0, pi/2]
-    wr, wp = 0.5 * _GL_W, 0.25 * np.pi * _GL_W
-    R, P = np.meshgrid(rho, phi, indexing="ij")
-    Wt = (np.outer(wr, wp) * R).ravel()   # Jacobian rho (times a b in the moment)
-    R, P = R.ravel(), P.ravel()
-    return R * np.cos(P), R * np.sin(P), np.sqrt(np.clip(1 - R ** 2, 0, None)), Wt
-
-
-_DRILL_X, _DRILL_Z, _DRILL_P, _DRILL_W = _drilling_quadrature()
+_DRILL_RHO = 0.5 * (_GL_X + 1)            # radial coordinate of the drilling rule, in [0, 1]
+_DRILL_PHI = 0.25 * np.pi * (_GL_X + 1)   # its angle, in [0, pi/2]
+_DRILL_W = np.outer(0.5 * _GL_W * _DRILL_RHO, 0.25 * np.pi * _GL_W)
+"""Weights w_rho w_phi rho (Jacobian rho; times a b in the moment) of the 12 x 12 Gauss-Legendre rule
+on the quarter ellipse in elliptic polar coordinates, (rho, phi)."""
 
 
 # --------------------------------------------------------------------------- lubricant and geometry
@@ -246,34 +238,31 @@ def drilling_ehd_moment(a, b, p_max, h, spin_speed, *, eta0, alpha_p, limiting_s
     M(s) = 4 a b [sum_{t_j <= s} c_L p_j r_j w_j + s sum_{t_j > s} eta_j r_j^2 w_j]
     (h = 0: s = inf, all capped).
     """
-    Wt = _DRILL_W
     a, b, p_max = np.broadcast_arrays(*(np.asarray(v, float) for v in (a, b, p_max)))
-    a_, b_ = a[..., None], b[..., None]
-    x = b_ * _DRILL_X
-    z = a_ * _DRILL_Z
-    r = np.sqrt(x ** 2 + z ** 2)
-    p = p_max[..., None] * _DRILL_P
+    # the pressure and so the viscosity depend on rho only: 12 values per contact, not 144
+    p = p_max[..., None] * np.sqrt(np.clip(1 - _DRILL_RHO ** 2, 0, None))          # (..., 12) over rho
     eta = roelands_viscosity(eta0, p, alpha_p)
-    fluid = eta * r * r * Wt                          # fluid shear moment per unit s = omega_B / h
-    capped = limiting_shear_coefficient * p * r * Wt  # capped shear moment
+    q = np.sqrt((b[..., None] * np.cos(_DRILL_PHI)) ** 2 + (a[..., None] * np.sin(_DRILL_PHI)) ** 2)  # over phi
+    r = _DRILL_RHO[:, None] * q[..., None, :]                                         # (..., 12, 12)
+    rW = r * _DRILL_W
+    contacts = a.size
+    fluid = (eta[..., :, None] * r * rW).reshape(contacts, -1)                # fluid shear moment per unit s = omega_B / h
+    capped = (limiting_shear_coefficient * p[..., :, None] * rW).reshape(contacts, -1)   # capped shear moment
     t = np.divide(capped, fluid, out=np.zeros_like(fluid), where=fluid > 0)   # r = 0: weight 0 either way
-    order = np.argsort(t, axis=-1)
-    t, fluid, capped = (np.take_along_axis(v, order, axis=-1) for v in (t, fluid, capped))
-    zero = np.zeros(t.shape[:-1] + (1,))
+    order = (np.argsort(t, axis=-1) + (np.arange(contacts) * t.shape[1])[:, None]).ravel()
+    t, fluid, capped = (v.ravel()[order].reshape(contacts, -1) for v in (t, fluid, capped))
+    zero = np.zeros((contacts, 1))
     capped_below = np.concatenate([zero, np.cumsum(capped, axis=-1)], axis=-1)                  # sum over j < k
     fluid_above = np.concatenate([np.cumsum(fluid[..., ::-1], axis=-1)[..., ::-1], zero], axis=-1)  # j >= k
     with np.errstate(divide="ignore", invalid="ignore"):
         s = np.where(h > 0, spin_speed / np.where(h > 0, h, 1.0), np.inf)
-    contacts = a.size
     s_flat = np.broadcast_to(s, np.broadcast_shapes(s.shape, a.shape)).reshape(-1, contacts)   # (speeds, contacts)
-    t_flat = t.reshape(contacts, -1)
     # number of capped points per speed and contact: t is sorted per contact (one binary search each)
     k = np.empty(s_flat.shape, dtype=np.intp)
     for c in range(contacts):
-        k[:, c] = np.searchsorted(t_flat[c], s_flat[:, c], side="right")
+        k[:, c] = np.searchsorted(t[c], s_flat[:, c], side="right")
     cols = np.arange(contacts)[None, :]
-    fluid_k = fluid_above.reshape(contacts, -1)[cols, k].reshape(s_flat.shape)
-    capped_k = capped_below.reshape(contacts, -1)[cols, k].reshape(s_flat.shape)
+    fluid_k, capped_k = fluid_above[cols, k], capped_below[cols, k]
     shape = np.broadcast_shapes(s.shape, a.shape)
     s_b = s_flat.reshape(shape)
     fluid_k, capped_k = fluid_k.reshape(shape), capped_k.reshape(shape)

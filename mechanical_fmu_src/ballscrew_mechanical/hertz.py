@@ -76,7 +76,8 @@ def ellipticity_hamrock_brewe(curvature_difference):
 
 
 def _curvature_difference_of_k(k):
-    """F(rho) as a function of k: [(k^2+1)E - 2K] / [(k^2-1)E] and its derivative dF/dk."""
+    """F(rho) as a function of k: [(k^2+1)E - 2K] / [(k^2-1)E], its derivative dF/dk, K(m), E(m)
+    and their derivatives dK/dk, dE/dk."""
     m = 1.0 - 1.0 / k ** 2
     K = ellipk(m)
     E = ellipe(m)
@@ -88,11 +89,21 @@ def _curvature_difference_of_k(k):
     dm = 2.0 / k ** 3
     dnum = 2 * k * E + ((k ** 2 + 1) * dE - 2 * dK) * dm
     dden = 2 * k * E + (k ** 2 - 1) * dE * dm
-    return num / den, (dnum * den - num * dden) / den ** 2, K, E
+    return num / den, (dnum * den - num * dden) / den ** 2, K, E, dK * dm, dE * dm
+
+
+FIRST_ORDER_STEP = 1e-7
+"""|d ln k| of a Newton step below which the step is the last (:func:`ellipticity_exact`)."""
 
 
 def ellipticity_exact(curvature_difference, tol=1e-12, max_iter=30, k_start=None):
     """Exact ellipticity k = a/b from F(rho) by Newton in ln k (Harris & Kotzalas Eq. 6.30).
+
+    Newton converges quadratically: once every step |d ln k| is below ``FIRST_ORDER_STEP`` (1e-7)
+    the stepped k is within ~1e-14 relative of the root, and K, E there follow from the last
+    evaluation to first order in the step (error ~ step^2 ~ 1e-14), so a start value from the
+    previous evaluation of nearly the same contacts (``k_start``) costs one evaluation of the
+    elliptic integrals, not three.
 
     Parameters
     ----------
@@ -110,11 +121,15 @@ def ellipticity_exact(curvature_difference, tol=1e-12, max_iter=30, k_start=None
     small = F < 1e-9
     k = np.where(small, 1.0 + 1e-3, k)
     for _ in range(max_iter):
-        Fk, dF, K, E = _curvature_difference_of_k(k)
+        Fk, dF, K, E, dK, dE = _curvature_difference_of_k(k)
         # Newton in x = ln k keeps k > 1
         dx = (Fk - F) / (dF * k)
         dx = np.clip(dx, -0.5, 0.5)
-        k = np.where(small, k, k * np.exp(-dx))
+        k_new = np.where(small, k, k * np.exp(-dx))
+        if not np.any(small) and np.all(np.abs(dx) < FIRST_ORDER_STEP):
+            dk = k_new - k
+            return k_new, K + dK * dk, E + dE * dk
+        k = k_new
         if np.all(np.abs(dx[~small]) < tol):
             break
     k = np.where(small, 1.0, k)
