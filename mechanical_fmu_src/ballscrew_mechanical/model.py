@@ -46,19 +46,13 @@ from ballscrew_rig.friction_curve import FrictionCurve, friction_curve_speeds_ra
 from . import beams, friction, mapping
 from .balls import SCREW, ContactCharacteristics, contact_characteristics, evaluate_balls, helical_ball_set
 from .beams import DOF_PER_NODE, RX, RY, RZ, UX, UY, UZ, BeamBody, Section
+from .equilibrium import ConvergenceError, LoadStep, SolverCounts, TangentFactor, solve_equilibrium
 from .hertz import reduced_compliance
 from .options import MechanicalOptions
 from .ring_compliance import ball_radial_compliance
 from .rigid_ring import rigid_body_operator
 
 COMPONENTS = ("spindle", "nut", "counternut")
-POLISH_STEPS = 2
-"""Newton steps after the force criterion (:meth:`MechanicalModel._polish`)."""
-
-
-class ConvergenceError(RuntimeError):
-    """A load step whose Newton iteration did not reach the force criterion, or a Static Explicit
-    result whose equilibrium residual exceeds ``explicit_residual_tolerance_N``."""
 
 
 @dataclass
@@ -183,6 +177,8 @@ class MechanicalModel:
         self._configs: dict = {}
         self._condensed: dict = {}
         self._last_state: tuple | None = None
+        self.solver_counts = SolverCounts()
+        """Work of the equilibrium iterations since the model was built (diagnostics only)."""
 
     # ------------------------------------------------------------------ geometry and structure
     def _build_bodies(self) -> None:
@@ -456,74 +452,17 @@ class MechanicalModel:
         blk = np.matmul(cfg.coefT, np.matmul(st.tangent, cfg.coef))
         return np.bincount(cfg.flat_idx.ravel(), blk.ravel(), nR * nR).reshape(nR, nR)
 
-    def _newton(self, cfg, K, f_const, u0, label: str, max_iterations: int | None = None):
-        """Newton-Raphson with backtracking line search on the residual norm; force criterion, then
-        :meth:`_polish`.
+    def _newton(self, cfg, K, f_const, u0, label: str, max_iterations: int | None = None,
+                factor: TangentFactor | None = None):
+        """One load step's Newton iteration (:func:`.equilibrium.solve_equilibrium`), optionally
+        starting with the tangent factor of the previous load step of the same solve.
 
-        Returns u, ball state, iterations, largest residual [N]. Raises :class:`ConvergenceError`
-        naming the load step, the iterations and the residual.
+        Returns u, ball state, iterations, largest residual [N] and the last tangent factor.
         """
         o = self.options
-        max_it = o.max_iterations if max_iterations is None else max_iterations
-        T = cfg.T
-        u = u0.copy()
-
-        def residual(uv, tangent):
-            st, fb, Jb = self._ball_forces(cfg, uv, tangent)
-            r = f_const - K @ uv - fb
-            return (r if T is None else T.T @ r), st, Jb
-
-        rq, st, Jb = residual(u, True)
-        for it in range(max_it + 1):
-            res = float(np.max(np.abs(rq)))
-            if res <= o.force_tolerance_N:
-                u, st, rq = self._polish(cfg, K, residual, u, st, rq)
-                return u, st, it, float(np.max(np.abs(rq)))
-            if not math.isfinite(res):  # a NaN residual never recovers: fail now, not after all iterations
-                raise ConvergenceError(f"mechanical model: {label} did not converge: residual {res} after {it} "
-                                       f"Newton iterations (non-finite; nut position {cfg.nut_position_m:.4f} m)")
-            if it == max_it:
-                break
-            du = self._newton_step(cfg, K, st, Jb, rq)
-            norm0 = np.linalg.norm(rq)
-            t = 1.0
-            for _ in range(30):
-                rq_new, st_new, _ = residual(u + t * du, False)
-                if np.linalg.norm(rq_new) <= (1 - 1e-4 * t) * norm0:
-                    break
-                t *= 0.5
-            u, st, rq, Jb = u + t * du, st_new, rq_new, None
-        raise ConvergenceError(
-            f"mechanical model: {label} did not converge: {max_it} Newton iterations, "
-            f"residual {res:.4g} N > force tolerance {o.force_tolerance_N:g} N "
-            f"(nut position {cfg.nut_position_m:.4f} m)")
-
-    def _newton_step(self, cfg, K, st, Jb, rq) -> np.ndarray:
-        """The Newton step du for the (reduced) residual ``rq``; the ball tangent ``Jb``, or from the
-        ball state ``st`` when None."""
-        J = K + (self._ball_tangent(cfg, st) if Jb is None else Jb)
-        T = cfg.T
-        if T is not None:
-            J = T.T @ J @ T
-        try:
-            dq = sla.cho_solve(sla.cho_factor(J, check_finite=False), rq, check_finite=False)
-        except (np.linalg.LinAlgError, ValueError):
-            J = J + np.eye(len(J)) * 1e-9 * np.max(np.abs(np.diag(J)))
-            dq = np.linalg.lstsq(J, rq, rcond=None)[0]
-        return dq if T is None else T @ dq
-
-    def _polish(self, cfg, K, residual, u, st, rq):
-        """Full Newton steps past the force criterion while each lowers the residual norm tenfold
-        (at most ``POLISH_STEPS``). Within the criterion Newton converges quadratically, so this
-        reaches round-off and the solution no longer depends on where the iteration started: a
-        solve after other solves and one on a fresh model agree to about 1e-12."""
-        for _ in range(POLISH_STEPS):
-            u_new = u + self._newton_step(cfg, K, st, None, rq)
-            rq_new, st_new, _ = residual(u_new, False)
-            if not np.linalg.norm(rq_new) < 0.1 * np.linalg.norm(rq):
-                break
-            u, st, rq = u_new, st_new, rq_new
-        return u, st, rq
+        step = LoadStep(self, cfg, K, f_const, self.solver_counts)
+        return solve_equilibrium(step, u0, label, tolerance_N=o.force_tolerance_N, factor=factor,
+                                 max_iterations=o.max_iterations if max_iterations is None else max_iterations)
 
     # ------------------------------------------------------------------ loads
     def _spacer_load(self, cfg, overlap_m: float, nR: int) -> np.ndarray:
@@ -564,8 +503,8 @@ class MechanicalModel:
         f[cfg.spacer_tn] -= P
         f[cfg.spacer_cn] += P
         # the preprocessor starts from a rough estimate: it gets at least 50 iterations
-        u, st, it, res = self._newton(cfg, cfg.S, f, u0, "Static Equilibrium (preload)",
-                                      max(50, self.options.max_iterations))
+        u, *_ = self._newton(cfg, cfg.S, f, u0, "Static Equilibrium (preload)",
+                             max(50, self.options.max_iterations))
         cfg.spacer_overlap_m = P / self.spacer_stiffness + (u[cfg.spacer_cn] - u[cfg.spacer_tn])
         cfg.u_cold[round(self.assembly_temperature_K, 9)] = u
         cfg.u_warm = u.copy()
@@ -661,15 +600,16 @@ class MechanicalModel:
         u = u_start
         iters = 0
         res = 0.0
-        st = None
+        st = factor = None
         for i in range(1, n_inc + 1):
             s = i / n_inc
             f = s * fR_th + self._spacer_load(cfg, cfg.spacer_overlap_m + s * elong, len(cfg.R))
-            u, st, it, res = self._newton(cfg, cfg.S_spacer, f, u, f"Static Equilibrium (thermal increment {i}/{n_inc})")
+            u, st, it, res, factor = self._newton(cfg, cfg.S_spacer, f, u,
+                                                  f"Static Equilibrium (thermal increment {i}/{n_inc})", factor=factor)
             iters += it
-        return u, st, iters, res, fR_th, elong, f_glob
+        return u, st, iters, res, fR_th, elong, f_glob, factor
 
-    def _external_load_job(self, cfg, u_eq, f_eq, axial_load_N, job, steps):
+    def _external_load_job(self, cfg, u_eq, f_eq, axial_load_N, job, steps, factor=None):
         """Static Implicit / Static Explicit (Fig. 10) from the Static Equilibrium state."""
         nR = len(cfg.R)
         e_load = np.zeros(nR)
@@ -685,8 +625,9 @@ class MechanicalModel:
             if job == "static_implicit":
                 # secant predictor from the two previous steps (equal partial loads)
                 start = u if k == 1 else 2 * u - (history[-2] if k > 2 else u_eq)
-                u, st, it, res = self._newton(cfg, cfg.S_spacer, f, start,
-                                              f"Static Implicit load step {k}/{steps} ({F:.6g} N)")
+                u, st, it, res, factor = self._newton(cfg, cfg.S_spacer, f, start,
+                                                      f"Static Implicit load step {k}/{steps} ({F:.6g} N)",
+                                                      factor=factor)
                 iters += it
             else:
                 # tangent at the step's start, no iteration; the out-of-balance force of the state
@@ -786,14 +727,14 @@ class MechanicalModel:
         job = load_job or self.options.load_job
         steps = load_steps or self.options.load_steps
         u_ref = self._cold_reference(cfg, T0)
-        u_eq, st, it_eq, res, fR_th, elong, f_th = self._static_equilibrium(cfg, element_T, cfg.u_warm)
+        u_eq, st, it_eq, res, fR_th, elong, f_th, factor = self._static_equilibrium(cfg, element_T, cfg.u_warm)
         cfg.u_warm = u_eq
         f_eq = fR_th + self._spacer_load(cfg, cfg.spacer_overlap_m + elong, len(cfg.R))
         iters = it_eq
         history_u = []
         u = u_eq
         if axial_load_N != 0.0:
-            u, st, it, res, history_u = self._external_load_job(cfg, u_eq, f_eq, axial_load_N, job, steps)
+            u, st, it, res, history_u = self._external_load_job(cfg, u_eq, f_eq, axial_load_N, job, steps, factor)
             iters += it
         d_ref = cfg.disp_op @ u_ref
         overlap = cfg.spacer_overlap_m + elong
@@ -919,7 +860,7 @@ class MechanicalModel:
             if key in cfg.u_cold:
                 u, f_glob = cfg.u_cold[key], self._thermal_load_R(cfg, element_T)[1]
             else:
-                u, *_, f_glob = self._static_equilibrium(cfg, element_T, u_start)
+                u, *_, f_glob, _ = self._static_equilibrium(cfg, element_T, u_start)
             cfg.u_cold[key] = u
             cfg.sensor_cold[key] = self._sensor_raw(cfg, u, self._spindle_field(cfg, u, f_glob))
         return cfg.u_cold[key]

@@ -1,0 +1,175 @@
+"""Newton solution of the condensed equilibrium of the ball-screw drive (:class:`.model.MechanicalModel`).
+
+The residual is r(u) = f - K u - f_balls(u) on the retained DOFs (reduced by the rigid-body map T
+with ``body_model: rigid_axial``), its tangent K + sum over balls of coef^T (dQe/dDelta) coef.
+
+Iteration (one :func:`solve_equilibrium` per load step):
+
+- Newton-Raphson with a backtracking line search on the residual norm until the force criterion
+  ``force_tolerance_N`` (largest residual component);
+- the Cholesky factor of the tangent is kept for the next step (modified Newton) only after a step
+  that cut the residual norm by ``REUSE_CONTRACTION`` (a thousandfold): the iteration is then deep
+  in Newton's quadratic range, where the tangent barely changes between iterates and the old
+  factor converges as fast as a new one (Dennis & Schnabel, Numerical Methods for Unconstrained
+  Optimization, §5.4 and §6.1), without its assembly and factorisation. After a slower step the
+  tangent is factorised again: a residual evaluation (every ball, Hertz geometry and ring
+  compliance) costs more than a factorisation of the condensed tangent, so a slower modified
+  iteration would cost more than it saves;
+- past the force criterion, up to ``POLISH_STEPS`` more steps while each cuts the residual norm
+  tenfold, until the largest residual is below ``POLISH_FLOOR_N``: the solution is then converged
+  to round-off and no longer depends on the start vector, so a solve after other solves and one
+  on a fresh model agree (to about 1e-12 relative). A polishing step with a kept factor that does
+  not cut the norm tenfold is retried with a new factor.
+
+The factor is only passed from one load step to the next within a solve, never kept between
+solves: what a solve computes is a function of the model's captured warm-start state
+(``fmu_adapter.capture_model_state``), so a restored state reproduces the next solve bit for bit.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+
+POLISH_STEPS = 2
+"""Accepted Newton steps after the force criterion (:func:`solve_equilibrium`)."""
+POLISH_FLOOR_N = 1e-9
+"""Largest residual [N] below which polishing stops: the round-off floor of the residual is a few
+1e-10 N (forces of 1e3..1e5 N), and 1e-9 N through the softest retained path (the spindle's twist,
+~5e-8 m/N as thread displacement) is 5e-17 m, 1e-10 of the displacements reported."""
+CONTRACTION = 0.1
+"""Residual-norm ratio a polishing step must reach."""
+REUSE_CONTRACTION = 1e-3
+"""Residual-norm ratio of a step after which its tangent factor is kept for the next step."""
+
+
+class ConvergenceError(RuntimeError):
+    """A load step whose Newton iteration did not reach the force criterion, or a Static Explicit
+    result whose equilibrium residual exceeds ``explicit_residual_tolerance_N``."""
+
+
+@dataclass
+class SolverCounts:
+    """Work counters of the equilibrium iterations (for benchmarks and tests)."""
+
+    residuals: int = 0
+    """Residual evaluations (each evaluates every ball once)."""
+    factorisations: int = 0
+    """Tangent assemblies and Cholesky factorisations."""
+    iterations: int = 0
+    """Newton steps taken before the force criterion (as ``MechanicalResult.iterations``)."""
+    polish_steps: int = 0
+
+
+class TangentFactor:
+    """Cholesky factor of the (reduced) tangent K + J_balls; a damped least-squares fallback when
+    the tangent is not positive definite (a ball set that lost all contact in one direction)."""
+
+    def __init__(self, J: np.ndarray, T: np.ndarray | None) -> None:
+        self.T = T
+        if T is not None:
+            J = T.T @ J @ T
+        self._cho = None
+        try:
+            self._cho = sla.cho_factor(J, check_finite=False)
+        except (np.linalg.LinAlgError, ValueError):
+            self._J = J + np.eye(len(J)) * 1e-9 * np.max(np.abs(np.diag(J)))
+
+    def step(self, rq: np.ndarray) -> np.ndarray:
+        """The displacement step du for the (reduced) residual ``rq``."""
+        if self._cho is not None:
+            dq = sla.cho_solve(self._cho, rq, check_finite=False)
+        else:
+            dq = np.linalg.lstsq(self._J, rq, rcond=None)[0]
+        return dq if self.T is None else self.T @ dq
+
+
+@dataclass
+class LoadStep:
+    """One load step: the model, its configuration, the linear stiffness and the constant load."""
+
+    model: object
+    cfg: object
+    K: np.ndarray
+    f_const: np.ndarray
+    counts: SolverCounts
+
+    def residual(self, u: np.ndarray):
+        """(reduced residual, ball state) at ``u``."""
+        self.counts.residuals += 1
+        st, fb, _ = self.model._ball_forces(self.cfg, u, False)
+        r = self.f_const - self.K @ u - fb
+        return (r if self.cfg.T is None else self.cfg.T.T @ r), st
+
+    def factor(self, st) -> TangentFactor:
+        self.counts.factorisations += 1
+        return TangentFactor(self.K + self.model._ball_tangent(self.cfg, st), self.cfg.T)
+
+
+def solve_equilibrium(problem: LoadStep, u0: np.ndarray, label: str, *, tolerance_N: float, max_iterations: int,
+                      factor: TangentFactor | None = None):
+    """Newton iteration of one load step (module doc), from ``u0``, optionally with the factor of
+    the previous load step.
+
+    Returns u, ball state, iterations, largest residual [N] and the last factor. Raises
+    :class:`ConvergenceError` naming the load step, the iterations and the residual.
+    """
+    u = u0.copy()
+    rq, st = problem.residual(u)
+    keep = factor is not None   # the previous load step's factor: as good as a new one for its first step
+    for it in range(max_iterations + 1):
+        res = float(np.max(np.abs(rq)))
+        if res <= tolerance_N:
+            u, st, rq, factor = _polish(problem, u, st, rq, factor if keep else None)
+            return u, st, it, float(np.max(np.abs(rq))), factor
+        if not math.isfinite(res):  # a NaN residual never recovers: fail now, not after all iterations
+            raise ConvergenceError(f"mechanical model: {label} did not converge: residual {res} after {it} "
+                                   f"Newton iterations (non-finite; nut position {problem.cfg.nut_position_m:.4f} m)")
+        if it == max_iterations:
+            break
+        norm0 = np.linalg.norm(rq)
+        if not keep:
+            factor = problem.factor(st)
+        u, st, rq = _line_search(problem, u, factor.step(rq), norm0)
+        problem.counts.iterations += 1
+        keep = np.linalg.norm(rq) <= REUSE_CONTRACTION * norm0
+    raise ConvergenceError(
+        f"mechanical model: {label} did not converge: {max_iterations} Newton iterations, "
+        f"residual {res:.4g} N > force tolerance {tolerance_N:g} N "
+        f"(nut position {problem.cfg.nut_position_m:.4f} m)")
+
+
+def _line_search(problem: LoadStep, u, du, norm0):
+    """Backtracking on the residual norm (Armijo, factor 1e-4; at most 30 halvings)."""
+    t = 1.0
+    for _ in range(30):
+        rq_new, st_new = problem.residual(u + t * du)
+        if np.linalg.norm(rq_new) <= (1 - 1e-4 * t) * norm0:
+            break
+        t *= 0.5
+    return u + t * du, st_new, rq_new
+
+
+def _polish(problem: LoadStep, u, st, rq, factor):
+    """Steps past the force criterion (module doc): each must cut the residual norm tenfold; a
+    kept factor (``factor`` not None) that does not is replaced by one at the current iterate and
+    the step retried. Returns u, ball state, residual and the last factor."""
+    accepted = 0
+    fresh = False
+    while accepted < POLISH_STEPS and float(np.max(np.abs(rq))) > POLISH_FLOOR_N:
+        if factor is None:
+            factor, fresh = problem.factor(st), True
+        u_new = u + factor.step(rq)
+        rq_new, st_new = problem.residual(u_new)
+        if np.linalg.norm(rq_new) < CONTRACTION * np.linalg.norm(rq):
+            u, st, rq = u_new, st_new, rq_new
+            accepted += 1
+            problem.counts.polish_steps += 1
+            fresh = False
+        elif fresh:
+            break   # a new factor's Newton step no longer gains: round-off
+        else:
+            factor = None
+    return u, st, rq, factor
