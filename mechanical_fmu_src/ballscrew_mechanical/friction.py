@@ -249,25 +249,39 @@ def drilling_ehd_moment(a, b, p_max, h, spin_speed, *, eta0, alpha_p, limiting_s
     fluid = (eta[..., :, None] * r * rW).reshape(contacts, -1)                # fluid shear moment per unit s = omega_B / h
     capped = (limiting_shear_coefficient * p[..., :, None] * rW).reshape(contacts, -1)   # capped shear moment
     t = np.divide(capped, fluid, out=np.zeros_like(fluid), where=fluid > 0)   # r = 0: weight 0 either way
-    order = (np.argsort(t, axis=-1) + (np.arange(contacts) * t.shape[1])[:, None]).ravel()
-    t, fluid, capped = (v.ravel()[order].reshape(contacts, -1) for v in (t, fluid, capped))
-    zero = np.zeros((contacts, 1))
-    capped_below = np.concatenate([zero, np.cumsum(capped, axis=-1)], axis=-1)                  # sum over j < k
-    fluid_above = np.concatenate([np.cumsum(fluid[..., ::-1], axis=-1)[..., ::-1], zero], axis=-1)  # j >= k
     with np.errstate(divide="ignore", invalid="ignore"):
         s = np.where(h > 0, spin_speed / np.where(h > 0, h, 1.0), np.inf)
     s_flat = np.broadcast_to(s, np.broadcast_shapes(s.shape, a.shape)).reshape(-1, contacts)   # (speeds, contacts)
-    # number of capped points per speed and contact: t is sorted per contact (one binary search each)
-    k = np.empty(s_flat.shape, dtype=np.intp)
-    for c in range(contacts):
-        k[:, c] = np.searchsorted(t[c], s_flat[:, c], side="right")
-    cols = np.arange(contacts)[None, :]
-    fluid_k, capped_k = fluid_above[cols, k], capped_below[cols, k]
+    fluid_k, capped_k = _split_at_cap(t, fluid, capped, s_flat.T)
     shape = np.broadcast_shapes(s.shape, a.shape)
     s_b = s_flat.reshape(shape)
-    fluid_k, capped_k = fluid_k.reshape(shape), capped_k.reshape(shape)
+    fluid_k, capped_k = fluid_k.T.reshape(shape), capped_k.T.reshape(shape)
     with np.errstate(invalid="ignore"):   # s = inf only where fluid_k = 0
         return 4 * a * b * (capped_k + np.where(fluid_k > 0, s_b * fluid_k, 0.0))
+
+
+def _split_at_cap(t, fluid, capped, s):
+    """Per contact (rows): sum of ``fluid`` over the points with t > s and of ``capped`` over those
+    with t <= s, for every s of the row [same units] (contacts, speeds).
+
+    One stable sort of each row's thresholds t (points) merged with its s (speeds), points first:
+    a speed's count of capped points (t <= s, ties included) is the number of points sorted before it.
+    """
+    contacts, points = t.shape
+    merged = np.concatenate([t, s], axis=1)
+    order = np.argsort(merged, axis=1, kind="stable")
+    is_speed = order >= points
+    before = np.cumsum(~is_speed, axis=1)                       # points sorted up to each position
+    speed_idx = order[is_speed].reshape(contacts, -1) - points
+    rows = np.arange(contacts)[:, None]
+    k = np.empty(s.shape, dtype=np.intp)
+    k[rows, speed_idx] = before[is_speed].reshape(contacts, -1)
+    flat = (order[~is_speed].reshape(contacts, points) + rows * points).ravel()   # the points by t
+    fluid, capped = fluid.ravel()[flat].reshape(contacts, points), capped.ravel()[flat].reshape(contacts, points)
+    zero = np.zeros((contacts, 1))
+    capped_below = np.concatenate([zero, np.cumsum(capped, axis=-1)], axis=-1)                  # sum over j < k
+    fluid_above = np.concatenate([np.cumsum(fluid[:, ::-1], axis=-1)[:, ::-1], zero], axis=-1)  # j >= k
+    return fluid_above[rows, k], capped_below[rows, k]
 
 
 # --------------------------------------------------------------------------- Olaru
