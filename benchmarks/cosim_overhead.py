@@ -7,9 +7,18 @@
 3. ``uh_inprocess_s``: our master on the model objects;
 4. ``libcosim_s``: OSP libcosim (fixed-step, plain connections) on the FMI 2.0 FMUs (libcosim has no FMI 3.0).
 
-All four do the same mechanical work: the load cases are reduced to the preload state, which is
-the state solved at every exchange (our master adds only the three warm travel positions of
-Fig. 52). Each runs in a fresh Python process (no cache shared between them), with single-threaded BLAS
+All four do exactly the same work, that of libcosim's fixed-step UH: the mechanics solved twice cold
+(at initialisation and in the first step, Jacobi) and once per exchange with the temperatures the
+thermal side reached, N + 2 solves in all, N + 1
+thermal intervals (libcosim steps the thermal FMU once more to get the mechanics of the final
+temperatures, Jacobi), and the same values kept: the sensors after N intervals and displacement,
+preload and torque of the final temperatures. Our master's ways run its
+:class:`~ballscrew_cosim.coupling.session.Session` for that (cold solve, N exchanges, one more
+thermal interval), without the load cases and travel positions of a full run. Every way counts
+its mechanical solves (``MechanicalModel.solve`` calls, inside the FMUs too) and the FMI calls that
+reach each FMU (the slave's FMI methods); the benchmark prints both per way and fails (exit 1)
+when the solves differ or the kept values differ by more than 1e-9 relative (scenario without
+friction feedback, where Jacobi and Gauss-Seidel give the same numbers). Each runs in a fresh Python process (no cache shared between them), with single-threaded BLAS
 (one scenario on one core, DESIGN.md; also steadier timings on a shared machine), after a short
 warm-up run in that process (imports, compiled kernels); the time covers building the models
 (instantiation) and the whole run; with ``--repeats n`` each way runs n times (fresh processes,
@@ -56,13 +65,13 @@ def uh_scenario(path: Path, steps: int, duration_s: float | None = None):
     return scenario
 
 
-def _run(way: str, scenario, fmus) -> None:
+def _run(way: str, scenario, fmus) -> dict:
+    """One way's run; the values it keeps (sensors after N intervals, mechanics of the final temperatures)."""
     if way == "libcosim":
         from ballscrew_cosim.fmi.libcosim_uh import run_uh_libcosim
 
-        run_uh_libcosim(scenario, fmus)
-        return
-    from ballscrew_cosim.coupling.master import run_coupling
+        r = run_uh_libcosim(scenario, fmus)
+        return {"sensors_K": r["sensors_K"], **{k: r[k] for k in MECHANICAL_KEPT}}
     from ballscrew_cosim.coupling.sides import make_sides
 
     if way in FMI_VERSION:
@@ -70,10 +79,95 @@ def _run(way: str, scenario, fmus) -> None:
     else:
         thermal, mechanical, _ = make_sides(scenario, way)
     try:
-        run_coupling(scenario, thermal, mechanical)
+        return _libcosim_work(scenario, thermal, mechanical)
     finally:
         thermal.close()
         mechanical.close()
+
+
+def _libcosim_work(scenario, thermal, mechanical) -> dict:
+    """libcosim's fixed-step UH on our master's session: the cold solve, N exchanges, one more
+    thermal interval (libcosim's final step); keeps what :func:`run_uh_libcosim` returns."""
+    import numpy as np
+
+    from ballscrew_cosim.coupling.plan import CouplingPlan
+    from ballscrew_cosim.coupling.protocol import COUPLING_COMPONENTS
+    from ballscrew_cosim.coupling.recorder import Recorder
+    from ballscrew_cosim.coupling.session import Session
+    from ballscrew_cosim.fmi.ssp import SENSORS
+
+    plan = CouplingPlan.from_scenario(scenario)
+    session = Session(plan, thermal, mechanical, Recorder(plan.duration_s, None))
+    cold = {k: np.full(len(v), plan.initial_K) for k, v in thermal.coupling_temperatures().items()
+            if k in COUPLING_COMPONENTS}
+    session.start(session.solve(cold, plan.friction_load_N, session.position, "cold", plan.initial_K))
+    # libcosim's first step solves the mechanics once more with the initial temperatures (Jacobi:
+    # the thermal outputs of a step reach the mechanics after it)
+    session.solve(cold, plan.friction_load_N, session.position, "cold (Jacobi's first step)", plan.initial_K)
+    times = plan.exchange_times(scenario.exchange_steps)
+    for t0, t1 in zip(times, times[1:]):
+        session.advance(t0, t1)
+    sensors = thermal.outputs()
+    step = times[1] - times[0]
+    thermal.set_inputs(session.curve, plan.ambient_K)
+    thermal.step(plan.duration_s, step)
+    last = session.last.state
+    return {"sensors_K": {k: float(sensors[k]) for k in SENSORS}, "displacement_m": last.displacement_m,
+            "preload_force_N": last.preload_force_N, "nut_friction_torque_Nm": last.nut_friction_torque_Nm}
+
+
+MECHANICAL_KEPT = ("displacement_m", "preload_force_N", "nut_friction_torque_Nm")
+FMI_METHODS = ("setup_experiment", "enter_initialization_mode", "exit_initialization_mode", "do_step", "terminate",
+               "get_real", "set_real", "get_integer", "set_integer", "get_boolean", "set_boolean", "get_string",
+               "set_string", "get_float64", "set_float64", "get_int32", "set_int32", "get_int64", "set_int64",
+               "get_uint64", "set_uint64")
+"""The slave methods an FMI call reaches (pythonfmu / pythonfmu3): one call each."""
+
+
+def _leaf_slave_classes() -> list[type]:
+    """The FMU slave classes loaded in this process (the most derived subclasses of the pythonfmu bases)."""
+    bases = []
+    for module, name in (("pythonfmu", "Fmi2Slave"), ("pythonfmu3", "Fmi3Slave")):
+        try:
+            bases.append(getattr(__import__(module), name))
+        except ImportError:
+            pass
+    leaves, todo, seen = [], list(bases), set()
+    while todo:
+        cls = todo.pop()
+        if cls in seen:   # a slave class derives from the base through two paths (front end + base)
+            continue
+        seen.add(cls)
+        subs = cls.__subclasses__()
+        todo.extend(subs)
+        if not subs and cls not in bases:
+            leaves.append(cls)
+    return leaves
+
+
+def _wrap(owner, name: str, counter: dict, key: str) -> None:
+    original = getattr(owner, name)
+
+    def counted(*args, **kwargs):
+        counter[key] = counter.get(key, 0) + 1
+        return original(*args, **kwargs)
+
+    setattr(owner, name, counted)
+
+
+def instrument() -> dict:
+    """Count, from now on, every ``MechanicalModel.solve`` (the package's and every FMU's vendored
+    copy) and every FMI call reaching a slave loaded in this process (per slave class)."""
+    counts: dict = {"solves": {}, "fmi_calls": {}}
+    models = [m for name, m in sys.modules.items() if name.endswith("ballscrew_mechanical.model")]
+    for module in models:
+        _wrap(module.MechanicalModel, "solve", counts["solves"], "solve")
+    for cls in _leaf_slave_classes():
+        for method in FMI_METHODS:
+            if hasattr(cls, method):
+                _wrap(cls, method, counts["fmi_calls"], cls.__name__)
+                _wrap(cls, method, counts.setdefault("by_method", {}), f"{cls.__name__}.{method}")
+    return counts
 
 
 def exchange_io_s(way: str, path: Path, repeats: int = 300) -> float:
@@ -108,8 +202,8 @@ def exchange_io_s(way: str, path: Path, repeats: int = 300) -> float:
         mechanical.close()
 
 
-def one(way: str, path: Path, steps: int, fmu_dir: Path, duration_s: float | None = None) -> float:
-    """Wall time of one way [s] (run in this process).
+def one(way: str, path: Path, steps: int, fmu_dir: Path, duration_s: float | None = None) -> dict:
+    """Wall time of one way [s] (run in this process), its mechanical solves, FMI calls and kept values.
 
     A 120 s warm-up run first imports everything and compiles the thermal model's numba kernels
     (libcosim unpacks the FMUs into a fresh folder each run, so their on-disk kernel cache never
@@ -128,9 +222,13 @@ def one(way: str, path: Path, steps: int, fmu_dir: Path, duration_s: float | Non
                 getattr(module, pool).clear()
     scenario = uh_scenario(path, steps, duration_s)
     scenario._rig = warm.rig_data  # the same rig object, as the FMUs reuse theirs (per-rig caches alike)
+    counts = instrument()
     start = time.perf_counter()
-    _run(way, scenario, fmus)
-    return time.perf_counter() - start
+    kept = _run(way, scenario, fmus)
+    seconds = time.perf_counter() - start
+    return {"seconds": seconds, "solves": counts["solves"].get("solve", 0), "fmi_calls": counts["fmi_calls"],
+            "fmi_calls_by_method": counts.get("by_method", {}),
+            "kept": kept}
 
 
 def main() -> int:
@@ -143,7 +241,7 @@ def main() -> int:
     parser.add_argument("--duration", type=float, default=None, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.one:
-        out = {"seconds": one(args.one, Path(args.scenario), args.steps, Path(args.fmus), args.duration)}
+        out = one(args.one, Path(args.scenario), args.steps, Path(args.fmus), args.duration)
         if args.one in FMI_VERSION:
             out["exchange_io_s"] = exchange_io_s(args.one, Path(args.scenario))
         print(json.dumps(out))
@@ -156,6 +254,7 @@ def main() -> int:
     for version in FMI_VERSION.values():
         build_fmus(fmu_dir_for(rig_file), rig_path=rig_file, fmi_version=version)
     times: dict[str, list[float]] = {way: [] for way in WAYS}
+    work: dict[str, dict] = {}
     io: dict[str, list[float]] = {way: [] for way in FMI_VERSION}
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
     for _ in range(args.repeats):
@@ -168,17 +267,42 @@ def main() -> int:
                 return 1
             result = json.loads(proc.stdout.strip().splitlines()[-1])
             times[way].append(result["seconds"])
+            work[way] = result
             if way in io:
                 io[way].append(result["exchange_io_s"])
-            print(f"{way}: {times[way][-1]:.2f} s", file=sys.stderr)
+            print(f"{way}: {times[way][-1]:.2f} s, {result['solves']} mechanical solves, FMI calls "
+                  f"{result['fmi_calls'] or 'none'}", file=sys.stderr)
+    failures = _unequal_work(work)
+    for line in failures:
+        print("FAIL: " + line, file=sys.stderr)
     best = {way: min(t) for way, t in times.items()}
     print(json.dumps({"uh_fmu_s": round(best["fmu"], 3), "uh_fmu3_s": round(best["fmu3"], 3),
                       "uh_inprocess_s": round(best["inprocess"], 3),
                       "ratio": round(best["fmu"] / best["inprocess"], 3),
                       "ratio_fmu3_fmu2": round(best["fmu3"] / best["fmu"], 3),
                       "libcosim_s": round(best["libcosim"], 3),
-                      "exchange_io_fmu_us": round(min(io["fmu"]) * 1e6), "exchange_io_fmu3_us": round(min(io["fmu3"]) * 1e6)}))
-    return 0
+                      "exchange_io_fmu_us": round(min(io["fmu"]) * 1e6), "exchange_io_fmu3_us": round(min(io["fmu3"]) * 1e6),
+                      "mechanical_solves": {w: r["solves"] for w, r in work.items()},
+                      "fmi_calls": {w: sum(r["fmi_calls"].values()) for w, r in work.items()},
+                      "equal_work": not failures}))
+    return 1 if failures else 0
+
+
+def _unequal_work(work: dict[str, dict]) -> list[str]:
+    """Why the ways did not do the same work: other solve counts, or kept values apart by > 1e-9."""
+    ref_way = "libcosim" if "libcosim" in work else next(iter(work))
+    ref = work[ref_way]
+    out = []
+    for way, r in work.items():
+        if r["solves"] != ref["solves"]:
+            out.append(f"{way}: {r['solves']} mechanical solves, {ref_way}: {ref['solves']}")
+        a = [*r["kept"]["sensors_K"].values(), *(r["kept"][k] for k in MECHANICAL_KEPT)]
+        b = [*ref["kept"]["sensors_K"].values(), *(ref["kept"][k] for k in MECHANICAL_KEPT)]
+        bad = [i for i, (x, y) in enumerate(zip(a, b)) if abs(x - y) > 1e-9 * max(abs(x), abs(y), 1e-12)]
+        if bad:
+            out.append(f"{way}: kept values differ from {ref_way}'s beyond 1e-9 relative (first at index {bad[0]}: "
+                       f"{a[bad[0]]!r} against {b[bad[0]]!r})")
+    return out
 
 
 if __name__ == "__main__":
