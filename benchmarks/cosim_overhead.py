@@ -38,6 +38,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import os
 import subprocess
@@ -89,7 +90,6 @@ def _libcosim_work(scenario, thermal, mechanical) -> dict:
     """libcosim's fixed-step UH on our master's session: the cold solve, N exchanges, one more
     thermal interval (libcosim's final step); keeps what :func:`run_uh_libcosim` returns."""
     import numpy as np
-
     from ballscrew_cosim.coupling.plan import CouplingPlan
     from ballscrew_cosim.coupling.protocol import COUPLING_COMPONENTS
     from ballscrew_cosim.coupling.recorder import Recorder
@@ -105,7 +105,7 @@ def _libcosim_work(scenario, thermal, mechanical) -> dict:
     # the thermal outputs of a step reach the mechanics after it)
     session.solve(cold, plan.friction_load_N, session.position, "cold (Jacobi's first step)", plan.initial_K)
     times = plan.exchange_times(scenario.exchange_steps)
-    for t0, t1 in zip(times, times[1:]):
+    for t0, t1 in itertools.pairwise(times):
         session.advance(t0, t1)
     sensors = thermal.outputs()
     step = times[1] - times[0]
@@ -175,10 +175,9 @@ def exchange_io_s(way: str, path: Path, repeats: int = 300) -> float:
 
     The mechanical outputs are read from one solved state (reading them again solves nothing); its
     inputs are set in a second loop, after the reads (a set marks the model for a solve)."""
-    from ballscrew_rig.friction_curve import FrictionCurve
-
     from ballscrew_cosim.coupling.sides import make_sides
     from ballscrew_cosim.fmi.backend import ball_variables, curve_variable
+    from ballscrew_rig.friction_curve import FrictionCurve
 
     scenario = uh_scenario(path, 2, duration_s=120.0).with_fmi_version(FMI_VERSION[way])
     thermal, mechanical, _ = make_sides(scenario, "fmu")
