@@ -15,7 +15,8 @@ Iteration (one :func:`solve_equilibrium` per load step):
   tangent is factorised again: a residual evaluation (every ball, Hertz geometry and ring
   compliance) costs more than a factorisation of the condensed tangent, so a slower modified
   iteration would cost more than it saves;
-- past the force criterion, up to ``POLISH_STEPS`` more steps while each cuts the residual norm
+- past the force criterion (of the last load step of a job: the others only give the start vector
+  of the next), up to ``POLISH_STEPS`` more steps while each cuts the residual norm
   tenfold, until the largest residual is below ``POLISH_FLOOR_N``: the solution is then converged
   to round-off and no longer depends on the start vector, so a solve after other solves and one
   on a fresh model agree (to about 1e-12 relative). A polishing step with a kept factor that does
@@ -109,9 +110,10 @@ class LoadStep:
 
 
 def solve_equilibrium(problem: LoadStep, u0: np.ndarray, label: str, *, tolerance_N: float, max_iterations: int,
-                      factor: TangentFactor | None = None):
+                      factor: TangentFactor | None = None, polish: bool = True):
     """Newton iteration of one load step (module doc), from ``u0``, optionally with the factor of
-    the previous load step.
+    the previous load step; ``polish`` False for an intermediate load step (only a start vector for
+    the next one, which is polished: its result does not depend on where it started).
 
     Returns u, ball state, iterations, largest residual [N] and the last factor. Raises
     :class:`ConvergenceError` naming the load step, the iterations and the residual.
@@ -122,7 +124,8 @@ def solve_equilibrium(problem: LoadStep, u0: np.ndarray, label: str, *, toleranc
     for it in range(max_iterations + 1):
         res = float(np.max(np.abs(rq)))
         if res <= tolerance_N:
-            u, st, rq, factor = _polish(problem, u, st, rq, factor if keep else None)
+            if polish:
+                u, st, rq, factor = _polish(problem, u, st, rq, factor if keep else None)
             return u, st, it, float(np.max(np.abs(rq))), factor
         if not math.isfinite(res):  # a NaN residual never recovers: fail now, not after all iterations
             raise ConvergenceError(f"mechanical model: {label} did not converge: residual {res} after {it} "

@@ -453,15 +453,16 @@ class MechanicalModel:
         return np.bincount(cfg.flat_idx.ravel(), blk.ravel(), nR * nR).reshape(nR, nR)
 
     def _newton(self, cfg, K, f_const, u0, label: str, max_iterations: int | None = None,
-                factor: TangentFactor | None = None):
+                factor: TangentFactor | None = None, polish: bool = True):
         """One load step's Newton iteration (:func:`.equilibrium.solve_equilibrium`), optionally
-        starting with the tangent factor of the previous load step of the same solve.
+        starting with the tangent factor of the previous load step of the same solve; ``polish``
+        False for an intermediate load step.
 
         Returns u, ball state, iterations, largest residual [N] and the last tangent factor.
         """
         o = self.options
         step = LoadStep(self, cfg, K, f_const, self.solver_counts)
-        return solve_equilibrium(step, u0, label, tolerance_N=o.force_tolerance_N, factor=factor,
+        return solve_equilibrium(step, u0, label, tolerance_N=o.force_tolerance_N, factor=factor, polish=polish,
                                  max_iterations=o.max_iterations if max_iterations is None else max_iterations)
 
     # ------------------------------------------------------------------ loads
@@ -605,7 +606,8 @@ class MechanicalModel:
             s = i / n_inc
             f = s * fR_th + self._spacer_load(cfg, cfg.spacer_overlap_m + s * elong, len(cfg.R))
             u, st, it, res, factor = self._newton(cfg, cfg.S_spacer, f, u,
-                                                  f"Static Equilibrium (thermal increment {i}/{n_inc})", factor=factor)
+                                                  f"Static Equilibrium (thermal increment {i}/{n_inc})", factor=factor,
+                                                  polish=i == n_inc)
             iters += it
         return u, st, iters, res, fR_th, elong, f_glob, factor
 
@@ -627,7 +629,7 @@ class MechanicalModel:
                 start = u if k == 1 else 2 * u - (history[-2] if k > 2 else u_eq)
                 u, st, it, res, factor = self._newton(cfg, cfg.S_spacer, f, start,
                                                       f"Static Implicit load step {k}/{steps} ({F:.6g} N)",
-                                                      factor=factor)
+                                                      factor=factor, polish=k == steps)
                 iters += it
             else:
                 # tangent at the step's start, no iteration; the out-of-balance force of the state
