@@ -1,6 +1,7 @@
-"""Coupling algorithms on the convergence scenario (issue 10): wall time, exchanges and mechanical
-solves each algorithm needs for 0.01 um on the warm displacement and 0.01 K on the sensors (against
-the Richardson limit of UH 5..40), and the cost of ``iterative`` against ``uh`` with the same
+"""Coupling algorithms on a 3 h feedback scenario (default ``wzl_500rpm_scaled_uh``: the measured
+curve scaled by Steinert's load dependence): wall time, exchanges and mechanical solves each
+algorithm needs for 0.01 um on the warm displacement and 0.01 K on the sensors (against the
+Richardson limit of UH 5..40), and the cost of ``iterative`` against ``uh`` with the same
 exchanges. In-process backend, one core. The last stdout line is one JSON object.
 
     python benchmarks/coupling_algorithms.py [SCENARIO.yaml]
@@ -22,7 +23,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def main() -> None:
-    path = Path(sys.argv[1]) if len(sys.argv) > 1 else ROOT / "scenarios" / "wzl_1000rpm_steinert_uh.yaml"
+    path = Path(sys.argv[1]) if len(sys.argv) > 1 else ROOT / "scenarios" / "wzl_500rpm_scaled_uh.yaml"
     scenario = load_scenario(path)
     exchanges = [5, 10, 20, 40]
     convergence_study(scenario, [2, 3, 4])  # warm-up: compiled kernels, mechanical configurations
