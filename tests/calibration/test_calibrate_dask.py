@@ -38,7 +38,7 @@ def _wait_for_workers(address: str, n: int, timeout: float = 60.0) -> None:
         client.wait_for_workers(n, timeout=timeout)
 
 
-@pytest.mark.timeout(240)
+@pytest.mark.timeout(600)  # a hang bound, not a timing limit: 240 s was reached at load 8
 def test_real_scheduler_two_workers_one_killed_same_result(tmp_path):
     # finer increment: tasks of ~20 ms, so the kill lands while an iteration's tasks are in flight
     cal = load_calibration(write_small_calibration(tmp_path, iterations=6, time_increment_s=2.0))
