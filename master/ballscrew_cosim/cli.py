@@ -35,14 +35,9 @@ quiet_resource_tracker()
 
 
 def _output_file(option: str, value: str) -> Path:
-    """A file the command will write: its folder must exist and it must not be a folder."""
-    path = Path(value)
-    if path.is_dir():
-        raise UserInputError(f"{option} '{value}' is a folder; allowed: a file path")
-    if not path.parent.is_dir():
-        raise UserInputError(f"{option} '{value}': the folder '{path.parent}' does not exist; allowed: a file in "
-                             "an existing folder")
-    return path
+    from .output_folder import output_file_path
+
+    return output_file_path(option, value)
 
 
 def _output_folder(option: str, value: str | None) -> Path | None:

@@ -303,3 +303,21 @@ def atomic_path(path: Path) -> Iterator[Path]:
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
+
+
+def output_file_path(option: str, value: str) -> Path:
+    """A file a command will write (``option`` its command-line flag): its folder must exist and it
+    must not be a folder.
+
+    Raises
+    ------
+    UserInputError
+        Naming the option, the value and what is allowed.
+    """
+    path = Path(value)
+    if path.is_dir():
+        raise UserInputError(f"{option} '{value}' is a folder; allowed: a file path")
+    if not path.parent.is_dir():
+        raise UserInputError(f"{option} '{value}': the folder '{path.parent}' does not exist; allowed: a file in "
+                             "an existing folder")
+    return path

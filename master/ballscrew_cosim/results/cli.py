@@ -9,18 +9,9 @@ from pathlib import Path
 
 from ballscrew_rig import UserInputError
 
+from ..output_folder import output_file_path as output_path
+
 EXIT_OK, EXIT_OUTSIDE = 0, 1
-
-
-def output_path(option: str, value: str) -> Path:
-    """A file a command will write: its folder must exist and it must not be a folder."""
-    path = Path(value)
-    if path.is_dir():
-        raise UserInputError(f"{option} '{value}' is a folder; allowed: a file path")
-    if not path.parent.is_dir():
-        raise UserInputError(f"{option} '{value}': the folder '{path.parent}' does not exist; allowed: a file in an "
-                             "existing folder")
-    return path
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
