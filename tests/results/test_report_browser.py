@@ -67,10 +67,15 @@ def _check_page(state: dict, summary: dict) -> None:
     for i, case in enumerate(summary["load_cases"]):
         assert case["axial_load_N"] == loads[i]
         for key, value in case.items():
-            values = value if isinstance(value, list) else [value]
-            for j, v in enumerate(values):
-                cell = by_key[f"{key}[{j}]" if isinstance(value, list) else key][i]
-                assert float(cell["value"]) == v, (key, cell)
+            if isinstance(value, list):
+                named = {f"{key}[{j}]": v for j, v in enumerate(value)}
+            elif isinstance(value, dict):
+                named = {f"{key}.{part}": v for part, v in value.items()}
+            else:
+                named = {key: value}
+            for name, v in named.items():
+                cell = by_key[name][i]
+                assert float(cell["value"]) == v, (name, cell)
                 _shown_number(cell["text"], key, v)
     _check_mapping_table(state["tables"]["sensors"], summary["sensors_degC"], "_degC")
     _check_mapping_table(state["tables"]["heat-flows"], summary["heat_flows_W"], "_W")
@@ -108,6 +113,9 @@ def test_report_with_warnings_and_a_band(run_folder, browser, tmp_path):
         w = case["displacement_warm_um"]
         case["displacement_warm_um_band"] = [w - 0.25, w + 0.25]
         case["displacement_warm_um_sigma"] = 0.125
+        # as uncertainty.prediction_bands writes them: the band's parts, a mapping per quantity
+        case["displacement_warm_um_sigma_parts"] = {"calibration": 0.036, "nut_temperature": 0.125,
+                                                    "spindle_temperature": 0.313, "load_test_position": 0.14}
     summary["uncertainty"] = {"sigma": 2, "warnings": []}
     path.write_text(json.dumps(summary))
     proc = ballscrew("report", str(folder))

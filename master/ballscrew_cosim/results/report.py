@@ -63,22 +63,30 @@ def _warnings_box(summary: dict[str, Any]) -> str:
     return f'<div class="box" id="warnings"><strong>{len(warnings)} warning(s)</strong><ul>{items}</ul></div>'
 
 
+def _case_cells(case: dict[str, Any]) -> dict[str, Any]:
+    """A load case's values by row name: lists (bands) split into ``[0]``, ``[1]``, mappings (the
+    band's sigma parts) into ``.<part>``."""
+    out: dict[str, Any] = {}
+    for k, v in case.items():
+        if isinstance(v, list):
+            out.update({f"{k}[{i}]": x for i, x in enumerate(v)})
+        elif isinstance(v, dict):
+            out.update({f"{k}.{part}": x for part, x in v.items()})
+        else:
+            out[k] = v
+    return out
+
+
 def load_case_table(summary: dict[str, Any]) -> str:
-    """Quantities as rows, load cases as columns; lists (bands) split into ``[0]``, ``[1]``."""
-    cases = summary.get("load_cases", [])
+    """Quantities as rows, load cases as columns (:func:`_case_cells`)."""
+    cases = [_case_cells(c) for c in summary.get("load_cases", [])]
     keys: list[str] = []
     for case in cases:
-        for k, v in case.items():
-            names = [f"{k}[{i}]" for i in range(len(v))] if isinstance(v, list) else [k]
-            keys.extend(n for n in names if n not in keys)
+        keys.extend(k for k in case if k not in keys)
     rows = []
     for key in keys:
-        base, _, idx = key.partition("[")
-        row = [key]
-        for case in cases:
-            v = case.get(base)
-            row.append(_num(base, v[int(idx[:-1])] if idx and isinstance(v, list) else v))
-        rows.append(row)
+        base = key.partition("[")[0].partition(".")[0]
+        rows.append([key] + [_num(base, case.get(key)) for case in cases])
     head = ["quantity"] + [load_case_label(float(c.get("axial_load_N", math.nan))) for c in cases]
     return table(head, rows, "load-cases")
 
