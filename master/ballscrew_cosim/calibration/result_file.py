@@ -73,10 +73,12 @@ def _checked_arrays(r: _ResultFile, where: str):
             raise UserInputError(f"{where}: key 'standard_errors.{n}' has value {se[i]!r}; allowed: a standard error "
                                  f"> 0 and <= {limit:.4g} (0 or less is no uncertainty; a parameter the fit did not "
                                  "determine has no band)")
-    corr = np.array(r.correlation, dtype=float)
     k = len(names)
-    if corr.shape != (k, k):
-        raise UserInputError(f"{where}: key 'correlation' has shape {corr.shape}; allowed: {k} x {k} for {k} parameters")
+    rows = [len(row) for row in r.correlation]
+    if rows != [k] * k:  # ragged rows too (np.array would refuse them with a ValueError)
+        raise UserInputError(f"{where}: key 'correlation' has rows of lengths {rows}; allowed: {k} rows of {k} "
+                             f"for {k} parameters")
+    corr = np.array(r.correlation, dtype=float)
     if not (np.all(np.isfinite(corr)) and np.allclose(np.diag(corr), 1.0, atol=1e-9)
             and np.allclose(corr, corr.T, atol=1e-9) and np.all(np.abs(corr) <= 1 + 1e-9)):
         raise UserInputError(f"{where}: key 'correlation' is {corr.tolist()}; allowed: a symmetric matrix with 1 on the "
