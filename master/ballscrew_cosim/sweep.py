@@ -48,7 +48,7 @@ STATUS_OK = "ok"
 RESULT_FILES = ("timeseries.csv", "exchanges.csv", "scenario.resolved.yaml")
 
 
-def execute_run(run_id: str, scenario_text: str, rig_text: str, backend: str) -> dict[str, Any]:
+def execute_run(run_id: str, scenario_text: str, rig_text: str, backend: str, report: bool = False) -> dict[str, Any]:
     """One run, as a Dask task (pure: its result depends on its arguments only).
 
     Returns
@@ -74,8 +74,9 @@ def execute_run(run_id: str, scenario_text: str, rig_text: str, backend: str) ->
         (folder / "rig.yaml").write_text(rig_text, encoding="utf-8")
         try:
             scenario = _load_run_scenario(folder / "scenario.yaml", rig_text)
-            # no report.html per run (about 2 s each): the sweep folder gets one page for all runs
-            out["summary"] = run_scenario(scenario, folder / "out", backend=backend, progress=False, report=False)
+            # a sweep's runs have no report.html (about 2 s each): the sweep folder gets one page for
+            # all of them; a regression suite keeps each run's page (``report``)
+            out["summary"] = run_scenario(scenario, folder / "out", backend=backend, progress=False, report=report)
         except (SolverFailure, ConvergenceError) as exc:
             out.update(status="solver_failure", message=str(exc))
         except UserInputError as exc:

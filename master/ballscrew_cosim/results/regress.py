@@ -87,14 +87,14 @@ def _execute(tasks: dict[str, tuple[str, str, int]], backend: str, serial: bool,
         for version in sorted({version for _, _, version in tasks.values()}):
             build_fmus(default_fmu_dir(), fmi_version=version)   # once, before the workers look for them
     if serial:
-        return [execute_run(case, s, r, backend) for case, (s, r, _) in tasks.items()], 1
+        return [execute_run(case, s, r, backend, True) for case, (s, r, _) in tasks.items()], 1
     from distributed import as_completed
 
     from ..calibration.executors import dask_client
 
     with dask_client(scheduler, workers) as client:
         n = max(1, len(client.scheduler_info(n_workers=-1).get("workers", {})))
-        futures = [client.submit(execute_run, case, s, r, backend, key=f"ballscrew-regress-{case}-{time.time_ns()}",
+        futures = [client.submit(execute_run, case, s, r, backend, True, key=f"ballscrew-regress-{case}-{time.time_ns()}",
                                  pure=False, retries=1) for case, (s, r, _) in tasks.items()]
         return [_result_or_error(f) for f in as_completed(futures)], n
 
