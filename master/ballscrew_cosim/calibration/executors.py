@@ -67,16 +67,37 @@ class DaskEvaluator:
                  stop: Callable[[], str | None] | None = None) -> None:
         self.client, self.retries, self.stop = client, retries, stop
         self.cases = list(cases)
-        self._cases = client.scatter(self.cases, broadcast=True, hash=True)
-        self._targets = client.scatter([np.asarray(t) for t in targets], broadcast=True, hash=True)
+        self._target_arrays = [np.asarray(t) for t in targets]
+        self._scatter()
         increments = [c.duration_s / c.time_increment_s for c in self.cases]
         self._longest_first = sorted(range(len(self.cases)), key=lambda j: -increments[j])
+
+    def _scatter(self) -> None:
+        """The experiments and targets on every worker, once (not pickled into every task)."""
+        self._cases = self.client.scatter(self.cases, broadcast=True, hash=True)
+        self._targets = self.client.scatter(self._target_arrays, broadcast=True, hash=True)
 
     @property
     def workers(self) -> int:
         return len(self.client.scheduler_info(n_workers=-1).get("workers", {}))
 
     def __call__(self, params: Sequence[dict[str, float]]) -> np.ndarray:
+        """The costs of every particle (rows) and experiment (columns); an iteration whose tasks the
+        scheduler cancelled (a killed worker took data the tasks needed: "already forgotten") is
+        scattered and run again, up to ``LOST_ITERATION_RETRIES`` times: the tasks are pure, so the
+        result is the same."""
+        import concurrent.futures
+
+        for attempt in range(LOST_ITERATION_RETRIES + 1):
+            try:
+                return self._iteration(params)
+            except concurrent.futures.CancelledError:
+                if attempt == LOST_ITERATION_RETRIES:
+                    raise
+                self._scatter()
+        raise AssertionError("unreachable")
+
+    def _iteration(self, params: Sequence[dict[str, float]]) -> np.ndarray:
         from distributed import wait
 
         # longest experiments first (most increments; the tasks of an experiment cost about the same):
@@ -101,6 +122,8 @@ class DaskEvaluator:
         return np.array([results[i * n_cases:(i + 1) * n_cases] for i in range(len(params))])
 
 
+LOST_ITERATION_RETRIES = 2
+"""Runs of an iteration again after the scheduler cancelled its tasks (see DaskEvaluator.__call__)."""
 CONNECT_TIMEOUT_S = 10.0
 """Bound on reaching a scheduler and getting its identity [s] (connect plus one request-reply)."""
 
