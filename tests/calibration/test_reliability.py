@@ -35,7 +35,7 @@ from ballscrew_cosim.calibration.models import simulate_case
 
 from helpers import ROOT
 from helpers.calibration import TRUTH, write_small_calibration
-from helpers.dask_processes import free_port
+from helpers.dask_processes import free_port, surviving_pids
 
 BALLSCREW = str(Path(sys.executable).parent / "ballscrew")  # the installed console script
 HANG_BOUND_S = 600  # not a timing assertion: only the bound after which a hang counts as a failure
@@ -192,21 +192,6 @@ def test_scheduler_address_of_an_http_server_exits_2_naming_it(small_calibration
 
 # -- Ctrl-C and SIGTERM -----------------------------------------------------------------------------
 
-def _descendants_gone(pids: list[int], bound_s: float = 60.0) -> list[int]:
-    """PIDs of ``pids`` still running (not zombies) after waiting up to ``bound_s`` (a hang bound)."""
-    end = time.monotonic() + bound_s
-    while True:
-        alive = []
-        for pid in pids:
-            try:
-                if psutil.Process(pid).status() != psutil.STATUS_ZOMBIE:
-                    alive.append(pid)
-            except psutil.NoSuchProcess:
-                pass
-        if not alive or time.monotonic() > end:
-            return alive
-        time.sleep(0.2)
-
 
 @pytest.mark.timeout(400)
 @pytest.mark.parametrize("signum, to_group", [(signal.SIGINT, True), (signal.SIGTERM, False), (signal.SIGTERM, True)],
@@ -235,7 +220,7 @@ def test_signal_during_local_dask_calibration_exits_130_one_line_checkpoint_inta
     lines = [line for line in err.splitlines() if line.strip()]
     assert proc.returncode == 130 and len(lines) == 1 and lines[0].startswith("interrupted"), err[-3000:]
     assert "Traceback" not in err
-    assert _descendants_gone(descendants) == []
+    assert surviving_pids(descendants) == []
     # the checkpoint is the state after a completed iteration and resumes (fingerprint and shapes checked)
     problem = build_problem(load_calibration(path))
     o = problem.options

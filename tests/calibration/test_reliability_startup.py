@@ -21,6 +21,7 @@ import pytest
 
 from helpers import ROOT
 from helpers.calibration import write_small_calibration
+from helpers.dask_processes import surviving_pids
 
 BALLSCREW = str(Path(sys.executable).parent / "ballscrew")  # the installed console script
 HANG_BOUND_S = 600  # not a timing assertion: only the bound after which a hang counts as a failure
@@ -91,22 +92,6 @@ def _children(pid: int) -> list[psutil.Process]:
         return []
 
 
-def _alive(pids: set[int], bound_s: float = 60.0) -> list[int]:
-    """PIDs of ``pids`` still running (not zombies) after waiting up to ``bound_s`` (a hang bound)."""
-    end = time.monotonic() + bound_s
-    while True:
-        alive = []
-        for pid in pids:
-            try:
-                if psutil.Process(pid).status() != psutil.STATUS_ZOMBIE:
-                    alive.append(pid)
-            except psutil.NoSuchProcess:
-                pass
-        if not alive or time.monotonic() > end:
-            return alive
-        time.sleep(0.2)
-
-
 def _ctrl_c_during_start(args: list[str], delay_s: float) -> tuple[subprocess.Popen, str, str, set[int]]:
     """Start ``ballscrew args`` in its own process group, wait for its first child, wait ``delay_s``
     more, send SIGINT to the group (a terminal's Ctrl-C); return the process, its output and every
@@ -139,7 +124,7 @@ def _assert_interrupted(proc: subprocess.Popen, err: str, seen: set[int]) -> Non
     lines = [line for line in err.splitlines() if line.strip()]
     assert proc.returncode == 130, err[-3000:]
     assert len(lines) == 1 and lines[0] == "interrupted (SIGINT)" and "Traceback" not in err, err[-3000:]
-    assert _alive(seen) == []
+    assert surviving_pids(seen) == []
 
 
 @pytest.mark.timeout(600)

@@ -50,3 +50,23 @@ def scheduler_and_workers(workers: int, pythonpath: list[str] = ()) -> Iterator[
                 p.wait(15)
             except subprocess.TimeoutExpired:
                 p.kill()
+
+
+def surviving_pids(pids, bound_s: float = 60.0) -> list[int]:
+    """PIDs of ``pids`` still running (not zombies) after waiting up to ``bound_s`` (a hang bound)."""
+    import time
+
+    import psutil
+
+    end = time.monotonic() + bound_s
+    while True:
+        alive = []
+        for pid in pids:
+            try:
+                if psutil.Process(pid).status() != psutil.STATUS_ZOMBIE:
+                    alive.append(pid)
+            except psutil.NoSuchProcess:
+                pass
+        if not alive or time.monotonic() > end:
+            return alive
+        time.sleep(0.2)
