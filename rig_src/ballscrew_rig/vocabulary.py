@@ -1,5 +1,6 @@
-"""The names every package shares, defined once: sensors, coupling components and the choices of
-the mechanical model (mapping, friction source and parameters, load job).
+"""The names every package shares, defined once: sensors, coupling components, the thermal
+parameters, and the choices of the models and the master (mapping, friction source and parameters,
+load job, thermal parameter set, backend, spacing, FMI version).
 
 Each choice is one ``Literal``; code that needs the values as a tuple reads them with
 ``typing.get_args`` (the scenario schema, ``MechanicalOptions`` and the mechanical FMU's String
@@ -24,7 +25,7 @@ MappingMethod = Literal["interpolation", "node_average", "weighted_mean", "weigh
 FrictionModel = Literal["stribeck_table", "steinert", "olaru"]
 """Source of the nut friction torque: the rig's measured Stribeck table, Steinert or Olaru (thesis §2.3.2)."""
 FrictionScaling = Literal["none", "steinert", "olaru"]
-"""Load dependence applied to the measured Stribeck curve (issue 11): none, or the curve times the
+"""Load dependence applied to the measured Stribeck curve: none, or the curve times the
 ratio of a friction model's torque at the current contact state to its torque at the state the
 curve was measured in (no external load, cold preload)."""
 FrictionParameters = Literal["literature", "adjusted"]
@@ -32,7 +33,27 @@ FrictionParameters = Literal["literature", "adjusted"]
 LoadJob = Literal["static_explicit", "static_implicit"]
 """External-load job of thesis Fig. 10."""
 FmiVersion = Literal[2, 3]
-"""FMI version of the FMUs (issue 14): 2 (FMI 2.0 co-simulation, the default) or 3 (FMI 3.0
+"""FMI version of the FMUs: 2 (FMI 2.0 co-simulation, the default) or 3 (FMI 3.0
 co-simulation with Float64 arrays). ``ballscrew build-fmus --fmi-version``, ``ballscrew run
 --fmi-version``, scenario key ``fmu.fmi_version``."""
 FMI_VERSIONS: tuple[int, ...] = get_args(FmiVersion)
+
+ThermalParameterName = Literal[
+    "fix_bearing_factor", "loose_bearing_factor", "nut_screw_factor", "internal_conduction",
+    "alpha_bearings_spindle_W_m2K", "alpha_bearings_supports_W_m2K", "alpha_sink_W_m2K",
+    "alpha_nut_screw_W_m2K", "alpha_nut_counternut_W_m2K", "alpha_nut_socket_W_m2K", "alpha_socket_support_W_m2K"]
+"""The thermal model's eleven parameters (thesis Tables 4 and 5), as fields of the rig's
+``ThermalParameterSet`` and keys of a scenario's ``thermal.parameter_overrides``."""
+THERMAL_PARAMETER_NAMES: tuple[str, ...] = get_args(ThermalParameterName)
+
+ThermalParameterSetName = Literal["calibrated", "literature"]
+"""A parameter set of the rig file: the thesis' calibrated values (Tables 6, 7) or the literature ones."""
+THERMAL_PARAMETER_SETS: tuple[str, ...] = get_args(ThermalParameterSetName)
+
+Backend = Literal["fmu", "inprocess"]
+"""How the master runs the models: the FMUs through FMPy, or the model objects in the same process."""
+BACKENDS: tuple[str, ...] = get_args(Backend)
+
+Spacing = Literal["linear", "log"]
+"""Spacing of a generated range of values (sweep axes, calibration search scales)."""
+SPACINGS: tuple[str, ...] = get_args(Spacing)
