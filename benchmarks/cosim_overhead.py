@@ -2,7 +2,7 @@
 
 1. ``uh_fmu_s``: our master on the two FMI 2.0 FMUs through FMPy (element scalars: 723 coupling
    temperatures, 56 curve torques and 6 x 168 ball values per exchange, each a value reference);
-2. ``uh_fmu3_s``: our master on the two FMI 3.0 FMUs through FMPy (issue 14: each array one value
+2. ``uh_fmu3_s``: our master on the two FMI 3.0 FMUs through FMPy (each array one value
    reference, every array of a side in one fmi3GetFloat64 / fmi3SetFloat64 call);
 3. ``uh_inprocess_s``: our master on the model objects;
 4. ``libcosim_s``: OSP libcosim (fixed-step, plain connections) on the FMI 2.0 FMUs (libcosim has no FMI 3.0).
@@ -19,7 +19,7 @@ its mechanical solves (``MechanicalModel.solve`` calls, inside the FMUs too) and
 reach each FMU (the slave's FMI methods); the benchmark prints both per way and fails (exit 1)
 when the solves differ or the kept values differ by more than 1e-9 relative (scenario without
 friction feedback, where Jacobi and Gauss-Seidel give the same numbers). Each runs in a fresh Python process (no cache shared between them), with single-threaded BLAS
-(one scenario on one core, DESIGN.md; also steadier timings on a shared machine), after a short
+(one scenario on one core, as a user's run; also steadier timings on a shared machine), after a short
 warm-up run in that process (imports, compiled kernels); the time covers building the models
 (instantiation) and the whole run; with ``--repeats n`` each way runs n times (fresh processes,
 alternating) and the best is kept. Prints, last, one JSON line

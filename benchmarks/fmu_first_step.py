@@ -7,7 +7,7 @@ completes one 1 s ``fmi2DoStep``. Measured from the moment the process is starte
 - ``cold_cache_s``: with an empty per-user cache (``BALLSCREW_CACHE_DIR`` pointing at a new
   folder): numba compiles the thermal kernels;
 - ``first_step_s``: the best of ``--repeats`` further fresh processes with that cache now warm
-  (target: < 2 s, issue 9).
+  (target: < 2 s).
 
 Usage::
 

@@ -1,4 +1,4 @@
-"""Mechanical calibration stage (issue 12): 4 rig values (preload, contact angle, groove conformity,
+"""Mechanical calibration stage: 4 rig values (preload, contact angle, groove conformity,
 spacer stiffness) fitted to the 6-point twin cold load test of ``scenarios/calibration_mechanical.yaml``
 by multi-start bounded least squares, one core. ``wall_s`` covers reading the file, the range check,
 every start, the Jacobian at the optimum and the outputs (overlay, table, plot); ``evaluations``

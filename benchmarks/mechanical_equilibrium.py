@@ -4,7 +4,7 @@ Prints the timing of the first solve (preprocessor: condensation, preload equili
 LAST line, one JSON line {"balls", "dofs", "ms_per_load_case", "newton_iterations"}: the median wall
 time of a warm-started load case (the displacement-test loads 1000..6000 N in turn, each from the
 Static Equilibrium state, as in the co-simulation where the model is reused) and the Newton
-iterations of the 6000 N case. Target (DESIGN.md): under 50 ms.
+iterations of the 6000 N case. Target: under 15 ms with ring compliance and radial expansion on.
 """
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Thermal model benchmark: default rig, 500 rpm pendulum, 3 h at 1 s increments (issue 3).
+"""Thermal model benchmark: default rig, 500 rpm pendulum, 3 h at 1 s increments.
 
 Prints a few lines of context and, as its LAST line, one JSON object:
 {"nodes", "steps", "wall_s", "step_over_solve", "energy_balance_rel", "T1_final_degC", "T15_final_degC"}

@@ -1,4 +1,4 @@
-"""Mesh convergence of the thermal model (issue 3): default mesh vs the mesh refined uniformly once.
+"""Mesh convergence of the thermal model: default mesh vs the mesh refined uniformly once.
 
 Runs the 500 rpm pendulum for 3 h with calibrated parameters on both meshes and prints, per virtual
 sensor, the final temperatures and their difference. Criterion: no sensor changes by more than

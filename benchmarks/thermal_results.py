@@ -1,4 +1,4 @@
-"""Thermal model results for issue 3: 500 and 1000 rpm, 3 h, calibrated parameters (thesis Tables 6, 7).
+"""Thermal model results: 500 and 1000 rpm, 3 h, calibrated parameters (thesis Tables 6, 7).
 
 Prints the final T1, T6, T9, T15, T17 [degC] and saves
 docs/img/thermal_sensors.png (sensors against time, like thesis Fig. 32) and

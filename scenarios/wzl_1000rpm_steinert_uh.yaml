@@ -1,4 +1,4 @@
-# Convergence case of the coupling algorithms (issue 10): 1000 rpm pendulum travel with the
+# Convergence case of the coupling algorithms: 1000 rpm pendulum travel with the
 # Steinert friction model, whose torque depends on the preload and so on the temperatures: the
 # mechanics feeds back into the thermal model, so the exchange step matters. 20 minutes, short
 # enough for `ballscrew convergence` and the tests; 2 s thermal increments.

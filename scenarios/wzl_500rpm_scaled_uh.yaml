@@ -1,4 +1,4 @@
-# Friction feedback with the measured curve (issue 11): the validation case of wzl_500rpm_uh.yaml
+# Friction feedback with the measured curve: the validation case of wzl_500rpm_uh.yaml
 # with the measured Stribeck curve scaled by the load dependence of the Steinert model (its torque at
 # the current contact state over its torque at no external load and cold preload, the state the
 # curve was measured in). The warm preload change now changes the heat, so UH differs from NUH;
