@@ -213,7 +213,7 @@ class ThermalModel:
         return out.contact_heat_flows_W(self.system, self.state)
 
     def pin_temperature_K(self, pin) -> float:
-        """Area-weighted mean temperature of a PIN (network.Pin) [K]."""
+        """Area-weighted mean temperature of a PIN (contacts.Pin) [K]."""
         return float(pin.weights @ self.state.temperatures_K[self.system.inv[pin.nodes]])
 
     def coupling_temperatures(self) -> dict[str, np.ndarray]:

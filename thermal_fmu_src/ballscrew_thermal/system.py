@@ -28,7 +28,8 @@ from .air import air_property_rows
 from .convection import CASE_CODES, FORCED_EXPONENT, h_horizontal_gap, heat_transfer_coefficient
 from .geometry import COUPLING_BODIES
 from .kernel import NODE_ROWS, NUT_ROWS
-from .network import PARAMETER_FIELDS, Network, network_of
+from .contacts import PARAMETER_FIELDS
+from .network import Network, network_of
 from .solver import BandedCholesky
 
 REFERENCE_DELTA_T_K = 2.0
