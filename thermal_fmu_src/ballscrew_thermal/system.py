@@ -1,17 +1,8 @@
 """The immutable thermal system of one rig, parameter set and increment (thesis Eq. 43-45, §4.1-4.2).
 
-:func:`build_system` assembles once what never changes during a run:
-
-    K = internal_conduction A + fixed contact conductances (Eq. 44/45, PIN means) + air gaps at
-        their reference conductance + convection at its reference coefficient h_ref (still air,
-        surface :data:`REFERENCE_DELTA_T_K` above ambient) + the sink to ground,
-
-reordered by reverse Cuthill-McKee (every array of the system is in that order) and factorised as
-MB + dt K (banded Cholesky) for the increment dt; the operators of the PINs (P) and convection
-surfaces (W), the heat-source distributions, the moving nut-screw contacts and the sensors.
-Everything is a frozen dataclass over read-only arrays; the only thing that grows is the memo of
-factorisations of other increment lengths (a shorter last increment of a ``step``), a pure
-function of the system.
+:func:`build_system` assembles K once (conduction, fixed contacts, air gaps and convection at their
+reference values, the sink), reorders it (reverse Cuthill-McKee) and factorises MB + dt K; every
+array of the system is read-only and in that order (``ThermalModel``'s Notes give the scheme).
 """
 from __future__ import annotations
 
@@ -27,7 +18,7 @@ from ballscrew_rig import UserInputError
 from .air import air_property_rows
 from .convection import CASE_CODES, FORCED_EXPONENT, h_horizontal_gap, heat_transfer_coefficient
 from .geometry import COUPLING_BODIES
-from .kernel import NODE_ROWS, NUT_ROWS
+from .kernel import NODE_ROWS, NUT_ROWS, mean_overlap
 from .contacts import PARAMETER_FIELDS
 from .network import Network, network_of
 from .solver import BandedCholesky
@@ -192,7 +183,6 @@ class ThermalSystem:
         (B, nuts, segments), from the test-nut centre ``path`` (B, S+1) at S+1 equally spaced times of
         each increment (S = 0: at rest); see :func:`ballscrew_thermal.kernel.nut_overlap` (the
         function the time loop uses)."""
-        from .kernel import mean_overlap
         nuts = self.nuts
         return mean_overlap(np.ascontiguousarray(path, dtype=float), nuts.offset_m, 0.5 * nuts.length_m,
                             float(nuts.segment_grid[0]), float(nuts.segment_grid[1]), nuts.n_segments)
@@ -209,89 +199,22 @@ def build_system(rig, params, time_increment_s: float, initial_temperature_K: fl
         :data:`MAX_EXPLICIT_NUMBER` at the smallest segment capacity).
     """
     net = network_of(rig)
-    p = params
     n = net.n_nodes
     t0 = float(initial_temperature_K)
-    rows, cols, vals = [], [], []
-
-    def add_rank_one(idx: np.ndarray, vec: np.ndarray, g: float) -> None:
-        rows.append(np.repeat(idx, idx.size))
-        cols.append(np.tile(idx, idx.size))
-        vals.append(g * np.outer(vec, vec).ravel())
-
-    ground = np.zeros(n)
-    contact_conductance = {}
-    for c in net.contacts:
-        g = getattr(p, PARAMETER_FIELDS[c.parameter]) * c.area_m2
-        contact_conductance[c.name] = g
-        if c.b is None:
-            add_rank_one(c.a.nodes, c.a.weights, g)
-            ground[c.a.nodes] += g * c.a.weights
-        else:
-            idx = np.concatenate([c.a.nodes, c.b.nodes])
-            add_rank_one(idx, np.concatenate([c.a.weights, -c.b.weights]), g)
-    # air gaps at their reference conductance (0.5 K across)
-    gap_reference = np.array([h_horizontal_gap(gp.width_m, t0 + 0.5, t0) * gp.area_m2 for gp in net.gaps])
-    for gp, g in zip(net.gaps, gap_reference):
-        idx = np.concatenate([gp.a.nodes, gp.b.nodes])
-        add_rank_one(idx, np.concatenate([gp.a.weights, -gp.b.weights]), g)
-    # convection at its reference coefficient (still air, surface REFERENCE_DELTA_T_K above ambient)
-    s_count = len(net.convection)
-    for s in net.convection:
-        for case in (s.still_case, s.moving_case):
-            if case not in CASE_CODES:
-                raise UserInputError(f"rig key 'convection': surface '{s.name}' case '{case}'; allowed: "
-                                     f"{', '.join(sorted(CASE_CODES))} (horizontal_gap only on a nut's 'gap')")
-    conv_area = np.array([s.area_m2 for s in net.convection])
-    conv_h_ref = np.array([heat_transfer_coefficient(s.still_case, s.still_length_m, 0.0, t0 + REFERENCE_DELTA_T_K, t0)
-                           for s in net.convection])
-    cw_rows = np.concatenate([np.full(s.nodes.size, k) for k, s in enumerate(net.convection)])
-    cw_cols = np.concatenate([s.nodes for s in net.convection])
-    cw_vals = np.concatenate([s.weights for s in net.convection])
-    conv_weights = sp.csr_matrix((cw_vals, (cw_rows, cw_cols)), shape=(s_count, n))
-    conv_ref = conv_weights.T @ (conv_h_ref * conv_area)
-
-    contact_matrix = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n))
-    stiffness = (p.internal_conduction * net.conductance + contact_matrix + sp.diags(conv_ref)).tocsr()
+    _check_convection_cases(net)
+    contact_terms, ground, contact_conductance = _contact_terms(net, params)
+    gap_reference, gap_terms = _gap_terms(net, t0)
+    contact_matrix = _sum_of_terms(contact_terms + gap_terms, n)
+    reference = _reference_convection(net, t0)
+    stiffness = (params.internal_conduction * net.conductance + contact_matrix + sp.diags(reference[3])).tocsr()
 
     # band-reducing order; everything below lives in this order
     perm = reverse_cuthill_mckee(sp.csr_matrix(stiffness), symmetric_mode=True).astype(np.int64)
     inv = np.empty_like(perm)
     inv[perm] = np.arange(n)
     capacity = net.capacity_J_K[perm].copy()
-    conv_weights = conv_weights[:, perm].tocsr()
-
-    # convection kinds (speed scale, forced exponent), so that the power of the speed is taken once
-    # per kind in the schedule
-    lead_factor = rig.spindle.thread.lead_m / (2.0 * math.pi)
-    scale = [1.0 if s.motion == "spindle" else lead_factor if s.motion == "nut" else 0.0 for s in net.convection]
-    kinds = list(zip(scale, [FORCED_EXPONENT.get(s.moving_case, 0.0) for s in net.convection]))
-    unique = sorted(set(kinds))
-    convection = Convection(
-        area_m2=_frozen(conv_area), h_ref=_frozen(conv_h_ref), weights=_frozen(conv_weights),
-        weights_T=_frozen(conv_weights.T.tocsr()), nodal_ref=_frozen(np.asarray(conv_ref)[perm]),
-        kind=_frozen(np.array([unique.index(k) for k in kinds], dtype=np.int64)),
-        kind_scale=_frozen(np.array([k[0] for k in unique])), kind_exponent=_frozen(np.array([k[1] for k in unique])),
-        cases=_frozen(np.array([[CASE_CODES[s.still_case] for s in net.convection],
-                                [CASE_CODES[s.moving_case] for s in net.convection]], dtype=np.int64)),
-        lengths=_frozen(np.array([[float(s.still_length_m) for s in net.convection],
-                                  [float(s.moving_length_m) for s in net.convection]])))
-
-    # explicit PIN pairs: spindle segments, nut bores, gap sides
-    seg = net.segment_matrix[:, perm]
-
-    def pin_row(pin) -> sp.csr_matrix:
-        return sp.csr_matrix((pin.weights, (np.zeros(pin.nodes.size, int), inv[pin.nodes])), shape=(1, n))
-
-    pins = sp.vstack([seg] + [pin_row(mc.pin) for mc in net.moving]
-                     + [pin_row(side) for gp in net.gaps for side in (gp.a, gp.b)]).tocsr()
-    # CSR arrays of P and W for the compiled loop (fixed dtypes: one specialisation of
-    # kernel.run_increments serves every model)
-    operators = tuple(_frozen(np.ascontiguousarray(a, dtype=d)) for m in (pins, conv_weights) for a, d in
-                      ((m.indptr, np.int64), (m.indices, np.int64), (m.data, np.float64)))
-    gap_table = np.array([[float(gp.width_m) for gp in net.gaps], [float(gp.area_m2) for gp in net.gaps],
-                          gap_reference.tolist()]).reshape(3, len(net.gaps))
-
+    convection = _convection(rig, net, reference, perm)
+    seg, pins, operators = _pin_operators(net, perm, inv, convection.weights)
     nuts = _nut_contacts(rig, params, net, perm)
     node = {"capacity": capacity, "fixed_source": net.fixed_source[perm], "loose_source": net.loose_source[perm],
             "nut_source": nuts.source, "base_source": np.zeros(n), "conv_ref": convection.nodal_ref,
@@ -306,13 +229,117 @@ def build_system(rig, params, time_increment_s: float, initial_temperature_K: fl
         fixed_source=_frozen(node["fixed_source"]), loose_source=_frozen(node["loose_source"]),
         pins=_frozen(pins), pins_T=_frozen(pins.T.tocsr()), operators=operators,
         node_rows=_frozen(np.array([node[name] for name in NODE_ROWS])),
-        gap_reference_W_K=_frozen(gap_reference), gap_table=_frozen(gap_table),
+        gap_reference_W_K=_frozen(gap_reference), gap_table=_frozen(_gap_table(net, gap_reference)),
         sensor_matrix=_frozen(net.sensor_matrix[:, perm].tocsr()), sensor_is_ambient=_frozen(net.sensor_is_ambient),
         coupling_index={key: _frozen(inv[net.offsets[name] + np.arange(net.bodies[name].n_nodes)])
                         for key, name in COUPLING_BODIES.items()},
         convection=convection, nuts=nuts)
     system.factor(system.time_increment_s)
     return system
+
+
+def _rank_one(idx: np.ndarray, vec: np.ndarray, g: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(rows, cols, values) of the conductance g vec vec^T on the nodes ``idx`` [W/K]."""
+    return np.repeat(idx, idx.size), np.tile(idx, idx.size), g * np.outer(vec, vec).ravel()
+
+
+def _sum_of_terms(terms: list[tuple[np.ndarray, np.ndarray, np.ndarray]], n: int) -> sp.csr_matrix:
+    """The (n, n) sum of the :func:`_rank_one` terms (duplicates added in order)."""
+    rows, cols, vals = zip(*terms)
+    return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n))
+
+
+def _contact_terms(net: Network, params) -> tuple[list, np.ndarray, dict]:
+    """The fixed contacts (Eq. 44/45 between PIN means): their matrix terms, the sink conductance of
+    every node to the ground [W/K] and alpha A of every contact by name [W/K]."""
+    terms, ground, conductance = [], np.zeros(net.n_nodes), {}
+    for c in net.contacts:
+        g = getattr(params, PARAMETER_FIELDS[c.parameter]) * c.area_m2
+        conductance[c.name] = g
+        if c.b is None:
+            terms.append(_rank_one(c.a.nodes, c.a.weights, g))
+            ground[c.a.nodes] += g * c.a.weights
+        else:
+            idx = np.concatenate([c.a.nodes, c.b.nodes])
+            terms.append(_rank_one(idx, np.concatenate([c.a.weights, -c.b.weights]), g))
+    return terms, ground, conductance
+
+
+def _gap_terms(net: Network, t0: float) -> tuple[np.ndarray, list]:
+    """The air gaps at their reference conductance (0.5 K across at ``t0``) [W/K] and their matrix terms."""
+    gap_reference = np.array([h_horizontal_gap(gp.width_m, t0 + 0.5, t0) * gp.area_m2 for gp in net.gaps])
+    terms = []
+    for gp, g in zip(net.gaps, gap_reference):
+        idx = np.concatenate([gp.a.nodes, gp.b.nodes])
+        terms.append(_rank_one(idx, np.concatenate([gp.a.weights, -gp.b.weights]), g))
+    return gap_reference, terms
+
+
+def _gap_table(net: Network, gap_reference: np.ndarray) -> np.ndarray:
+    """(3, gaps): width [m], area [m^2] and reference conductance [W/K] of every gap."""
+    return np.array([[float(gp.width_m) for gp in net.gaps], [float(gp.area_m2) for gp in net.gaps],
+                     gap_reference.tolist()]).reshape(3, len(net.gaps))
+
+
+def _check_convection_cases(net: Network) -> None:
+    """Every surface's Table 1 cases known to the correlations, else UserInputError."""
+    for s in net.convection:
+        for case in (s.still_case, s.moving_case):
+            if case not in CASE_CODES:
+                raise UserInputError(f"rig key 'convection': surface '{s.name}' case '{case}'; allowed: "
+                                     f"{', '.join(sorted(CASE_CODES))} (horizontal_gap only on a nut's 'gap')")
+
+
+def _reference_convection(net: Network, t0: float) -> tuple[np.ndarray, np.ndarray, sp.csr_matrix, np.ndarray]:
+    """Convection at its reference coefficient (still air, surface :data:`REFERENCE_DELTA_T_K` above
+    ``t0``), in network order: areas A [m^2], h_ref [W/(m^2 K)], W and W^T (h_ref A) [W/K]."""
+    conv_area = np.array([s.area_m2 for s in net.convection])
+    conv_h_ref = np.array([heat_transfer_coefficient(s.still_case, s.still_length_m, 0.0, t0 + REFERENCE_DELTA_T_K, t0)
+                           for s in net.convection])
+    cw_rows = np.concatenate([np.full(s.nodes.size, k) for k, s in enumerate(net.convection)])
+    cw_cols = np.concatenate([s.nodes for s in net.convection])
+    cw_vals = np.concatenate([s.weights for s in net.convection])
+    conv_weights = sp.csr_matrix((cw_vals, (cw_rows, cw_cols)), shape=(len(net.convection), net.n_nodes))
+    return conv_area, conv_h_ref, conv_weights, conv_weights.T @ (conv_h_ref * conv_area)
+
+
+def _convection(rig, net: Network, reference: tuple, perm: np.ndarray) -> Convection:
+    """The :class:`Convection` of the :func:`_reference_convection` ``reference``, in solver order.
+
+    Surfaces are grouped into kinds of equal (speed scale, forced exponent), so that the power of
+    the speed is taken once per kind in the schedule."""
+    conv_area, conv_h_ref, conv_weights, conv_ref = reference
+    conv_weights = conv_weights[:, perm].tocsr()
+    lead_factor = rig.spindle.thread.lead_m / (2.0 * math.pi)
+    scale = [1.0 if s.motion == "spindle" else lead_factor if s.motion == "nut" else 0.0 for s in net.convection]
+    kinds = list(zip(scale, [FORCED_EXPONENT.get(s.moving_case, 0.0) for s in net.convection]))
+    unique = sorted(set(kinds))
+    return Convection(
+        area_m2=_frozen(conv_area), h_ref=_frozen(conv_h_ref), weights=_frozen(conv_weights),
+        weights_T=_frozen(conv_weights.T.tocsr()), nodal_ref=_frozen(np.asarray(conv_ref)[perm]),
+        kind=_frozen(np.array([unique.index(k) for k in kinds], dtype=np.int64)),
+        kind_scale=_frozen(np.array([k[0] for k in unique])), kind_exponent=_frozen(np.array([k[1] for k in unique])),
+        cases=_frozen(np.array([[CASE_CODES[s.still_case] for s in net.convection],
+                                [CASE_CODES[s.moving_case] for s in net.convection]], dtype=np.int64)),
+        lengths=_frozen(np.array([[float(s.still_length_m) for s in net.convection],
+                                  [float(s.moving_length_m) for s in net.convection]])))
+
+
+def _pin_operators(net: Network, perm: np.ndarray, inv: np.ndarray,
+                   conv_weights: sp.csr_matrix) -> tuple[sp.csr_matrix, sp.csr_matrix, tuple]:
+    """The spindle-segment rows, P (segments, nut bores, both sides of every gap) and the CSR arrays
+    of P and W for the compiled loop, in solver order."""
+    seg = net.segment_matrix[:, perm]
+
+    def pin_row(pin) -> sp.csr_matrix:
+        return sp.csr_matrix((pin.weights, (np.zeros(pin.nodes.size, int), inv[pin.nodes])), shape=(1, net.n_nodes))
+
+    pins = sp.vstack([seg] + [pin_row(mc.pin) for mc in net.moving]
+                     + [pin_row(side) for gp in net.gaps for side in (gp.a, gp.b)]).tocsr()
+    # fixed dtypes: one specialisation of kernel.run_increments serves every model
+    operators = tuple(_frozen(np.ascontiguousarray(a, dtype=d)) for m in (pins, conv_weights) for a, d in
+                      ((m.indptr, np.int64), (m.indices, np.int64), (m.data, np.float64)))
+    return seg, pins, operators
 
 
 def _nut_contacts(rig, params, net: Network, perm: np.ndarray) -> NutContacts:
