@@ -1,26 +1,9 @@
-"""Axisymmetric (r, z) geometry and meshes of the thermal bodies, from the rig file alone.
+"""Axisymmetric (r, z) geometry and meshes of the thermal bodies, from the rig file alone (thesis §4.1).
 
 Every body is a union of rectangles in its own (r, axial) half plane, tiled by a tensor grid of
 bilinear quadrilaterals whose lines pass through every geometric edge and every end of a contact
 surface, so that each contact surface (PIN) is a set of whole element edges. No matrices are built
-here: :func:`build_bodies` is cheap and :func:`coupling_node_table` uses it to tell the mechanical
-model where the coupling nodes are.
-
-Bodies of revolution about the spindle axis: spindle (stepped: 30 mm journals, 40 mm thread), test
-nut, counter nut, support nut (with flanges), the two nut sockets, the two bearing dummies.
-
-Equivalent bodies (not bodies of revolution in reality):
-
-* bearing supports (pillow blocks W x H x L with a bore): an annulus about the spindle axis with the
-  real bore and length and the outer radius that gives the real volume (so the real mass and heat
-  capacity); its free surfaces (top, sides, faces) and its base contact carry their real areas;
-* tables (plates W x L x t under the sockets): a disk of thickness t about a vertical axis through the
-  socket, radius sqrt(W L / pi) (real volume, real top and bottom area); the socket sits on a central
-  patch of the real socket base area; sides, top, bottom and guide contact carry their real areas.
-
-Local frames: spindle and bearing dummies use the spindle frame (z from the motor-side end); nuts,
-sockets and supports have their origin at their own axial centre; a table's axial coordinate is
-y (up), from -thickness (bottom) to 0 (top), and r is the horizontal distance from the socket axis.
+here, so :func:`coupling_node_table` can tell the mechanical model where the coupling nodes are.
 """
 from __future__ import annotations
 
@@ -222,26 +205,44 @@ def socket_of(rig, nut_name: str) -> tuple[str, object] | tuple[None, None]:
 
 
 def build_bodies(rig) -> dict[str, Body]:
-    """All thermal bodies of the rig, in ``rig.component_names()`` order, meshed per ``rig.thermal_mesh``."""
-    mesh = rig.thermal_mesh
-    ref = mesh.refinement
-    bodies: dict[str, Body] = {}
+    """All thermal bodies of the rig, in ``rig.component_names()`` order, meshed per ``rig.thermal_mesh``.
 
-    # spindle ------------------------------------------------------------------------------------
+    Bodies of revolution about the spindle axis: the stepped spindle, the test, counter and support
+    nuts (with flanges), the nut sockets and the bearing dummies; the bearing supports and the tables
+    are equivalent bodies (:func:`_support_bodies`, :func:`_table_bodies`). Local frames: spindle and
+    bearing dummies use the spindle frame (z from the motor-side end); nuts, sockets and supports have
+    their origin at their own axial centre; a table's axial coordinate is y (up), from -thickness
+    (bottom) to 0 (top), and r is the horizontal distance from the socket axis.
+    """
+    mesh = rig.thermal_mesh
+    bodies: dict[str, Body] = {"spindle": _spindle_body(rig, mesh)}
+    for build in (_nut_bodies, _socket_bodies, _table_bodies, _support_bodies, _dummy_bodies):
+        bodies.update(build(rig, mesh))
+    order = rig.component_names()
+    missing = [n for n in order if n not in bodies]
+    if missing:
+        raise ValueError(f"no thermal body for components {missing}")
+    return {n: bodies[n] for n in order}
+
+
+def _spindle_body(rig, mesh) -> Body:
+    """The stepped spindle; one axial element per travel-region segment (before refinement)."""
     sp = rig.spindle
-    tr = sp.travel_region
-    edges = tr.segment_edges_m
+    edges = sp.travel_region.segment_edges_m
     zb = [0.0, sp.length_m] + [s.z_end_m for s in sp.sections] + list(edges)
     for d in rig.bearing_dummies.values():
         zb += [d.z_start_m, d.z_end_m]
     fixed = {round(e, 9): 1 for e in edges[:-1]}
-    z_grid = subdivide(zb, mesh.spindle_axial_element_m, ref, fixed)
+    z_grid = subdivide(zb, mesh.spindle_axial_element_m, mesh.refinement, fixed)
     radii = sorted({s.outer_diameter_m / 2 for s in sp.sections})
-    r_grid = subdivide([0.0] + radii, mesh.spindle_radial_element_m, ref)
+    r_grid = subdivide([0.0] + radii, mesh.spindle_radial_element_m, mesh.refinement)
     rects = [(0.0, s.outer_diameter_m / 2, s.z_start_m, s.z_end_m) for s in sp.sections]
-    bodies["spindle"] = Body("spindle", "spindle", r_grid, z_grid, rects)
+    return Body("spindle", "spindle", r_grid, z_grid, rects)
 
-    # nuts -----------------------------------------------------------------------------------------
+
+def _nut_bodies(rig, mesh) -> dict[str, Body]:
+    """The nuts with their flanges, cut where their socket ends (nut frame)."""
+    bodies = {}
     for name in NUT_NAMES:
         nut = getattr(rig.nuts, name)
         half = nut.length_m / 2
@@ -253,16 +254,20 @@ def build_bodies(rig) -> dict[str, Body]:
             rects.append((nut.outer_diameter_m / 2, nut.flange_outer_diameter_m / 2, f0, f1))
             zb += [f0, f1]
             rb.append(nut.flange_outer_diameter_m / 2)
-        sname, sock = socket_of(rig, name)
+        _, sock = socket_of(rig, name)
         if sock is not None:
             for e in (sock.center_offset_m - sock.length_m / 2, sock.center_offset_m + sock.length_m / 2):
                 if -half < e - nut.center_offset_m < half:
                     zb.append(e - nut.center_offset_m)
-        bodies[name] = Body(name, "nut", subdivide(rb, mesh.nut_radial_element_m, ref),
-                            subdivide(zb, mesh.nut_axial_element_m, ref), rects,
+        bodies[name] = Body(name, "nut", subdivide(rb, mesh.nut_radial_element_m, mesh.refinement),
+                            subdivide(zb, mesh.nut_axial_element_m, mesh.refinement), rects,
                             origin_m=nut.center_offset_m, moves_with_nut=True)
+    return bodies
 
-    # sockets --------------------------------------------------------------------------------------
+
+def _socket_bodies(rig, mesh) -> dict[str, Body]:
+    """The nut sockets, cut at the ends and flanges of the nuts they hold (socket frame)."""
+    bodies = {}
     for name, sock in rig.sockets.items():
         half = sock.length_m / 2
         zb = [-half, half]
@@ -275,42 +280,54 @@ def build_bodies(rig) -> dict[str, Body]:
         zb = [z for z in zb if -half - _TOL <= z <= half + _TOL]
         rects = [(sock.inner_diameter_m / 2, sock.outer_diameter_m / 2, -half, half)]
         bodies[name] = Body(name, "socket", subdivide([sock.inner_diameter_m / 2, sock.outer_diameter_m / 2],
-                                                      mesh.socket_radial_element_m, ref),
-                            subdivide(zb, mesh.socket_axial_element_m, ref), rects,
+                                                      mesh.socket_radial_element_m, mesh.refinement),
+                            subdivide(zb, mesh.socket_axial_element_m, mesh.refinement), rects,
                             origin_m=sock.center_offset_m, moves_with_nut=True)
+    return bodies
 
-    # tables (equivalent disks about a vertical axis) -------------------------------------------
+
+def _table_bodies(rig, mesh) -> dict[str, Body]:
+    """The tables (plates W x L x t under the sockets) as equivalent bodies: a disk of thickness t
+    about a vertical axis through the socket, radius sqrt(W L / pi) (real volume, real top and bottom
+    area); the socket sits on a central patch of the real socket base area."""
+    bodies = {}
     for name, table in rig.tables.items():
         radius = table_radius_m(table)
         patch = math.sqrt(socket_base_area_m2(rig, table.carries) / math.pi)
         rects = [(0.0, radius, -table.thickness_m, 0.0)]
-        bodies[name] = Body(name, "table", subdivide([0.0, min(patch, radius), radius], mesh.table_radial_element_m, ref),
-                            subdivide([-table.thickness_m, 0.0], mesh.table_thickness_element_m, ref), rects,
-                            moves_with_nut=True, vertical_axis=True)
+        bodies[name] = Body(name, "table", subdivide([0.0, min(patch, radius), radius], mesh.table_radial_element_m,
+                                                     mesh.refinement),
+                            subdivide([-table.thickness_m, 0.0], mesh.table_thickness_element_m, mesh.refinement),
+                            rects, moves_with_nut=True, vertical_axis=True)
+    return bodies
 
-    # supports (equivalent annuli about the spindle axis) ----------------------------------------
+
+def _support_bodies(rig, mesh) -> dict[str, Body]:
+    """The bearing supports (pillow blocks W x H x L with a bore) as equivalent bodies: an annulus
+    about the spindle axis with the real bore and length and the outer radius of the real volume (so
+    the real mass and heat capacity), centred on its bearing dummy."""
+    bodies = {}
     for name, sup in rig.supports.items():
         _, dummy = dummy_for(rig, sup.bearing)
         centre = 0.5 * (dummy.z_start_m + dummy.z_end_m)
         half = sup.length_m / 2
         zb = [-half, half] + [z - centre for z in (dummy.z_start_m, dummy.z_end_m) if abs(z - centre) < half]
         rin, rout = sup.bore_diameter_m / 2, support_outer_radius_m(sup)
-        bodies[name] = Body(name, "support", subdivide([rin, rout], mesh.support_radial_element_m, ref),
-                            subdivide(zb, mesh.support_axial_element_m, ref), [(rin, rout, -half, half)],
+        bodies[name] = Body(name, "support", subdivide([rin, rout], mesh.support_radial_element_m, mesh.refinement),
+                            subdivide(zb, mesh.support_axial_element_m, mesh.refinement), [(rin, rout, -half, half)],
                             origin_m=centre)
+    return bodies
 
-    # bearing dummies (spindle frame) ------------------------------------------------------------
+
+def _dummy_bodies(rig, mesh) -> dict[str, Body]:
+    """The bearing dummies (spindle frame)."""
+    bodies = {}
     for name, d in rig.bearing_dummies.items():
         rin, rout = d.inner_diameter_m / 2, d.outer_diameter_m / 2
-        bodies[name] = Body(name, "dummy", subdivide([rin, rout], mesh.bearing_dummy_radial_element_m, ref),
-                            subdivide([d.z_start_m, d.z_end_m], mesh.bearing_dummy_axial_element_m, ref),
+        bodies[name] = Body(name, "dummy", subdivide([rin, rout], mesh.bearing_dummy_radial_element_m, mesh.refinement),
+                            subdivide([d.z_start_m, d.z_end_m], mesh.bearing_dummy_axial_element_m, mesh.refinement),
                             [(rin, rout, d.z_start_m, d.z_end_m)])
-
-    order = rig.component_names()
-    missing = [n for n in order if n not in bodies]
-    if missing:
-        raise ValueError(f"no thermal body for components {missing}")
-    return {n: bodies[n] for n in order}
+    return bodies
 
 
 def coupling_node_table(rig) -> dict[str, np.ndarray]:
