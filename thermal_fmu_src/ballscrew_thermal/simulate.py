@@ -14,7 +14,7 @@ from ballscrew_rig.friction_curve import FrictionCurve
 from .cycle_plan import cycle_plan
 from .inputs import ThermalInputs
 from .outputs import SENSOR_NAMES, balance_rel, outputs, stored_energy_J
-from .schedule import build_schedule
+from .schedule import Schedule, build_schedule
 from .state import ThermalState
 from .stepper import RunBuffers, ThermalStepper
 
@@ -50,10 +50,8 @@ def simulate(stepper: ThermalStepper, state: ThermalState, cycle, duration_s: fl
     torque Q_ns / (nutScrewFactor mean|omega|) (0 in a whole-increment dwell).
     """
     system = stepper.system
-    if not (math.isfinite(duration_s) and duration_s > 0):
-        raise UserInputError(f"simulate 'duration_s' = {duration_s!r}; allowed: a finite number > 0")
-    if not (math.isfinite(record_every_s) and record_every_s > 0):
-        raise UserInputError(f"simulate 'record_every_s' = {record_every_s!r}; allowed: a finite number > 0")
+    _check_positive("duration_s", duration_s)
+    _check_positive("record_every_s", record_every_s)
     torque_at, breaks = nut_torque_function(nut_friction_torque_Nm)
     plan = cycle_plan(system, cycle, duration_s, cycle_time_offset_s, nut_friction_torque_Nm, torque_at, breaks)
     h, dts = system.time_increment_s, plan.dts
@@ -74,11 +72,29 @@ def simulate(stepper: ThermalStepper, state: ThermalState, cycle, duration_s: fl
     record_at = np.full(n_inc, -1, dtype=np.int64)
     record_at[ends - 1] = np.arange(ends.size)
     records = np.empty((ends.size, state.temperatures_K.size))
-    losses = np.empty((n_inc, 2))
+    buffers = RunBuffers(np.empty((n_inc, 2)), record_at, records)
     time0 = state.time_s
-    stepper.run(state, sched, amb, 0, n_inc, RunBuffers(losses, record_at, records))
+    stepper.run(state, sched, amb, 0, n_inc, buffers)
     time_end = state.time_s
-    # the rows of the records (as outputs() after each record's increments)
+    table = _record_table(stepper, state, sched, buffers, first=first, ends=ends, dts=dts, time0=time0, amb=amb)
+    state.time_s = time_end
+    return pd.DataFrame(table, columns=list(first))
+
+
+def _check_positive(key: str, value: float) -> None:
+    """``value`` finite and > 0, else UserInputError naming ``key``."""
+    if not (math.isfinite(value) and value > 0):
+        raise UserInputError(f"simulate '{key}' = {value!r}; allowed: a finite number > 0")
+
+
+def _record_table(stepper: ThermalStepper, state: ThermalState, sched: Schedule, buffers: RunBuffers, *,
+                  first: dict, ends: np.ndarray, dts: np.ndarray, time0: float, amb: float) -> np.ndarray:
+    """The rows of the records (as ``outputs()`` after each record's increments): ``first``, then
+    the sensors, sources and losses of the increment that ends each record (``ends``, exclusive) and
+    the energy accounts up to it, from model time ``time0`` [s] over the increments ``dts`` [s] (``state``'s accounts are advanced
+    to the end of the run)."""
+    system = stepper.system
+    losses, records = buffers.losses, buffers.records
     sensors = (system.sensor_matrix @ records.T).T
     sensors[:, system.sensor_is_ambient] = amb
     names = list(first)
@@ -100,5 +116,4 @@ def simulate(stepper: ThermalStepper, state: ThermalState, cycle, duration_s: fl
         out = state.convective_out_J + state.sink_out_J
         table[r, accounts] = (t, stored, state.heat_in_J, out, balance_rel(stored, state.heat_in_J, out))
         a = b
-    state.time_s = time_end
-    return pd.DataFrame(table, columns=names)
+    return table
