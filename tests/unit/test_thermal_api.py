@@ -1,6 +1,6 @@
 """The thermal model's API as docs/interfaces.md fixes it, and its input errors.
 
-References: docs/interfaces.md (ballscrew_thermal), issue 3 item 8, thesis §3.2 (post-processing).
+References: docs/interfaces.md (ballscrew_thermal), thesis §3.2 (post-processing).
 """
 from __future__ import annotations
 
@@ -147,7 +147,7 @@ def test_simulate_in_chunks_with_cycle_offset_equals_one_run(rig):
 
 
 def test_system_is_immutable_and_the_state_is_a_picklable_value(rig, model):
-    """The split of issue 10: the system (matrices, factorisation, contacts) cannot change, the state
+    """The split of system and state: the system (matrices, factorisation, contacts) cannot change, the state
     is everything get_state/set_state carry and survives pickling exactly."""
     import dataclasses
     import pickle

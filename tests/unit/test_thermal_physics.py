@@ -1,5 +1,5 @@
-"""Heat sources against their formulas and convection magnitudes (thesis §2.4, §4.1, §4.2;
-reference/test_rig.md errata and oracles); the correlations against ht: test_thermal_convection.py."""
+"""Heat sources against their formulas and convection magnitudes (thesis §2.4, §4.1, §4.2; the
+Palmgren d_M^3 of the bearing catalogue); the correlations against ht: test_thermal_convection.py."""
 from __future__ import annotations
 
 import math

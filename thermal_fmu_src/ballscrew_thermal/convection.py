@@ -1,21 +1,11 @@
 """Convection coefficients of the free surfaces and the air gaps, compiled (thesis §2.4.2.2, §4.1,
-Table 1; VDI-Waermeatlas).
+Table 1; VDI-Waermeatlas): the one implementation of every correlation, called by the time loop, the
+system's reference coefficients and the implicit reference run.
 
-This module is the one implementation of every correlation: the time loop's convection refresh
-(:func:`ballscrew_thermal.kernel.refresh_convection`), the reference coefficients of
-:mod:`ballscrew_thermal.system` and the fully implicit :mod:`ballscrew_thermal.reference` all call
-these numba functions. ``tests/unit/test_thermal_convection.py`` ties each case the rig file can
-select to its independent form: ``ht`` (Churchill-Chu cylinder, Churchill plate, VDI horizontal
-plates, Baehr laminar plate, Hollands layer) or, where ``ht`` has none (Becker's rotating
-cylinder, the mixed laminar/turbulent plate), the published formula written in the test.
-
-Air data are taken at the film temperature T_f = (T_s + T_inf) / 2, linear in the 1 K table of
-:func:`ballscrew_thermal.air.air_property_rows`; beta = 1 / T_f (ideal gas, thesis Eq. 41). A
-moving surface takes max(moving case, still case) (mixed convection simplified; the caller forms
-the max). Radiation is neglected throughout (thesis §2.4.2, Oyanguren et al. 2018).
-
-All functions here are compiled with ``cache=True``; they take the air table and a scratch vector
-``air`` of 4 so that nothing is allocated per call.
+Air data at the film temperature T_f = (T_s + T_inf) / 2 (:func:`film_air`), beta = 1 / T_f (ideal
+gas, thesis Eq. 41); a moving surface takes max(moving case, still case), formed by the caller;
+radiation is neglected (thesis §2.4.2). The functions are compiled with ``cache=True`` and take the
+air table and a scratch vector ``air`` of 4, so that nothing is allocated per call.
 """
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Heat sources of the test rig (thesis §2.4.1, §4.2; errata in reference/test_rig.md).
+"""Heat sources of the test rig (thesis §2.4.1, §4.2; Eq. 47/48 with the catalogue's d_M^3).
 
 Every function returns SI values: torques in N m, heat flows in W.
 """
@@ -18,7 +18,7 @@ def palmgren_speed_torque_Nm(f0: float, viscosity_mm2_s: float, speed_rpm: float
 
     M_0 = 1e-7 f_0 (nu n)^(2/3) d_M^3  [N mm]  for nu n >= 2000,
     M_0 = 160e-7 f_0 d_M^3             [N mm]  for nu n <  2000
-    (the thesis prints d_M^2; the catalogue formula has d_M^3, see reference/test_rig.md errata).
+    (the thesis prints d_M^2, an erratum; the bearing catalogue's Palmgren formula has d_M^3).
 
     Parameters
     ----------

@@ -3,7 +3,7 @@ compiled loop, records assembled with NumPy afterwards."""
 from __future__ import annotations
 
 import math
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 import pandas as pd

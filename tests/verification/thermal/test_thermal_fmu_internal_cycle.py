@@ -1,5 +1,5 @@
-"""The thermal FMU's internal-cycle mode is ``ThermalModel.simulate`` stepped chunk by chunk (issue 11
-item 7): the friction curve comes in as ``nut_friction_curve.torque[k]`` (start values: the measured
+"""The thermal FMU's internal-cycle mode is ``ThermalModel.simulate`` stepped chunk by chunk: the
+friction curve comes in as ``nut_friction_curve.torque[k]`` (start values: the measured
 Stribeck table) at the constant outputs ``nut_friction_curve.speed[k]``."""
 from __future__ import annotations
 

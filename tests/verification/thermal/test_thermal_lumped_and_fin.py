@@ -1,7 +1,7 @@
 """Analytical oracles for the axisymmetric FE matrices and the implicit Euler scheme.
 
 References: lumped body cooling (Biot << 1), T - T_inf = (T_0 - T_inf) exp(-h A t / (rho c V))
-(reference/test_rig.md, test oracles); fin with convection and adiabatic tip (Incropera, Fundamentals
+(the Biot-number lumped-capacity solution); fin with convection and adiabatic tip (Incropera, Fundamentals
 of Heat and Mass Transfer, Eq. 3.75: theta / theta_b = cosh(m (L - x)) / cosh(m L), m^2 = h P / (k A_c)),
 its transient by separation of variables; radial conduction in a hollow cylinder
 (T = T_i + (T_o - T_i) ln(r / r_i) / ln(r_o / r_i)).

@@ -1,7 +1,8 @@
 """Verification of the assembled rig model: energy, contacts, moving source, segment order,
 time-step accuracy against a fully implicit reference.
 
-References: issue 3 (verification list and item 5), thesis Eq. 43-45, §4.2.2, Table 2.
+References: thesis Eq. 43-45, §4.2.2, Table 2; the model's verification requirements (tolerances
+next to each assertion).
 """
 from __future__ import annotations
 
@@ -21,7 +22,7 @@ def test_energy_balance_closes_over_a_pendulum_run(rig, calibrated_model):
     m.reset()
     log = m.simulate(pendulum(rig, 1000.0), 3600.0, 0.56, 293.15, 600.0)
     out = m.outputs()
-    # issue 3 item 7: stored = heat in - convective - sink losses to 1e-6 relative (here round-off, 1e-9)
+    # requirement: stored = heat in - convective - sink losses to 1e-6 relative (here round-off, 1e-9)
     assert out["energy_balance_rel"] < 1e-9
     assert out["heat_in_J"] > 1e5 and out["stored_energy_J"] > 0
     assert np.all(np.diff(log["heat_in_J"]) > 0)
@@ -121,7 +122,7 @@ def test_default_increment_against_fully_implicit_reference(rig, rpm):
                                      ambient_temperature_K=293.15, record_every_s=10.0)
     d_same = dict(zip(SENSORS, np.abs(log[SENSORS].to_numpy() - same_dt[SENSORS].to_numpy()).max(axis=0)))
     assert max(d_same.values()) < 0.01, d_same
-    # (b) issue 3 item 5, against the fully implicit reference at 0.1 s: within 0.01 K at every sensor
+    # (b) requirement: against the fully implicit reference at 0.1 s: within 0.01 K at every sensor
     # except the spindle-surface points under the nut travel (T17, T18). There the nut passes in
     # 0.3-0.6 s and the 1 s implicit-Euler increment itself (not the shortcuts, see (a)) lags the
     # local heating: measured up to 0.007 K (500 rpm) and 0.065 K (1000 rpm) -> tolerance 0.1 K.
@@ -134,7 +135,7 @@ def test_default_increment_against_fully_implicit_reference(rig, rpm):
 
 
 def test_mesh_refinement_changes_no_sensor_by_more_than_0p05_K(rig, calibrated_model):
-    """Issue 3 item 1: the default mesh is converged (3 h at 500 rpm, refined uniformly once)."""
+    """The default mesh is converged (3 h at 500 rpm, refined uniformly once)."""
     fine_rig = rig.model_copy(update={"thermal_mesh": rig.thermal_mesh.model_copy(update={"refinement": 2})})
     cycle = pendulum(rig, 500.0)
     coarse = calibrated_model
@@ -144,4 +145,4 @@ def test_mesh_refinement_changes_no_sensor_by_more_than_0p05_K(rig, calibrated_m
     b = fine.simulate(cycle, 10800.0, 0.45, 293.15, 3600.0)
     change = np.abs(a[SENSORS].iloc[-1].to_numpy() - b[SENSORS].iloc[-1].to_numpy())
     assert fine.network.n_nodes > 3 * coarse.network.n_nodes
-    assert change.max() < 0.05, dict(zip(SENSORS, change.round(4)))  # issue 3: 0.05 K
+    assert change.max() < 0.05, dict(zip(SENSORS, change.round(4)))  # requirement: 0.05 K
