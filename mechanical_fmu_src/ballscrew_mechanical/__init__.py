@@ -7,8 +7,17 @@ Public API (docs/interfaces.md)::
                       initial_temperature_K=T0, sensor_holder_temperature_K=T_holder)
 """
 from .balls import NUT, SCREW
-from .model import BallResults, ConvergenceError, MechanicalModel, MechanicalResult
+from .equilibrium import ConvergenceError
+from .model import MechanicalModel
 from .options import MechanicalOptions
+from .results import BallResults, MechanicalResult
 
-__all__ = ["BallResults", "ConvergenceError", "MechanicalModel", "MechanicalOptions", "MechanicalResult",
-           "NUT", "SCREW"]
+__all__ = [
+           "NUT",
+           "SCREW",
+           "BallResults",
+           "ConvergenceError",
+           "MechanicalModel",
+           "MechanicalOptions",
+           "MechanicalResult",
+]

@@ -1,30 +1,8 @@
-"""Newton solution of the condensed equilibrium of the ball-screw drive (:class:`.model.MechanicalModel`).
+"""Equilibrium of the condensed ball-screw drive: ball forces, tangent, Newton iteration (thesis §2.3.1, Fig. 10).
 
 The residual is r(u) = f - K u - f_balls(u) on the retained DOFs (reduced by the rigid-body map T
-with ``body_model: rigid_axial``), its tangent K + sum over balls of coef^T (dQe/dDelta) coef.
-
-Iteration (one :func:`solve_equilibrium` per load step):
-
-- Newton-Raphson with a backtracking line search on the residual norm until the force criterion
-  ``force_tolerance_N`` (largest residual component);
-- the Cholesky factor of the tangent is kept for the next step (modified Newton) only after a step
-  that cut the residual norm by ``REUSE_CONTRACTION`` (a thousandfold): the iteration is then deep
-  in Newton's quadratic range, where the tangent barely changes between iterates and the old
-  factor converges as fast as a new one (Dennis & Schnabel, Numerical Methods for Unconstrained
-  Optimization, §5.4 and §6.1), without its assembly and factorisation. After a slower step the
-  tangent is factorised again: a residual evaluation (every ball, Hertz geometry and ring
-  compliance) costs more than a factorisation of the condensed tangent, so a slower modified
-  iteration would cost more than it saves;
-- past the force criterion (of the last load step of a job: the others only give the start vector
-  of the next), up to ``POLISH_STEPS`` more steps while each cuts the residual norm
-  tenfold, until the largest residual is below ``POLISH_FLOOR_N``: the solution is then converged
-  to round-off and no longer depends on the start vector, so a solve after other solves and one
-  on a fresh model agree (to about 1e-12 relative). A polishing step with a kept factor that does
-  not cut the norm tenfold is retried with a new factor.
-
-The factor is only passed from one load step to the next within a solve, never kept between
-solves: what a solve computes is a function of the model's captured warm-start state
-(``fmu_adapter.capture_model_state``), so a restored state reproduces the next solve bit for bit.
+with ``body_model: rigid_axial``), its tangent K + sum over balls of coef^T (dQe/dDelta) coef; all
+balls are evaluated at once (:func:`.balls.evaluate_balls`).
 """
 from __future__ import annotations
 
@@ -33,6 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg as sla
+
+from .balls import evaluate_balls
 
 POLISH_STEPS = 2
 """Accepted Newton steps after the force criterion (:func:`solve_equilibrium`)."""
@@ -87,11 +67,30 @@ class TangentFactor:
         return dq if self.T is None else self.T @ dq
 
 
+def ball_forces(cfg, u: np.ndarray, tangent: bool):
+    """Ball state, ball forces on the retained DOFs and (``tangent``) their tangent at ``u``."""
+    delta = np.einsum("nik,nk->ni", cfg.coef, u[cfg.idx])
+    if cfg.thermal_delta is not None:
+        delta = delta + cfg.thermal_delta
+    st = evaluate_balls(cfg.balls, delta)
+    nR = len(u)
+    f = np.bincount(cfg.idx.ravel(), np.einsum("nik,ni->nk", cfg.coef, st.force_on_ball_pair).ravel(), nR)
+    if not tangent:
+        return st, f, None
+    return st, f, ball_tangent(cfg, st)
+
+
+def ball_tangent(cfg, st) -> np.ndarray:
+    """Sum over balls of coef^T (dQe/dDelta) coef, scattered into the dense R x R matrix."""
+    nR = len(cfg.R)
+    blk = np.matmul(cfg.coefT, np.matmul(st.tangent, cfg.coef))
+    return np.bincount(cfg.flat_idx.ravel(), blk.ravel(), nR * nR).reshape(nR, nR)
+
+
 @dataclass
 class LoadStep:
-    """One load step: the model, its configuration, the linear stiffness and the constant load."""
+    """One load step: the configuration, the linear stiffness and the constant load."""
 
-    model: object
     cfg: object
     K: np.ndarray
     f_const: np.ndarray
@@ -100,23 +99,37 @@ class LoadStep:
     def residual(self, u: np.ndarray):
         """(reduced residual, ball state) at ``u``."""
         self.counts.residuals += 1
-        st, fb, _ = self.model._ball_forces(self.cfg, u, False)
+        st, fb, _ = ball_forces(self.cfg, u, False)
         r = self.f_const - self.K @ u - fb
         return (r if self.cfg.T is None else self.cfg.T.T @ r), st
 
     def factor(self, st) -> TangentFactor:
         self.counts.factorisations += 1
-        return TangentFactor(self.K + self.model._ball_tangent(self.cfg, st), self.cfg.T)
+        return TangentFactor(self.K + ball_tangent(self.cfg, st), self.cfg.T)
 
 
 def solve_equilibrium(problem: LoadStep, u0: np.ndarray, label: str, *, tolerance_N: float, max_iterations: int,
                       factor: TangentFactor | None = None, polish: bool = True):
-    """Newton iteration of one load step (module doc), from ``u0``, optionally with the factor of
-    the previous load step; ``polish`` False for an intermediate load step (only a start vector for
-    the next one, which is polished: its result does not depend on where it started).
+    """Newton iteration of one load step from ``u0``, optionally with the factor of the previous
+    load step; ``polish`` False for an intermediate load step (only a start vector for the next
+    one, which is polished: its result does not depend on where it started).
 
-    Returns u, ball state, iterations, largest residual [N] and the last factor. Raises
-    :class:`ConvergenceError` naming the load step, the iterations and the residual.
+    - Newton-Raphson with a backtracking line search on the residual norm until the force
+      criterion ``tolerance_N`` (largest residual component);
+    - the Cholesky factor of the tangent is kept for the next step (modified Newton) only after a
+      step that cut the residual norm by ``REUSE_CONTRACTION`` (a thousandfold): the iteration is
+      then deep in Newton's quadratic range, where the old factor converges as fast as a new one
+      (Dennis & Schnabel, Numerical Methods for Unconstrained Optimization, §5.4 and §6.1). After a
+      slower step the tangent is factorised again: a residual evaluation (every ball, Hertz
+      geometry, ring compliance) costs more than a factorisation of the condensed tangent;
+    - past the force criterion, up to ``POLISH_STEPS`` more steps while each cuts the residual norm
+      tenfold, until the largest residual is below ``POLISH_FLOOR_N``: converged to round-off, so a
+      solve after other solves and one on a fresh model agree (to about 1e-12 relative).
+
+    The factor is passed from one load step to the next within a solve, never kept between
+    solves: a solve is a function of the model's warm-start state, so a restored state reproduces
+    the next solve bit for bit. Returns u, ball state, iterations, largest residual [N] and the last
+    factor. Raises :class:`ConvergenceError` naming the load step, the iterations and the residual.
     """
     u = u0.copy()
     rq, st = problem.residual(u)
@@ -156,7 +169,7 @@ def _line_search(problem: LoadStep, u, du, norm0):
 
 
 def _polish(problem: LoadStep, u, st, rq, factor):
-    """Steps past the force criterion (module doc): each must cut the residual norm tenfold; a
+    """Steps past the force criterion (:func:`solve_equilibrium`): each must cut the residual norm tenfold; a
     kept factor (``factor`` not None) that does not is replaced by one at the current iterate and
     the step retried. Returns u, ball state, residual and the last factor."""
     accepted = 0
@@ -176,3 +189,12 @@ def _polish(problem: LoadStep, u, st, rq, factor):
         else:
             factor = None
     return u, st, rq, factor
+
+
+def newton(cfg, K: np.ndarray, f_const: np.ndarray, u0: np.ndarray, label: str, *, options, counts: SolverCounts,
+           max_iterations: int | None = None, factor: TangentFactor | None = None, polish: bool = True):
+    """:func:`solve_equilibrium` of one load step with the tolerance and iteration limit of the
+    :class:`.options.MechanicalOptions` ``options`` (``max_iterations`` overrides the latter)."""
+    return solve_equilibrium(LoadStep(cfg, K, f_const, counts), u0, label, tolerance_N=options.force_tolerance_N,
+                             factor=factor, polish=polish,
+                             max_iterations=options.max_iterations if max_iterations is None else max_iterations)

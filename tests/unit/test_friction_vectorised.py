@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from ballscrew_mechanical import MechanicalModel, MechanicalOptions, friction
+from ballscrew_mechanical import MechanicalModel, MechanicalOptions, friction, friction_scaling
 
 FRICTION_MODELS = ["steinert", "olaru"]
 PARAMETERS = ["literature", "adjusted"]
@@ -57,7 +57,7 @@ def test_solve_with_friction_scaling_uses_the_scalar_loop_curve(rig):
     r = m.solve(None, 6000.0, 100.0)
     scalar = [friction.nut_friction_torque(m, r.balls, float(w), r.element_temperatures_K,
                                            friction_model="steinert")[0] for w in m.curve_speeds_rad_s]
-    reference = m._friction_reference_curve(m.assembly_temperature_K)
+    reference = friction_scaling.reference_curve(m, m.assembly_temperature_K)
     np.testing.assert_allclose(r.nut_friction_curve_Nm * reference / m._measured_curve, scalar, rtol=1e-14, atol=0)
 
 

@@ -14,8 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from ballscrew_mechanical import MechanicalModel, MechanicalOptions, friction, hertz
-from ballscrew_mechanical.equilibrium import LoadStep, SolverCounts, TangentFactor
+from ballscrew_mechanical import MechanicalModel, MechanicalOptions, friction, hertz, load_jobs, thermal_loads
+from ballscrew_mechanical.equilibrium import LoadStep, SolverCounts, TangentFactor, ball_tangent
 
 
 @pytest.fixture(scope="module")
@@ -36,15 +36,15 @@ def test_polished_solution_is_a_fixed_point_of_full_newton(model, rig):
                  for name, b in model.bodies.items()}
     model.solve_element_temperatures(element_T, 0.0)
     cfg = model._configuration(model.default_nut_position_m)
-    fR, _, elong = model._thermal_load_R(cfg, element_T)
-    f = fR + model._spacer_load(cfg, cfg.spacer_overlap_m + elong, len(cfg.R))
-    step = LoadStep(model, cfg, cfg.S_spacer, f, SolverCounts())
+    fR, _, elong = thermal_loads.thermal_load(model, cfg, element_T)
+    f = fR + load_jobs.spacer_load(model, cfg, cfg.spacer_overlap_m + elong, len(cfg.R))
+    step = LoadStep(cfg, cfg.S_spacer, f, SolverCounts())
     u0 = cfg.u_warm.copy()
     rq, st = step.residual(u0)
     assert np.max(np.abs(rq)) < 1e-8
     u = u0
     for _ in range(2):
-        u = u + TangentFactor(cfg.S_spacer + model._ball_tangent(cfg, st), cfg.T).step(rq)
+        u = u + TangentFactor(cfg.S_spacer + ball_tangent(cfg, st), cfg.T).step(rq)
         rq, st = step.residual(u)
     d0, d1 = cfg.disp_op @ u0, cfg.disp_op @ u
     assert abs(d1 - d0) <= 2e-17

@@ -26,14 +26,13 @@ def support_model(support_rig):
     return MechanicalModel(support_rig, MechanicalOptions())
 
 
-class TorsionallyRigidSpindle(MechanicalModel):
-    """The same model with every spindle rotation about the axis held: no wind-up."""
-
-    def _build_constraints(self) -> None:
-        super()._build_constraints()
-        rz = self.spindle.dof(np.arange(self.spindle.n_nodes), RZ)
-        self.constrained = np.union1d(self.constrained, rz)
-        self.free[self.constrained] = False
+def torsionally_rigid_spindle(rig, options: MechanicalOptions) -> MechanicalModel:
+    """The same model with every spindle rotation about the axis held: no wind-up (held before
+    the first solve, which condenses the structure)."""
+    model = MechanicalModel(rig, options)
+    spindle = model.structure.spindle
+    model.structure.free[spindle.dof(np.arange(spindle.n_nodes), RZ)] = False
+    return model
 
 
 def torsion_flexibility_rad_per_Nm(rig, z_m: float) -> float:
@@ -78,7 +77,7 @@ def test_the_thread_riding_displacement_has_no_windup(rig, model):
     the real (flexible) spindle equals it, although the wind-up is 30 % of it. Tolerance 1 %: the
     spindle also twists within the nut, where the balls hand the torque over, which shifts the balls
     against each other by F (P/2pi)^2 (l/2) / GJ ~ 0.005 um/kN (0.25 % measured)."""
-    rigid = TorsionallyRigidSpindle(rig, MechanicalOptions())
+    rigid = torsionally_rigid_spindle(rig, MechanicalOptions())
     for load in (2000.0, 6000.0):
         flexible, stiff = model.solve(None, load, 0.0, 0.9), rigid.solve(None, load, 0.0, 0.9)
         assert abs(stiff.spindle_windup_m) < 1e-12
