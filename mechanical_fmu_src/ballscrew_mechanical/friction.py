@@ -1,34 +1,8 @@
 """Friction of the nut system: Steinert, Olaru and the measured Stribeck table (thesis §2.3.2, ch. 5).
 
-Common pieces (per ball and per contact, arrays of shape (n, 2), columns SCREW, NUT):
-
-- Ball kinematics, bearing analogy (screw = inner ring turning at omega, nut = outer ring at rest),
-  pure rolling at both contacts with the ball's rotation axis perpendicular to the line of contact
-  (assumed: the thesis gives no kinematics; helix, gyroscopic and raceway control neglected):
-  gamma = D cos(alpha)/d_m, orbit omega_c = omega (1 - gamma)/2, ball rotation
-  omega_R = omega d_m/(2D) (1 - gamma^2), entrainment speed u = d_m/4 (1 - gamma^2) |omega|
-  (Harris & Kotzalas §8). The ball's own rotation then has no component along the contact normal,
-  so the drilling (spin) speeds come from the screw's and the orbit's rotation about the axis:
-  (omega - omega_c) sin(alpha) at the screw and omega_c sin(alpha) at the nut.
-- Hamrock-Dowson dimensionless groups (Hamrock & Dowson 1981, Ball Bearing Lubrication):
-  U = eta_0 u / (E' R_x), W = Q / (E' R_x^2), G = alpha_p E', with E' = E / (1 - nu^2).
-- Lubricant: eta_0 = rho nu(T); nu(T) = nu_20 exp(-beta_nu (T - 20 degC)) with beta_nu fitted to the
-  rig's 20 degC and 40 degC viscosities (Reynolds law). Pressure-viscosity in the drilling integral
-  (Eq. 23): Roelands (1966), eta(p) = eta_0 exp{(ln eta_0 + 9.67)[(1 + 5.1e-9 p)^Z - 1]},
-  Z = alpha_p / (5.1e-9 (ln eta_0 + 9.67)), with the fluid shear capped at the limiting shear
-  stress c_L p (Bair & Winer 1979).
-- Thermal reduction Phi_T (Eq. 4, 19): Murch & Wilson (1975), Phi_T = 3.94 / (3.94 + L^0.62) with
-  the thermal loading L = eta_0 beta u^2 / k_oil (beta: the rig's temperature-viscosity coefficient,
-  k_oil its thermal conductivity).
-
-The spindle torque of a friction moment M on a ball is M times the ratio of the ball's speed to the
-spindle speed (Steinert's transmission ratios, Eq. 14, 15, 24, 25): power balance, finite at
-omega -> 0 (so the low-speed torque tends to the Coulomb limit).
-
-Speeds: every model takes the spindle speed omega as a float or an array of speeds (K,) and
-evaluates all of them in one call, with the speed axes in front of the per-contact axes (n, 2);
-one speed is the same computation with no speed axis (torques as floats). The speed-independent
-parts (contact geometry, Coulomb terms, the Roelands pressure field, Eq. 17) are evaluated once.
+Per ball and contact, arrays (n, 2) with columns SCREW, NUT; every model takes the spindle speed as a
+float or an array of speeds (K,), evaluated in one call with the speed axes in front, the
+speed-independent parts (contact geometry, Coulomb terms, the Roelands pressure field) once.
 """
 from __future__ import annotations
 
@@ -54,7 +28,8 @@ on the quarter ellipse in elliptic polar coordinates, (rho, phi)."""
 
 # --------------------------------------------------------------------------- lubricant and geometry
 def lubricant_dynamic_viscosity(lubricant, temperature_K):
-    """eta_0(T) = rho nu_20 exp(-beta_nu (T - 293.15)) [Pa s]; beta_nu from the 20/40 degC values."""
+    """eta_0(T) = rho nu_20 exp(-beta_nu (T - 293.15)) [Pa s]; beta_nu from the rig's 20/40 degC
+    viscosities (Reynolds law)."""
     beta_nu = math.log(lubricant.kinematic_viscosity_20degC_mm2_s / lubricant.kinematic_viscosity_40degC_mm2_s) / 20.0
     nu = lubricant.kinematic_viscosity_20degC_mm2_s * 1e-6 * np.exp(-beta_nu * (temperature_K - 293.15))
     return lubricant.density_kg_m3 * nu
@@ -68,7 +43,8 @@ def roelands_viscosity(eta0_Pa_s, pressure_Pa, alpha_p_1_Pa):
 
 
 def thermal_reduction_factor(eta0_Pa_s, entrainment_speed_m_s, beta_1_K, oil_conductivity_W_mK):
-    """Phi_T = 3.94 / (3.94 + L^0.62), L = eta_0 beta u^2 / k (Murch & Wilson 1975) [-]."""
+    """Phi_T = 3.94 / (3.94 + L^0.62), L = eta_0 beta u^2 / k (Murch & Wilson 1975; thesis Eq. 4, 19) [-]:
+    beta the temperature-viscosity coefficient, k the oil's thermal conductivity."""
     L = eta0_Pa_s * beta_1_K * entrainment_speed_m_s ** 2 / oil_conductivity_W_mK
     return 3.94 / (3.94 + L ** 0.62)
 
@@ -91,7 +67,17 @@ def rolling_radii(ball_diameter_m, pitch_diameter_m, conformity, contact_angle_r
 
 
 def kinematics(ball_diameter_m, pitch_diameter_m, contact_angle_rad, omega_rad_s):
-    """Ball kinematics of the bearing analogy (module doc); ``omega_rad_s`` a float or an array of speeds.
+    """Ball kinematics of the bearing analogy; ``omega_rad_s`` a float or an array of speeds.
+
+    Screw = inner ring turning at omega, nut = outer ring at rest, pure rolling at both contacts with
+    the ball's rotation axis perpendicular to the line of contact (assumed: the thesis gives no
+    kinematics; helix, gyroscopic and raceway control neglected): gamma = D cos(alpha)/d_m, orbit
+    omega_c = omega (1 - gamma)/2, ball rotation omega_R = omega d_m/(2D) (1 - gamma^2), entrainment
+    speed u = d_m/4 (1 - gamma^2) |omega| (Harris & Kotzalas §8). The drilling (spin) speeds come
+    from the screw's and the orbit's rotation about the axis: (omega - omega_c) sin(alpha) at the
+    screw, omega_c sin(alpha) at the nut. A friction moment M on a ball costs the spindle M times the
+    ratio of the ball's speed to the spindle speed (Steinert's transmission ratios, Eq. 14, 15, 24,
+    25): power balance, finite at omega -> 0.
 
     Returns
     -------
@@ -119,7 +105,7 @@ def pure_rolling_distance(a_m, ball_diameter_m):
     """Distance d of the pure-rolling points from the contact centre, root of Eq. 17 in (0, a) [m].
 
     d^5 - 5/3 d^3 (D^2 + a^2) + 5 d D^2 a^2 - 5/3 D^2 a^3 = 0 with D the ball diameter
-    (test_rig.md erratum). In y = d / a and e = (a / D)^2 this is
+    (the thesis' d_omega in Eq. 17 is the ball diameter). In y = d / a and e = (a / D)^2 this is
     g(y) = e y^5 - 5/3 (1 + e) y^3 + 5 y - 5/3 = 0, with g(0) < 0 < g(1) for e < 1 and g' > 0 on
     (0, 1): Newton from the Heathcote value y = 0.347 (e -> 0) converges monotonically (g is concave
     there) to round-off in a few steps, all contacts at once. About 0.347 a.
@@ -148,6 +134,26 @@ def _per_speed(x, speed_shape, axes):
     return float(total) if total.ndim == 0 else total.copy()
 
 
+def _steinert_film(ch, Rx, eta0, u, *, E_eff, lubricant, params):
+    """Film thickness h [m] (Eq. 3, 4), film density Lambda (Eq. 5), mixing factor lambda (Eq. 6,
+    7, 9), thermal reduction Phi_T (Eq. 4) and the Hamrock-Dowson groups (U, W, G) of Steinert's
+    model, from ``eta0`` [Pa s] and the entrainment speed ``u`` (..., n) [m/s]; arrays (..., n, 2)."""
+    U, W, G = hamrock_dowson_groups(eta0, u[..., None], Rx, ch.normal_force_N, E_eff,
+                                    lubricant.pressure_viscosity_coefficient_1_Pa)      # U (..., n, 2)
+    phi_T = thermal_reduction_factor(eta0, u, lubricant.temperature_viscosity_coefficient_1_K,
+                                     lubricant.thermal_conductivity_W_mK)[..., None]
+    a, b = ch.semi_axis_a_m, ch.semi_axis_b_m
+    k = np.where(b > 0, a / np.where(b > 0, b, 1.0), ch.ellipticity)
+    H_iso = 4.3 * U ** 0.68 * W ** -0.073 * G ** 0.49 * (1 - np.exp(-1.28 * k))
+    h = phi_T * H_iso * Rx                                                            # Eq. 3, 4
+    rq = math.hypot(params.roughness_ball_um, params.roughness_groove_um) * 1e-6
+    film_density = h / rq                                                             # Eq. 5
+    factor = lubricant_film_factor(rq)                                                # Eq. 6
+    lam = np.where(film_density <= 0, 1.0,
+                   np.where(film_density > factor, 0.0, np.exp(-params.B * film_density ** params.C)))  # Eq. 7, 9
+    return h, film_density, lam, phi_T, (U, W, G)
+
+
 # --------------------------------------------------------------------------- Steinert
 def steinert(ch, omega_rad_s, *, ball_diameter_m, pitch_diameter_m, conformity, helix_angle_rad, E_eff,
              lubricant, lubricant_temperature_K, params, adjusted: bool, limiting_shear_coefficient: float):
@@ -170,28 +176,17 @@ def steinert(ch, omega_rad_s, *, ball_diameter_m, pitch_diameter_m, conformity, 
     """
     Q = ch.normal_force_N
     a, b, p = ch.semi_axis_a_m, ch.semi_axis_b_m, ch.max_pressure_Pa
-    k = np.where(b > 0, a / np.where(b > 0, b, 1.0), ch.ellipticity)
     D = ball_diameter_m
     speeds = np.abs(np.asarray(omega_rad_s, float))
     Rx, _Ry = rolling_radii(D, pitch_diameter_m, conformity, ch.contact_angle_rad, helix_angle_rad)
     u, roll_ratio, spin_ratio = kinematics(D, pitch_diameter_m, ch.contact_angle_rad, speeds)   # u (..., n)
     eta0 = lubricant_dynamic_viscosity(lubricant, lubricant_temperature_K)
-    alpha_p = lubricant.pressure_viscosity_coefficient_1_Pa
-    U, W, G = hamrock_dowson_groups(eta0, u[..., None], Rx, Q, E_eff, alpha_p)        # U (..., n, 2)
-    H_iso = 4.3 * U ** 0.68 * W ** -0.073 * G ** 0.49 * (1 - np.exp(-1.28 * k))
-    phi_T = thermal_reduction_factor(eta0, u, lubricant.temperature_viscosity_coefficient_1_K,
-                                     lubricant.thermal_conductivity_W_mK)[..., None]
-    h = phi_T * H_iso * Rx                                                            # Eq. 3, 4
-    rq = math.hypot(params.roughness_ball_um, params.roughness_groove_um) * 1e-6
-    film_density = h / rq                                                             # Eq. 5
-    factor = lubricant_film_factor(rq)                                                # Eq. 6
-    lam = np.where(film_density <= 0, 1.0,
-                   np.where(film_density > factor, 0.0, np.exp(-params.B * film_density ** params.C)))  # Eq. 7, 9
+    h, film_density, lam, phi_T, (U, W, G) = _steinert_film(ch, Rx, eta0, u, E_eff=E_eff, lubricant=lubricant,
+                                                            params=params)
     mu_slide = params.slide_friction_adjusted if adjusted else params.slide_friction
     mu_coulomb = params.coulomb_friction_adjusted if adjusted else params.coulomb_friction
     loaded = Q > 0
-    # irreversible deformation (Eq. 13-15)
-    M_A = 3 / 16 * params.damping_constant * b * Q
+    M_A = 3 / 16 * params.damping_constant * b * Q                # irreversible deformation (Eq. 13-15)
     # rolling friction (Eq. 16-21)
     d = pure_rolling_distance(a, D)
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -203,7 +198,8 @@ def steinert(ch, omega_rad_s, *, ball_diameter_m, pitch_diameter_m, conformity, 
     # drilling friction (Eq. 22-25)
     M_coulomb = 3 * np.pi / 16 * mu_coulomb * Q * a                                   # Eq. 22
     M_ehd = drilling_ehd_moment(a, b, p, h, spin_ratio * speeds[..., None, None], eta0=eta0,   # Eq. 23
-                                alpha_p=alpha_p, limiting_shear_coefficient=limiting_shear_coefficient)
+                                alpha_p=lubricant.pressure_viscosity_coefficient_1_Pa,
+                                limiting_shear_coefficient=limiting_shear_coefficient)
     M_C = lam * M_coulomb + (1 - lam) * M_ehd
     ratio_roll = roll_ratio[:, None]
     parts = {
@@ -229,7 +225,8 @@ def drilling_ehd_moment(a, b, p_max, h, spin_speed, *, eta0, alpha_p, limiting_s
     [Pa s], ``alpha_p`` [1/Pa] the lubricant's, ``limiting_shear_coefficient`` c_L [-].
 
     M = 4 int_0^b int_0^{a sqrt(1-(x/b)^2)} tau (x^2+z^2)^(1/2) dz dx with the fluid shear
-    tau = min(eta(p) omega_B r / h, c_L p) (Roelands viscosity, Hertz pressure
+    tau = min(eta(p) omega_B r / h, c_L p) (Roelands viscosity, limiting shear stress c_L p after
+    Bair & Winer 1979, Hertz pressure
     p = p_max sqrt(1 - (x/b)^2 - (z/a)^2)); without the cap this is Eq. 23 as printed
     (4 omega_B / h int int eta (x^2 + z^2)). Gauss-Legendre 12 x 12 in elliptic polar coordinates.
 
