@@ -2,9 +2,9 @@
 
 Writes ``mechanical_displacement_vs_load.png``, ``mechanical_contact_pressure.png``,
 ``mechanical_contact_pressure_positions.png`` and ``mechanical_friction_vs_speed.png`` to DIR and
-prints the cold displacement table. The thermal fields of the position figure are synthetic (a
-spindle warmer over the travel region with a maximum in its middle, the nuts warmer still), until
-the thermal model's results are wired in.
+prints the cold displacement table. The thermal fields are synthetic (for the position figure a
+spindle warmer over the travel region with a maximum in its middle, the nuts warmer still): the
+co-simulation's figures with the thermal model's fields are drawn by ``ballscrew_cosim.plots``.
 """
 from __future__ import annotations
 
@@ -16,20 +16,25 @@ import numpy as np
 from ballscrew_rig import default_rig_path, load_rig
 from ballscrew_rig.units import RPM_TO_RAD_S
 
+from . import friction
 from .model import MechanicalModel
 from .options import MechanicalOptions
 
 
-def make_figures(outdir: str | Path) -> dict:
-    import matplotlib
-    matplotlib.use("Agg")
+T0 = 293.15
+"""Temperature of the figures' cold state [K] (the rig's assembly temperature, 20 degC)."""
+
+
+def _save(fig, path: Path) -> None:
     import matplotlib.pyplot as plt
 
-    out = Path(outdir)
-    out.mkdir(parents=True, exist_ok=True)
-    rig = load_rig(default_rig_path())
-    model = MechanicalModel(rig, MechanicalOptions())
-    T0 = 293.15
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def _displacement_vs_load(plt, model, out: Path) -> dict:
+    """Cold and synthetic warm displacement against load (like Fig. 48); the cold table."""
     loads = np.arange(1000.0, 6001.0, 1000.0)
     cold = model.load_sweep(loads)
     table = {"axial_load_N": loads.tolist(), "displacement_cold_um": [r.displacement_m * 1e6 for r in cold],
@@ -45,11 +50,12 @@ def make_figures(outdir: str | Path) -> dict:
     ax.set_title("Test-nut displacement (like thesis Fig. 48)")
     ax.grid(True, alpha=0.3)
     ax.legend()
-    fig.tight_layout()
-    fig.savefig(out / "mechanical_displacement_vs_load.png", dpi=120)
-    plt.close(fig)
+    _save(fig, out / "mechanical_displacement_vs_load.png")
+    return table
 
-    # contact pressure per ball (like Fig. 50)
+
+def _contact_pressure(plt, model, rig, out: Path) -> None:
+    """Contact pressure per ball at three temperature cases (like Fig. 50)."""
     cases = {"equal temperatures": {"spindle": T0, "nut": T0, "counternut": T0},
              "spindle +2 K": {"spindle": T0 + 2, "nut": T0, "counternut": T0},
              "nut +2 K": {"spindle": T0, "nut": T0 + 2, "counternut": T0 + 2}}
@@ -66,11 +72,11 @@ def make_figures(outdir: str | Path) -> dict:
     ax.set_title(f"Contact pressure per ball, preload {rig.preload.force_N:.0f} N (like Fig. 50)")
     ax.grid(True, alpha=0.3)
     ax.legend()
-    fig.tight_layout()
-    fig.savefig(out / "mechanical_contact_pressure.png", dpi=120)
-    plt.close(fig)
+    _save(fig, out / "mechanical_contact_pressure.png")
 
-    # nut at start / middle / end of its travel with a synthetic warm field (like Figs. 51, 52)
+
+def _contact_pressure_positions(plt, model, rig, out: Path) -> None:
+    """The nut at start / middle / end of its travel with a synthetic warm field (like Figs. 51, 52)."""
     tr = rig.spindle.travel_region
     zc = model.bodies["spindle"].element_centre_m
     mid = 0.5 * (tr.z_start_m + tr.z_end_m)
@@ -89,12 +95,11 @@ def make_figures(outdir: str | Path) -> dict:
     ax.set_title("Contact pressure at three nut positions, synthetic warm field (like Fig. 52)")
     ax.grid(True, alpha=0.3)
     ax.legend()
-    fig.tight_layout()
-    fig.savefig(out / "mechanical_contact_pressure_positions.png", dpi=120)
-    plt.close(fig)
+    _save(fig, out / "mechanical_contact_pressure_positions.png")
 
-    # friction torque vs speed for the three sources (like Figs. 34-39)
-    from . import friction
+
+def _friction_vs_speed(plt, model, rig, out: Path) -> dict:
+    """Friction torque against speed for the three sources (like Figs. 34-39); the curves."""
     rpm = np.array([0, 10, 25, 50, 100, 250, 500, 750, 1000, 1500, 2000], float)
     r0 = model.solve(None, 0.0)
     r6 = model.solve(None, 6000.0)
@@ -116,12 +121,24 @@ def make_figures(outdir: str | Path) -> dict:
     ax.set_title("Nut friction torque (like thesis Figs. 34-39)")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(out / "mechanical_friction_vs_speed.png", dpi=120)
-    plt.close(fig)
-    table["friction_rpm"] = rpm.tolist()
-    table["friction_Nm"] = curves
-    return table
+    _save(fig, out / "mechanical_friction_vs_speed.png")
+    return {"friction_rpm": rpm.tolist(), "friction_Nm": curves}
+
+
+def make_figures(outdir: str | Path) -> dict:
+    """Write the four figures to ``outdir``; returns the cold displacement table and the friction curves."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = Path(outdir)
+    out.mkdir(parents=True, exist_ok=True)
+    rig = load_rig(default_rig_path())
+    model = MechanicalModel(rig, MechanicalOptions())
+    table = _displacement_vs_load(plt, model, out)
+    _contact_pressure(plt, model, rig, out)
+    _contact_pressure_positions(plt, model, rig, out)
+    return table | _friction_vs_speed(plt, model, rig, out)
 
 
 if __name__ == "__main__":
