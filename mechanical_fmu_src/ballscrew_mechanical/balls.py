@@ -1,23 +1,8 @@
 """Ball contacts by the Tuellmann / Jones approach for angular-contact ball bearings (thesis §2.3.1).
 
-Every ball links two groove curvature centres: one fixed to the screw (inner) groove, one to the
-nut (outer) groove. Unloaded and without clearance their distance is A0 = (f_s + f_n - 1) D along
-the nominal contact normal n0 (Jones 1960; Harris & Kotzalas §7). When the bodies move, the
-centres move with their cross-sections; the new centre distance vector
-
-    A = (A0 - c/2) n0 + Delta,      Delta = u_screw(centre_s) - u_nut(centre_n)
-
-gives the contact deformation delta = |A| - A0 (> 0 compresses the ball), the loaded contact angle
-(the direction of A in the groove's normal plane) and, quasi-statically (no ball inertia), the same
-normal force Q on both contacts, Q = K(alpha) delta^(3/2) with the series Hertz constant of the
-ball-screw and ball-nut contacts from their exact geometry (:mod:`.hertz`). A ball with delta <= 0
-carries nothing. The ball pushes the screw with -Q e and the nut with +Q e, e = A / |A|.
-
-Ring compliance (option): behind every ball the nut ring and the screw core give radially under the
-ball's radial load Q_r = Q e.e_r, a linear spring c_r in series with the Hertz contact
-(:mod:`.ring_compliance`): A = A0 n0 + Delta - c_r Q_r e_r, solved per ball for Q_r.
-
-Everything is vectorised over the balls (no Python loop over balls).
+Every ball links a curvature centre of the screw groove and one of the nut groove; Q = K(alpha)
+delta^(3/2) with the series Hertz constant of both contacts (:mod:`.hertz`), optionally with the ring
+compliance in series (:mod:`.ring_compliance`). Vectorised over the balls.
 """
 from __future__ import annotations
 
@@ -34,6 +19,18 @@ SCREW, NUT = 0, 1
 @dataclass
 class BallSet:
     """Geometry of a set of balls (arrays over balls; SI units).
+
+    Every ball links two groove curvature centres, one fixed to the screw (inner) groove, one to the
+    nut (outer) groove. Unloaded and without clearance their distance is A0 = (f_s + f_n - 1) D along
+    the nominal contact normal n0 (Jones 1960; Harris & Kotzalas §7). When the bodies move, the
+    centres move with their cross-sections; the new centre distance vector
+    A = (A0 - c/2) n0 + Delta gives the contact deformation delta = |A| - A0 (> 0 compresses the
+    ball), the loaded contact angle (the direction of A in the groove's normal plane) and,
+    quasi-statically (no ball inertia), the same normal force Q on both contacts,
+    Q = K(alpha) delta^(3/2). A ball with delta <= 0 carries nothing. The ball pushes the screw with
+    -Q e and the nut with +Q e, e = A / |A|. With ring compliance, behind every ball the nut ring and
+    the screw core give radially under the ball's radial load Q_r = Q e.e_r, a linear spring c_r in
+    series with the Hertz contact: A = A0 n0 + Delta - c_r Q_r e_r, solved per ball for Q_r.
 
     Attributes
     ----------
@@ -120,7 +117,7 @@ class BallState:
 
 
 def _ring_radial_force(A_lin, e_r, c, K, s, *, x0=None, tol=1e-13, max_iter=60):
-    """Radial force x = Q_r of every ball with the ring spring in series (module doc).
+    """Radial force x = Q_r of every ball with the ring spring in series (:class:`BallSet`).
 
     Solves g(x) = Q(A(x)) (A(x).e_r)/|A(x)| - x = 0, A(x) = A_lin - c x e_r, Q = K (|A| - s)^1.5,
     per ball by Newton safeguarded with bisection in [0, g(0)] (g decreases monotonically).

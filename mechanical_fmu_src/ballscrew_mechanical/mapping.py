@@ -1,30 +1,32 @@
-"""Thermal nodes -> mechanical beam elements (thesis §6.3, Fig. 44).
-
-*Nodes* are the thermal model's coupling nodes of one component, given as (z, r) [m] with their
-temperatures; *elements* are the beam elements of that component (edges ``element_edges_m`` in the
-same frame). All mappings are axial: the beam element has one temperature per cross-section, so r
-only takes part in the counting of nodes.
-
-- ``interpolation``: mean of the nodes inside the element if there are at least ``minimum_nodes``,
-  else the axial temperature profile (node temperatures averaged per z) linearly interpolated at the
-  element centre (held constant beyond the first and last z).
-- ``node_average``: the same with a minimum of one node.
-- ``weighted_mean``: if fewer than ``minimum_nodes`` nodes lie in the element, the search window
-  grows by one element length on each side until enough are found (or all nodes are in); then an
-  inverse-distance weighted mean, weight 1 / max(|z - z_c|, h/4) (h: element length).
-- ``weighted_mean_v2``: as ``weighted_mean``, but nodes at the same z are first averaged into one
-  node before weighting (smoother, Fig. 44).
+"""Thermal nodes -> mechanical beam elements (thesis §6.3, Fig. 44): four axial mappings as linear operators.
 
 The element temperature the mechanics uses is the mapped temperature itself (§6.3); thermal strain is
-relative to the rig's assembly temperature (``MechanicalModel``, issue 11).
+relative to the rig's assembly temperature (:mod:`.thermal_loads`).
 """
 from __future__ import annotations
 
+from typing import get_args
+
 import numpy as np
-
 from ballscrew_rig import UserInputError
+from ballscrew_rig.vocabulary import MappingMethod
 
-METHODS = ("interpolation", "node_average", "weighted_mean", "weighted_mean_v2")
+METHODS = get_args(MappingMethod)
+"""The mappings (thesis §6.3). *Nodes* are the thermal model's coupling nodes of one component, (z, r) [m]; *elements* the beam
+elements of that component (edges ``element_edges_m`` in the same frame). All mappings are
+axial: the beam element has one temperature per cross-section, so r only takes part in the
+counting of nodes.
+
+- ``interpolation``: mean of the nodes inside the element if there are at least
+  ``minimum_nodes``, else the axial temperature profile (node temperatures averaged per z)
+  linearly interpolated at the element centre (held constant beyond the first and last z).
+- ``node_average``: the same with a minimum of one node.
+- ``weighted_mean``: if fewer than ``minimum_nodes`` nodes lie in the element, the search window
+  grows by one element length on each side until enough are found (or all nodes are in); then
+  an inverse-distance weighted mean, weight 1 / max(|z - z_c|, h/4) (h: element length).
+- ``weighted_mean_v2``: as ``weighted_mean``, but nodes at the same z are first averaged into
+  one node before weighting (smoother, Fig. 44).
+"""
 EDGE_TOLERANCE_M = 1e-9
 """A node this close to an element edge [m] lies on it and counts in both elements (the thermal
 grid and the element edges are computed separately and differ by round-off, ~1e-18 m)."""

@@ -7,11 +7,16 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
-from pydantic import ConfigDict, Field, ValidationError
-
 from ballscrew_rig import UserInputError
 from ballscrew_rig.validation import StrictModel, describe_validation_error
-from ballscrew_rig.vocabulary import FrictionModel, FrictionParameters, FrictionScaling, LoadJob, MappingMethod
+from ballscrew_rig.vocabulary import (
+    FrictionModel,
+    FrictionParameters,
+    FrictionScaling,
+    LoadJob,
+    MappingMethod,
+)
+from pydantic import ConfigDict, Field, ValidationError
 
 BodyModel = Literal["elastic_beams", "rigid_axial"]
 
@@ -67,8 +72,8 @@ class MechanicalOptions(StrictModel):
     friction_scaling
         With ``friction_model`` ``stribeck_table``: ``none`` (the measured curve) or the measured
         curve times M_model(state, omega) / M_model(reference, omega) of Steinert or Olaru, the
-        reference being no external load at the cold preload (the state the curve was measured in,
-        issue 11). Ignored by the friction models ``steinert`` / ``olaru`` themselves.
+        reference being no external load at the cold preload (the state the curve was measured in;
+        :mod:`.friction_scaling`). Ignored by the friction models ``steinert`` / ``olaru`` themselves.
     explicit_residual_tolerance_N
         Static Explicit takes no equilibrium iterations (each step's out-of-balance force is
         carried into the next); its final largest force residual must stay below this [N] or the

@@ -12,14 +12,12 @@ import sys
 from pathlib import Path
 
 import numpy as np
-
 from ballscrew_rig import default_rig_path, load_rig
 from ballscrew_rig.units import RPM_TO_RAD_S
 
 from . import friction
 from .model import MechanicalModel
 from .options import MechanicalOptions
-
 
 T0 = 293.15
 """Temperature of the figures' cold state [K] (the rig's assembly temperature, 20 degC)."""

@@ -1,19 +1,7 @@
-"""Radial (hoop) compliance of nut and screw under the balls' radial loads (thick ring, Lame).
+"""Radial (hoop) compliance of nut and screw under the balls' radial loads (thick ring, Lame; thesis §2.3.1).
 
-The balls of a nut press the nut bore outwards and the screw core inwards. Both bodies are long
-thick-walled cylinders under a uniform pressure over the loaded length (plane stress, Lame;
-Timoshenko & Goodier, Theory of Elasticity, §33; Roark's Formulas for Stress and Strain, Table 13.5
-cases 1a, 1c):
-
-- nut (inner radius a, outer radius b, internal pressure p): u(a) = p a / E ((b^2 + a^2)/(b^2 - a^2) + nu)
-- screw (outer radius c, bore radius c_i, external pressure p): u(c) = -p c / E ((c^2 + c_i^2)/(c^2 - c_i^2) - nu),
-  for a solid screw (c_i = 0) u(c) = -p c (1 - nu) / E.
-
-A ball's radial load Q_r = Q cos(alpha) is spread over its share of the loaded surface,
-2 pi r L / Z (Z balls over the loaded length L), so p = Q_r Z / (2 pi r L) and the radius cancels:
-each ball sees a linear radial spring c_r = Z / (2 pi L E) (f_nut + f_screw) in series with its
-Hertz contact. With equal ball loads this is exactly Lame's ring under the mean pressure; with
-unequal loads it is the local (Winkler) approximation of the ring.
+Each ball sees a linear radial spring in series with its Hertz contact: Lame's ring under the mean
+pressure of equal ball loads, the local (Winkler) approximation for unequal ones.
 """
 from __future__ import annotations
 
@@ -35,7 +23,16 @@ def screw_ring_factor(outer_radius_m: float, bore_radius_m: float, poisson_ratio
 def ball_radial_compliance(*, balls: int, loaded_length_m: float, youngs_modulus_Pa: float, poisson_ratio: float,
                            nut_contact_radius_m: float, nut_outer_radius_m: float, screw_contact_radius_m: float,
                            screw_bore_radius_m: float = 0.0) -> float:
-    """Radial compliance c_r [m/N] of nut and screw rings behind one ball (module doc).
+    """Radial compliance c_r [m/N] of nut and screw rings behind one ball.
+
+    Both bodies are long thick-walled cylinders under a uniform pressure over the loaded length
+    (plane stress, Lame; Timoshenko & Goodier, Theory of Elasticity, §33; Roark's Formulas for Stress
+    and Strain, Table 13.5 cases 1a, 1c): nut (inner radius a, outer radius b, internal pressure p)
+    u(a) = p a / E ((b^2 + a^2)/(b^2 - a^2) + nu); screw (outer radius c, bore radius c_i, external
+    pressure p) u(c) = -p c / E ((c^2 + c_i^2)/(c^2 - c_i^2) - nu), for a solid screw
+    u(c) = -p c (1 - nu) / E. A ball's radial load Q_r = Q cos(alpha) is spread over its share of the
+    loaded surface, 2 pi r L / Z, so p = Q_r Z / (2 pi r L), the radius cancels and
+    c_r = Z / (2 pi L E) (f_nut + f_screw).
 
     Parameters
     ----------

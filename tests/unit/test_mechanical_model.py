@@ -72,9 +72,9 @@ def test_static_explicit_drifts_but_stays_close_to_static_implicit(rig):
 
 
 def test_static_explicit_with_too_few_steps_fails_loudly(rig):
-    """Issue 13: Static Explicit with 5 load steps to 20 kN (beyond the counter nut's lift-off at
-    2^1.5 x preload = 7 kN) returned a negative preload (-960 N) with exit 0. Its final equilibrium
-    residual is now checked: a ConvergenceError names the residual, load_steps and the remedy. With
+    """Static Explicit with 5 load steps to 20 kN (beyond the counter nut's lift-off at
+    2^1.5 x preload = 7 kN) ends with a negative preload (-960 N) far out of equilibrium; its final
+    equilibrium residual is checked: a ConvergenceError names the residual, load_steps and the remedy. With
     enough steps it agrees with Static Implicit (displacement 0.1 %, preload 1 % = the tolerance's
     documented accuracy)."""
     m = MechanicalModel(rig, MechanicalOptions(load_job="static_explicit", load_steps=5))
@@ -126,7 +126,7 @@ def test_bad_inputs_raise_user_input_error(rig, model):
 
 
 def test_coupling_temperatures_are_mapped_onto_the_elements(rig):
-    """Issue 11 item 1: element temperature = the mapped coupling temperature (no initial + mapped -
+    """Element temperature = the mapped coupling temperature (no initial + mapped -
     ambient). Coupling temperatures uniformly at 25 degC, initial 25 degC, equal a run with every
     element at 25 degC (the mapping's rows sum to 1: equal to rounding, 1e-15 m); thermal strain is
     relative to the rig's 20 degC assembly temperature, and with the radial expansion (default) a

@@ -1,4 +1,4 @@
-"""The thermal-to-mechanical mappings of thesis §6.3 (Fig. 44) on the real nuts (issue 11 item 5).
+"""The thermal-to-mechanical mappings of thesis §6.3 (Fig. 44) on the real nuts.
 
 Nodes: the shipped rig's coupling node table (``ballscrew_thermal.coupling_node_table``: every
 node of the test nut and of the counter nut, (z, r) in the nut's own frame). Elements: the
@@ -133,7 +133,7 @@ def fields(zr):
 # -- tests ------------------------------------------------------------------------------------------
 
 def test_shipped_nuts_have_at_least_twice_the_default_minimum_nodes(rig, nodes):
-    # issue 11 item 5: >= 2 x minimum_nodes (default 30, MechanicalOptions and the scenario) so that
+    # >= 2 x minimum_nodes (default 30, MechanicalOptions and the scenario) so that
     # minimum_nodes selects a neighbourhood; measured 84 (test nut) and 63 (counter nut)
     minimum = MechanicalOptions().minimum_nodes
     assert minimum == 30
@@ -160,8 +160,8 @@ def test_weighted_means_use_a_neighbourhood_not_the_whole_nut(rig, nodes, matric
     if method == "weighted_mean":
         assert np.all(used_nodes >= 30), used_nodes
     assert np.all(used_nodes < n), used_nodes
-    # the mesh before issue 11 (nut 12.5 mm axial, 12 mm radial: 18 / 10 nodes < 30): every element
-    # averaged the whole nut, as the issue states
+    # a coarser nut mesh (12.5 mm axial, 12 mm radial: 18 / 10 nodes < 30): every element
+    # averages the whole nut
     old = rig.model_copy(update={"thermal_mesh": rig.thermal_mesh.model_copy(
         update={"nut_axial_element_m": 0.0125, "nut_radial_element_m": 0.012})})
     old_nodes = coupling_node_table(old)
@@ -262,7 +262,7 @@ def test_v2_equals_the_weighted_mean_on_the_counter_nut(nodes, matrices, field):
 @pytest.mark.parametrize("method", ["weighted_mean", "weighted_mean_v2"])
 def test_minimum_nodes_at_least_the_node_count_averages_the_whole_nut(nodes, matrices, component, method):
     # consistency: with minimum_nodes >= N the window covers the whole nut in every element (the
-    # behaviour before issue 11): each element is the inverse-distance weighted mean over ALL nodes
+    # behaviour of a mesh coarser than minimum_nodes): each element is the inverse-distance weighted mean over ALL nodes
     # (V2: all columns), not the arithmetic mean; hand computation with the window forced to the nut
     zr = nodes[component]
     n = len(zr)

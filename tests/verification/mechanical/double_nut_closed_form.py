@@ -1,5 +1,5 @@
 """Independent closed form of the spacer-preloaded double nut (oracle of the cold load curve and the
-thermal preload change, issue 11).
+thermal preload change).
 
 Model: each nut half is Z balls with equal mechanical loads (rigid ring: one ball's exact Jones geometry,
 Hertz constant K(alpha) of the verified contact functions; optionally a Lame ring spring c_r in

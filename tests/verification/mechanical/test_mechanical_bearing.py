@@ -19,7 +19,7 @@ def _bearing(clearance_m=0.0):
 
 
 def test_radial_deflection_without_clearance():
-    # ISO/TS 16281 reference: Fr 1000 N -> 16.9905 um. Measured 17.19 um (+1.2 %) since issue 11:
+    # ISO/TS 16281 reference: Fr 1000 N -> 16.9905 um. Measured 17.19 um (+1.2 %):
     # a ring displacement along a ball's groove direction (tangential here) no longer loads the ball
     # (the groove is the curvature centres' locus, Jones' torus); the earlier 0.5 % agreement held a
     # spurious tangential stiffness Q/|A| of point-like curvature centres. Tolerance 1.5 % (the

@@ -1,5 +1,5 @@
 """The beam model's double nut against the independent closed form of double_nut_closed_form.py
-(issue 11: the cold 1-6 kN curve and the thermal preload change)."""
+(the cold 1-6 kN curve and the thermal preload change)."""
 import math
 
 import numpy as np
@@ -63,10 +63,10 @@ def test_thermal_preload_change_matches_the_closed_form(rig, ring, dT_spindle, d
       alpha dT_s r_cs, the nut's by alpha dT_n r_cn, the balls grow with the mean dT; both halves see
       the same radial interference, so it changes the preload at a fixed loop closure.
 
-    Tolerances: the radial term within 2 % (issue 11; measured 1.0 %). The axial term within 4 %:
-    measured 2.3-3.0 % (the model's preload change is the smaller one), above the issue's 2 %; the
+    Tolerances: the radial term within 2 % (measured 1.0 %). The axial term within 4 %:
+    measured 2.3-3.0 % (the model's preload change is the smaller one), above the 2 % asked for; the
     cold load curve, which checks the same Hertz halves and bars, agrees to 0.7 %, so the residual
-    lies in how the thermal mismatch reaches the balls (not explained; see the closing report)."""
+    lies in how the thermal mismatch reaches the balls (not explained)."""
     T = rig.assembly_temperature_K
     temps = {"spindle": T + dT_spindle, "nut": T + dT_nut, "counternut": T + dT_nut}
     P = rig.preload.force_N

@@ -1,4 +1,4 @@
-"""The nut friction torque curve (issue 11 item 4): the measured Stribeck curve scaled by a friction
+"""The nut friction torque curve: the measured Stribeck curve scaled by a friction
 model's load dependence, at the rig's curve speeds."""
 import numpy as np
 import pytest

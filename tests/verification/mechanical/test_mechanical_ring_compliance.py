@@ -1,4 +1,4 @@
-"""Thick-ring (Lame) radial compliance of nut and screw in series with each ball (issue 11 item 6)."""
+"""Thick-ring (Lame) radial compliance of nut and screw in series with each ball."""
 import math
 
 import numpy as np
