@@ -1,21 +1,17 @@
 """Compiled (numba) kernels of the implicit Euler time loop.
 
 One call of :func:`run_increments` advances the temperatures over a run of increments of equal
-length: per increment the PIN means, the explicit moving-contact flux (fixed CSR pattern, data per
-increment), the right-hand side and the banded Cholesky forward and back substitution. Nothing is
-allocated per increment and no Python runs between increments.
+length: per increment the PIN means, the explicit moving-contact flux, the right-hand side and the
+banded Cholesky substitution; nothing is allocated and no Python runs between increments. The
+substitution is LAPACK ``dpbtrs`` itself (scipy's ``cython_lapack`` export) on the ``dpbtrf`` factor
+(``uplo='U'``, ``ab[kd + i - j, j] = U[i, j]``, Fortran order): the temperatures are bit for bit
+those of calling ``dpbtrs`` from Python per increment. (A hand-written substitution in numba was
+1.3-2x slower than OpenBLAS' ``dtbsv`` here: its inner loops are latency bound.)
 
-The substitution is LAPACK ``dpbtrs`` itself (scipy's ``cython_lapack`` export, the same routine
-``scipy.linalg.lapack.dpbtrs`` wraps), called from the compiled loop on the factor of ``dpbtrf``
-(``uplo='U'``, band storage ``ab[kd + i - j, j] = U[i, j]``, Fortran order). So the temperatures are
-bit for bit those of calling ``dpbtrs`` from Python per increment; the loop only removes the Python
-between the calls. (A hand-written column-oriented substitution in numba was measured 1.3-2x slower
-than OpenBLAS' ``dtbsv`` here: its inner loops are latency bound.)
-
-All functions are compiled on first use with ``cache=True`` (later processes load the machine code from
-the per-user cache of :mod:`ballscrew_thermal.compile_cache`; the LAPACK symbol is registered with LLVM at import, before any cached code is
-linked). Arguments must have fixed types (float64 arrays, int64 CSR indices, the factor in Fortran
-order) so that one specialisation serves every call.
+All functions are compiled with ``cache=True`` into the per-user cache of
+:mod:`ballscrew_thermal.compile_cache` (the LAPACK symbol is registered with LLVM at import, before
+cached code is linked); fixed argument types (float64, int64 CSR indices, the factor in Fortran
+order) make one specialisation serve every call.
 """
 from __future__ import annotations
 
@@ -33,8 +29,7 @@ _DPBTRS_SYMBOL = "ballscrew_thermal_dpbtrs"
 llvm.add_symbol(_DPBTRS_SYMBOL, get_cython_function_address("scipy.linalg.cython_lapack", "dpbtrs"))
 _dpbtrs = types.ExternalFunction(_DPBTRS_SYMBOL, types.void(*[types.voidptr] * 9))
 """dpbtrs(uplo, n, kd, nrhs, ab, ldab, b, ldb, info), all arguments by pointer (Fortran)."""
-_UPLO_U = 85
-"""ord('U')."""
+_UPLO_U = 85  # ord('U')
 
 
 @njit(cache=True, nogil=True)
@@ -55,15 +50,8 @@ def _solve(ab: np.ndarray, b: np.ndarray, args: np.ndarray) -> None:
 
 @njit(cache=True, nogil=True)
 def banded_solve(ab: np.ndarray, b: np.ndarray) -> None:
-    """Solve U^T U x = b in place (b becomes x) with the upper band factor of LAPACK dpbtrf.
-
-    Parameters
-    ----------
-    ab
-        (kd + 1, n) Fortran-ordered band storage of U: ``ab[kd + i - j, j] = U[i, j]``.
-    b
-        (n,) contiguous right-hand side, overwritten by the solution.
-    """
+    """Solve U^T U x = b in place (b, (n,) contiguous, becomes x) with the upper band factor ``ab``
+    ((kd + 1, n), Fortran order, ``ab[kd + i - j, j] = U[i, j]``) of LAPACK dpbtrf."""
     _solve(ab, b, _dpbtrs_args(ab))
 
 
@@ -139,6 +127,7 @@ def _box_overlap(p: float, a: float, h: float, half: float) -> float:
     return max(min(p + half, a + h) - max(p - half, a), 0.0)
 
 
+# over 60 lines: one compiled loop nest (nuts, segments, samples) sharing each edge's ramps between segments
 @njit(cache=True, nogil=True)
 def nut_overlap(path, offset, half, z0, h_seg, out, window, ramps) -> None:
     """Time-mean overlap [m] of every nut with every spindle segment over one increment.
@@ -220,22 +209,36 @@ def mean_overlap(paths, offset, half, z0, h_seg, n_seg) -> np.ndarray:
 
 
 @njit(cache=True, nogil=True)
+def _seen(window, j, r) -> bool:
+    """Segment r lies in the window of a nut before nut j."""
+    for i in range(j):
+        if window[i, 0] <= r < window[i, 1]:
+            return True
+    return False
+
+
+@njit(cache=True, nogil=True)
 def _moving_pin_means(indptr, indices, data, T, window, n_seg, pm) -> None:
-    """pm = P T for the PINs the moving contact touches: the segments in the nuts' windows and the
-    nut bores (the other PINs carry no explicit flux)."""
+    """pm = P T for the PINs the moving contact touches: the segments in the nuts' windows (each
+    once: the windows of neighbouring nuts overlap) and the nut bores (the other PINs carry no
+    explicit flux)."""
     for j in range(window.shape[0]):
         for r in range(window[j, 0], window[j, 1]):
-            pm[r] = _row_dot(indptr, indices, data, T, r)
+            if not _seen(window, j, r):
+                pm[r] = _row_dot(indptr, indices, data, T, r)
         pm[n_seg + j] = _row_dot(indptr, indices, data, T, n_seg + j)
 
 
 @njit(cache=True, nogil=True)
 def _spread_moving_flux(indptr, indices, data, window, n_seg, flux, rhs) -> None:
-    """rhs += P^T flux over the PINs of :func:`_moving_pin_means`, and flux back to zero."""
+    """rhs += P^T flux over the PINs of :func:`_moving_pin_means`, and flux back to zero: nut by
+    nut, each segment at its first window (its flux is zero after it: spreading it again added
+    zeros), so every rhs entry gets its terms in the same order."""
     for j in range(window.shape[0]):
         for r in range(window[j, 0], window[j, 1]):
-            _row_scatter(indptr, indices, data, r, flux[r], rhs)
-            flux[r] = 0.0          # a segment in two windows is spread once
+            if not _seen(window, j, r):
+                _row_scatter(indptr, indices, data, r, flux[r], rhs)
+                flux[r] = 0.0
         _row_scatter(indptr, indices, data, n_seg + j, flux[n_seg + j], rhs)
         flux[n_seg + j] = 0.0
 
@@ -302,6 +305,7 @@ NUT_ROWS = ("offset", "half_length", "conductance_per_m", "heat_share_per_m")
 """Rows of the ``nuts`` argument of :func:`run_increments` (all (nuts,))."""
 
 
+# over 60 lines: the whole increment in one compiled body, so that no Python runs between increments
 @njit(cache=True, nogil=True)
 def run_increments(ab, T, ambient, nodes, operators, inc, speed_power, moving, conv_kind, conv, paths, nuts,
                    seg_grid, n_seg, losses, record_at, records) -> None:
@@ -321,12 +325,9 @@ def run_increments(ab, T, ambient, nodes, operators, inc, speed_power, moving, c
 
     Parameters
     ----------
-    ab
-        dpbtrf band factor of MB + dt K (see :func:`banded_solve`).
-    T
-        (n,) temperatures [K], advanced in place.
-    ambient
-        Air and ground temperature [K].
+    ab, T, ambient
+        dpbtrf band factor of MB + dt K (see :func:`banded_solve`); (n,) temperatures [K], advanced
+        in place; air and ground temperature [K].
     nodes
         (7, n) node vectors named by :data:`NODE_ROWS`: MB [J/K], unit source distributions of the
         fixed and loose bearings and the nut bores [1], constant sources [W] (reference
@@ -340,20 +341,17 @@ def run_increments(ab, T, ambient, nodes, operators, inc, speed_power, moving, c
     speed_power, moving
         (B, R, kinds) surface speed ** forced exponent and surface speed > 0 for the R speed
         samples of each increment and every kind of surface (speed scale, exponent).
-    conv_kind
-        (surfaces,) kind of every convection surface.
-    conv
-        (5, surfaces) coefficients named by :data:`CONVECTION_ROWS` (the last refresh's free parts).
+    conv_kind, conv
+        (surfaces,) kind of every convection surface; (5, surfaces) coefficients named by
+        :data:`CONVECTION_ROWS` (the last refresh's free parts).
     paths
         (B, S + 1) test-nut centre at equally spaced times of each increment [m] (see
         :func:`nut_overlap`).
     nuts
         (4, nuts) named by :data:`NUT_ROWS`: offset and half length [m], nut-screw conductance per
         metre of overlap [W/(K m)], heat share per metre of nut [1/m].
-    seg_grid
-        (2,) start of the first segment and segment length [m].
-    n_seg
-        Number of spindle segments.
+    seg_grid, n_seg
+        (2,) start of the first segment and segment length [m]; number of spindle segments.
     losses
         (B, 2) output: convective and sink loss [W] of each increment.
     record_at, records
@@ -367,7 +365,7 @@ def run_increments(ab, T, ambient, nodes, operators, inc, speed_power, moving, c
     n, n_pins = T.size, p_ptr.size - 1
     args = _dpbtrs_args(ab)
     pm, flux = np.empty(n_pins), np.zeros(n_pins)
-    d = np.empty(n)
+    d = np.zeros(n)
     dh = np.empty(conv_kind.size)
     overlap = np.zeros((offset.size, n_seg))
     window = np.empty((offset.size, 2), dtype=np.int64)
@@ -382,7 +380,8 @@ def run_increments(ab, T, ambient, nodes, operators, inc, speed_power, moving, c
         # while they repeat (cruise, dwell)
         if k == 0 or not _same_speeds(speed_power, moving, k):
             _convection_correction(speed_power[k], moving[k], conv_kind, conv, dh)
-            _fill(d, 0.0)
+            for p in range(w_idx.size):      # d is zero off W's pattern (set once above)
+                d[w_idx[p]] = 0.0
             _csr_rmatvec_add(w_ptr, w_idx, w_val, dh, d)
             d_sum = _dot(d, ones)
         nut_overlap(paths[k], offset, half, seg_grid[0], seg_grid[1], overlap, window, ramps)
@@ -405,9 +404,7 @@ def run_increments(ab, T, ambient, nodes, operators, inc, speed_power, moving, c
             _copy(T, records[record_at[k]])
 
 
-# ----------------------------------------------------------------------------------------------
-# convection refresh (the correlations of ballscrew_thermal.convection at the current temperatures)
-# ----------------------------------------------------------------------------------------------
+# --- convection refresh (the correlations of ballscrew_thermal.convection at the current temperatures)
 @njit(cache=True, nogil=True)
 def refresh_convection(T, ambient, operators, cases, lengths, gaps, gap_base, table, h_still, h_move_free, h_coef,
                        gap_lag, gap_flux) -> None:
