@@ -177,8 +177,8 @@ class ThermalStepper:
 
 def _equal_runs(dts: np.ndarray) -> list[tuple[int, int]]:
     """(start, stop) of the runs of equal increment lengths in ``dts``."""
-    if dts.size == 1:
-        return [(0, 1)]
+    if dts.size == 1 or dts[0] == dts[-1] and (dts == dts[0]).all():     # the usual block: one run
+        return [(0, dts.size)]
     cut = np.flatnonzero(dts[1:] != dts[:-1]) + 1
     edges = [0, *cut.tolist(), dts.size]
     return list(zip(edges[:-1], edges[1:]))
