@@ -279,11 +279,16 @@ def dask_client(scheduler: str | None = None, workers: int | None = None) -> Ite
         finally:
             client.close()
         return
+    import dask
+
     n = workers or os.cpu_count() or 1
     cluster = None
     with _workers_ignore_sigint():
         try:
-            with _signals_held():
+            # no statistical profiler in the workers (it samples the task thread's stack every 10 ms,
+            # for a dashboard this cluster does not have): an idle worker used 30 ms CPU per second
+            # with it, 18 without, taken from the cores the tasks run on
+            with _signals_held(), dask.config.set({"distributed.worker.profile.enabled": False}):
                 cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
                                        host="127.0.0.1", env=dict(SINGLE_THREAD_ENV), silence_logs=QUIET_LOGS)
             # a signal that came during the start is raised here, with the cluster in ``cluster``
