@@ -21,6 +21,11 @@ Prints, last, one JSON line: {"parameters", "particles", "iterations", "evaluati
   shared, since the two workers then do not get two cores);
 - ``load_average``: the 1-minute load average before and after the run (the machine is shared).
 
+``--dask-cpu N``: instead, the CPU milliseconds per particle of N swarms of 20 random parameter
+sets on a LocalCluster of 2 workers: in the tasks' threads, in the worker processes altogether
+and in the client process (which runs the scheduler too); the workers' excess over the tasks and
+the client's share are what Dask costs on the cores the tasks need.
+
 ``--profile N``: instead, the CPU milliseconds per particle (both speeds) of N random parameter sets
 in this process, split into model build, the cycle's heat integral, the stepper's compiled loop, the
 stepper's Python between blocks and the rest (one JSON line).
@@ -114,6 +119,45 @@ def profile_evaluations(cal, particles: int, seed: int = 1) -> dict:
     return {k: round(v, 1) for k, v in ms.items()}
 
 
+def _task_cpu(case, params, target):
+    """A calibration task, and the CPU seconds of the thread that ran it (on the worker)."""
+    from ballscrew_cosim.calibration.models import evaluate_case
+
+    t0 = time.thread_time()
+    return evaluate_case(case, params, target), time.thread_time() - t0
+
+
+def _process_cpu_s() -> float:
+    return time.process_time()
+
+
+def dask_cpu(cal, iterations: int, workers: int = 2, particles: int = 20, seed: int = 1) -> dict:
+    """CPU milliseconds per particle on a LocalCluster of ``workers`` over ``iterations`` swarms of
+    random parameter sets (after one untimed swarm): the tasks' own threads, the worker processes
+    (task, Dask and background threads), the client process (submission, the in-process scheduler)."""
+    import numpy as np
+
+    from ballscrew_cosim.calibration.calibrate import build_problem
+    from ballscrew_cosim.calibration.executors import DaskEvaluator, dask_client
+
+    problem = build_problem(cal)
+    rng = np.random.default_rng(seed)
+    with dask_client(None, workers) as client:
+        evaluator = DaskEvaluator(client, problem.cases, problem.targets)
+        evaluator(problem.parameters(rng.random((particles, len(problem.names)))))
+        w0, c0 = client.run(_process_cpu_s), time.process_time()
+        task_s = 0.0
+        for _ in range(iterations):
+            params = problem.parameters(rng.random((particles, len(problem.names))))
+            futures = [client.submit(_task_cpu, evaluator._cases[j], p, evaluator._targets[j], pure=False)
+                       for p in params for j in range(len(problem.cases))]
+            task_s += sum(cpu for _, cpu in client.gather(futures))
+        c1, w1 = time.process_time(), client.run(_process_cpu_s)
+    n = iterations * particles
+    return {"task_thread": round(1000 * task_s / n, 1), "workers": round(1000 * sum(w1[k] - w0[k] for k in w0) / n, 1),
+            "client": round(1000 * (c1 - c0) / n, 1)}
+
+
 def load_average() -> float:
     return round(os.getloadavg()[0], 2)
 
@@ -133,6 +177,8 @@ def main() -> None:
     parser.add_argument("--speedup-only", action="store_true", help="only the 1- and 2-worker timing")
     parser.add_argument("--profile", type=int, metavar="PARTICLES", default=0,
                         help="only the CPU time per particle of a task's parts, over this many parameter sets")
+    parser.add_argument("--dask-cpu", type=int, metavar="ITERATIONS", default=0,
+                        help="only the CPU time per particle of tasks, workers and client on 2 workers")
     args = parser.parse_args()
     out = Path(args.out)
     cal = load_calibration(args.file)
@@ -140,6 +186,11 @@ def main() -> None:
     if args.profile:
         ms = profile_evaluations(cal, args.profile)
         print(json.dumps({"particles": args.profile, "ms_cpu_per_particle": ms,
+                          "load_average": [load_before, load_average()]}))
+        return
+    if args.dask_cpu:
+        ms = dask_cpu(cal, args.dask_cpu)
+        print(json.dumps({"iterations": args.dask_cpu, "particles": 20, "workers": 2, "ms_cpu_per_particle": ms,
                           "load_average": [load_before, load_average()]}))
         return
     if args.speedup_only:
