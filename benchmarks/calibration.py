@@ -39,7 +39,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def timed_iterations(cal, workers: int, iterations: int, out: Path) -> tuple[float, int]:
     """Seconds from the end of iteration 1 to the end of iteration ``iterations`` with ``workers``,
     and the evaluations (particles x experiments) in that span."""
-    from ballscrew_cosim.calibration.calibrate import calibrate
+    from ballscrew_cosim.calibration.thermal.calibrate import calibrate
 
     stamps = {}
 
@@ -75,12 +75,12 @@ def profile_evaluations(cal, particles: int, seed: int = 1) -> dict:
     that other load on a shared machine inflates it less than wall time)."""
     import numpy as np
 
-    import ballscrew_cosim.calibration.models as models
+    import ballscrew_cosim.calibration.thermal.models as models
     import ballscrew_thermal.model as thermal_model
     import ballscrew_thermal.schedule as schedule
     import ballscrew_thermal.simulate as simulate
     import ballscrew_thermal.stepper as stepper
-    from ballscrew_cosim.calibration.calibrate import build_problem
+    from ballscrew_cosim.calibration.thermal.calibrate import build_problem
 
     problem = build_problem(cal)
     params = problem.parameters(np.random.default_rng(seed).random((particles, len(problem.names))))
@@ -121,8 +121,8 @@ def load_average() -> float:
 def main() -> None:
     for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):   # as on a worker (before numpy)
         os.environ.setdefault(name, "1")
-    from ballscrew_cosim.calibration.config import load_calibration
-    from ballscrew_cosim.calibration.twin import run_twin
+    from ballscrew_cosim.calibration.thermal.config import load_calibration
+    from ballscrew_cosim.calibration.thermal.twin import run_twin
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--file", default=str(ROOT / "scenarios" / "calibration_nuts.yaml"))

@@ -19,7 +19,7 @@ from pathlib import Path
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-from ballscrew_cosim.calibration.mechanical_fit import calibrate_mechanical_from_file
+from ballscrew_cosim.calibration.mechanical.calibrate import calibrate_mechanical_from_file
 
 ROOT = Path(__file__).resolve().parents[1]
 

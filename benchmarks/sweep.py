@@ -57,7 +57,7 @@ def write_files(folder: Path, duration_s: float) -> Path:
 
 
 def warm_worker(scenario_text: str, rig_text: str) -> float:
-    from ballscrew_cosim.sweep import execute_run
+    from ballscrew_cosim.sweep.run import execute_run
 
     t0 = time.perf_counter()
     out = execute_run("warmup", scenario_text, rig_text, "inprocess")
@@ -66,9 +66,9 @@ def warm_worker(scenario_text: str, rig_text: str) -> float:
 
 
 def measure(n_workers: int, folder: Path, repeats: int) -> dict:
-    from ballscrew_cosim.calibration.executors import dask_client
-    from ballscrew_cosim.sweep import run_sweep
-    from ballscrew_cosim.sweep_config import load_sweep
+    from ballscrew_cosim.calibration.dask_cluster import dask_client
+    from ballscrew_cosim.sweep.run import run_sweep
+    from ballscrew_cosim.sweep.config import load_sweep
 
     sweep = load_sweep(folder / "bench16.yaml")
     warm = load_sweep(folder / "warm.yaml").runs[0]

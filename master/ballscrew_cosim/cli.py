@@ -206,7 +206,7 @@ def _cmd_export_ssp(args: argparse.Namespace) -> int:
 
 
 def _cmd_calibrate(args: argparse.Namespace) -> int:
-    from .calibration.calibrate import calibrate_from_file
+    from .calibration.from_file import calibrate_from_file
 
     calibrate_from_file(Path(args.file), scheduler=args.scheduler, out_dir=_output_folder("--out", args.out),
                         resume=not args.no_resume)
@@ -214,8 +214,8 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from .sweep import run_sweep, write_plan
-    from .sweep_config import load_sweep
+    from .sweep.run import run_sweep, write_plan
+    from .sweep.config import load_sweep
 
     out = _output_folder("--out", args.out)
     sweep = load_sweep(Path(args.sweep))

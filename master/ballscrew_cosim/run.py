@@ -115,7 +115,8 @@ def _calibration(scenario: Scenario, calibration_result: Path | str | None) -> A
     if calibration_result is None:
         return None
     from .coupling.sides import mechanical_rig
-    from .uncertainty import check_rig_carries_calibration, load_calibration_result
+    from .calibration.mechanical.prediction_band import check_rig_carries_calibration
+    from .calibration.mechanical.result_file import load_calibration_result
 
     calibration = load_calibration_result(calibration_result)
     check_rig_carries_calibration(mechanical_rig(scenario), calibration, f"scenario '{scenario.name}'",
@@ -146,7 +147,7 @@ def _execute(scenario: Scenario, backend: str, progress: bool, calibration: Any,
     try:
         bands = None
         if calibration is not None:
-            from .uncertainty import prediction_bands
+            from .calibration.mechanical.prediction_band import prediction_bands
 
             try:
                 bands = prediction_bands(scenario, result, info["coupling_nodes"], calibration)

@@ -18,8 +18,10 @@ overlay=FILE)`` is the entry point.
 """
 from __future__ import annotations
 
+import copy
 import difflib
 import math
+import re
 from pathlib import Path
 from typing import Any
 
@@ -34,7 +36,7 @@ def numeric_keys(raw: Any, path: str = "") -> dict[str, Any]:
     """Dotted key -> value of every ``{value, source}`` leaf of a raw rig mapping."""
     out: dict[str, Any] = {}
     if isinstance(raw, dict):
-        if set(raw) == {"value", "source"}:
+        if is_sourced(raw):
             out[path] = raw["value"]
             return out
         for key, val in raw.items():
@@ -42,15 +44,73 @@ def numeric_keys(raw: Any, path: str = "") -> dict[str, Any]:
     return out
 
 
-def _leaf(raw: dict, key: str) -> dict:
-    node: Any = raw
-    for part in key.split("."):
-        if not isinstance(node, dict) or part not in node:
-            raise KeyError(key)
-        node = node[part]
-    if not (isinstance(node, dict) and set(node) == {"value", "source"}):
-        raise KeyError(key)
-    return node
+_KEY_PART = re.compile(r"^([^.\[\]]+)((?:\[\d+\])*)$")
+
+
+def split_key(key: str) -> list[str | int]:
+    """A dotted rig key as its parts: ``spindle.sections[1].z_end_m`` -> ``["spindle", "sections", 1, "z_end_m"]``.
+
+    Raises
+    ------
+    ValueError
+        A part that is not a name with optional list indices (the message names the part).
+    """
+    parts: list[str | int] = []
+    for piece in key.split("."):
+        m = _KEY_PART.match(piece)
+        if not m:
+            raise ValueError(f"part '{piece}' is not a name")
+        parts.append(m.group(1))
+        parts.extend(int(i) for i in re.findall(r"\[(\d+)\]", m.group(2)))
+    return parts
+
+
+def is_sourced(node: Any) -> bool:
+    """A ``{value, source}`` leaf of a raw rig mapping."""
+    return isinstance(node, dict) and set(node) == {"value", "source"}
+
+
+def _node(data: Any, parts: list[str | int]) -> Any:
+    """The node at ``parts`` (names into mappings, indices into lists)."""
+    for part in parts:
+        if (isinstance(part, int) and isinstance(data, list)) or (isinstance(part, str) and isinstance(data, dict)):
+            data = data[part]
+        else:
+            raise KeyError(part)
+    return data
+
+
+def get_value(rig: dict, key: str) -> Any:
+    """The value at a dotted key of a rig mapping, raw (a ``{value, source}`` leaf gives its value)
+    or plain (sources stripped).
+
+    Raises
+    ------
+    KeyError, IndexError
+        The rig has no such key.
+    """
+    node = _node(rig, split_key(key))
+    return node["value"] if is_sourced(node) else node
+
+
+def set_value(rig: dict, key: str, value: Any, source: str | None = None) -> None:
+    """Set the value at a dotted key of a rig mapping in place: a ``{value, source}`` leaf gets
+    ``value`` and ``source`` (kept if None), a plain leaf ``value``.
+
+    Raises
+    ------
+    KeyError, IndexError
+        The mapping above the leaf does not exist.
+    """
+    *path, last = split_key(key)
+    parent = _node(rig, path)
+    leaf = parent[last] if isinstance(last, int) or last in parent else None
+    if is_sourced(leaf):
+        leaf["value"] = copy.deepcopy(value)
+        if source is not None:
+            leaf["source"] = source
+    else:
+        parent[last] = copy.deepcopy(value)
 
 
 def read_overlay(path: Path | str) -> dict[str, dict]:
@@ -99,22 +159,18 @@ def apply_overlay(raw_rig: dict, overlay: Path | str | dict[str, dict], where: s
         A key that is not a numeric key of the rig (with the closest one), or a type change
         (integer key given a fraction).
     """
-    import copy
-
     if not isinstance(overlay, dict):
         where = f"rig overlay '{overlay}'"
         overlay = read_overlay(overlay)
     out = copy.deepcopy(raw_rig)
     known = numeric_keys(out)
     for key, leaf in overlay.items():
-        try:
-            node = _leaf(out, key)
-        except KeyError:
+        if key not in known:
             close = difflib.get_close_matches(key, list(known), n=1, cutoff=0.6)
             hint = f" Did you mean '{close[0]}'?" if close else ""
             raise UserInputError(f"{where}: key '{key}' is not a number of the rig file.{hint} allowed: a dotted key "
-                                 "of a {value, source} entry, e.g. preload.force_N") from None
-        old = node["value"]
+                                 "of a {value, source} entry, e.g. preload.force_N")
+        old = known[key]
         if isinstance(old, str):
             try:
                 old = float(old)          # YAML 1.1 reads 1.0e10 as text; pydantic reads it as a number
@@ -126,8 +182,7 @@ def apply_overlay(raw_rig: dict, overlay: Path | str | dict[str, dict], where: s
         if isinstance(old, int) and float(new) != int(new):
             raise UserInputError(f"{where}: key '{key}' = {new!r}, but the rig value {old!r} is an integer; "
                                  "allowed: an integer")
-        node["value"] = int(new) if isinstance(old, int) else float(new)
-        node["source"] = str(leaf["source"])
+        set_value(out, key, int(new) if isinstance(old, int) else float(new), str(leaf["source"]))
     return out
 
 

@@ -2,7 +2,6 @@
 from pathlib import Path
 
 import pytest
-
 from helpers.calibration import write_small_calibration
 
 

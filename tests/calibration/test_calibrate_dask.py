@@ -7,10 +7,8 @@ import threading
 import time
 
 import pytest
-
-from ballscrew_cosim.calibration.calibrate import calibrate
-from ballscrew_cosim.calibration.config import load_calibration
-
+from ballscrew_cosim.calibration.thermal.calibrate import calibrate
+from ballscrew_cosim.calibration.thermal.config import load_calibration
 from helpers import ROOT
 from helpers.calibration import write_small_calibration
 from helpers.dask_processes import scheduler_and_workers

@@ -3,11 +3,10 @@ import json
 
 import numpy as np
 import pytest
-
-from ballscrew_cosim.calibration.calibrate import calibrate, calibrate_from_file
-from ballscrew_cosim.calibration.config import load_calibration
-from ballscrew_cosim.calibration.report import read_index_table
-
+from ballscrew_cosim.calibration.from_file import calibrate_from_file
+from ballscrew_cosim.calibration.thermal.calibrate import calibrate
+from ballscrew_cosim.calibration.thermal.config import load_calibration
+from ballscrew_cosim.calibration.thermal.report import read_index_table
 from helpers.calibration import TRUTH, write_small_calibration
 
 

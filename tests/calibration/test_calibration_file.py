@@ -3,9 +3,8 @@ from pathlib import Path
 
 import pytest
 import yaml
-
+from ballscrew_cosim.calibration.thermal.config import load_calibration
 from ballscrew_rig import UserInputError
-from ballscrew_cosim.calibration.config import load_calibration
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -1,9 +1,15 @@
 """Eq. 49, 50, 52, 53 against values computed by hand (Eq. 50 and 52 divide by the temperature in K)."""
 import numpy as np
 import pytest
-
-from ballscrew_cosim.calibration.indices import (cost, error_kelvin, error_percent, index_table, mspe, r_squared,
-                                                 rmse_kelvin)
+from ballscrew_cosim.calibration.thermal.indices import (
+    cost,
+    error_kelvin,
+    error_percent,
+    index_table,
+    mspe,
+    r_squared,
+    rmse_kelvin,
+)
 
 Y = np.array([20.0, 25.0, 30.0, 40.0])       # measured [degC] = 293.15, 298.15, 303.15, 313.15 K
 YHAT = np.array([22.0, 25.0, 27.0, 38.0])    # calculated [degC]

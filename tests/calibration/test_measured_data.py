@@ -1,9 +1,14 @@
 """Reading and post-processing logs (thesis §3.2): clear errors, hand-computed offsets, the filter."""
 import numpy as np
 import pytest
-
+from ballscrew_cosim.calibration.measured_data import (
+    load_measured,
+    lowpass,
+    post_process,
+    read_log,
+    resample,
+)
 from ballscrew_rig import UserInputError
-from ballscrew_cosim.calibration.measured_data import load_measured, lowpass, post_process, read_log, resample
 
 HEADER = "time_s," + ",".join(f"T{i}" for i in range(1, 19))
 

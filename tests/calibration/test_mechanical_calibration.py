@@ -11,11 +11,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from ballscrew_cosim.calibration.mechanical_config import (
+from ballscrew_cosim.calibration.mechanical.calibrate import twin_load_test
+from ballscrew_cosim.calibration.mechanical.config import (
     load_mechanical_calibration,
     read_load_test,
 )
-from ballscrew_cosim.calibration.mechanical_fit import twin_load_test
 from ballscrew_rig import UserInputError, default_rig_path, load_rig
 
 LOADS = [-3000.0, -1000.0, 1000.0, 3000.0, 5000.0, 7000.0]
@@ -133,7 +133,8 @@ from ballscrew_mechanical import MechanicalOptions
 from ballscrew_rig import default_rig_path
 from ballscrew_rig.rig import strip_sources
 from ballscrew_rig.safe_yaml import load_yaml_mapping
-from ballscrew_cosim.calibration.mechanical_fit import MechanicalProblem, monte_carlo_band, propagate_band, warm_outputs
+from ballscrew_cosim.calibration.mechanical.fit import MechanicalProblem
+from ballscrew_cosim.calibration.mechanical.prediction_band import monte_carlo_band, propagate_band, warm_outputs
 plain, _ = strip_sources(load_yaml_mapping(default_rig_path(), "rig"))
 names = ["preload.force_N", "nuts.test_nut.contact_angle_deg"]
 targets = {names[0]: [names[0]], names[1]: [names[1], "nuts.counter_nut.contact_angle_deg"]}
@@ -166,7 +167,7 @@ def test_linearised_band_matches_monte_carlo():
 
 
 def test_weights_and_nut_positions_enter_the_residuals(tmp_path):
-    from ballscrew_cosim.calibration.mechanical_fit import MechanicalProblem
+    from ballscrew_cosim.calibration.mechanical.fit import MechanicalProblem
 
     csv = "axial_load_N,displacement_um,nut_position_m,weight\n1000,0.8,0.6,4\n1000,0.8,0.9,1\n2000,1.6,0.9,1\n"
     cal = load_mechanical_calibration(_write(tmp_path, {"preload.force_N": {"lower": 1500.0, "upper": 4000.0}}, csv))

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from ballscrew_cosim.calibration.mechanical_fit import twin_load_test
+from ballscrew_cosim.calibration.mechanical.calibrate import twin_load_test
 from ballscrew_rig import default_rig_path
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -1,8 +1,13 @@
 """The particle swarm against known minima, Eq. 51 sizes, refresh and determinism."""
 import numpy as np
 import pytest
-
-from ballscrew_cosim.calibration.pso import BoxMapping, ParticleSwarm, PsoOptions, SwarmState, swarm_size
+from ballscrew_cosim.calibration.thermal.pso import (
+    BoxMapping,
+    ParticleSwarm,
+    PsoOptions,
+    SwarmState,
+    swarm_size,
+)
 
 
 @pytest.mark.parametrize("d, n", [(1, 14), (2, 16), (4, 18), (5, 19), (6, 20), (10, 23), (11, 24)])

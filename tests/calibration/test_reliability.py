@@ -23,16 +23,13 @@ import pandas as pd
 import psutil
 import pytest
 import yaml
-
-from ballscrew_rig import UserInputError
-
 from ballscrew_cosim.calibration import checkpoint as ckpt
-from ballscrew_cosim.calibration.calibrate import build_problem, calibrate
-from ballscrew_cosim.calibration.config import load_calibration
-from ballscrew_cosim.calibration.indices import cost, mspe
 from ballscrew_cosim.calibration.measured_data import read_log
-from ballscrew_cosim.calibration.models import simulate_case
-
+from ballscrew_cosim.calibration.thermal.calibrate import build_problem, calibrate
+from ballscrew_cosim.calibration.thermal.config import load_calibration
+from ballscrew_cosim.calibration.thermal.indices import cost, mspe
+from ballscrew_cosim.calibration.thermal.models import simulate_case
+from ballscrew_rig import UserInputError
 from helpers import ROOT
 from helpers.calibration import TRUTH, write_small_calibration
 from helpers.dask_processes import free_port, surviving_pids
@@ -306,7 +303,7 @@ def test_lowpass_cutoff_beyond_the_log_span_is_refused_naming_the_key(cutoff_per
 
 def test_a_folder_given_as_log_or_load_test_says_it_is_a_folder(tmp_path):
     """A directory where a CSV belongs: 'is a directory', not 'does not exist' (issue 13)."""
-    from ballscrew_cosim.calibration.mechanical_config import read_load_test
+    from ballscrew_cosim.calibration.mechanical.config import read_load_test
 
     folder = tmp_path / "log.csv"
     folder.mkdir()

@@ -18,7 +18,6 @@ from pathlib import Path
 import pandas as pd
 import psutil
 import pytest
-
 from helpers import ROOT
 from helpers.calibration import write_small_calibration
 from helpers.dask_processes import surviving_pids

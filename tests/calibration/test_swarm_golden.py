@@ -13,7 +13,6 @@ import json
 
 import numpy as np
 import pytest
-
 from helpers.swarm_golden import GOLDEN, record
 
 REL = 1e-12
@@ -36,14 +35,15 @@ def golden() -> dict:
 
 
 def test_serial_swarm_is_the_recorded_one(golden):
-    from ballscrew_cosim.calibration.executors import SerialEvaluator
+    from ballscrew_cosim.calibration.thermal.executors import SerialEvaluator
 
     _assert_same(record(lambda p: SerialEvaluator(p.cases, p.targets)), golden)
 
 
 @pytest.mark.timeout(300)
 def test_dask_swarm_is_the_recorded_one(golden):
-    from ballscrew_cosim.calibration.executors import DaskEvaluator, dask_client
+    from ballscrew_cosim.calibration.dask_cluster import dask_client
+    from ballscrew_cosim.calibration.thermal.executors import DaskEvaluator
 
     with dask_client(None, 2) as client:
         _assert_same(record(lambda p: DaskEvaluator(client, p.cases, p.targets)), golden)

@@ -1,11 +1,9 @@
 """Twin experiment on the lumped stand-in: noisy, drifting, offset logs; recovery within the
 tolerance that the identifiability analysis derives from the data (|drift bias| + 3 sigma)."""
 import numpy as np
-
-from ballscrew_cosim.calibration.calibrate import build_problem, calibrate
-from ballscrew_cosim.calibration.config import load_calibration
-from ballscrew_cosim.calibration.twin import identifiability
-
+from ballscrew_cosim.calibration.thermal.calibrate import build_problem, calibrate
+from ballscrew_cosim.calibration.thermal.config import load_calibration
+from ballscrew_cosim.calibration.thermal.twin import identifiability
 from helpers.calibration import TRUTH, write_small_calibration
 
 

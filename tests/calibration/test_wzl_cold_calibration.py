@@ -10,8 +10,10 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
-from ballscrew_cosim.calibration.mechanical_config import load_mechanical_calibration
-from ballscrew_cosim.calibration.mechanical_fit import MechanicalProblem, file_sha256, fit, twin_load_test
+from ballscrew_cosim.calibration.mechanical.calibrate import twin_load_test
+from ballscrew_cosim.calibration.mechanical.config import load_mechanical_calibration
+from ballscrew_cosim.calibration.mechanical.fit import MechanicalProblem, fit
+from ballscrew_cosim.calibration.mechanical.result_file import file_sha256
 from ballscrew_rig import default_rig_path, load_rig
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 from helpers import ROOT
 
-from ballscrew_cosim.calibration.config import load_calibration
-from ballscrew_cosim.calibration.models import scenario_case, simulate_case
+from ballscrew_cosim.calibration.thermal.config import load_calibration
+from ballscrew_cosim.calibration.thermal.models import scenario_case, simulate_case
 from ballscrew_cosim.coupling.master import run_coupling
 from ballscrew_cosim.coupling.sides import make_sides
 from ballscrew_cosim.scenario import Scenario, load_scenario

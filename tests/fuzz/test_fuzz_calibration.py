@@ -26,21 +26,30 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from hypothesis import event, given, settings
-from hypothesis import strategies as st
-
-from ballscrew_rig import UserInputError
-
 from ballscrew_cosim.calibration import checkpoint as ckpt
-from ballscrew_cosim.calibration.calibrate import build_problem, calibrate
-from ballscrew_cosim.calibration.config import load_calibration
 from ballscrew_cosim.calibration.measured_data import load_measured
-from ballscrew_cosim.calibration.mechanical_config import load_mechanical_calibration, read_load_test
-from ballscrew_cosim.calibration.pso import ParticleSwarm
-
+from ballscrew_cosim.calibration.mechanical.config import (
+    load_mechanical_calibration,
+    read_load_test,
+)
+from ballscrew_cosim.calibration.thermal.calibrate import build_problem, calibrate
+from ballscrew_cosim.calibration.thermal.config import load_calibration
+from ballscrew_cosim.calibration.thermal.pso import ParticleSwarm
+from ballscrew_rig import UserInputError
 from helpers import ROOT
 from helpers.calibration import write_small_calibration
-from helpers.fuzz import NASTY_TEXT, NASTY_VALUES, SCALES, assert_one_message, examples, mutated_document, paths_of, parent_of
+from helpers.fuzz import (
+    NASTY_TEXT,
+    NASTY_VALUES,
+    SCALES,
+    assert_one_message,
+    examples,
+    mutated_document,
+    parent_of,
+    paths_of,
+)
+from hypothesis import event, given, settings
+from hypothesis import strategies as st
 
 SCENARIOS = ROOT / "scenarios"
 THERMAL_FILES = ("calibration_bearings.yaml", "calibration_nuts.yaml")

@@ -17,15 +17,13 @@ from pathlib import Path
 
 import numpy as np
 import yaml
-from hypothesis import event, given, settings
-from hypothesis import strategies as st
-
-from ballscrew_cosim.sweep_config import load_sweep
-from ballscrew_cosim.uncertainty import load_calibration_result
+from ballscrew_cosim.calibration.mechanical.result_file import load_calibration_result
+from ballscrew_cosim.sweep.config import load_sweep
 from ballscrew_rig import UserInputError
-
 from helpers import ROOT
 from helpers.fuzz import assert_one_message, examples, mutated_document
+from hypothesis import event, given, settings
+from hypothesis import strategies as st
 
 SCENARIOS = ROOT / "scenarios"
 RESULT = SCENARIOS / "calibrated" / "wzl_cold" / "result.json"

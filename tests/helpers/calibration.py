@@ -23,8 +23,8 @@ def write_small_calibration(folder: Path, *, iterations: int = 8, time_increment
                             offset_K: float = 0.0, seed: int = 3, executor: str = "serial",
                             names: tuple[str, ...] = tuple(TRUTH)) -> Path:
     """Write a lumped-model calibration file and its twin logs into ``folder``; return the file."""
-    from ballscrew_cosim.calibration.config import load_calibration
-    from ballscrew_cosim.calibration.twin import TwinDisturbance, make_twin_logs
+    from ballscrew_cosim.calibration.thermal.config import load_calibration
+    from ballscrew_cosim.calibration.thermal.twin import TwinDisturbance, make_twin_logs
 
     bounds = {"nut_screw_factor": {"lower": 0.5, "upper": 2.5},
               "alpha_nut_screw_W_m2K": {"lower": 10.0, "upper": 3000.0, "scale": "log"},

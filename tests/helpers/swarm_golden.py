@@ -23,7 +23,7 @@ ITERATIONS = 3
 
 def small_nuts_calibration():
     """The reduced calibration (a ``CalibrationFile``)."""
-    from ballscrew_cosim.calibration.config import load_calibration
+    from ballscrew_cosim.calibration.thermal.config import load_calibration
 
     cal = load_calibration(NUTS)
     data = cal.model_dump()
@@ -39,7 +39,7 @@ def small_nuts_calibration():
 def record(evaluator_factory) -> dict:
     """Run the reduced calibration's swarm with ``evaluator_factory(problem)`` (a callable of the
     parameter dicts -> per-sensor MSPE (particles, experiments, sensors)) and record it."""
-    from ballscrew_cosim.calibration.calibrate import build_problem, run_swarm
+    from ballscrew_cosim.calibration.thermal.calibrate import build_problem, run_swarm
 
     problem = build_problem(small_nuts_calibration())
     evaluate = evaluator_factory(problem)

@@ -119,7 +119,7 @@ def test_a_full_disk_is_one_message_and_keeps_the_previous_output(small_disk, tm
     if command == "sweep":  # filled run by run: the inputs kept; a run's summary and the table only whole
         import pandas as pd
 
-        from ballscrew_cosim.sweep_folder import summary_digest
+        from ballscrew_cosim.sweep.folder import summary_digest
 
         tables = ("results.csv", "results.parquet", "sweep_summary.json")
         new = {k for k in after if k not in before}

@@ -214,7 +214,7 @@ def test_the_run_count_is_checked_before_the_combinations_are_made(tmp_path):
 
 def test_a_plan_holds_one_rig_text(tmp_path):
     """Planning keeps no copy of the rig text per run (a 100000-run plan held 100000 copies, 3.8 GB)."""
-    from ballscrew_cosim.sweep_config import load_sweep
+    from ballscrew_cosim.sweep.config import load_sweep
 
     sweep = load_sweep(write_sweep(tmp_path, {"grid": {"ambient_degC": {"start": 15, "stop": 30, "num": 200}}}))
     assert len(sweep.runs) == 200

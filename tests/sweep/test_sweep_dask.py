@@ -10,11 +10,9 @@ import threading
 
 import pandas as pd
 import pytest
-
 from ballscrew_cosim.cli import main
-from ballscrew_cosim.sweep import run_sweep
-from ballscrew_cosim.sweep_config import load_sweep
-
+from ballscrew_cosim.sweep.config import load_sweep
+from ballscrew_cosim.sweep.run import run_sweep
 from helpers.dask_processes import scheduler_and_workers
 from helpers.sweep import RESULT_COLUMNS, write_sweep
 

@@ -4,11 +4,9 @@ from __future__ import annotations
 import itertools
 
 import pytest
-
 from ballscrew_cosim.cli import main
-from ballscrew_cosim.sweep_config import load_sweep
+from ballscrew_cosim.sweep.config import load_sweep
 from ballscrew_rig import UserInputError, load_rig, load_yaml_mapping
-
 from helpers.sweep import write_sweep
 
 

@@ -6,13 +6,11 @@ import json
 import numpy as np
 import pandas as pd
 import pytest
-
 from ballscrew_cosim.run import run_scenario
 from ballscrew_cosim.scenario import load_scenario
-from ballscrew_cosim.sweep import run_sweep
-from ballscrew_cosim.sweep_config import load_sweep
-from ballscrew_cosim.sweep_report import summary_rows
-
+from ballscrew_cosim.sweep.config import load_sweep
+from ballscrew_cosim.sweep.report import summary_rows
+from ballscrew_cosim.sweep.run import run_sweep
 from helpers.sweep import RESULT_COLUMNS, write_sweep
 
 BODY = {"grid": {"operating_cycle.max_speed_rpm": [500, 1500], "rig.preload.force_N": [2500, 3000]}}

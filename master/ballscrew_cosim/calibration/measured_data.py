@@ -104,20 +104,7 @@ def read_log(path: Path | str, sensors: Sequence[str]) -> pd.DataFrame:
                              f"{', '.join(raw.columns) or '(none)'}; allowed: {TIME_COLUMN} and T1..T18 [degC]")
     if len(raw) < 2:
         raise UserInputError(f"measured log '{p}': {len(raw)} data row(s); allowed: at least 2 samples")
-    out = {}
-    for col in needed:
-        text = raw[col].str.strip()
-        values = pd.to_numeric(text, errors="coerce").to_numpy(dtype=float)
-        bad = np.flatnonzero(~np.isfinite(values))
-        if bad.size:
-            shown = text.iloc[bad[0]]
-            raise UserInputError(
-                f"measured log '{p}': column '{col}' has no finite number (NaN, empty or text, first "
-                f"{shown!r}) in line(s) {_rows(bad)}; allowed: a finite number in every row "
-                "(drop or repair those rows)")
-        if col != TIME_COLUMN:
-            _check_range(p, col, values)
-        out[col] = values
+    out = {col: _finite_column(p, raw, col) for col in needed}
     t = out[TIME_COLUMN]
     with np.errstate(over="ignore", invalid="ignore"):
         step = np.diff(t)
@@ -129,6 +116,23 @@ def read_log(path: Path | str, sensors: Sequence[str]) -> pd.DataFrame:
     _check_sampling(p, t, step)
     out[TIME_COLUMN] = t - t[0]
     return pd.DataFrame(out)
+
+
+def _finite_column(path: Path, raw: pd.DataFrame, column: str) -> np.ndarray:
+    """A column of the log as numbers, each finite (and a temperature within :data:`PT100_RANGE_DEGC`),
+    else one message naming the column and lines."""
+    text = raw[column].str.strip()
+    values = pd.to_numeric(text, errors="coerce").to_numpy(dtype=float)
+    bad = np.flatnonzero(~np.isfinite(values))
+    if bad.size:
+        shown = text.iloc[bad[0]]
+        raise UserInputError(
+            f"measured log '{path}': column '{column}' has no finite number (NaN, empty or text, first "
+            f"{shown!r}) in line(s) {_rows(bad)}; allowed: a finite number in every row "
+            "(drop or repair those rows)")
+    if column != TIME_COLUMN:
+        _check_range(path, column, values)
+    return values
 
 
 def _check_range(path: Path, column: str, values: np.ndarray) -> None:

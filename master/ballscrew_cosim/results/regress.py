@@ -78,7 +78,7 @@ def _check_references(suite: Suite) -> None:
 def _execute(tasks: dict[str, tuple[str, str, int]], backend: str, serial: bool, scheduler: str | None,
              workers: int | None) -> tuple[list[dict[str, Any]], int]:
     """Run every task; returns the task results and the number of workers."""
-    from ..sweep import execute_run
+    from ..sweep.run import execute_run
 
     if backend == "fmu":
         from ..fmi.backend import default_fmu_dir
@@ -90,7 +90,7 @@ def _execute(tasks: dict[str, tuple[str, str, int]], backend: str, serial: bool,
         return [execute_run(case, s, r, backend, True) for case, (s, r, _) in tasks.items()], 1
     from distributed import as_completed
 
-    from ..calibration.executors import dask_client
+    from ..calibration.dask_cluster import dask_client
 
     with dask_client(scheduler, workers) as client:
         n = max(1, len(client.scheduler_info(n_workers=-1).get("workers", {})))

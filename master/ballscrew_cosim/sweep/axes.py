@@ -7,10 +7,15 @@ import math
 from collections.abc import Iterator
 from typing import Any, Literal
 
-from pydantic import Field, ValidationError, ValidationInfo, field_validator, model_validator
-
 from ballscrew_rig import UserInputError
 from ballscrew_rig.validation import StrictModel
+from pydantic import (
+    Field,
+    ValidationError,
+    ValidationInfo,
+    field_validator,
+    model_validator,
+)
 
 MAX_RUNS = 100_000
 MAX_AXIS_VALUES = 10_000

@@ -1,33 +1,10 @@
 """Sweep files: a base scenario and axes over scenario or rig keys, expanded into validated runs.
 
-A sweep file is read like a scenario file (safe YAML, strict pydantic, every mistake one
-:class:`ballscrew_rig.UserInputError` naming the key, the value and what is allowed; exit code 2)::
-
-    name: speed_ambient
-    base: wzl_500rpm_nuh.yaml            # scenario file, relative to the sweep file
-    backend: inprocess                   # or fmu (the FMUs embed one rig: no rig.* axes then)
-    fixed:                               # changes for every run (dotted keys)
-      load_cases.axial_loads_N: [1000, 6000]
-    grid:                                # full factorial, first axis slowest
-      operating_cycle.max_speed_rpm: [250, 500, 1000, 2000]        # a list
-      duration_s: {start: 3600, stop: 28800, num: 8}                # or a range: num or step
-    sample:                              # a quasi-random design, crossed with the grid
-      method: sobol                      # or latin_hypercube (scipy.stats.qmc)
-      size: 16
-      seed: 0
-      axes:
-        ambient_degC: {low: 15, high: 30}
-        rig.preload.force_N: {low: 1500, high: 3500}
-        friction.source: [stribeck_table, steinert]                 # a list: a choice per sample
-
-Axis keys are dotted paths into the scenario schema (``operating_cycle.max_speed_rpm``,
-``coupling`` with a mapping as value, ``thermal.parameter_overrides.nut_screw_factor``) or, with
-the prefix ``rig.``, into the rig file (``rig.preload.force_N``, ``rig.spindle.sections[1].outer_diameter_m``).
-Each run gets one whole rig file: the base rig with the base scenario's ``rig_overlay`` applied (a
-run's folder has no overlay file) and, with rig axes, those values replaced (their ``source`` naming
-the sweep). The number of combinations is checked from the axis sizes before any is made; every
-combination is validated as a scenario (and rig) before anything runs (a bad one is named with its
-axis values); a planned run holds no text (its files are made when it is submitted).
+A sweep file (``name``, ``base`` scenario, ``backend``, ``fixed`` keys, ``grid`` and ``sample``
+axes; e.g. ``scenarios/sweep_speed_duration.yaml``) is read like a scenario file: every mistake is one
+:class:`ballscrew_rig.UserInputError`. Each run gets one whole rig file: the base rig with the base
+scenario's ``rig_overlay`` applied and, with ``rig.*`` axes, those values replaced. Every
+combination is counted, then validated as a scenario before anything runs.
 """
 from __future__ import annotations
 
@@ -39,22 +16,36 @@ import re
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import yaml
-from pydantic import Field, model_validator
-
 from ballscrew_rig import Rig, UserInputError, load_rig, load_yaml_mapping
-from ballscrew_rig.units import RAD_S_TO_RPM
+from ballscrew_rig.overlay import apply_overlay, set_value, write_rig_with_overlay
 from ballscrew_rig.paths import resolve_path
 from ballscrew_rig.safe_yaml import check_input_path
+from ballscrew_rig.units import RAD_S_TO_RPM
 from ballscrew_rig.validation import StrictModel, validate_or_raise
+from ballscrew_rig.vocabulary import Backend
+from pydantic import Field, model_validator
 
-from . import __version__
-from .scenario import Scenario, check_travel, load_scenario
-from .sweep_keys import RIG_PREFIX, _check_key, _set_path, _set_rig_value, _split
-from .sweep_axes import (MAX_RUNS, RangeAxis, SampleDesign, SampleRange, _short, combination_count,
-                         iter_combinations, parse_axis)
+from .. import __version__
+from ..scenario import Scenario, check_travel, load_scenario
+from .axes import (
+    MAX_RUNS,
+    RangeAxis,
+    SampleDesign,
+    SampleRange,
+    _short,
+    combination_count,
+    iter_combinations,
+    parse_axis,
+)
+from .keys import RIG_PREFIX, _check_key, _set_path, _split
+
+DEFAULT_SWEEP_BACKEND: Backend = "inprocess"
+"""A sweep's runs use the model objects in the worker by default: rig axes need them (each FMU
+embeds one rig), and a run needs no FMU build or load."""
+
 
 class PlotSettings(StrictModel):
     enabled: bool = True
@@ -71,8 +62,8 @@ class SweepFile(StrictModel):
     name: str = Field(min_length=1, max_length=150, pattern=r"^[A-Za-z0-9_.\-]+$")
     description: str = ""
     base: str = Field(min_length=1, description="the base scenario file, relative to the sweep file")
-    backend: Literal["inprocess", "fmu"] = Field(
-        default="inprocess", description="model objects in the worker (default) or the FMUs through FMPy")
+    backend: Backend = Field(
+        default=DEFAULT_SWEEP_BACKEND, description="model objects in the worker (default) or the FMUs through FMPy")
     fixed: dict[str, Any] = Field(default_factory=dict, description="dotted key -> value for every run")
     grid: dict[str, Any] = Field(default_factory=dict, description="axis key -> list or {start, stop, num|step} (full factorial)")
     sample: SampleDesign | None = None
@@ -126,7 +117,7 @@ class _Base:
             return self.rig_text            # byte for byte: the FMUs recognise their embedded rig
         new_rig = copy.deepcopy(self.rig_raw)
         for key, value in rig_changes.items():
-            _set_rig_value(new_rig, _split(key), value, f"sweep '{self.spec.name}': {RIG_PREFIX}{key} = {_short(value)}")
+            set_value(new_rig, key, value, f"sweep '{self.spec.name}': {RIG_PREFIX}{key} = {_short(value)}")
         return ("# Resolved by `ballscrew sweep` from the base rig with "
                 + ", ".join(f"{RIG_PREFIX}{k} = {_short(v)}" for k, v in rig_changes.items()) + "\n"
                 + yaml.safe_dump(new_rig, sort_keys=False, allow_unicode=True))
@@ -272,8 +263,6 @@ def load_sweep(path: Path | str) -> Sweep:
 def _read_base(spec: SweepFile, base_scn: Scenario, base_raw: dict) -> _Base:
     """The base of every run: the scenario as the user wrote it, plots off in the runs, and its rig
     with its ``rig_overlay`` applied (a run's folder has no overlay file: the run's rig carries the values)."""
-    from ballscrew_rig.overlay import apply_overlay, write_rig_with_overlay
-
     rig_path, overlay = base_scn.rig_path, base_scn.rig_overlay_path
     rig_raw = load_yaml_mapping(rig_path, "rig")
     if overlay is None:

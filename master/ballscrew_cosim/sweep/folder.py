@@ -8,7 +8,7 @@ not replaced as a whole; it follows the same rules otherwise (:mod:`ballscrew_co
   ``summary.json`` a file ...): anything else (a run's ``timeseries.csv``, a damaged entry) is
   refused with one message naming it, before any run;
 - it holds one plan: ``sweep.resolved.yaml`` records the plan's identity
-  (:meth:`ballscrew_cosim.sweep_config.Sweep.identity`); another sweep into it is refused (its
+  (:meth:`ballscrew_cosim.sweep.config.Sweep.identity`); another sweep into it is refused (its
   runs would mix with this one's and its table replace this one's);
 - every file is written whole (a new file renamed over the old one); a run's ``summary.json`` is
   written last and sealed (:func:`seal_summary`): a resume reuses it only if the seal proves it is
@@ -24,10 +24,9 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-
 from ballscrew_rig import UserInputError
 
-from .output_folder import _kind
+from ..output_folder import _kind
 
 SWEEP_FILES = frozenset({"plan.csv", "sweep.resolved.yaml", "results.csv", "results.parquet", "sweep_summary.json",
                          "report.html"})

@@ -1,17 +1,18 @@
 """Sweep keys: dotted paths into the scenario schema (``operating_cycle.max_speed_rpm``) or, with
 the prefix ``rig.``, into the base rig file (``rig.spindle.sections[1].outer_diameter_m``): parsed,
-checked against the schema or the rig, and set in a raw mapping."""
+checked against the schema or the rig, and set in a scenario mapping (rig values:
+:func:`ballscrew_rig.overlay.set_value`)."""
 from __future__ import annotations
 
 import copy
 import difflib
-import re
 from typing import Any
 
 from ballscrew_rig import UserInputError
+from ballscrew_rig.overlay import is_sourced, split_key
 from ballscrew_rig.validation import model_in
 
-from .scenario import Scenario
+from ..scenario import Scenario
 
 RIG_PREFIX = "rig."
 NOT_AXES = {"name": "the sweep names each run", "description": "not a simulation input",
@@ -19,21 +20,13 @@ NOT_AXES = {"name": "the sweep names each run", "description": "not a simulation
             "rig_overlay": "the base scenario's overlay is applied to every run's rig; rig values are swept "
                            "through 'rig.<key>'"}
 
-# -- keys --------------------------------------------------------------------------------------
-_KEY_PART = re.compile(r"^([^.\[\]]+)((?:\[\d+\])*)$")
-
-
 def _split(key: str) -> list[str | int]:
-    """``a.b[2].c`` -> ["a", "b", 2, "c"]."""
-    parts: list[str | int] = []
-    for piece in key.split("."):
-        m = _KEY_PART.match(piece)
-        if not m:
-            raise UserInputError(f"key '{key}': part '{piece}' is not a name; allowed: dotted names with "
-                                 "optional list indices, e.g. operating_cycle.max_speed_rpm or rig.spindle.sections[1].z_end_m")
-        parts.append(m.group(1))
-        parts.extend(int(i) for i in re.findall(r"\[(\d+)\]", m.group(2)))
-    return parts
+    """``a.b[2].c`` -> ["a", "b", 2, "c"] (:func:`ballscrew_rig.overlay.split_key`, for scenario keys too)."""
+    try:
+        return split_key(key)
+    except ValueError as exc:
+        raise UserInputError(f"key '{key}': {exc}; allowed: dotted names with optional list indices, e.g. "
+                             "operating_cycle.max_speed_rpm or rig.spindle.sections[1].z_end_m") from None
 
 
 def _check_key(key: str, rig_raw: dict, where: str) -> None:
@@ -79,7 +72,7 @@ def _check_rig_key(parts: list[str | int], rig_raw: dict, key: str, where: str) 
                                      + (f"an index 0..{n - 1}" if n else "no index (not a list)"))
             node = node[part]
             continue
-        if isinstance(node, dict) and set(node) == {"value", "source"}:
+        if is_sourced(node):
             raise UserInputError(f"{where}: '{here}' is a single value; allowed: it as the whole key, not '{key}'")
         if not isinstance(node, dict) or part not in node:
             allowed = list(node) if isinstance(node, dict) else []
@@ -88,7 +81,7 @@ def _check_rig_key(parts: list[str | int], rig_raw: dict, key: str, where: str) 
             raise UserInputError(f"{where}: the base rig has no key '{part}' in '{key}'.{hint} "
                                  f"allowed keys here: {', '.join(map(str, allowed)) or '(none: a list, use [i])'}")
         node = node[part]
-    if isinstance(node, dict) and set(node) != {"value", "source"}:
+    if isinstance(node, dict) and not is_sourced(node):
         raise UserInputError(f"{where}: '{key}' is a group of rig values; allowed: one of its values, e.g. "
                              f"{key}.{next(iter(node), '...')}")
 
@@ -104,17 +97,6 @@ def _set_path(data: dict, parts: list[str | int], value: Any) -> None:
             node[part] = [] if isinstance(nxt, int) else {}
         node = node[part]
     node[parts[-1]] = copy.deepcopy(value)
-
-
-def _set_rig_value(rig: dict, parts: list[str | int], value: Any, source: str) -> None:
-    node: Any = rig
-    for part in parts[:-1]:
-        node = node[part]
-    last = parts[-1]
-    if isinstance(node[last], dict) and set(node[last]) == {"value", "source"}:
-        node[last] = {"value": copy.deepcopy(value), "source": source}
-    else:
-        node[last] = copy.deepcopy(value)
 
 
 def _is_mapping(annotation: Any) -> bool:

@@ -31,8 +31,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from .coupling.protocol import SENSOR_NAMES
-from .sweep_config import Sweep
+from ..coupling.protocol import SENSOR_NAMES
+from .config import Sweep
 
 RESULT_COLUMNS = (
     "axial_load_N", "cold_nut_position_mm", "warm_nut_position_mm", "speed_final_rpm", "displacement_cold_um", "displacement_warm_um",
@@ -117,7 +117,7 @@ def summary_rows(summary: dict[str, Any]) -> list[dict[str, Any]]:
 
 def write_table(df: pd.DataFrame, out_dir: Path) -> dict[str, Path | str]:
     """``results.csv`` always; ``results.parquet`` when a Parquet engine (pyarrow) is installed."""
-    from .output_folder import atomic_path
+    from ..output_folder import atomic_path
 
     out: dict[str, Path | str] = {}
     csv = out_dir / "results.csv"
@@ -187,7 +187,7 @@ def write_plots(sweep: Sweep, df: pd.DataFrame, plot_dir: Path) -> list[Path]:
 
 
 def _save(fig: Any, path: Path) -> None:
-    from .output_folder import atomic_path
+    from ..output_folder import atomic_path
 
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=110, format="png")

@@ -8,7 +8,7 @@ not depend on which worker ran it or what it ran before. The client writes each 
 ``OUT/runs/<run id>/`` (``summary.json`` last, atomically), so
 
 - a run whose ``summary.json`` exists is skipped (the run id is a content hash of the resolved
-  scenario and rig, :func:`ballscrew_cosim.sweep_config.run_hash`): an interrupted sweep resumes;
+  scenario and rig, :func:`ballscrew_cosim.sweep.config.run_hash`): an interrupted sweep resumes;
 - a task lost with its worker is rescheduled by the Dask scheduler; a task that raised is retried
   (``retries``); a run that fails (solver failure, bad input) is recorded with its message and the
   others go on;
@@ -18,7 +18,7 @@ not depend on which worker ran it or what it ran before. The client writes each 
 Outputs in ``OUT``: ``plan.csv`` (combination -> run id and axis values), ``sweep.resolved.yaml``,
 ``runs/<id>/`` (``scenario.yaml``, ``rig.yaml``, ``summary.json`` or ``failure.json``,
 ``timeseries.csv``, ``exchanges.csv``, ``scenario.resolved.yaml``), ``results.parquet`` and
-``results.csv`` (one row per combination and load case, :mod:`ballscrew_cosim.sweep_report`),
+``results.csv`` (one row per combination and load case, :mod:`ballscrew_cosim.sweep.report`),
 ``plots/*.png``, ``sweep_summary.json`` and ``report.html`` (:mod:`ballscrew_cosim.results.sweep_page`).
 """
 from __future__ import annotations
@@ -35,12 +35,12 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-
 from ballscrew_rig import UserInputError
 
-from .run import write_json_atomically
-from .sweep_config import PlannedRun, Sweep, load_sweep
-from .sweep_folder import reusable_summary
+from ..calibration.dask_cluster import dask_client
+from ..run import write_json_atomically
+from .config import PlannedRun, Sweep, load_sweep
+from .folder import reusable_summary
 
 __all__ = ["execute_run", "load_sweep", "run_sweep", "sweep_from_file", "write_plan"]
 
@@ -62,8 +62,8 @@ def execute_run(run_id: str, scenario_text: str, rig_text: str, backend: str, re
 
     from ballscrew_mechanical import ConvergenceError
 
-    from .coupling.protocol import SolverFailure
-    from .run import run_scenario
+    from ..coupling.protocol import SolverFailure
+    from ..run import run_scenario
 
     t0 = time.perf_counter()
     out: dict[str, Any] = {"run_id": run_id, "status": STATUS_OK, "message": "", "summary": None, "files": {},
@@ -98,9 +98,9 @@ def execute_run(run_id: str, scenario_text: str, rig_text: str, backend: str, re
 
 def _load_run_scenario(path: Path, rig_text: str) -> Any:
     """:func:`ballscrew_cosim.scenario.load_scenario` with the rig parsed once per content
-    (:func:`ballscrew_cosim.sweep_config.rig_from_text`: parsing the rig file is a tenth of a short run)."""
-    from .scenario import Scenario, check_travel, read_input_file
-    from .sweep_config import rig_from_text
+    (:func:`ballscrew_cosim.sweep.config.rig_from_text`: parsing the rig file is a tenth of a short run)."""
+    from ..scenario import Scenario, check_travel, read_input_file
+    from .config import rig_from_text
 
     scenario = read_input_file(Scenario, path, "scenario")
     rig = rig_from_text(rig_text)
@@ -117,7 +117,7 @@ def run_sweep(sweep: Sweep, out_dir: Path | str, *, scheduler: str | None = None
     Parameters
     ----------
     sweep
-        From :func:`ballscrew_cosim.sweep_config.load_sweep`.
+        From :func:`ballscrew_cosim.sweep.config.load_sweep`.
     out_dir
         The sweep's folder (created; reused to resume).
     scheduler, workers, client
@@ -135,7 +135,7 @@ def run_sweep(sweep: Sweep, out_dir: Path | str, *, scheduler: str | None = None
     dict
         What ``sweep_summary.json`` holds: counts, paths, wall time, workers.
     """
-    from .output_folder import reported_if_full
+    from ..output_folder import reported_if_full
 
     out_dir = Path(out_dir)
     with _sweep_folder(out_dir, sweep, "runs"):  # two sweeps into one folder would mix their runs and table
@@ -148,8 +148,8 @@ def run_sweep(sweep: Sweep, out_dir: Path | str, *, scheduler: str | None = None
 def _sweep_folder(out_dir: Path, sweep: Sweep, subfolder: str = "") -> Iterator[None]:
     """Lock the sweep folder, check that it is (or can become) this sweep's, before any run, and create
     it (with ``subfolder``)."""
-    from .output_folder import FolderLock
-    from .sweep_folder import check_sweep_folder
+    from ..output_folder import FolderLock
+    from .folder import check_sweep_folder
 
     try:
         out_dir.parent.mkdir(parents=True, exist_ok=True)
@@ -169,22 +169,12 @@ def _sweep_folder(out_dir: Path, sweep: Sweep, subfolder: str = "") -> Iterator[
 def _run_sweep_locked(sweep: Sweep, out_dir: Path, *, scheduler: str | None, workers: int | None, client: Any,
                       executor: str, progress: bool, resume: bool,
                       on_result: Callable[[dict], None] | None) -> dict[str, Any]:
-    from .sweep_report import build_table, write_plots, write_table
-
     if executor not in ("dask", "serial"):
         raise UserInputError(f"executor '{executor}'; allowed: 'dask' or 'serial'")
     t0 = time.perf_counter()
     _write_plan(sweep, out_dir)
     unique = sweep.unique_runs()
-    records: dict[str, dict[str, Any]] = {}
-    todo: list[PlannedRun] = []
-    for run in unique:
-        folder = out_dir / "runs" / run.run_id
-        summary = reusable_summary(folder, run.run_id, run.axial_loads_N) if resume else None
-        if summary is not None:
-            records[run.run_id] = {"status": STATUS_OK, "message": "", "summary": summary, "reused": True}
-        else:
-            todo.append(run)
+    records, todo = _reused(unique, out_dir, resume)
     planned = {run.run_id: run for run in todo}
 
     def store(result: dict[str, Any]) -> None:
@@ -208,14 +198,37 @@ def _run_sweep_locked(sweep: Sweep, out_dir: Path, *, scheduler: str | None, wor
             if client is not None:
                 n_workers = _run_on_dask(client, sweep, todo, store, bar)
             else:
-                from .calibration.executors import dask_client
-
                 with dask_client(scheduler, workers) as c:
                     n_workers = _run_on_dask(c, sweep, todo, store, bar)
     finally:
         if bar is not None:
             bar.close()
+    return _write_outcome(sweep, out_dir, records, ran=len(todo), executor=executor,
+                          workers=n_workers if executor == "dask" else 1, t0=t0)
 
+
+def _reused(unique: list[PlannedRun], out_dir: Path, resume: bool) -> tuple[dict[str, dict[str, Any]], list[PlannedRun]]:
+    """The records of the runs whose sealed ``summary.json`` is reusable (with ``resume``), and the
+    runs still to do."""
+    records: dict[str, dict[str, Any]] = {}
+    todo: list[PlannedRun] = []
+    for run in unique:
+        folder = out_dir / "runs" / run.run_id
+        summary = reusable_summary(folder, run.run_id, run.axial_loads_N) if resume else None
+        if summary is not None:
+            records[run.run_id] = {"status": STATUS_OK, "message": "", "summary": summary, "reused": True}
+        else:
+            todo.append(run)
+    return records, todo
+
+
+def _write_outcome(sweep: Sweep, out_dir: Path, records: dict[str, dict[str, Any]], *, ran: int, executor: str,
+                   workers: int, t0: float) -> dict[str, Any]:
+    """The results table, the plots, ``sweep_summary.json`` and the sweep's report page."""
+    from ..results.sweep_page import write_sweep_report
+    from .report import build_table, write_plots, write_table
+
+    unique = sweep.unique_runs()
     table = build_table(sweep, records)
     written = write_table(table, out_dir)
     plots = write_plots(sweep, table, out_dir / "plots") if sweep.spec.plots.enabled else []
@@ -225,20 +238,18 @@ def _run_sweep_locked(sweep: Sweep, out_dir: Path, *, scheduler: str | None, wor
         "sweep": sweep.name,
         "combinations": len(sweep.runs),
         "runs": len(unique),
-        "ran": len(todo),
-        "reused": len(unique) - len(todo),
+        "ran": ran,
+        "reused": len(unique) - ran,
         "ok": statuses.count(STATUS_OK),
         "failed": len(failed),
         "failures": failed,
         "executor": executor,
-        "workers": n_workers if executor == "dask" else 1,
+        "workers": workers,
         "wall_time_s": time.perf_counter() - t0,
         "table": {k: str(v) for k, v in written.items()},
         "plots": [str(p) for p in plots],
     }
     write_json_atomically(out_dir / "sweep_summary.json", result)
-    from .results.sweep_page import write_sweep_report
-
     write_sweep_report(out_dir)  # from the files above: one page for the whole sweep
     return result
 
@@ -287,7 +298,7 @@ def _run_on_dask(client: Any, sweep: Sweep, todo: list[PlannedRun], store: Calla
 # -- files -----------------------------------------------------------------------------------
 def write_plan(sweep: Sweep, out_dir: Path) -> None:
     """``ballscrew sweep --dry-run``: check the folder like a sweep (locked, this sweep's) and write the plan."""
-    from .output_folder import reported_if_full
+    from ..output_folder import reported_if_full
 
     with _sweep_folder(Path(out_dir), sweep), reported_if_full(out_dir, "the previous plan is kept"):
         _write_plan(sweep, Path(out_dir))
@@ -295,10 +306,10 @@ def write_plan(sweep: Sweep, out_dir: Path) -> None:
 
 def _write_plan(sweep: Sweep, out_dir: Path) -> None:
     """Write `plan.csv` (combination -> run id, axis values) and `sweep.resolved.yaml` (with the plan's
-    identity, :meth:`~ballscrew_cosim.sweep_config.Sweep.identity`) into `out_dir`, each whole."""
+    identity, :meth:`~ballscrew_cosim.sweep.config.Sweep.identity`) into `out_dir`, each whole."""
     import pandas as pd
 
-    from .output_folder import atomic_path, write_text_umask
+    from ..output_folder import atomic_path, write_text_umask
 
     rows = [{"combination": r.index, "run_id": r.run_id,
              **{k: _cell(v) for k, v in r.values.items()}} for r in sweep.runs]
@@ -312,8 +323,8 @@ def _write_plan(sweep: Sweep, out_dir: Path) -> None:
 def _build_fmus_for(todo: list[PlannedRun]) -> None:
     """Build the FMUs the runs need (their rig: backend ``fmu`` has no rig axes, so one rig; each FMI
     version they ask for) where the workers' :func:`ballscrew_cosim.fmi.backend.make_fmu_sides` looks."""
-    from .fmi.backend import fmu_dir_for
-    from .fmi.build import build_fmus
+    from ..fmi.backend import fmu_dir_for
+    from ..fmi.build import build_fmus
 
     with tempfile.TemporaryDirectory(prefix="ballscrew_sweep_fmus_") as tmp:
         rig_file = Path(tmp) / "rig.yaml"
@@ -330,7 +341,7 @@ def _write_inputs(run: PlannedRun, folder: Path) -> None:
 
 
 def _write_if_changed(path: Path, text: str) -> None:
-    from .output_folder import write_text_umask
+    from ..output_folder import write_text_umask
 
     if not path.is_file() or path.read_text(encoding="utf-8") != text:
         write_text_umask(path, text)
@@ -338,8 +349,8 @@ def _write_if_changed(path: Path, text: str) -> None:
 
 def _store_result(folder: Path, result: dict[str, Any]) -> dict[str, Any]:
     """Write one run's files (each whole; its sealed ``summary.json`` last) or its ``failure.json``."""
-    from .output_folder import write_bytes_umask
-    from .sweep_folder import seal_summary
+    from ..output_folder import write_bytes_umask
+    from .folder import seal_summary
 
     folder.mkdir(parents=True, exist_ok=True)
     status, message = result.get("status", "error"), result.get("message", "")

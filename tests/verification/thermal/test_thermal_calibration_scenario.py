@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ballscrew_cosim.calibration.models import scenario_case, simulate_case
+from ballscrew_cosim.calibration.thermal.models import scenario_case, simulate_case
 from ballscrew_cosim.coupling.master import run_coupling
 from ballscrew_cosim.coupling.sides import make_sides
 from ballscrew_rig import UserInputError

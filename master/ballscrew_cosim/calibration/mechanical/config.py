@@ -26,7 +26,7 @@ from ballscrew_rig.safe_yaml import check_input_path, load_yaml_mapping
 from ballscrew_rig.validation import StrictModel
 from pydantic import Field, model_validator
 
-from ..scenario import InputFileWithRig, read_input_file
+from ...scenario import InputFileWithRig, read_input_file
 
 MECHANICAL_PREFIXES = ("nuts.test_nut.", "nuts.counter_nut.", "preload.", "materials.steel.youngs_modulus_Pa",
                        "materials.steel.poisson_ratio", "spindle.thread.", "load_test.")
@@ -143,7 +143,7 @@ def read_load_test(path: Path | str) -> pd.DataFrame:
     UserInputError
         Naming the file, the column and the rows (file line numbers, header = line 1).
     """
-    from .measured_data import _rows
+    from ..measured_data import _rows
 
     p = Path(path)
     check_input_path(p, "load test", "a CSV file with columns axial_load_N, displacement_um [, nut_position_m, weight]")

@@ -1,47 +1,23 @@
-"""Mechanical calibration: rig values fitted to a cold load test by bounded nonlinear least squares.
+"""The mechanical least squares: rig values fitted to a cold load test, and what the data determine.
 
-``calibrate_mechanical_from_file(path)`` reads a ``stage: mechanical`` calibration file
-(:mod:`.mechanical_config`), checks that every measured load is inside the model's range at the
-rig values (no ball of either nut lifts off), minimises
-
-    sum_i w_i (d_model(F_i, z_i; p) - d_measured_i)^2       [um^2]
-
-with ``scipy.optimize.least_squares`` (trust-region reflective, bounded, forward-difference
-Jacobian; the parameters are scaled to 1 + (p - lower) / (upper - lower) so that one relative
-difference step fits every parameter) from several starts (the rig values, then seeded uniform
-random points), and reports at the best optimum
-
-- the Jacobian (central differences, um per parameter unit), its singular values after scaling
-  each column by the parameter value (um per 100 % change), the condition number;
-- standard errors from the residual variance s^2 = SSR / (n - p): cov = s^2 (J^T W J)^-1;
-- the correlation matrix and a plain statement of which parameters the data cannot separate
-  (|correlation| above ``fit.correlation_limit``, the weakest singular direction, relative
-  standard errors above 50 %, parameters on a bound).
-
-Outputs in the output folder: ``result.json``, ``fit_table.csv`` (load, measured, model at the rig
-and at the calibrated values, residual), ``fit.png`` and ``rig_overlay.yaml`` (every calibrated
-value with ``source: calibrated: <data file>, <date>, ...``; ``load_rig(rig, overlay=...)`` reads it).
-
-The model: ``MechanicalModel(rig, options).solve(None, F - F_offset, 0, z, initial_temperature_K=T0)``, cold,
-what the rig's displacement sensor reads (:mod:`.mechanical_config`), ``F_offset`` the rig's
-``load_test.force_offset_N`` (a parameter like any other). A parameter set at which the model fails
-(no convergence, refused geometry) gets residuals of ``FAILED_RESIDUAL_UM`` per point.
+Minimises ``sum_i w_i (d_model(F_i, z_i; p) - d_measured_i)^2`` [um^2] with
+``scipy.optimize.least_squares`` (trust-region reflective, bounded; the parameters scaled to
+1 + (p - lower) / (upper - lower)) from several starts (the rig values, then seeded random points).
+At the best optimum: the Jacobian, its singular values (um per 100 % change), standard errors from
+s^2 = SSR / (n - p), the correlation matrix and a plain statement of what the data cannot separate.
+The model is what the rig's displacement sensor reads, cold (:mod:`.config`); a parameter set at
+which it fails gets residuals of ``FAILED_RESIDUAL_UM`` per point.
 """
 from __future__ import annotations
 
 import copy
-import datetime
-import json
 import sys
-import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
-import pandas as pd
 from ballscrew_rig import UserInputError
-from ballscrew_rig.overlay import write_overlay
+from ballscrew_rig.overlay import get_value, set_value
 from ballscrew_rig.rig import Rig, strip_sources
 from ballscrew_rig.rig_checks import check_rig
 from ballscrew_rig.safe_yaml import load_yaml_mapping
@@ -49,34 +25,14 @@ from ballscrew_rig.units import KELVIN_OFFSET_K
 from ballscrew_rig.validation import validate_or_raise
 from scipy.optimize import least_squares
 
-from .mechanical_config import (
-    STIFFNESS_KEYS,
-    FitSettings,
-    MechanicalCalibrationFile,
-    load_mechanical_calibration,
-    read_load_test,
-)
+from ..measured_data import _rows
+from .config import FitSettings, MechanicalCalibrationFile, read_load_test
 
 FAILED_RESIDUAL_UM = 1.0e3
 PROGRESS_POINTS = 200
 """Load tests of this many points show a progress bar per model curve (a solve is ~20 ms)."""
 RELATIVE_STEP = 1e-3
 """Central-difference step of the reported Jacobian, relative to the parameter value."""
-
-
-def _set(plain: dict, key: str, value: float) -> None:
-    *path, leaf = key.split(".")
-    node = plain
-    for part in path:
-        node = node[part]
-    node[leaf] = float(value)
-
-
-def _get(plain: dict, key: str) -> float:
-    node = plain
-    for part in key.split("."):
-        node = node[part]
-    return float(node)
 
 
 @dataclass
@@ -119,14 +75,14 @@ class MechanicalProblem:
 
     @property
     def rig_values(self) -> np.ndarray:
-        return np.array([_get(self.plain_rig, n) for n in self.names])
+        return np.array([float(get_value(self.plain_rig, n)) for n in self.names])
 
     def rig_at(self, values: np.ndarray) -> Rig:
         """The rig with ``values``, validated and checked like a rig file (:func:`check_rig`)."""
         plain = copy.deepcopy(self.plain_rig)
         for name, v in zip(self.names, values):
             for key in self.targets[name]:
-                _set(plain, key, v)
+                set_value(plain, key, float(v))
         where = f"{self.where}: rig with {dict(zip(self.names, map(float, values)))}"
         rig = validate_or_raise(Rig, plain, where)
         check_rig(rig, where)
@@ -171,8 +127,6 @@ class MechanicalProblem:
             Naming the rows (file line numbers) and the lift-off.
         """
         from ballscrew_mechanical.model import ConvergenceError
-
-        from .measured_data import _rows
 
         bad, text = [], ""
         try:
@@ -323,211 +277,3 @@ def fit(p: MechanicalProblem, settings: FitSettings, *, log: Callable[[str], Non
     x, res = best
     ident = identifiability(p, x, res.fun, settings.correlation_limit)
     return FitResult(x, float(res.cost), res.fun, runs, p.evaluations, ident)
-
-
-def calibrate_mechanical(cal: MechanicalCalibrationFile, out_dir: Path | None = None, report_outputs: bool = True,
-                         log: Callable[[str], None] = print) -> dict:
-    """Run one mechanical calibration stage (module docstring)."""
-    t0 = time.perf_counter()
-    out = Path(out_dir) if out_dir is not None else cal.output_path()
-    out.mkdir(parents=True, exist_ok=True)
-    p = MechanicalProblem.from_file(cal)
-    x_rig = p.rig_values
-    p.check_range(x_rig, str(cal.data_path()))
-    sensor = p.rig_at(x_rig).displacement_sensor.mount
-    positions = ", ".join(f"{z * 1000:.1f}" for z in np.unique(p.positions_m))
-    log(f"mechanical calibration '{cal.name}': {len(p.names)} parameters {p.names}, {len(p.loads_N)} load points, "
-        f"{cal.fit.starts} starts; the model reads the rig's displacement sensor (mount {sensor}), cold, test nut "
-        f"at {positions} mm")
-    held = held_values(cal, p)
-    log("held at the rig's values: " + "; ".join(f"{k} = {v['value']:.6g} ({v['source']})" for k, v in held.items()))
-    f = fit(p, cal.fit, log=log)
-    id_ = f.ident
-    log(id_.statement)
-    today = datetime.date.today().isoformat()
-    result = {
-        "name": cal.name, "stage": "mechanical", "sensor": sensor, "data": cal.data_path().name,
-        "data_sha256": file_sha256(cal.data_path()), "rig": cal.rig_path.name, "rig_sha256": file_sha256(cal.rig_path),
-        "nut_positions_m": sorted({float(z) for z in p.positions_m}),
-        "held_at_rig_values": held,
-        "date": today, "parameters": p.names, "load_points": len(p.loads_N),
-        "rig_values": {n: float(v) for n, v in zip(p.names, x_rig)},
-        "calibrated_values": {n: float(v) for n, v in zip(p.names, f.values)},
-        "standard_errors": {n: _finite_or_none(v) for n, v in zip(p.names, id_.standard_errors)},
-        "targets": p.targets, "cost_final": f.cost_um2,
-        "rms_residual_um": float(np.sqrt(np.mean(f.residuals_um ** 2))),
-        "residual_variance_um2": id_.residual_variance_um2,
-        "singular_values_um_per_100pct": [float(v) for v in id_.singular_values],
-        "condition_number": _finite_or_none(id_.condition_number),
-        "correlation": [[float(c) for c in row] for row in id_.correlation],
-        "jacobian_um_per_unit": [[float(c) for c in row] for row in id_.jacobian],
-        "not_separable": [{"a": a, "b": b, "correlation": c} for a, b, c in id_.not_separable],
-        "identifiability": id_.statement, "starts": f.starts, "evaluations": f.evaluations,
-        "failed_evaluations": p.failures,
-    }
-    if report_outputs:
-        result.update(write_outputs(cal, p, f, out, today=today))
-    result["wall_s"] = time.perf_counter() - t0
-    # the file names its own folder's files by name, so the folder can move (it ships in scenarios/)
-    on_disk = {k: (Path(v).name if k in ("fit_table", "rig_overlay") else [Path(x).name for x in v] if k == "plots"
-                   else v) for k, v in result.items()}
-    (out / "result.json").write_text(json.dumps(on_disk, indent=2, allow_nan=False), encoding="utf-8")
-    result["result_json"] = str(out / "result.json")
-    return result
-
-
-def held_values(cal: MechanicalCalibrationFile, p: MechanicalProblem) -> dict[str, dict]:
-    """The stiffness-like rig values (:data:`STIFFNESS_KEYS`) this calibration does not fit, with
-    their rig value and source: what the fitted values are conditional on."""
-    from ballscrew_rig.rig import load_rig
-
-    fitted = {key for name in p.names for key in p.targets[name]}
-    sources = load_rig(cal.rig_path).sources
-    return {k: {"value": _get(p.plain_rig, k), "source": sources.get(k, "")} for k in STIFFNESS_KEYS
-            if k not in fitted}
-
-
-def _finite_or_none(value: float) -> float | None:
-    """A number for result.json: JSON has no infinity (an undetermined standard error is null)."""
-    return float(value) if np.isfinite(value) else None
-
-
-def file_sha256(path: Path) -> str:
-    """SHA-256 of a file's bytes (hex): ties a calibration result to its rig file and load test."""
-    import hashlib
-
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
-
-
-def write_outputs(cal: MechanicalCalibrationFile, p: MechanicalProblem, f: FitResult, out: Path, *,
-                  today: str) -> dict:
-    """Fit table (CSV), rig overlay (YAML, sources dated ``today``) and plot of the rig and fitted curves."""
-    data_name = cal.data_path().name
-    sensor = p.rig_at(f.values).displacement_sensor.mount
-    rig_curve, cal_curve = p.curve_um(p.rig_values), p.curve_um(f.values)
-    table = pd.DataFrame({"axial_load_N": p.loads_N, "nut_position_m": p.positions_m, "weight": p.weights,
-                          "measured_um": p.measured_um, "model_rig_um": rig_curve, "model_calibrated_um": cal_curve,
-                          "residual_um": cal_curve - p.measured_um})
-    table.to_csv(out / "fit_table.csv", index=False)
-    values = {}
-    for name, v, se in zip(p.names, f.values, f.ident.standard_errors):
-        for key in p.targets[name]:
-            values[key] = {"value": float(v), "source": f"calibrated: {data_name}, {today}, 1 sigma {se:.4g} "
-                                                           f"(calibration {cal.name}, parameter {name})"}
-    overlay = write_overlay(out / "rig_overlay.yaml", values,
-                            {"rig": cal.rig, "data": data_name, "date": today, "calibration": cal.name},
-                            header="Rig overlay written by `ballscrew calibrate` (stage: mechanical).\n"
-                                   "Use: ballscrew_rig.load_rig(rig_file, overlay='rig_overlay.yaml').")
-    plot = out / "fit.png"
-    try:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-        fig, ax = plt.subplots(figsize=(6, 4))
-        o = np.argsort(p.loads_N)
-        ax.plot(p.loads_N[o], p.measured_um[o], "ko", label="measured")
-        ax.plot(p.loads_N[o], rig_curve[o], "--", label="model, rig values")
-        ax.plot(p.loads_N[o], cal_curve[o], "-", label="model, calibrated")
-        ax.set_xlabel("axial load [N]")
-        ax.set_ylabel(f"sensor reading ({sensor}) [um]")
-        ax.legend()
-        ax.grid(True, alpha=0.3)
-        fig.tight_layout()
-        fig.savefig(plot, dpi=100)
-        plt.close(fig)
-    except ImportError:  # pragma: no cover
-        plot = None
-    return {"fit_table": str(out / "fit_table.csv"), "rig_overlay": str(overlay), "plots": [str(plot)] if plot else []}
-
-
-def calibrate_mechanical_from_file(path: Path, out_dir: Path | None = None, log: Callable[[str], None] = print) -> dict:
-    """``ballscrew calibrate FILE`` for a ``stage: mechanical`` file."""
-    return calibrate_mechanical(load_mechanical_calibration(path), out_dir=out_dir, log=log)
-
-
-def twin_load_test(path: Path | str, rig_path: Path | str, values: dict[str, float], loads_N, *,
-                   noise_um: float = 0.02, seed: int = 0, model_options: dict | None = None,
-                   initial_temperature_degC: float = 20.0) -> Path:
-    """Write a twin-experiment load test: the model at known rig ``values`` (dotted key -> value; set
-    as given, so name both nuts' contact angle / conformity) plus Gaussian noise [um]."""
-    from ballscrew_mechanical import MechanicalOptions
-
-    plain, _ = strip_sources(load_yaml_mapping(Path(rig_path), "rig"))
-    names = list(values)
-    loads = np.asarray(loads_N, float)
-    parked = validate_or_raise(Rig, plain, f"rig '{rig_path}'").parking_position_m()
-    p = MechanicalProblem(names, {n: [n] for n in names}, plain, loads, np.zeros(len(loads)),
-                          np.full(len(loads), parked), np.ones(len(loads)), np.zeros(len(names)), np.ones(len(names)),
-                          MechanicalOptions(**(model_options or {})), initial_temperature_degC + KELVIN_OFFSET_K)
-    d = p.curve_um(np.array([values[n] for n in names]))
-    d = d + np.random.default_rng(seed).normal(0.0, noise_um, len(d))
-    pd.DataFrame({"axial_load_N": loads, "displacement_um": np.round(d, 5)}).to_csv(path, index=False)
-    return Path(path)
-
-
-# ---------------------------------------------------------------------------------------------------
-# Propagation of the calibration covariance to model outputs (for `ballscrew run` bands, issue 12)
-
-def warm_outputs(element_temperatures_K: dict, loads_N, nut_position_m: float | None = None,
-                 spindle_speed_rad_s: float = 0.0, initial_temperature_K: float = 293.15) -> Callable:
-    """An output function for :func:`propagate_band`: per load case the warm displacement [um] and
-    the preload (spacer) force [N], from element temperatures per body (``spindle``, ``nut``,
-    ``counternut``: a scalar or one value per element [K])."""
-    loads = [float(F) for F in loads_N]
-
-    def output(model) -> np.ndarray:
-        res = [model.solve_element_temperatures(element_temperatures_K, F, spindle_speed_rad_s, nut_position_m,
-                                                initial_temperature_K=initial_temperature_K) for F in loads]
-        return np.array([r.displacement_m * 1e6 for r in res] + [r.preload_force_N for r in res])
-
-    return output
-
-
-@dataclass
-class Band:
-    mean: np.ndarray           # output at the calibrated values
-    sigma: np.ndarray          # linearised standard deviation
-    jacobian: np.ndarray       # d output / d parameter (central differences)
-    covariance: np.ndarray     # J cov J^T
-
-    def bounds(self, k: float = 2.0) -> tuple[np.ndarray, np.ndarray]:
-        """The +/- k sigma band."""
-        return self.mean - k * self.sigma, self.mean + k * self.sigma
-
-
-def propagate_band(p: MechanicalProblem, values: np.ndarray, covariance: np.ndarray, output: Callable,
-                   step: float = RELATIVE_STEP) -> Band:
-    """Linearised propagation: cov_y = J cov J^T with J = d output / d parameters at ``values``
-    (central differences of the model with the rig at those values; ``output(model) -> array``)."""
-    from ballscrew_mechanical import MechanicalModel
-
-    values = np.asarray(values, float)
-
-    def y(x):
-        return np.asarray(output(MechanicalModel(p.rig_at(x), p.options)), float)
-
-    y0 = y(values)
-    J = np.empty((len(y0), len(values)))
-    spread = np.sqrt(np.clip(np.diag(np.asarray(covariance, float)), 0, None))
-    for j in range(len(values)):
-        # a tenth of the parameter's standard deviation: the scale the band is linear over, and far
-        # above the Newton tolerance's noise (a relative step of a force offset near zero is not)
-        h = 0.1 * spread[j] if spread[j] > 0 else step * max(abs(values[j]), 1e-12)
-        xp, xm = values.copy(), values.copy()
-        xp[j] += h
-        xm[j] -= h
-        J[:, j] = (y(xp) - y(xm)) / (2 * h)
-    cov = J @ np.asarray(covariance, float) @ J.T
-    return Band(y0, np.sqrt(np.clip(np.diag(cov), 0, None)), J, cov)
-
-
-def monte_carlo_band(p: MechanicalProblem, values: np.ndarray, covariance: np.ndarray, output: Callable,
-                     samples: int = 50, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """Mean and standard deviation of ``output`` over parameter samples from N(values, covariance)
-    (the check of :func:`propagate_band`)."""
-    from ballscrew_mechanical import MechanicalModel
-
-    rng = np.random.default_rng(seed)
-    xs = rng.multivariate_normal(np.asarray(values, float), np.asarray(covariance, float), size=samples)
-    ys = np.array([output(MechanicalModel(p.rig_at(x), p.options)) for x in xs])
-    return ys.mean(axis=0), ys.std(axis=0, ddof=1)

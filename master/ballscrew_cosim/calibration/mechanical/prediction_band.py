@@ -1,29 +1,28 @@
-"""The prediction band of a run's load cases (``run --calibration-result`` or the scenario's
-``uncertainty.calibration_result``).
+"""The prediction band of a run's load cases, from a mechanical calibration result.
 
 Each load case's cold and warm displacement and preload get a +/- k sigma band (k = ``SIGMA``),
-linearised, from four independent sources:
-
-- the calibrated parameters: their covariance ``diag(se) corr diag(se)`` from result.json,
-  through central differences of the mechanical model (checked against a small Monte Carlo sample);
-- the nut temperatures and the spindle temperatures of the warm state, each shifted uniformly by
-  its ``uncertainty.*_temperature_sigma_K`` (the warm displacement follows the local nut-minus-
-  spindle difference, thesis §6.5);
-- where the load test stood: the nut position shifted by ``uncertainty.load_test_position_sigma_mm``.
-
-The mechanical model alone is propagated, in-process, at the run's final coupling temperatures
-(mapped once to element temperatures) and the run's load-test positions. The feedback of the
-parameters on the friction heat is not in the band. The scenario's rig must be the calibration's
-(file hash) and carry the calibrated values (``rig_overlay``); both are checked before the run.
+linearised, from four independent sources: the calibrated parameters (their covariance through
+central differences of the mechanical model, checked against a small Monte Carlo sample), the warm
+nut and spindle temperatures (each shifted uniformly; the warm displacement follows the local
+nut-minus-spindle difference, thesis §6.5) and where the load test stood. The mechanical model alone
+is propagated, at the run's final coupling temperatures; the feedback of the parameters on the
+friction heat is not in the band.
 """
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from ballscrew_rig import UserInputError
+from ballscrew_rig.overlay import get_value
+
+from ...coupling.master import mechanics_speed_rad_s
+from ...coupling.sides import mechanical_options, mechanical_rig
+from .fit import RELATIVE_STEP, MechanicalProblem
+from .result_file import Calibration, file_sha256
 
 SIGMA = 2.0
 MONTE_CARLO_SAMPLES = 60
@@ -41,35 +40,9 @@ MAX_RELATIVE_STANDARD_ERROR = 1.0e6
 SOURCES = ("calibration", "nut_temperature", "spindle_temperature", "load_test_position")
 
 
-@dataclass
-class Calibration:
-    path: Path
-    names: list[str]
-    targets: dict[str, list[str]]
-    values: np.ndarray
-    standard_errors: np.ndarray
-    correlation: np.ndarray
-    rig_sha256: str | None = None
-
-    @property
-    def covariance(self) -> np.ndarray:
-        return np.outer(self.standard_errors, self.standard_errors) * self.correlation
-
-
-def load_calibration_result(path: Path | str) -> Calibration:
-    """Read and check the result.json of a ``stage: mechanical`` calibration (one
-    :class:`UserInputError` naming the key, the value and what is allowed)."""
-    from .calibration.result_file import read_calibration_result
-
-    return read_calibration_result(Path(path))
-
-
 def check_rig_carries_calibration(rig, cal: Calibration, where: str = "scenario", rig_path: Path | None = None) -> None:
     """The run's rig is the calibration's rig file (SHA-256, when both are known) and has the
     calibrated values for every target key (relative 1e-9)."""
-    from .calibration.mechanical_fit import _get as get_value
-    from .calibration.mechanical_fit import file_sha256
-
     if cal.rig_sha256 is not None and rig_path is not None and file_sha256(rig_path) != cal.rig_sha256:
         raise UserInputError(f"{where}: calibration result '{cal.path}' was fitted on another rig file than "
                              f"'{rig_path}' (rig_sha256 differs); allowed: a calibration of this rig file")
@@ -78,7 +51,7 @@ def check_rig_carries_calibration(rig, cal: Calibration, where: str = "scenario"
         for key in cal.targets[name]:
             try:
                 have = get_value(plain, key)
-            except (KeyError, TypeError):
+            except (KeyError, IndexError, TypeError, ValueError):
                 raise UserInputError(f"{where}: calibration result '{cal.path}' names rig key '{key}', which the "
                                      "scenario's rig does not have; allowed: a calibration of this rig") from None
             if not np.isclose(have, v, rtol=1e-9, atol=1e-12):
@@ -136,6 +109,71 @@ def _position_sensitivity(model, test: LoadTest, allowed_m: tuple[float, float])
     return (test.outputs(model, position_shift_m=up) - test.outputs(model, position_shift_m=-down)) / (up + down)
 
 
+def warm_outputs(element_temperatures_K: dict, loads_N, nut_position_m: float | None = None,
+                 spindle_speed_rad_s: float = 0.0, initial_temperature_K: float = 293.15) -> Callable:
+    """An output function for :func:`propagate_band`: per load case the warm displacement [um] and
+    the preload (spacer) force [N], from element temperatures per body (``spindle``, ``nut``,
+    ``counternut``: a scalar or one value per element [K])."""
+    loads = [float(F) for F in loads_N]
+
+    def output(model) -> np.ndarray:
+        res = [model.solve_element_temperatures(element_temperatures_K, F, spindle_speed_rad_s, nut_position_m,
+                                                initial_temperature_K=initial_temperature_K) for F in loads]
+        return np.array([r.displacement_m * 1e6 for r in res] + [r.preload_force_N for r in res])
+
+    return output
+
+
+@dataclass
+class Band:
+    mean: np.ndarray           # output at the calibrated values
+    sigma: np.ndarray          # linearised standard deviation
+    jacobian: np.ndarray       # d output / d parameter (central differences)
+    covariance: np.ndarray     # J cov J^T
+
+    def bounds(self, k: float = 2.0) -> tuple[np.ndarray, np.ndarray]:
+        """The +/- k sigma band."""
+        return self.mean - k * self.sigma, self.mean + k * self.sigma
+
+
+def propagate_band(p: MechanicalProblem, values: np.ndarray, covariance: np.ndarray, output: Callable,
+                   step: float = RELATIVE_STEP) -> Band:
+    """Linearised propagation: cov_y = J cov J^T with J = d output / d parameters at ``values``
+    (central differences of the model with the rig at those values; ``output(model) -> array``)."""
+    from ballscrew_mechanical import MechanicalModel
+
+    values = np.asarray(values, float)
+
+    def y(x):
+        return np.asarray(output(MechanicalModel(p.rig_at(x), p.options)), float)
+
+    y0 = y(values)
+    J = np.empty((len(y0), len(values)))
+    spread = np.sqrt(np.clip(np.diag(np.asarray(covariance, float)), 0, None))
+    for j in range(len(values)):
+        # a tenth of the parameter's standard deviation: the scale the band is linear over, and far
+        # above the Newton tolerance's noise (a relative step of a force offset near zero is not)
+        h = 0.1 * spread[j] if spread[j] > 0 else step * max(abs(values[j]), 1e-12)
+        xp, xm = values.copy(), values.copy()
+        xp[j] += h
+        xm[j] -= h
+        J[:, j] = (y(xp) - y(xm)) / (2 * h)
+    cov = J @ np.asarray(covariance, float) @ J.T
+    return Band(y0, np.sqrt(np.clip(np.diag(cov), 0, None)), J, cov)
+
+
+def monte_carlo_band(p: MechanicalProblem, values: np.ndarray, covariance: np.ndarray, output: Callable,
+                     samples: int = 50, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Mean and standard deviation of ``output`` over parameter samples from N(values, covariance)
+    (the check of :func:`propagate_band`)."""
+    from ballscrew_mechanical import MechanicalModel
+
+    rng = np.random.default_rng(seed)
+    xs = rng.multivariate_normal(np.asarray(values, float), np.asarray(covariance, float), size=samples)
+    ys = np.array([output(MechanicalModel(p.rig_at(x), p.options)) for x in xs])
+    return ys.mean(axis=0), ys.std(axis=0, ddof=1)
+
+
 def prediction_bands(scenario, result, coupling_nodes: dict, cal: Calibration, *, sigma: float = SIGMA,
                      samples: int = MONTE_CARLO_SAMPLES, seed: int = MONTE_CARLO_SEED) -> dict:
     """The bands of every load case and the ``uncertainty`` block of summary.json.
@@ -146,13 +184,38 @@ def prediction_bands(scenario, result, coupling_nodes: dict, cal: Calibration, *
         ``{"load_cases": [{<key>_band: [lo, hi], <key>_sigma: s, <key>_sigma_parts: {...}}],
         "uncertainty": {...}, "warnings": [...]}``
     """
+    from ballscrew_mechanical import MechanicalModel
+
+    rig, test, p = _band_problem(scenario, result, coupling_nodes, cal)
+    band = propagate_band(p, cal.values, cal.covariance, test.outputs)
+    calibrated = MechanicalModel(p.rig_at(cal.values), p.options)
+    m = len(test.loads_N)
+    warm_rows = np.zeros(4 * m, bool)
+    warm_rows[m:2 * m] = warm_rows[3 * m:] = True
+    g_nut = _temperature_sensitivity(calibrated, test, ("nut", "counternut")) * warm_rows
+    g_spindle = _temperature_sensitivity(calibrated, test, ("spindle",)) * warm_rows
+    g_position = _position_sensitivity(calibrated, test, rig.nut_center_range_m())
+    settings = scenario.uncertainty
+    parts = {"calibration": np.diag(band.covariance),
+             "nut_temperature": (settings.nut_temperature_sigma_K * g_nut) ** 2,
+             "spindle_temperature": (settings.spindle_temperature_sigma_K * g_spindle) ** 2,
+             "load_test_position": (settings.load_test_position_sigma_mm / 1000.0 * g_position) ** 2}
+    total = np.sqrt(np.clip(sum(parts.values()), 0, None))
+    mc = _monte_carlo_check(p, cal, test, band, samples, seed)
+    warnings = _warnings(cal, mc, samples)
+    cases = _load_case_bands(band.mean, total, parts, sigma)
+    sensitivities = {"displacement_warm_um_per_K_nut": [float(v) for v in g_nut[m:2 * m]],
+                     "displacement_warm_um_per_K_spindle": [float(v) for v in g_spindle[m:2 * m]],
+                     "displacement_warm_um_per_mm": [float(v) / 1000.0 for v in g_position[m:2 * m]]}
+    uncertainty = _uncertainty_block(settings, cal, sigma, cases, sensitivities, mc, warnings)
+    return {"load_cases": cases, "uncertainty": uncertainty, "warnings": warnings}
+
+
+def _band_problem(scenario, result, coupling_nodes: dict, cal: Calibration) -> tuple:
+    """The run's rig, its load cases at the final coupling temperatures (mapped once to element
+    temperatures) and the calibration problem whose parameters are propagated."""
     from ballscrew_mechanical import MechanicalModel, MechanicalOptions
 
-    from .calibration.mechanical_fit import MechanicalProblem, propagate_band
-    from .coupling.master import mechanics_speed_rad_s
-    from .coupling.sides import mechanical_options, mechanical_rig
-
-    settings = scenario.uncertainty
     rig = mechanical_rig(scenario)
     options = MechanicalOptions(**mechanical_options(scenario))
     speed = mechanics_speed_rad_s(scenario)
@@ -166,23 +229,14 @@ def prediction_bands(scenario, result, coupling_nodes: dict, cal: Calibration, *
     p = MechanicalProblem(cal.names, cal.targets, rig.model_dump(mode="json", by_alias=True), np.zeros(0),
                           np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(n), np.ones(n), options, T0,
                           where="uncertainty")
-    cov = cal.covariance
-    band = propagate_band(p, cal.values, cov, test.outputs)
-    calibrated = MechanicalModel(p.rig_at(cal.values), options)
-    m = len(test.loads_N)
-    warm_rows = np.zeros(4 * m, bool)
-    warm_rows[m:2 * m] = warm_rows[3 * m:] = True
-    g_nut = _temperature_sensitivity(calibrated, test, ("nut", "counternut")) * warm_rows
-    g_spindle = _temperature_sensitivity(calibrated, test, ("spindle",)) * warm_rows
-    g_position = _position_sensitivity(calibrated, test, rig.nut_center_range_m())
-    parts = {"calibration": np.diag(band.covariance),
-             "nut_temperature": (settings.nut_temperature_sigma_K * g_nut) ** 2,
-             "spindle_temperature": (settings.spindle_temperature_sigma_K * g_spindle) ** 2,
-             "load_test_position": (settings.load_test_position_sigma_mm / 1000.0 * g_position) ** 2}
-    total = np.sqrt(np.clip(sum(parts.values()), 0, None))
-    lo, hi = band.mean - sigma * total, band.mean + sigma * total
-    mc = _monte_carlo_check(p, cal, test, band, samples, seed)
-    warnings = _warnings(cal, mc, samples)
+    return rig, test, p
+
+
+def _load_case_bands(mean: np.ndarray, total: np.ndarray, parts: dict, sigma: float) -> list[dict]:
+    """Per load case: each output's band, sigma, sigma per source and band centre (rows of ``mean``
+    and ``total``: :data:`OUTPUT_KEYS` blocks of one row per load case)."""
+    m = len(mean) // len(OUTPUT_KEYS)
+    lo, hi = mean - sigma * total, mean + sigma * total
     cases = []
     for i in range(m):
         case = {}
@@ -191,10 +245,16 @@ def prediction_bands(scenario, result, coupling_nodes: dict, cal: Calibration, *
             case[f"{key}_band"] = [float(lo[j]), float(hi[j])]
             case[f"{key}_sigma"] = float(total[j])
             case[f"{key}_sigma_parts"] = {s: float(np.sqrt(parts[s][j])) for s in SOURCES}
-            case[f"{key}_band_center"] = float(band.mean[j])
+            case[f"{key}_band_center"] = float(mean[j])
         cases.append(case)
+    return cases
+
+
+def _uncertainty_block(settings, cal: Calibration, sigma: float, cases: list[dict], sensitivities: dict, mc: dict,
+                       warnings: list[str]) -> dict:
+    """The ``uncertainty`` block of summary.json: the settings, the parameters, the checks."""
     widths = [c["displacement_warm_um_band"][1] - c["displacement_warm_um_band"][0] for c in cases]
-    uncertainty = {
+    return {
         "sigma": float(sigma),
         "method": "linearised, four independent sources",
         "band_meaningful": not warnings,
@@ -205,15 +265,12 @@ def prediction_bands(scenario, result, coupling_nodes: dict, cal: Calibration, *
         "correlation": [[float(c) for c in row] for row in cal.correlation],
         "temperature_sigma_K": {"nut": settings.nut_temperature_sigma_K, "spindle": settings.spindle_temperature_sigma_K},
         "load_test_position_sigma_mm": settings.load_test_position_sigma_mm,
-        "sensitivities": {"displacement_warm_um_per_K_nut": [float(v) for v in g_nut[m:2 * m]],
-                          "displacement_warm_um_per_K_spindle": [float(v) for v in g_spindle[m:2 * m]],
-                          "displacement_warm_um_per_mm": [float(v) / 1000.0 for v in g_position[m:2 * m]]},
+        "sensitivities": sensitivities,
         "propagated": ("the mechanical model at the run's final coupling temperatures and load-test positions; the "
                        "feedback of the parameters on the friction heat is not in the band"),
         "monte_carlo_check": mc,
         "warnings": warnings,
     }
-    return {"load_cases": cases, "uncertainty": uncertainty, "warnings": warnings}
 
 
 def _finite(v) -> float | None:
@@ -243,7 +300,7 @@ def _monte_carlo_check(p, cal: Calibration, test: LoadTest, band, samples: int, 
 
 
 def _monte_carlo(p, values, cov, output, samples: int, seed: int):
-    """As ``mechanical_fit.monte_carlo_band``, but a sample at which the rig is refused or the model
+    """As :func:`monte_carlo_band`, but a sample at which the rig is refused or the model
     fails (e.g. a negative preload drawn from a wide covariance) is counted, not raised."""
     from ballscrew_mechanical import MechanicalModel
 

@@ -2,7 +2,9 @@
 a typed object, every value checked before the run (a mistake costs no run time)."""
 from __future__ import annotations
 
+import hashlib
 import json
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
@@ -14,6 +16,28 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 MAX_RESULT_BYTES = 10_000_000
 """A result.json of 100 parameters is well under 1 MB; a larger file is not one."""
 ALLOWED = "the result.json of `ballscrew calibrate` (stage: mechanical)"
+
+
+@dataclass
+class Calibration:
+    """A mechanical calibration result: the fitted values, their standard errors and correlation."""
+
+    path: Path
+    names: list[str]
+    targets: dict[str, list[str]]
+    values: np.ndarray
+    standard_errors: np.ndarray
+    correlation: np.ndarray
+    rig_sha256: str | None = None
+
+    @property
+    def covariance(self) -> np.ndarray:
+        return np.outer(self.standard_errors, self.standard_errors) * self.correlation
+
+
+def file_sha256(path: Path) -> str:
+    """SHA-256 of a file's bytes (hex): ties a calibration result to its rig file and load test."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
 class _ResultFile(BaseModel):
@@ -89,8 +113,8 @@ def _checked_arrays(r: _ResultFile, where: str):
     return values, se, corr
 
 
-def read_calibration_result(path: Path):
-    """The :class:`~ballscrew_cosim.uncertainty.Calibration` of a mechanical calibration's result.json.
+def load_calibration_result(path: Path | str) -> Calibration:
+    """The :class:`Calibration` of a mechanical calibration's result.json.
 
     Raises
     ------
@@ -99,8 +123,7 @@ def read_calibration_result(path: Path):
         a missing or mistyped key, a standard error <= 0 or absurdly large, or a correlation that is
         not one (each message names the key, the value and what is allowed).
     """
-    from ..uncertainty import Calibration
-
+    path = Path(path)
     where = f"calibration result '{path}'"
     r = _parse(_read_json(path, where), where)
     values, se, corr = _checked_arrays(r, where)

@@ -24,7 +24,7 @@ Choices where the thesis is silent or that deviate from it (each visible in the 
 - Low-pass: zero-phase Butterworth (scipy.signal.sosfiltfilt), order 2, cutoff period 120 s.
 - Nut friction: the rig's measured Stribeck table M(|omega|) (thesis: "experimental friction data").
 - A parameter set the model refuses or that diverges costs +inf (infeasible), see
-  :func:`ballscrew_cosim.calibration.models.evaluate_case`.
+  :func:`ballscrew_cosim.calibration.thermal.models.evaluate_case`.
 - Particle 0 starts at the ``start`` (literature) values, so the result is never worse than them.
 """
 from __future__ import annotations
@@ -38,20 +38,19 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-
 from ballscrew_rig import UserInputError
 from ballscrew_rig.units import KELVIN_OFFSET_K
 
-from .. import interrupts
+from ... import interrupts
+from ..dask_cluster import dask_client
+from ..measured_data import load_measured, read_log
 from . import checkpoint as ckpt
 from . import report
-from .config import CalibrationFile, cycle_of, load_calibration
-from .executors import DaskEvaluator, SerialEvaluator, dask_client
-from .models import ExperimentCase, simulate_case
+from .config import CalibrationFile, cycle_of
+from .executors import DaskEvaluator, SerialEvaluator
 from .indices import cost, format_index_table, index_table, mspe
-from .measured_data import load_measured, read_log
+from .models import ExperimentCase, simulate_case
 from .pso import BoxMapping, ParticleSwarm, PsoOptions, SwarmState, swarm_size
-
 
 
 @dataclass
@@ -293,61 +292,3 @@ def write_outputs(problem: Problem, start: np.ndarray, best: np.ndarray, history
                                                   out / f"temperatures_{c.name}.png")))
     start_cost = cost([mspe(t, sims["literature"][c.name]) for c, t in zip(problem.cases, problem.targets)])
     return {"index_table": str(csv), "plots": plots, "start_cost": start_cost}
-
-
-def calibrate_from_file(path: Path, scheduler: str | None = None, out_dir: Path | None = None,
-                        resume: bool = True) -> dict:
-    """``ballscrew calibrate FILE``: validate the calibration file and run it. A file with
-    ``stage: mechanical`` is a mechanical calibration (:mod:`.mechanical_fit`: rig values from a cold
-    load test; ``scheduler`` and ``resume`` do not apply); every other file is a thermal PSO stage.
-
-    Parameters
-    ----------
-    path
-        Calibration YAML (see ``scenarios/calibration_bearings.yaml``).
-    scheduler
-        Address of a running Dask scheduler; default: the file's, else a LocalCluster.
-    out_dir
-        Output folder; default: the file's ``output_dir``, else ``results/<name>``.
-    resume
-        Continue from ``checkpoint.json`` in the output folder if it exists.
-
-    Returns
-    -------
-    dict
-        ``best_parameters``, ``best_cost``, ``start_cost``, ``cost_history``, ``index_table`` (CSV
-        path), ``plots``, ``wall_s``, ``workers``, ... (also in ``result.json``).
-
-    Raises
-    ------
-    UserInputError
-        Any mistake in the file, the logs or the scheduler address.
-    """
-    from ballscrew_rig.safe_yaml import load_yaml_mapping
-
-    raw = load_yaml_mapping(Path(path), "calibration")
-    if "stage" in raw and raw["stage"] != "mechanical":  # a wrong value, not an unknown key
-        raise UserInputError(f"calibration '{path}': key 'stage' has value {raw['stage']!r}; allowed: 'mechanical' "
-                             "(rig values from a cold load test), or no 'stage' key (a thermal PSO stage)")
-    if raw.get("stage") == "mechanical":
-        return _calibrate_mechanical_staged(Path(path), out_dir)
-    from ..output_folder import reported_if_full
-
-    cal = load_calibration(path)
-    with reported_if_full(out_dir or cal.output_path(), "the checkpoint of the last whole iteration is kept "
-                                                         "(the calibration resumes from it)"):
-        return calibrate(cal, scheduler=scheduler, out_dir=out_dir, resume=resume)
-
-
-def _calibrate_mechanical_staged(path: Path, out_dir: Path | None) -> dict:
-    """A mechanical calibration written like a run's folder (:class:`~ballscrew_cosim.output_folder.OutputFolder`):
-    locked, checked and staged before the fit, moved into place whole at the end."""
-    from ..output_folder import MECHANICAL_CALIBRATION, OutputFolder
-    from .mechanical_config import load_mechanical_calibration
-    from .mechanical_fit import calibrate_mechanical  # rig values from a cold load test
-
-    cal = load_mechanical_calibration(path)
-    with OutputFolder(out_dir or cal.output_path(), MECHANICAL_CALIBRATION) as folder:
-        result = folder.relocate(calibrate_mechanical(cal, out_dir=folder.staging))  # result.json: names only
-        folder.commit()
-    return result

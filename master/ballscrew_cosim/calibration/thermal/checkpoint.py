@@ -3,7 +3,7 @@
 The file is JSON (``checkpoint.json`` in the output folder): a format version, a fingerprint of
 everything that determines the costs (search space, sensors, experiments, measured targets, model,
 seed, PSO coefficients; not the iteration count, so a finished run can be extended) and the swarm
-state of :class:`ballscrew_cosim.calibration.pso.SwarmState`, including the random generator's state, so a
+state of :class:`ballscrew_cosim.calibration.thermal.pso.SwarmState`, including the random generator's state, so a
 resumed run continues bit for bit as if never interrupted. Writing goes to a temporary file in the
 same folder, fsync, then ``os.replace``: a crash leaves the old or the new checkpoint, never half.
 """
@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 from ballscrew_rig import UserInputError
 
-from ..output_folder import write_text_umask
+from ...output_folder import write_text_umask
 from .pso import MAX_ITERATIONS, SwarmState
 
 FORMAT_VERSION = 1

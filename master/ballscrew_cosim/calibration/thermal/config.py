@@ -15,24 +15,21 @@ from ballscrew_rig import ThermalParameterSet, UserInputError
 from ballscrew_rig.safe_yaml import check_input_path
 from ballscrew_rig.units import RPM_TO_RAD_S
 from ballscrew_rig.validation import StrictModel
-from ballscrew_rig.vocabulary import SensorName
+from ballscrew_rig.vocabulary import (
+    SensorName,
+    Spacing,
+    ThermalParameterName,
+    ThermalParameterSetName,
+)
 from pydantic import Field, field_validator, model_validator
 
-from ..scenario import InputFileWithRig, OperatingCycle, read_input_file
+from ...scenario import InputFileWithRig, OperatingCycle, read_input_file
 from . import pso
 
-PARAMETER_FIELDS = tuple(ThermalParameterSet.model_fields)
 TIED_ALPHA_BEARINGS = "alpha_bearings_W_m2K"
 """One search dimension for alpha_bearingsSpindle = alpha_bearingsSupports (thesis §4.4 decision)."""
-
-ParameterName = Literal[
-    "fix_bearing_factor", "loose_bearing_factor", "nut_screw_factor", "internal_conduction",
-    "alpha_bearings_W_m2K", "alpha_bearings_spindle_W_m2K", "alpha_bearings_supports_W_m2K", "alpha_sink_W_m2K",
-    "alpha_nut_screw_W_m2K", "alpha_nut_counternut_W_m2K", "alpha_nut_socket_W_m2K", "alpha_socket_support_W_m2K"]
-FieldName = Literal[
-    "fix_bearing_factor", "loose_bearing_factor", "nut_screw_factor", "internal_conduction",
-    "alpha_bearings_spindle_W_m2K", "alpha_bearings_supports_W_m2K", "alpha_sink_W_m2K",
-    "alpha_nut_screw_W_m2K", "alpha_nut_counternut_W_m2K", "alpha_nut_socket_W_m2K", "alpha_socket_support_W_m2K"]
+ParameterName = Literal[ThermalParameterName, "alpha_bearings_W_m2K"]
+"""A search parameter: one of the thermal parameters, or the tied :data:`TIED_ALPHA_BEARINGS`."""
 
 
 def targets(name: str) -> tuple[str, ...]:
@@ -47,7 +44,7 @@ class Bound(StrictModel):
 
     lower: float = Field(gt=0, allow_inf_nan=False, description="smallest value (same unit as the parameter)")
     upper: float = Field(gt=0, allow_inf_nan=False, description="largest value")
-    scale: Literal["linear", "log"] = Field(
+    scale: Spacing = Field(
         default="linear", description="how the range maps onto the PSO's unit interval; log for ranges over decades")
 
     @model_validator(mode="after")
@@ -117,11 +114,11 @@ class CalibrationFile(InputFileWithRig):
     model: str = Field(
         default="thermal", description="thermal: ballscrew_thermal.ThermalModel; or the import path "
         "'package.module:Class' of another model with its interface")
-    base_parameters: Literal["literature", "calibrated"] = Field(
+    base_parameters: ThermalParameterSetName = Field(
         default="literature", description="rig parameter set for everything not calibrated here")
-    fixed_parameters: dict[FieldName, float] = Field(
+    fixed_parameters: dict[ThermalParameterName, float] = Field(
         default_factory=dict, description="values replacing the base set (e.g. results of an earlier stage)")
-    start: Literal["literature", "calibrated"] = Field(
+    start: ThermalParameterSetName = Field(
         default="literature", description="parameter set whose values seed particle 0 and the 'literature' table")
     parameters: dict[ParameterName, Bound] = Field(description="the search space")
     sensors: list[SensorName] = Field(min_length=1, description="sensors in the cost (Eq. 49)")

@@ -18,7 +18,6 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 import pandas as pd
-
 from ballscrew_rig.units import KELVIN_OFFSET_K
 
 INDEX_NAMES = ("MSPE", "Error %", "Error K", "RMSE K", "R^2")

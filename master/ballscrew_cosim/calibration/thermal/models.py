@@ -24,12 +24,17 @@ import re
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import linalg
-
-from ballscrew_rig import PendulumCycle, Rig, ThermalParameterSet, UserInputError, load_rig
+from ballscrew_rig import (
+    PendulumCycle,
+    Rig,
+    ThermalParameterSet,
+    UserInputError,
+    load_rig,
+)
 from ballscrew_rig.friction_curve import FrictionCurve
 from ballscrew_rig.units import KELVIN_OFFSET_K
 from ballscrew_rig.vocabulary import SENSOR_NAMES
+from scipy import linalg
 
 from .indices import mspe
 

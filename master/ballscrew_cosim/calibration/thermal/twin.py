@@ -24,14 +24,13 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
-
 from ballscrew_rig.units import KELVIN_OFFSET_K
 from ballscrew_rig.vocabulary import SENSOR_NAMES
 
+from ..measured_data import write_log
 from .config import CalibrationFile, cycle_of, load_calibration, targets
-from .models import ExperimentCase, cached_rig, make_model, simulated_torque
 from .indices import mspe_weights
-from .measured_data import write_log
+from .models import ExperimentCase, cached_rig, make_model, simulated_torque
 
 if TYPE_CHECKING:
     from .calibrate import Problem
@@ -221,7 +220,7 @@ def run_twin(path: Path, out_dir: Path, *, iterations: int | None = None, execut
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m ballscrew_cosim.calibration.twin", description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m ballscrew_cosim.calibration.thermal.twin", description=__doc__.split("\n")[0])
     parser.add_argument("file", help="calibration YAML")
     parser.add_argument("--out", required=True)
     parser.add_argument("--iterations", type=int)
