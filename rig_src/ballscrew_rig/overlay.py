@@ -1,21 +1,4 @@
-"""Rig overlays: a small YAML file that replaces some values of a rig file without editing it.
-
-An overlay (written by ``ballscrew calibrate`` with a ``stage: mechanical`` file, or by hand) is::
-
-    overlay:                       # descriptive, no sources needed
-      rig: wzl_test_rig            # the rig it was made for (informational)
-      data: load_test.csv          # the measured data the values come from
-      date: 2026-12-15
-      calibration: calibration_mechanical.yaml
-    values:                        # dotted rig keys, each {value, source}
-      preload.force_N: {value: 2710.5, source: "calibrated: load_test.csv, 2026-12-15, 1 sigma 35.2"}
-      nuts.test_nut.contact_angle_deg: {value: 44.1, source: "calibrated: ..."}
-
-:func:`apply_overlay` replaces those leaves in the raw rig mapping (before the sources are
-stripped, so :attr:`Rig.sources` names the overlay's source); every key must already exist in the
-rig file and hold a number (a typo gets one message with the closest key). ``load_rig(path,
-overlay=FILE)`` is the entry point.
-"""
+"""Rig overlays: a small YAML file that replaces some values of a rig file without editing it."""
 from __future__ import annotations
 
 import copy
@@ -120,6 +103,24 @@ def read_overlay(path: Path | str) -> dict[str, dict]:
     ------
     UserInputError
         Unknown top-level keys, a value without a source, a non-number.
+
+    Notes
+    -----
+    An overlay (written by ``ballscrew calibrate`` with a ``stage: mechanical`` file, or by hand) is::
+
+        overlay:                       # descriptive, no sources needed
+          rig: wzl_test_rig            # the rig it was made for (informational)
+          data: load_test.csv          # the measured data the values come from
+          date: 2026-12-15
+          calibration: calibration_mechanical.yaml
+        values:                        # dotted rig keys, each {value, source}
+          preload.force_N: {value: 2710.5, source: "calibrated: load_test.csv, 2026-12-15, 1 sigma 35.2"}
+          nuts.test_nut.contact_angle_deg: {value: 44.1, source: "calibrated: ..."}
+
+    :func:`apply_overlay` replaces those leaves in the raw rig mapping (before the sources are
+    stripped, so :attr:`Rig.sources` names the overlay's source); every key must already exist in the
+    rig file and hold a number (a typo gets one message with the closest key). ``load_rig(path,
+    overlay=FILE)`` is the entry point.
     """
     path = Path(path)
     raw = load_yaml_mapping(path, "rig overlay")

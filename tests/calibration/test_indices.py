@@ -32,7 +32,7 @@ def test_errors_in_kelvin_by_hand():
 
 @pytest.mark.parametrize("ambient_degC", [0.0, 1.7, -40.0])
 def test_near_and_at_zero_degC_the_indices_are_those_of_the_same_deviation_in_K(ambient_degC):
-    # issue 13: with degC in the divisor a 1 K miss at 1.7 degC was "-60 %" and y = 0 degC infinite.
+    # with degC in the divisor a 1 K miss at 1.7 degC was "-60 %" and y = 0 degC infinite.
     # Same rises over a 0 / 1.7 / -40 degC ambient: divisor y + 273.15 K by hand, errors in K unchanged.
     y = ambient_degC + np.array([0.0, 1.0, 2.0, 3.0])
     yhat = y - 1.0

@@ -1,4 +1,4 @@
-"""Mechanical calibration stage (issue 12): rig overlay, load-test checks, bad input (one message
+"""Mechanical calibration stage: rig overlay, load-test checks, bad input (one message
 each), and a 2-parameter twin experiment (recovered values within 3 standard errors)."""
 from __future__ import annotations
 

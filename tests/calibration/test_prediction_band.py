@@ -21,7 +21,7 @@ from ballscrew_rig import default_rig_path
 
 ROOT = Path(__file__).resolve().parents[2]
 LOADS = [-4000.0, -2000.0, 1000.0, 3000.0, 5000.0, 6500.0]
-"""Up to near lift-off on both sides: with ring compliance (issue 11) preload and contact angle are
+"""Up to near lift-off on both sides: with ring compliance preload and contact angle are
 more correlated (-0.988 here); the loads near lift-off separate them enough that 20 Monte Carlo
 samples agree with the linearised band (at -3000..7000 N the correlation was -0.997, the ratio 1.88)."""
 TRUTH = {"preload.force_N": 2900.0, "nuts.test_nut.contact_angle_deg": 47.0}

@@ -1,4 +1,4 @@
-"""``ballscrew calibrate`` as a careless or hostile user meets it (issue 13): logs near and at 0 degC,
+"""``ballscrew calibrate`` as a careless or hostile user meets it: logs near and at 0 degC,
 inconsistent checkpoints, a --scheduler address where no Dask scheduler listens, Ctrl-C and SIGTERM,
 absurd logs.
 
@@ -302,7 +302,7 @@ def test_lowpass_cutoff_beyond_the_log_span_is_refused_naming_the_key(cutoff_per
 
 
 def test_a_folder_given_as_log_or_load_test_says_it_is_a_folder(tmp_path):
-    """A directory where a CSV belongs: 'is a directory', not 'does not exist' (issue 13)."""
+    """A directory where a CSV belongs: 'is a directory', not 'does not exist'."""
     from ballscrew_cosim.calibration.mechanical.config import read_load_test
 
     folder = tmp_path / "log.csv"

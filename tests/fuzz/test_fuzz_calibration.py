@@ -1,7 +1,7 @@
-"""Fuzzer of the calibration's inputs (issue 13): random mutations of the shipped calibration files,
+"""Fuzzer of the calibration's inputs: random mutations of the shipped calibration files,
 of measured logs and load tests, and of checkpoints.
 
-The property (issue 13 "Build", the CLI contract of cli.py): an input is either accepted and leads
+The property (the CLI contract of cli.py): an input is either accepted and leads
 to finite numbers (targets, ambient, search box; a checkpoint's swarm moves to finite positions in
 the unit cube), or refused with ``UserInputError`` and one message (one line, naming what is
 allowed); never another exception. The validators run in-process for speed; a few mutated logs go

@@ -1,19 +1,4 @@
-"""The folder of a sweep: what may be in it, whose it is, and which of its runs can be reused.
-
-A sweep folder is filled run by run (an interrupted sweep resumes), so unlike a run's folder it is
-not replaced as a whole; it follows the same rules otherwise (:mod:`ballscrew_cosim.output_folder`):
-
-- it is locked while a sweep writes it (a second sweep fails at once);
-- it holds only what a sweep writes, each entry of the kind a sweep writes (``runs/<id>`` a folder,
-  ``summary.json`` a file ...): anything else (a run's ``timeseries.csv``, a damaged entry) is
-  refused with one message naming it, before any run;
-- it holds one plan: ``sweep.resolved.yaml`` records the plan's identity
-  (:meth:`ballscrew_cosim.sweep.config.Sweep.identity`); another sweep into it is refused (its
-  runs would mix with this one's and its table replace this one's);
-- every file is written whole (a new file renamed over the old one); a run's ``summary.json`` is
-  written last and sealed (:func:`seal_summary`): a resume reuses it only if the seal proves it is
-  the complete, unchanged summary of that very run (:func:`reusable_summary`).
-"""
+"""The folder of a sweep: what may be in it, whose it is, and which of its runs can be reused."""
 from __future__ import annotations
 
 import hashlib
@@ -50,12 +35,28 @@ def _foreign(entry: Path, out: Path, why: str) -> UserInputError:
 
 
 def check_sweep_folder(out: Path, identity: str) -> None:
-    """Refuse a folder that is not this sweep's (see the module docstring), before any run.
+    """Refuse a folder that is not this sweep's (Notes below), before any run.
 
     Raises
     ------
     UserInputError
         A file where a folder belongs (or the reverse), an entry no sweep writes, another sweep's folder.
+
+    Notes
+    -----
+    A sweep folder is filled run by run (an interrupted sweep resumes), so unlike a run's folder it is
+    not replaced as a whole; it follows the same rules otherwise (:mod:`ballscrew_cosim.output_folder`):
+
+    - it is locked while a sweep writes it (a second sweep fails at once);
+    - it holds only what a sweep writes, each entry of the kind a sweep writes (``runs/<id>`` a folder,
+      ``summary.json`` a file ...): anything else (a run's ``timeseries.csv``, a damaged entry) is
+      refused with one message naming it, before any run;
+    - it holds one plan: ``sweep.resolved.yaml`` records the plan's identity
+      (:meth:`ballscrew_cosim.sweep.config.Sweep.identity`); another sweep into it is refused (its
+      runs would mix with this one's and its table replace this one's);
+    - every file is written whole (a new file renamed over the old one); a run's ``summary.json`` is
+      written last and sealed (:func:`seal_summary`): a resume reuses it only if the seal proves it is
+      the complete, unchanged summary of that very run (:func:`reusable_summary`).
     """
     if not out.exists():
         return

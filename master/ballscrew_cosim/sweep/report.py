@@ -1,25 +1,4 @@
-"""The results of a sweep: one table (Parquet and CSV) and the plots made from it.
-
-One row per combination and load case. Columns: ``combination``, ``run_id``, ``status``,
-``message``, ``reused`` (result from an earlier invocation), the axes (one column each, named by
-the axis key, its unit in the key), then per load case ``axial_load_N``, ``displacement_cold_um``,
-``displacement_warm_um``, ``thermal_displacement_um`` (warm - cold), ``preload_cold_N``,
-``preload_warm_N``, ``preload_loss_N`` (cold - warm; negative: the warm drive gained preload),
-``preload_loss_pct``, ``stiffness_cold_N_um`` and ``stiffness_warm_N_um`` (load / displacement),
-``sensor_displacement_cold_um`` and ``sensor_displacement_warm_um`` (what the rig's displacement
-sensor reads, beside ``displacement_*_um``, the test nut relative to the thread next to it),
-``cold_nut_position_mm`` and ``warm_nut_position_mm`` (where the load cases are solved: where the
-cycle starts and where it ends, or both at ``load_cases.nut_position_m``), ``speed_final_rpm`` (the
-spindle speed at the end),
-the nut friction torque (``nut_friction_torque_Nm`` fed to the thermal model at the end, and the
-mechanical model's cold and warm values), the final sensors ``T1_degC`` .. ``T18_degC``, the heat
-flows of the last increment ``*_W``, ``energy_balance_error``, ``stored_energy_J``, ``coupling_method``,
-``exchange_steps``, ``backend``, ``mechanical_solves``, ``warnings`` and ``wall_time_s`` (of the run
-on its worker). A failed run keeps its rows (one per load case of its scenario) with empty results.
-
-Plots (matplotlib, Agg): ``plots/axis_<key>.png`` per axis, preload loss and warm displacement
-against the axis for one load case; ``plots/map_<a>__<b>.png``, both quantities over two axes.
-"""
+"""The results of a sweep: one table (Parquet and CSV) and the plots made from it."""
 from __future__ import annotations
 
 import json
@@ -45,7 +24,30 @@ PARQUET_HINT = "add 'pyarrow>=15' to the dependencies in pyproject.toml"
 
 
 def build_table(sweep: Sweep, records: dict[str, dict[str, Any]]) -> pd.DataFrame:
-    """The table of a sweep from each run's record (``status``, ``message``, ``summary``, ``reused``)."""
+    """The table of a sweep from each run's record (``status``, ``message``, ``summary``, ``reused``).
+
+    Notes
+    -----
+    One row per combination and load case. Columns: ``combination``, ``run_id``, ``status``,
+    ``message``, ``reused`` (result from an earlier invocation), the axes (one column each, named by
+    the axis key, its unit in the key), then per load case ``axial_load_N``, ``displacement_cold_um``,
+    ``displacement_warm_um``, ``thermal_displacement_um`` (warm - cold), ``preload_cold_N``,
+    ``preload_warm_N``, ``preload_loss_N`` (cold - warm; negative: the warm drive gained preload),
+    ``preload_loss_pct``, ``stiffness_cold_N_um`` and ``stiffness_warm_N_um`` (load / displacement),
+    ``sensor_displacement_cold_um`` and ``sensor_displacement_warm_um`` (what the rig's displacement
+    sensor reads, beside ``displacement_*_um``, the test nut relative to the thread next to it),
+    ``cold_nut_position_mm`` and ``warm_nut_position_mm`` (where the load cases are solved: where the
+    cycle starts and where it ends, or both at ``load_cases.nut_position_m``), ``speed_final_rpm`` (the
+    spindle speed at the end),
+    the nut friction torque (``nut_friction_torque_Nm`` fed to the thermal model at the end, and the
+    mechanical model's cold and warm values), the final sensors ``T1_degC`` .. ``T18_degC``, the heat
+    flows of the last increment ``*_W``, ``energy_balance_error``, ``stored_energy_J``, ``coupling_method``,
+    ``exchange_steps``, ``backend``, ``mechanical_solves``, ``warnings`` and ``wall_time_s`` (of the run
+    on its worker). A failed run keeps its rows (one per load case of its scenario) with empty results.
+
+    Plots (matplotlib, Agg): ``plots/axis_<key>.png`` per axis, preload loss and warm displacement
+    against the axis for one load case; ``plots/map_<a>__<b>.png``, both quantities over two axes.
+    """
     rows = []
     for run in sweep.runs:
         rec = records.get(run.run_id, {"status": "not_run", "message": "", "summary": None, "reused": False})

@@ -1,26 +1,4 @@
-"""``ballscrew sweep``: many runs of one base scenario on Dask, one results table, plots.
-
-Each run is one Dask task (:func:`execute_run`): it gets the run's resolved scenario and rig as
-text, runs :func:`ballscrew_cosim.run.run_scenario` in a temporary folder of the worker and returns
-the summary and the small result files. Workers hold no state between runs (new model objects per
-run; the only process-wide caches are pure functions such as the air table), so a run's numbers do
-not depend on which worker ran it or what it ran before. The client writes each run's files into
-``OUT/runs/<run id>/`` (``summary.json`` last, atomically), so
-
-- a run whose ``summary.json`` exists is skipped (the run id is a content hash of the resolved
-  scenario and rig, :func:`ballscrew_cosim.sweep.config.run_hash`): an interrupted sweep resumes;
-- a task lost with its worker is rescheduled by the Dask scheduler; a task that raised is retried
-  (``retries``); a run that fails (solver failure, bad input) is recorded with its message and the
-  others go on;
-- at most a few tasks per worker are in flight: client and scheduler memory do not grow with the
-  sweep size.
-
-Outputs in ``OUT``: ``plan.csv`` (combination -> run id and axis values), ``sweep.resolved.yaml``,
-``runs/<id>/`` (``scenario.yaml``, ``rig.yaml``, ``summary.json`` or ``failure.json``,
-``timeseries.csv``, ``exchanges.csv``, ``scenario.resolved.yaml``), ``results.parquet`` and
-``results.csv`` (one row per combination and load case, :mod:`ballscrew_cosim.sweep.report`),
-``plots/*.png``, ``sweep_summary.json`` and ``report.html`` (:mod:`ballscrew_cosim.results.sweep_page`).
-"""
+"""``ballscrew sweep``: many runs of one base scenario on Dask, one results table, plots."""
 from __future__ import annotations
 
 import json
@@ -134,6 +112,29 @@ def run_sweep(sweep: Sweep, out_dir: Path | str, *, scheduler: str | None = None
     -------
     dict
         What ``sweep_summary.json`` holds: counts, paths, wall time, workers.
+
+    Notes
+    -----
+    Each run is one Dask task (:func:`execute_run`): it gets the run's resolved scenario and rig as
+    text, runs :func:`ballscrew_cosim.run.run_scenario` in a temporary folder of the worker and returns
+    the summary and the small result files. Workers hold no state between runs (new model objects per
+    run; the only process-wide caches are pure functions such as the air table), so a run's numbers do
+    not depend on which worker ran it or what it ran before. The client writes each run's files into
+    ``OUT/runs/<run id>/`` (``summary.json`` last, atomically), so
+
+    - a run whose ``summary.json`` exists is skipped (the run id is a content hash of the resolved
+      scenario and rig, :func:`ballscrew_cosim.sweep.config.run_hash`): an interrupted sweep resumes;
+    - a task lost with its worker is rescheduled by the Dask scheduler; a task that raised is retried
+      (``retries``); a run that fails (solver failure, bad input) is recorded with its message and the
+      others go on;
+    - at most a few tasks per worker are in flight: client and scheduler memory do not grow with the
+      sweep size.
+
+    Outputs in ``OUT``: ``plan.csv`` (combination -> run id and axis values), ``sweep.resolved.yaml``,
+    ``runs/<id>/`` (``scenario.yaml``, ``rig.yaml``, ``summary.json`` or ``failure.json``,
+    ``timeseries.csv``, ``exchanges.csv``, ``scenario.resolved.yaml``), ``results.parquet`` and
+    ``results.csv`` (one row per combination and load case, :mod:`ballscrew_cosim.sweep.report`),
+    ``plots/*.png``, ``sweep_summary.json`` and ``report.html`` (:mod:`ballscrew_cosim.results.sweep_page`).
     """
     from ..output_folder import reported_if_full
 

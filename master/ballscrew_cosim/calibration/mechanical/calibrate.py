@@ -30,7 +30,7 @@ from .result_file import file_sha256
 
 def calibrate_mechanical(cal: MechanicalCalibrationFile, out_dir: Path | None = None, report_outputs: bool = True,
                          log: Callable[[str], None] = print) -> dict:
-    """Run one mechanical calibration stage (module docstring)."""
+    """Run one mechanical calibration stage (module docstring; the fit: :mod:`.fit`)."""
     t0 = time.perf_counter()
     out = Path(out_dir) if out_dir is not None else cal.output_path()
     out.mkdir(parents=True, exist_ok=True)

@@ -1,17 +1,4 @@
-"""Mechanical calibration files (``stage: mechanical``): rig values fitted to a cold load test.
-
-A file names the parameters (dotted keys of mechanical rig values, with bounds, the load test's
-``load_test.force_offset_N`` among them) and the measured cold load test (CSV: ``axial_load_N`` as
-the load sensor reads it, ``displacement_um``, optional ``nut_position_m`` and ``weight``).
-Validated like the thermal calibration files (pydantic, unknown key -> closest key,
-:class:`ballscrew_rig.UserInputError`, exit 2); paths are relative to the file.
-
-The model's value is what the rig's displacement sensor reads (rig section ``displacement_sensor``;
-the shipped rig: the test nut relative to the thread next to it), cold, zeroed at the unloaded
-state, with the load on the nut less the rig's ``load_test.force_offset_N``, and the nut where it is
-parked before a run (``load_test.nut_position_m``, default the rig's parking position, the start of
-a default cycle). Positive load pushes the test nut towards the motor.
-"""
+"""Mechanical calibration files (``stage: mechanical``): rig values fitted to a cold load test."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -98,7 +85,22 @@ class FitSettings(StrictModel):
 
 
 class MechanicalCalibrationFile(InputFileWithRig):
-    """One mechanical calibration stage."""
+    """One mechanical calibration stage.
+
+    Notes
+    -----
+    A file names the parameters (dotted keys of mechanical rig values, with bounds, the load test's
+    ``load_test.force_offset_N`` among them) and the measured cold load test (CSV: ``axial_load_N`` as
+    the load sensor reads it, ``displacement_um``, optional ``nut_position_m`` and ``weight``).
+    Validated like the thermal calibration files (pydantic, unknown key -> closest key,
+    :class:`ballscrew_rig.UserInputError`, exit 2); paths are relative to the file.
+
+    The model's value is what the rig's displacement sensor reads (rig section ``displacement_sensor``;
+    the shipped rig: the test nut relative to the thread next to it), cold, zeroed at the unloaded
+    state, with the load on the nut less the rig's ``load_test.force_offset_N``, and the nut where it is
+    parked before a run (``load_test.nut_position_m``, default the rig's parking position, the start of
+    a default cycle). Positive load pushes the test nut towards the motor.
+    """
 
     stage: Literal["mechanical"]
     name: str = Field(min_length=1, max_length=200, pattern=r"^[A-Za-z0-9_.\-]+$")

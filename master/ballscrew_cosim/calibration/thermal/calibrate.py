@@ -1,32 +1,4 @@
-"""Calibration of the thermal model by particle swarm optimisation (thesis §4.4), on Dask.
-
-``calibrate_from_file(path)`` reads a calibration file (:mod:`.config`), loads and
-post-processes the measured logs (:mod:`.measured_data`, thesis §3.2), minimises the cost of
-Eq. 49 (sum over sensors and speeds of the MSPE of Eq. 50, divided by the absolute temperature in K,
-see :mod:`.indices`) with the swarm of
-:mod:`.pso`, evaluating one task per particle and speed (:mod:`.executors`), checkpoints
-after every iteration (:mod:`.checkpoint`) and writes, in the output folder:
-
-- ``result.json``: best parameters, best and start cost, cost history, settings, wall time;
-- ``index_table.csv`` / ``index_table.png``: MSPE, Error %, Error K, RMSE K, R^2 per sensor and speed, start
-  ("literature") against calibrated, like thesis Figs. 30/31 (the table is printed too);
-- ``cost_history.csv`` / ``cost_history.png``; ``temperatures_<experiment>.png``;
-- ``checkpoint.json``: the swarm after the last completed iteration (resume).
-
-Choices where the thesis is silent or that deviate from it (each visible in the calibration file):
-
-- Eq. 50 and Eq. 52 divide by the absolute temperature in K (the thesis divides by degC, which is
-  infinite at 0 degC, see :mod:`.indices`), i = 1..n the compared model steps;
-  ``compare_every_s`` (60 s in the shipped files) compares every 10th / 15th step instead of every
-  step: the logs are low-pass filtered at 120 s, the MSPE changes by < 0.5 %, the model runs ~3x
-  faster in blocks between records.
-- §3.2 "at the start" = mean over ``offset_window_s`` (30 s in the shipped files; 0 = first sample).
-- Low-pass: zero-phase Butterworth (scipy.signal.sosfiltfilt), order 2, cutoff period 120 s.
-- Nut friction: the rig's measured Stribeck table M(|omega|) (thesis: "experimental friction data").
-- A parameter set the model refuses or that diverges costs +inf (infeasible), see
-  :func:`ballscrew_cosim.calibration.thermal.models.evaluate_case`.
-- Particle 0 starts at the ``start`` (literature) values, so the result is never worse than them.
-"""
+"""Calibration of the thermal model by particle swarm optimisation (thesis §4.4), on Dask."""
 from __future__ import annotations
 
 import json
@@ -205,10 +177,39 @@ def calibrate(cal: CalibrationFile, *, scheduler: str | None = None, out_dir: Pa
               executor: str | None = None, workers: int | None = None,
               on_iteration: Callable[[SwarmState], None] | None = None, report_outputs: bool = True,
               log: Callable[[str], None] = print) -> dict:
-    """Run one calibration stage (see the module docstring); ``executor`` / ``workers`` override the file.
+    """Run one calibration stage (Notes below); ``executor`` / ``workers`` override the file.
 
     A KeyboardInterrupt (Ctrl-C; the CLI makes SIGTERM one too) stops the local cluster's workers
     and leaves the checkpoint of the last completed iteration (written atomically).
+
+    Notes
+    -----
+    ``ballscrew calibrate FILE`` reads a calibration file (:mod:`.config`), loads and
+    post-processes the measured logs (:mod:`..measured_data`, thesis §3.2), minimises the cost of
+    Eq. 49 (sum over sensors and speeds of the MSPE of Eq. 50, divided by the absolute temperature in K,
+    see :mod:`.indices`) with the swarm of
+    :mod:`.pso`, evaluating one task per particle and speed (:mod:`.executors`), checkpoints
+    after every iteration (:mod:`.checkpoint`) and writes, in the output folder:
+
+    - ``result.json``: best parameters, best and start cost, cost history, settings, wall time;
+    - ``index_table.csv`` / ``index_table.png``: MSPE, Error %, Error K, RMSE K, R^2 per sensor and speed, start
+      ("literature") against calibrated, like thesis Figs. 30/31 (the table is printed too);
+    - ``cost_history.csv`` / ``cost_history.png``; ``temperatures_<experiment>.png``;
+    - ``checkpoint.json``: the swarm after the last completed iteration (resume).
+
+    Choices where the thesis is silent or that deviate from it (each visible in the calibration file):
+
+    - Eq. 50 and Eq. 52 divide by the absolute temperature in K (the thesis divides by degC, which is
+      infinite at 0 degC, see :mod:`.indices`), i = 1..n the compared model steps;
+      ``compare_every_s`` (60 s in the shipped files) compares every 10th / 15th step instead of every
+      step: the logs are low-pass filtered at 120 s, the MSPE changes by < 0.5 %, the model runs ~3x
+      faster in blocks between records.
+    - §3.2 "at the start" = mean over ``offset_window_s`` (30 s in the shipped files; 0 = first sample).
+    - Low-pass: zero-phase Butterworth (scipy.signal.sosfiltfilt), order 2, cutoff period 120 s.
+    - Nut friction: the rig's measured Stribeck table M(|omega|) (thesis: "experimental friction data").
+    - A parameter set the model refuses or that diverges costs +inf (infeasible), see
+      :func:`ballscrew_cosim.calibration.thermal.models.evaluate_case`.
+    - Particle 0 starts at the ``start`` (literature) values, so the result is never worse than them.
     """
     t_start = time.perf_counter()
     out = Path(out_dir) if out_dir is not None else cal.output_path()

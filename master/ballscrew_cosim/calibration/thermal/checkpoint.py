@@ -1,12 +1,4 @@
-"""Checkpoint of a calibration: the swarm state after each completed iteration, written atomically.
-
-The file is JSON (``checkpoint.json`` in the output folder): a format version, a fingerprint of
-everything that determines the costs (search space, sensors, experiments, measured targets, model,
-seed, PSO coefficients; not the iteration count, so a finished run can be extended) and the swarm
-state of :class:`ballscrew_cosim.calibration.thermal.pso.SwarmState`, including the random generator's state, so a
-resumed run continues bit for bit as if never interrupted. Writing goes to a temporary file in the
-same folder, fsync, then ``os.replace``: a crash leaves the old or the new checkpoint, never half.
-"""
+"""Checkpoint of a calibration: the swarm state after each completed iteration, written atomically."""
 from __future__ import annotations
 
 import hashlib
@@ -39,7 +31,17 @@ def atomic_write_text(path: Path, text: str) -> None:
 
 
 def save(path: Path, print_: str, state: SwarmState, extra: dict | None = None) -> None:
-    """Write the checkpoint (``print_`` is the fingerprint)."""
+    """Write the checkpoint (``print_`` is the fingerprint).
+
+    Notes
+    -----
+    The file is JSON (``checkpoint.json`` in the output folder): a format version, a fingerprint of
+    everything that determines the costs (search space, sensors, experiments, measured targets, model,
+    seed, PSO coefficients; not the iteration count, so a finished run can be extended) and the swarm
+    state of :class:`ballscrew_cosim.calibration.thermal.pso.SwarmState`, including the random generator's state, so a
+    resumed run continues bit for bit as if never interrupted. Writing goes to a temporary file in the
+    same folder, fsync, then ``os.replace``: a crash leaves the old or the new checkpoint, never half.
+    """
     doc = {"format_version": FORMAT_VERSION, "fingerprint": print_, "state": state.to_dict(), "extra": extra or {}}
     atomic_write_text(path, json.dumps(doc))
 

@@ -48,7 +48,7 @@ class Bound(StrictModel):
         default="linear", description="how the range maps onto the PSO's unit interval; log for ranges over decades")
 
     @model_validator(mode="after")
-    def _ordered(self) -> "Bound":
+    def _ordered(self) -> Bound:
         if not self.lower < self.upper:
             raise ValueError(f"lower = {self.lower} is not below upper = {self.upper}; allowed: lower < upper")
         return self
@@ -138,7 +138,7 @@ class CalibrationFile(InputFileWithRig):
         return value
 
     @model_validator(mode="after")
-    def _consistent(self) -> "CalibrationFile":
+    def _consistent(self) -> CalibrationFile:
         if not self.parameters:
             raise ValueError("allowed: at least one parameter to calibrate")
         if TIED_ALPHA_BEARINGS in self.parameters and (

@@ -1,17 +1,4 @@
-"""Cost function and performance indices of the thermal calibration (thesis §4.4, Eq. 49, 50, 52, 53).
-
-The functions take temperatures in degC (the unit of the logs and of the thesis' figures), but
-Eq. 50 and Eq. 52 divide by the measured value y, and a division by a temperature in degC is not
-well defined: the measure depends on the zero of the scale, it explodes near 0 degC (a model 1 K colder
-at 1.7 degC is "-60 %") and is infinite at exactly 0 degC. Here y is therefore the absolute
-(thermodynamic) temperature in K, y = T [degC] + 273.15 K, which is positive for every log that
-:func:`ballscrew_cosim.calibration.measured_data.read_log` accepts (it bounds temperatures to the
-PT100 range, >= 73 K): the divisor can never be zero. Deviation from the thesis, which used degC:
-with K the MSPE is about (T_K / T_degC)^2 ~ 140 times smaller and Error % about 12 times smaller
-than the thesis' numbers of Figs. 30/31 at 25 degC; every sensor is weighted almost equally
-(1/T_K^2 varies by about 20 % over 20..50 degC). The deviations themselves are reported in K too
-(``Error K`` at the last instant, ``RMSE K``), independent of any scale's zero.
-"""
+"""Cost function and performance indices of the thermal calibration (thesis §4.4, Eq. 49, 50, 52, 53)."""
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
@@ -39,7 +26,7 @@ def _kelvin(temperature_degC: np.ndarray) -> np.ndarray:
 
 
 def mspe_weights(measured: np.ndarray) -> np.ndarray:
-    """The weights 1 / y(i)^2 of Eq. 50 (y in K, see the module docstring) [1/K^2].
+    """The weights 1 / y(i)^2 of Eq. 50 (y in K, see :func:`mspe`) [1/K^2].
 
     Parameters
     ----------
@@ -52,7 +39,7 @@ def mspe_weights(measured: np.ndarray) -> np.ndarray:
 def mspe(measured: np.ndarray, calculated: np.ndarray) -> np.ndarray | float:
     """Mean square percentage error, thesis Eq. 50, on absolute temperatures.
 
-    MSPE = 1/n * sum_i [y(i) - yhat(i)]^2 / y(i)^2,  y in K (see the module docstring)
+    MSPE = 1/n * sum_i [y(i) - yhat(i)]^2 / y(i)^2,  y in K (Notes below)
 
     Parameters
     ----------
@@ -65,6 +52,20 @@ def mspe(measured: np.ndarray, calculated: np.ndarray) -> np.ndarray | float:
     -------
     float or numpy.ndarray
         MSPE [-] (a fraction, not per cent), one per column.
+
+    Notes
+    -----
+    The functions take temperatures in degC (the unit of the logs and of the thesis' figures), but
+    Eq. 50 and Eq. 52 divide by the measured value y, and a division by a temperature in degC is not
+    well defined: the measure depends on the zero of the scale, it explodes near 0 degC (a model 1 K colder
+    at 1.7 degC is "-60 %") and is infinite at exactly 0 degC. Here y is therefore the absolute
+    (thermodynamic) temperature in K, y = T [degC] + 273.15 K, which is positive for every log that
+    :func:`ballscrew_cosim.calibration.measured_data.read_log` accepts (it bounds temperatures to the
+    PT100 range, >= 73 K): the divisor can never be zero. Deviation from the thesis, which used degC:
+    with K the MSPE is about (T_K / T_degC)^2 ~ 140 times smaller and Error % about 12 times smaller
+    than the thesis' numbers of Figs. 30/31 at 25 degC; every sensor is weighted almost equally
+    (1/T_K^2 varies by about 20 % over 20..50 degC). The deviations themselves are reported in K too
+    (``Error K`` at the last instant, ``RMSE K``), independent of any scale's zero.
     """
     y, yhat = _pair(measured, calculated)
     return np.mean((y - yhat) ** 2 * mspe_weights(y), axis=0)

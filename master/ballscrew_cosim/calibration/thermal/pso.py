@@ -1,34 +1,4 @@
-"""Particle swarm optimisation with particle refresh, in ask/tell form (thesis §4.4).
-
-Why not a library: pyswarms (last release 2021) is unmaintained; nevergrad, mealpy and pymoo offer
-PSO but none implements the particle refresh of Kawakami and Meng (2009) that the thesis used, and
-their optimiser state is not a small plain object we can checkpoint atomically and resume bit for
-bit. The algorithm is 60 lines, so it is written here.
-
-The algorithm
--------------
-Kennedy and Eberhart (1995) in the inertia-weight form of Shi and Eberhart (1998), on the unit
-cube [0, 1]^D (the parameter space maps bounds, linear or logarithmic, onto it):
-
-    v <- w v + c1 r1 (p_best - x) + c2 r2 (g_best - x),   r1, r2 ~ U(0, 1) per component
-    v <- clip(v, -v_max, v_max)
-    x <- x + v; a component leaving [0, 1] is put on the wall and its velocity set to 0
-
-Coefficients (defaults): w = 0.7298, c1 = c2 = 1.49618 (Eberhart and Shi 2000; the constriction
-factor of Clerc and Kennedy 2002 written as an inertia weight, a convergent choice), v_max = 0.2
-(a fifth of each parameter's range per iteration). Swarm size n = ceil(10 + 4 sqrt(D)), Eq. 51
-(Cazzaniga et al. 2015).
-
-Particle refresh (Kawakami and Meng 2009): a particle whose personal best has not improved for
-``refresh_after`` iterations is stagnant; it is re-initialised at a uniformly random position
-with a random velocity and forgets its personal best (it keeps exploring instead of orbiting a
-local minimum). The particle holding the global best is never refreshed, so the best never gets
-lost.
-
-Determinism: the swarm is updated only after all costs of an iteration are known (synchronous
-PSO), with one ``numpy.random.Generator`` (PCG64) drawn in a fixed order; so the result depends
-on the seed and the costs only, never on the order in which distributed evaluations finish.
-"""
+"""Particle swarm optimisation with particle refresh, in ask/tell form (thesis §4.4)."""
 from __future__ import annotations
 
 import math
@@ -65,7 +35,7 @@ def swarm_size(dimensions: int) -> int:
 
 @dataclass(frozen=True)
 class PsoOptions:
-    """Coefficients of the swarm (see the module docstring for sources)."""
+    """Coefficients of the swarm (see :class:`ParticleSwarm` for sources)."""
 
     particles: int
     inertia: float = DEFAULT_INERTIA
@@ -119,7 +89,7 @@ class SwarmState:
                 "history": [_enc(f) for f in self.history], "refreshed": self.refreshed}
 
     @classmethod
-    def from_dict(cls, d: dict) -> "SwarmState":
+    def from_dict(cls, d: dict) -> SwarmState:
         return cls(iteration=int(d["iteration"]), x=np.array(d["x"], float), v=np.array(d["v"], float),
                    pbest_x=np.array(d["pbest_x"], float), pbest_f=np.array([_dec(f) for f in d["pbest_f"]]),
                    gbest_x=np.array(d["gbest_x"], float), gbest_f=_dec(d["gbest_f"]),
@@ -149,6 +119,36 @@ class ParticleSwarm:
     start
         Optional positions (k, D) in the unit cube for the first k particles (e.g. the literature
         values); the rest start uniformly at random.
+
+    Notes
+    -----
+    Why not a library: pyswarms (last release 2021) is unmaintained; nevergrad, mealpy and pymoo offer
+    PSO but none implements the particle refresh of Kawakami and Meng (2009) that the thesis used, and
+    their optimiser state is not a small plain object we can checkpoint atomically and resume bit for
+    bit. The algorithm is 60 lines, so it is written here.
+
+    The algorithm:
+    Kennedy and Eberhart (1995) in the inertia-weight form of Shi and Eberhart (1998), on the unit
+    cube [0, 1]^D (the parameter space maps bounds, linear or logarithmic, onto it):
+
+        v <- w v + c1 r1 (p_best - x) + c2 r2 (g_best - x),   r1, r2 ~ U(0, 1) per component
+        v <- clip(v, -v_max, v_max)
+        x <- x + v; a component leaving [0, 1] is put on the wall and its velocity set to 0
+
+    Coefficients (defaults): w = 0.7298, c1 = c2 = 1.49618 (Eberhart and Shi 2000; the constriction
+    factor of Clerc and Kennedy 2002 written as an inertia weight, a convergent choice), v_max = 0.2
+    (a fifth of each parameter's range per iteration). Swarm size n = ceil(10 + 4 sqrt(D)), Eq. 51
+    (Cazzaniga et al. 2015).
+
+    Particle refresh (Kawakami and Meng 2009): a particle whose personal best has not improved for
+    ``refresh_after`` iterations is stagnant; it is re-initialised at a uniformly random position
+    with a random velocity and forgets its personal best (it keeps exploring instead of orbiting a
+    local minimum). The particle holding the global best is never refreshed, so the best never gets
+    lost.
+
+    Determinism: the swarm is updated only after all costs of an iteration are known (synchronous
+    PSO), with one ``numpy.random.Generator`` (PCG64) drawn in a fixed order; so the result depends
+    on the seed and the costs only, never on the order in which distributed evaluations finish.
     """
 
     def __init__(self, dimensions: int, options: PsoOptions, seed: int, start: np.ndarray | None = None) -> None:
@@ -169,7 +169,7 @@ class ParticleSwarm:
                                 rng_state=rng.bit_generator.state)
 
     @classmethod
-    def from_state(cls, dimensions: int, options: PsoOptions, state: SwarmState) -> "ParticleSwarm":
+    def from_state(cls, dimensions: int, options: PsoOptions, state: SwarmState) -> ParticleSwarm:
         """Continue a swarm from a checkpointed state."""
         self = cls.__new__(cls)
         self.dimensions, self.options, self.state = dimensions, options, state

@@ -1,19 +1,4 @@
-"""Twin experiment: "measured" logs made by the model with known parameters, then recovered.
-
-The logs are the model's sensor temperatures for the true parameters plus three disturbances a
-real PT100 log has: white noise (default 0.1 K), a slow ambient drift that the model does not see
-(default +0.3 K linear over the test, added to every sensor: the room warming; the thesis blames
-such changes for the poor R^2 of T13/T14) and constant sensor offsets (default up to +/-0.3 K, which
-the §3.2 post-processing removes). The truth is simulated at the calibration's own increments and
-written at ``sample_s``.
-
-Identifiability (:func:`identifiability`): the Jacobian J of the sensor temperatures with respect
-to the logarithm of each search parameter, at the truth, by central differences, weighted by the
-noise (1/sigma). Its singular values say how many parameter combinations the data determine;
-the Gauss-Newton covariance (J^T J)^-1 gives each parameter's standard error from noise alone,
-and the linearised least-squares response to the drift gives each parameter's bias from the
-drift. The stated recovery tolerance per parameter is |bias| + 3 standard errors, and at least 2 %.
-"""
+"""Twin experiment: "measured" logs made by the model with known parameters, then recovered."""
 from __future__ import annotations
 
 import argparse
@@ -42,7 +27,7 @@ DEFAULT_OFFSET_K = 0.3
 
 @dataclass(frozen=True)
 class TwinDisturbance:
-    """What a twin log adds to the model's temperatures (module docstring), and how it is sampled.
+    """What a twin log adds to the model's temperatures (:func:`make_twin_logs`), and how it is sampled.
 
     Attributes
     ----------
@@ -95,6 +80,22 @@ def make_twin_logs(cal: CalibrationFile, values: np.ndarray, out_dir: Path, *, d
     -------
     dict
         Experiment name -> log path.
+
+    Notes
+    -----
+    The logs are the model's sensor temperatures for the true parameters plus three disturbances a
+    real PT100 log has: white noise (default 0.1 K), a slow ambient drift that the model does not see
+    (default +0.3 K linear over the test, added to every sensor: the room warming; the thesis blames
+    such changes for the poor R^2 of T13/T14) and constant sensor offsets (default up to +/-0.3 K, which
+    the §3.2 post-processing removes). The truth is simulated at the calibration's own increments and
+    written at ``sample_s``.
+
+    Identifiability (:func:`identifiability`): the Jacobian J of the sensor temperatures with respect
+    to the logarithm of each search parameter, at the truth, by central differences, weighted by the
+    noise (1/sigma). Its singular values say how many parameter combinations the data determine;
+    the Gauss-Newton covariance (J^T J)^-1 gives each parameter's standard error from noise alone,
+    and the linearised least-squares response to the drift gives each parameter's bias from the
+    drift. The stated recovery tolerance per parameter is |bias| + 3 standard errors, and at least 2 %.
     """
     d = disturbance
     rng = np.random.Generator(np.random.PCG64(d.seed))
@@ -132,7 +133,7 @@ def _case_series(cal: CalibrationFile, case: ExperimentCase, values: np.ndarray)
 def identifiability(problem: Problem, values: np.ndarray, *, noise_K: float = DEFAULT_NOISE_K,
                     rel_step: float = 0.02, drift: list[np.ndarray] | None = None, offset_samples: int = 1) -> dict:
     """Sensitivity of the sensor temperatures of ``problem`` (its calibration, experiments and measured
-    targets [degC]) to the parameters at ``values``; see the module docstring.
+    targets [degC]) to the parameters at ``values``; see the Notes of :func:`make_twin_logs`.
 
     Returns
     -------
