@@ -23,8 +23,8 @@ import pandas as pd
 import psutil
 import pytest
 import yaml
-from ballscrew_cosim.calibration import checkpoint as ckpt
 from ballscrew_cosim.calibration.measured_data import read_log
+from ballscrew_cosim.calibration.thermal import checkpoint as ckpt
 from ballscrew_cosim.calibration.thermal.calibrate import build_problem, calibrate
 from ballscrew_cosim.calibration.thermal.config import load_calibration
 from ballscrew_cosim.calibration.thermal.indices import cost, mspe

@@ -26,12 +26,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from ballscrew_cosim.calibration import checkpoint as ckpt
 from ballscrew_cosim.calibration.measured_data import load_measured
 from ballscrew_cosim.calibration.mechanical.config import (
     load_mechanical_calibration,
     read_load_test,
 )
+from ballscrew_cosim.calibration.thermal import checkpoint as ckpt
 from ballscrew_cosim.calibration.thermal.calibrate import build_problem, calibrate
 from ballscrew_cosim.calibration.thermal.config import load_calibration
 from ballscrew_cosim.calibration.thermal.pso import ParticleSwarm
