@@ -1,9 +1,15 @@
 """Eq. 49, 50, 52, 53 against values computed by hand (Eq. 50 and 52 divide by the temperature in K)."""
 import numpy as np
 import pytest
-
-from ballscrew_cosim.calibration.indices import (cost, error_kelvin, error_percent, index_table, mspe, r_squared,
-                                                 rmse_kelvin)
+from ballscrew_cosim.calibration.thermal.indices import (
+    cost,
+    error_kelvin,
+    error_percent,
+    index_table,
+    mspe,
+    r_squared,
+    rmse_kelvin,
+)
 
 Y = np.array([20.0, 25.0, 30.0, 40.0])       # measured [degC] = 293.15, 298.15, 303.15, 313.15 K
 YHAT = np.array([22.0, 25.0, 27.0, 38.0])    # calculated [degC]
@@ -26,7 +32,7 @@ def test_errors_in_kelvin_by_hand():
 
 @pytest.mark.parametrize("ambient_degC", [0.0, 1.7, -40.0])
 def test_near_and_at_zero_degC_the_indices_are_those_of_the_same_deviation_in_K(ambient_degC):
-    # issue 13: with degC in the divisor a 1 K miss at 1.7 degC was "-60 %" and y = 0 degC infinite.
+    # with degC in the divisor a 1 K miss at 1.7 degC was "-60 %" and y = 0 degC infinite.
     # Same rises over a 0 / 1.7 / -40 degC ambient: divisor y + 273.15 K by hand, errors in K unchanged.
     y = ambient_degC + np.array([0.0, 1.0, 2.0, 3.0])
     yhat = y - 1.0

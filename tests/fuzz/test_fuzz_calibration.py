@@ -1,7 +1,7 @@
-"""Fuzzer of the calibration's inputs (issue 13): random mutations of the shipped calibration files,
+"""Fuzzer of the calibration's inputs: random mutations of the shipped calibration files,
 of measured logs and load tests, and of checkpoints.
 
-The property (issue 13 "Build", the CLI contract of cli.py): an input is either accepted and leads
+The property (the CLI contract of cli.py): an input is either accepted and leads
 to finite numbers (targets, ambient, search box; a checkpoint's swarm moves to finite positions in
 the unit cube), or refused with ``UserInputError`` and one message (one line, naming what is
 allowed); never another exception. The validators run in-process for speed; a few mutated logs go
@@ -26,21 +26,30 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from hypothesis import event, given, settings
-from hypothesis import strategies as st
-
-from ballscrew_rig import UserInputError
-
-from ballscrew_cosim.calibration import checkpoint as ckpt
-from ballscrew_cosim.calibration.calibrate import build_problem, calibrate
-from ballscrew_cosim.calibration.config import load_calibration
 from ballscrew_cosim.calibration.measured_data import load_measured
-from ballscrew_cosim.calibration.mechanical_config import load_mechanical_calibration, read_load_test
-from ballscrew_cosim.calibration.pso import ParticleSwarm
-
+from ballscrew_cosim.calibration.mechanical.config import (
+    load_mechanical_calibration,
+    read_load_test,
+)
+from ballscrew_cosim.calibration.thermal import checkpoint as ckpt
+from ballscrew_cosim.calibration.thermal.calibrate import build_problem, calibrate
+from ballscrew_cosim.calibration.thermal.config import load_calibration
+from ballscrew_cosim.calibration.thermal.pso import ParticleSwarm
+from ballscrew_rig import UserInputError
 from helpers import ROOT
 from helpers.calibration import write_small_calibration
-from helpers.fuzz import NASTY_TEXT, NASTY_VALUES, SCALES, assert_one_message, examples, mutated_document, paths_of, parent_of
+from helpers.fuzz import (
+    NASTY_TEXT,
+    NASTY_VALUES,
+    SCALES,
+    assert_one_message,
+    examples,
+    mutated_document,
+    parent_of,
+    paths_of,
+)
+from hypothesis import event, given, settings
+from hypothesis import strategies as st
 
 SCENARIOS = ROOT / "scenarios"
 THERMAL_FILES = ("calibration_bearings.yaml", "calibration_nuts.yaml")

@@ -1,32 +1,4 @@
-"""Calibration of the thermal model by particle swarm optimisation (thesis §4.4), on Dask.
-
-``calibrate_from_file(path)`` reads a calibration file (:mod:`.config`), loads and
-post-processes the measured logs (:mod:`.measured_data`, thesis §3.2), minimises the cost of
-Eq. 49 (sum over sensors and speeds of the MSPE of Eq. 50, divided by the absolute temperature in K,
-see :mod:`.indices`) with the swarm of
-:mod:`.pso`, evaluating one task per particle and speed (:mod:`.executors`), checkpoints
-after every iteration (:mod:`.checkpoint`) and writes, in the output folder:
-
-- ``result.json``: best parameters, best and start cost, cost history, settings, wall time;
-- ``index_table.csv`` / ``index_table.png``: MSPE, Error %, Error K, RMSE K, R^2 per sensor and speed, start
-  ("literature") against calibrated, like thesis Figs. 30/31 (the table is printed too);
-- ``cost_history.csv`` / ``cost_history.png``; ``temperatures_<experiment>.png``;
-- ``checkpoint.json``: the swarm after the last completed iteration (resume).
-
-Choices where the thesis is silent or that deviate from it (each visible in the calibration file):
-
-- Eq. 50 and Eq. 52 divide by the absolute temperature in K (the thesis divides by degC, which is
-  infinite at 0 degC, see :mod:`.indices`), i = 1..n the compared model steps;
-  ``compare_every_s`` (60 s in the shipped files) compares every 10th / 15th step instead of every
-  step: the logs are low-pass filtered at 120 s, the MSPE changes by < 0.5 %, the model runs ~3x
-  faster in blocks between records.
-- §3.2 "at the start" = mean over ``offset_window_s`` (30 s in the shipped files; 0 = first sample).
-- Low-pass: zero-phase Butterworth (scipy.signal.sosfiltfilt), order 2, cutoff period 120 s.
-- Nut friction: the rig's measured Stribeck table M(|omega|) (thesis: "experimental friction data").
-- A parameter set the model refuses or that diverges costs +inf (infeasible), see
-  :func:`ballscrew_cosim.calibration.models.evaluate_case`.
-- Particle 0 starts at the ``start`` (literature) values, so the result is never worse than them.
-"""
+"""Calibration of the thermal model by particle swarm optimisation (thesis §4.4), on Dask."""
 from __future__ import annotations
 
 import json
@@ -38,20 +10,19 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-
 from ballscrew_rig import UserInputError
 from ballscrew_rig.units import KELVIN_OFFSET_K
 
-from .. import interrupts
+from ... import interrupts
+from ..dask_cluster import dask_client
+from ..measured_data import load_measured, read_log
 from . import checkpoint as ckpt
 from . import report
-from .config import CalibrationFile, cycle_of, load_calibration
-from .executors import DaskEvaluator, SerialEvaluator, dask_client
-from .models import ExperimentCase, simulate_case
+from .config import CalibrationFile, cycle_of
+from .executors import DaskEvaluator, SerialEvaluator
 from .indices import cost, format_index_table, index_table, mspe
-from .measured_data import load_measured, read_log
+from .models import ExperimentCase, simulate_case
 from .pso import BoxMapping, ParticleSwarm, PsoOptions, SwarmState, swarm_size
-
 
 
 @dataclass
@@ -206,10 +177,39 @@ def calibrate(cal: CalibrationFile, *, scheduler: str | None = None, out_dir: Pa
               executor: str | None = None, workers: int | None = None,
               on_iteration: Callable[[SwarmState], None] | None = None, report_outputs: bool = True,
               log: Callable[[str], None] = print) -> dict:
-    """Run one calibration stage (see the module docstring); ``executor`` / ``workers`` override the file.
+    """Run one calibration stage (Notes below); ``executor`` / ``workers`` override the file.
 
     A KeyboardInterrupt (Ctrl-C; the CLI makes SIGTERM one too) stops the local cluster's workers
     and leaves the checkpoint of the last completed iteration (written atomically).
+
+    Notes
+    -----
+    ``ballscrew calibrate FILE`` reads a calibration file (:mod:`.config`), loads and
+    post-processes the measured logs (:mod:`..measured_data`, thesis §3.2), minimises the cost of
+    Eq. 49 (sum over sensors and speeds of the MSPE of Eq. 50, divided by the absolute temperature in K,
+    see :mod:`.indices`) with the swarm of
+    :mod:`.pso`, evaluating one task per particle and speed (:mod:`.executors`), checkpoints
+    after every iteration (:mod:`.checkpoint`) and writes, in the output folder:
+
+    - ``result.json``: best parameters, best and start cost, cost history, settings, wall time;
+    - ``index_table.csv`` / ``index_table.png``: MSPE, Error %, Error K, RMSE K, R^2 per sensor and speed, start
+      ("literature") against calibrated, like thesis Figs. 30/31 (the table is printed too);
+    - ``cost_history.csv`` / ``cost_history.png``; ``temperatures_<experiment>.png``;
+    - ``checkpoint.json``: the swarm after the last completed iteration (resume).
+
+    Choices where the thesis is silent or that deviate from it (each visible in the calibration file):
+
+    - Eq. 50 and Eq. 52 divide by the absolute temperature in K (the thesis divides by degC, which is
+      infinite at 0 degC, see :mod:`.indices`), i = 1..n the compared model steps;
+      ``compare_every_s`` (60 s in the shipped files) compares every 10th / 15th step instead of every
+      step: the logs are low-pass filtered at 120 s, the MSPE changes by < 0.5 %, the model runs ~3x
+      faster in blocks between records.
+    - §3.2 "at the start" = mean over ``offset_window_s`` (30 s in the shipped files; 0 = first sample).
+    - Low-pass: zero-phase Butterworth (scipy.signal.sosfiltfilt), order 2, cutoff period 120 s.
+    - Nut friction: the rig's measured Stribeck table M(|omega|) (thesis: "experimental friction data").
+    - A parameter set the model refuses or that diverges costs +inf (infeasible), see
+      :func:`ballscrew_cosim.calibration.thermal.models.evaluate_case`.
+    - Particle 0 starts at the ``start`` (literature) values, so the result is never worse than them.
     """
     t_start = time.perf_counter()
     out = Path(out_dir) if out_dir is not None else cal.output_path()
@@ -293,61 +293,3 @@ def write_outputs(problem: Problem, start: np.ndarray, best: np.ndarray, history
                                                   out / f"temperatures_{c.name}.png")))
     start_cost = cost([mspe(t, sims["literature"][c.name]) for c, t in zip(problem.cases, problem.targets)])
     return {"index_table": str(csv), "plots": plots, "start_cost": start_cost}
-
-
-def calibrate_from_file(path: Path, scheduler: str | None = None, out_dir: Path | None = None,
-                        resume: bool = True) -> dict:
-    """``ballscrew calibrate FILE``: validate the calibration file and run it. A file with
-    ``stage: mechanical`` is a mechanical calibration (:mod:`.mechanical_fit`: rig values from a cold
-    load test; ``scheduler`` and ``resume`` do not apply); every other file is a thermal PSO stage.
-
-    Parameters
-    ----------
-    path
-        Calibration YAML (see ``scenarios/calibration_bearings.yaml``).
-    scheduler
-        Address of a running Dask scheduler; default: the file's, else a LocalCluster.
-    out_dir
-        Output folder; default: the file's ``output_dir``, else ``results/<name>``.
-    resume
-        Continue from ``checkpoint.json`` in the output folder if it exists.
-
-    Returns
-    -------
-    dict
-        ``best_parameters``, ``best_cost``, ``start_cost``, ``cost_history``, ``index_table`` (CSV
-        path), ``plots``, ``wall_s``, ``workers``, ... (also in ``result.json``).
-
-    Raises
-    ------
-    UserInputError
-        Any mistake in the file, the logs or the scheduler address.
-    """
-    from ballscrew_rig.safe_yaml import load_yaml_mapping
-
-    raw = load_yaml_mapping(Path(path), "calibration")
-    if "stage" in raw and raw["stage"] != "mechanical":  # a wrong value, not an unknown key
-        raise UserInputError(f"calibration '{path}': key 'stage' has value {raw['stage']!r}; allowed: 'mechanical' "
-                             "(rig values from a cold load test), or no 'stage' key (a thermal PSO stage)")
-    if raw.get("stage") == "mechanical":
-        return _calibrate_mechanical_staged(Path(path), out_dir)
-    from ..output_folder import reported_if_full
-
-    cal = load_calibration(path)
-    with reported_if_full(out_dir or cal.output_path(), "the checkpoint of the last whole iteration is kept "
-                                                         "(the calibration resumes from it)"):
-        return calibrate(cal, scheduler=scheduler, out_dir=out_dir, resume=resume)
-
-
-def _calibrate_mechanical_staged(path: Path, out_dir: Path | None) -> dict:
-    """A mechanical calibration written like a run's folder (:class:`~ballscrew_cosim.output_folder.OutputFolder`):
-    locked, checked and staged before the fit, moved into place whole at the end."""
-    from ..output_folder import MECHANICAL_CALIBRATION, OutputFolder
-    from .mechanical_config import load_mechanical_calibration
-    from .mechanical_fit import calibrate_mechanical  # rig values from a cold load test
-
-    cal = load_mechanical_calibration(path)
-    with OutputFolder(out_dir or cal.output_path(), MECHANICAL_CALIBRATION) as folder:
-        result = folder.relocate(calibrate_mechanical(cal, out_dir=folder.staging))  # result.json: names only
-        folder.commit()
-    return result
