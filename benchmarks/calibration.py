@@ -121,7 +121,7 @@ def profile_evaluations(cal, particles: int, seed: int = 1) -> dict:
 
 def _task_cpu(case, params, target):
     """A calibration task, and the CPU seconds of the thread that ran it (on the worker)."""
-    from ballscrew_cosim.calibration.models import evaluate_case
+    from ballscrew_cosim.calibration.thermal.models import evaluate_case
 
     t0 = time.thread_time()
     return evaluate_case(case, params, target), time.thread_time() - t0
@@ -137,8 +137,9 @@ def dask_cpu(cal, iterations: int, workers: int = 2, particles: int = 20, seed: 
     (task, Dask and background threads), the client process (submission, the in-process scheduler)."""
     import numpy as np
 
-    from ballscrew_cosim.calibration.calibrate import build_problem
-    from ballscrew_cosim.calibration.executors import DaskEvaluator, dask_client
+    from ballscrew_cosim.calibration.dask_cluster import dask_client
+    from ballscrew_cosim.calibration.thermal.calibrate import build_problem
+    from ballscrew_cosim.calibration.thermal.executors import DaskEvaluator
 
     problem = build_problem(cal)
     rng = np.random.default_rng(seed)

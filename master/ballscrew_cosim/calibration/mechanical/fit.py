@@ -126,7 +126,7 @@ class MechanicalProblem:
         UserInputError
             Naming the rows (file line numbers) and the lift-off.
         """
-        from ballscrew_mechanical.model import ConvergenceError
+        from ballscrew_mechanical import ConvergenceError
 
         bad, text = [], ""
         try:

@@ -1,6 +1,6 @@
 """Evaluating a swarm: in this process (serial) or on Dask distributed, one task per particle and speed.
 
-Both evaluators call the same pure task :func:`ballscrew_cosim.calibration.models.evaluate_case`
+Both evaluators call the same pure task :func:`ballscrew_cosim.calibration.thermal.models.evaluate_case`
 and return the same per-sensor MSPE array, so a Dask run gives bit-identical costs to a serial run.
 Dask tasks are submitted with ``pure=True`` (key = hash of the inputs) and ``retries``; a task on
 a worker that dies is rescheduled by the scheduler on another worker. The experiments and the
