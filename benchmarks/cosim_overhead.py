@@ -69,7 +69,7 @@ def uh_scenario(path: Path, steps: int, duration_s: float | None = None):
 def _run(way: str, scenario, fmus) -> dict:
     """One way's run; the values it keeps (sensors after N intervals, mechanics of the final temperatures)."""
     if way == "libcosim":
-        from ballscrew_cosim.fmi.libcosim_uh import run_uh_libcosim
+        from ballscrew_cosim.coupling.other_tools import run_uh_libcosim
 
         r = run_uh_libcosim(scenario, fmus)
         return {"sensors_K": r["sensors_K"], **{k: r[k] for k in MECHANICAL_KEPT}}
@@ -176,7 +176,7 @@ def exchange_io_s(way: str, path: Path, repeats: int = 300) -> float:
     The mechanical outputs are read from one solved state (reading them again solves nothing); its
     inputs are set in a second loop, after the reads (a set marks the model for a solve)."""
     from ballscrew_cosim.coupling.sides import make_sides
-    from ballscrew_cosim.fmi.backend import ball_variables, curve_variable
+    from ballscrew_cosim.fmi.variables import ball_variables, curve_variable
     from ballscrew_rig.friction_curve import FrictionCurve
 
     scenario = uh_scenario(path, 2, duration_s=120.0).with_fmi_version(FMI_VERSION[way])
@@ -245,7 +245,8 @@ def main() -> int:
             out["exchange_io_s"] = exchange_io_s(args.one, Path(args.scenario))
         print(json.dumps(out))
         return 0
-    from ballscrew_cosim.fmi.backend import fmu_dir_for, scenario_rig_file
+    from ballscrew_cosim.coupling.fmu_parameters import scenario_rig_file
+    from ballscrew_cosim.fmi.backend import fmu_dir_for
     from ballscrew_cosim.fmi.build import build_fmus
 
     build_fmus(Path(args.fmus))  # once, outside the timings (and those of the master's FMU ways:)

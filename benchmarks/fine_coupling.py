@@ -153,7 +153,8 @@ def main() -> int:
         print(f"--ways: value {bad[0]!r}; allowed: {', '.join(WAYS)}", file=sys.stderr)
         return 2
     if any(w in FMI_VERSION for w in ways):   # build once, outside the timings
-        from ballscrew_cosim.fmi.backend import fmu_dir_for, scenario_rig_file
+        from ballscrew_cosim.coupling.fmu_parameters import scenario_rig_file
+        from ballscrew_cosim.fmi.backend import fmu_dir_for
         from ballscrew_cosim.fmi.build import build_fmus
 
         rig_file = scenario_rig_file(fine_scenario(args.duration_s))

@@ -198,7 +198,7 @@ def _cmd_convergence(args: argparse.Namespace) -> int:
 
 def _cmd_export_ssp(args: argparse.Namespace) -> int:
     from .scenario import load_scenario
-    from .fmi.ssp import export_ssp
+    from .coupling.other_tools import export_ssp
 
     path = export_ssp(load_scenario(args.scenario), _output_file("-o/--output", args.output))
     print(f"wrote {path}")

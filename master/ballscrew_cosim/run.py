@@ -114,7 +114,7 @@ def _calibration(scenario: Scenario, calibration_result: Path | str | None) -> A
         calibration_result = scenario.calibration_result_path
     if calibration_result is None:
         return None
-    from .coupling.sides import mechanical_rig
+    from .coupling.scenario_inputs import mechanical_rig
     from .uncertainty import check_rig_carries_calibration, load_calibration_result
 
     calibration = load_calibration_result(calibration_result)

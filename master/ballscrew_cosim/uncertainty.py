@@ -150,7 +150,7 @@ def prediction_bands(scenario, result, coupling_nodes: dict, cal: Calibration, *
 
     from .calibration.mechanical_fit import MechanicalProblem, propagate_band
     from .coupling.master import mechanics_speed_rad_s
-    from .coupling.sides import mechanical_options, mechanical_rig
+    from .coupling.scenario_inputs import mechanical_options, mechanical_rig
 
     settings = scenario.uncertainty
     rig = mechanical_rig(scenario)

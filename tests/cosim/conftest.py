@@ -21,7 +21,7 @@ def uh5(quick_scenario):
 @pytest.fixture(scope="session")
 def ours_uh5(built_fmus, uh5):
     """Our master's UH run of ``uh5`` on the built FMUs."""
-    from ballscrew_cosim.fmi.backend import make_fmu_sides
+    from ballscrew_cosim.coupling.fmu_sides import make_fmu_sides
     from ballscrew_cosim.coupling.master import run_coupling
 
     thermal, mechanical, _ = make_fmu_sides(uh5, next(iter(built_fmus.values())).parent)

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from ballscrew_cosim.fmi.backend import mechanical_parameters_fmi, thermal_parameters_fmi
+from ballscrew_cosim.coupling.fmu_parameters import mechanical_parameters_fmi, thermal_parameters_fmi
 
 REL = 1e-6
 
@@ -37,7 +37,8 @@ def test_mechanical_fmu_alone_in_fmpy_simulate(built_fmus, quick_scenario, rig):
     start = dict(mechanical_parameters_fmi(quick_scenario), axial_load=3000.0, nut_position=0.8)
     res = simulate_fmu(str(built_fmus["BallScrewMechanical"]), start_time=0.0, stop_time=2.0, output_interval=1.0,
                        start_values=start, output=["displacement", "preload_force", "ball[1].max_pressure"])
-    from ballscrew_cosim.coupling.sides import coupling_node_table_inprocess, mechanical_options
+    from ballscrew_cosim.coupling.scenario_inputs import mechanical_options
+    from ballscrew_cosim.coupling.sides import coupling_node_table_inprocess
     from ballscrew_mechanical import MechanicalModel, MechanicalOptions
 
     nodes = coupling_node_table_inprocess(rig)
@@ -50,7 +51,7 @@ def test_mechanical_fmu_alone_in_fmpy_simulate(built_fmus, quick_scenario, rig):
 
 
 def test_uh_in_libcosim_agrees_with_our_master(built_fmus, uh5, ours_uh5):
-    from ballscrew_cosim.fmi.libcosim_uh import run_uh_libcosim
+    from ballscrew_cosim.coupling.other_tools import run_uh_libcosim
 
     theirs = run_uh_libcosim(uh5, built_fmus)
     for name, value in theirs["sensors_K"].items():

@@ -181,7 +181,8 @@ def _compare_alone(cache_dir, tmp_path, name: str, scalars: list[str], arrays: d
 
 def test_fmpy_runs_the_thermal_fmu_alone_equal_to_fmi2(all_runs, cache_dir, tmp_path):
     """The thermal FMU's internal cycle (the scenario's 500 rpm pendulum) for 600 s in FMPy."""
-    from ballscrew_cosim.fmi.backend import read_coupling_table, thermal_parameters_fmi
+    from ballscrew_cosim.coupling.fmu_parameters import thermal_parameters_fmi
+    from ballscrew_cosim.fmi.backend import read_coupling_table
     from ballscrew_cosim.scenario import load_scenario
 
     scenario = load_scenario(all_runs["uh", 2].parent / "uh_steinert.yaml")

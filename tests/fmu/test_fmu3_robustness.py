@@ -17,7 +17,8 @@ import numpy as np
 import pytest
 from helpers.fmu import CYCLES, MEMORY_BOUND_KIB, SOLVE_EVERY, fmus_of_version, rss_kib
 
-from ballscrew_cosim.fmi.backend import FmuInstance, mechanical_parameters_fmi, thermal_parameters_fmi
+from ballscrew_cosim.coupling.fmu_parameters import mechanical_parameters_fmi, thermal_parameters_fmi
+from ballscrew_cosim.fmi.backend import FmuInstance
 
 OK, WARNING, DISCARD, ERROR, FATAL = range(5)
 NAMES = ("BallScrewThermal", "BallScrewMechanical")

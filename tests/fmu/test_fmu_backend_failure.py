@@ -7,7 +7,8 @@ from __future__ import annotations
 import pytest
 
 from ballscrew_cosim.coupling.protocol import SolverFailure
-from ballscrew_cosim.fmi.backend import FmuInstance, thermal_parameters_fmi
+from ballscrew_cosim.coupling.fmu_parameters import thermal_parameters_fmi
+from ballscrew_cosim.fmi.backend import FmuInstance
 
 
 @pytest.fixture()

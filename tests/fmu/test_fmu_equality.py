@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from ballscrew_rig.friction_curve import FrictionCurve
 
-from ballscrew_cosim.fmi.backend import make_fmu_sides
+from ballscrew_cosim.coupling.fmu_sides import make_fmu_sides
 from ballscrew_cosim.coupling.master import run_coupling
 from ballscrew_cosim.coupling.sides import make_sides
 

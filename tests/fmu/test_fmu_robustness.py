@@ -7,7 +7,8 @@ import math
 import pytest
 from helpers.fmu import CYCLES, MEMORY_BOUND_KIB, SOLVE_EVERY, rss_kib
 
-from ballscrew_cosim.fmi.backend import FmuInstance, mechanical_parameters_fmi, thermal_parameters_fmi
+from ballscrew_cosim.coupling.fmu_parameters import mechanical_parameters_fmi, thermal_parameters_fmi
+from ballscrew_cosim.fmi.backend import FmuInstance
 from ballscrew_cosim.coupling.protocol import SolverFailure
 
 

@@ -14,7 +14,7 @@ from ballscrew_cosim.coupling.protocol import COUPLING_COMPONENTS
 from ballscrew_rig import default_rig_path, load_rig
 from ballscrew_rig.friction_curve import FrictionCurve, friction_curve_speeds_rad_s
 from ballscrew_cosim.coupling.sides import make_sides
-from ballscrew_cosim.fmi.backend import make_fmu_sides
+from ballscrew_cosim.coupling.fmu_sides import make_fmu_sides
 
 
 def _sides(scenario, backend, fmu_dir):

@@ -10,7 +10,7 @@ import pytest
 
 from ballscrew_cosim.coupling.protocol import COUPLING_COMPONENTS
 from ballscrew_cosim.coupling.sides import make_sides
-from ballscrew_cosim.fmi.backend import make_fmu_sides
+from ballscrew_cosim.coupling.fmu_sides import make_fmu_sides
 
 REL = 1e-9
 

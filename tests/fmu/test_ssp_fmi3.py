@@ -25,7 +25,8 @@ from helpers.fmu import fmus_of_version
 from helpers.scenarios import scenario_variant
 from lxml import etree
 
-from ballscrew_cosim.fmi.ssp import FMU_NAMES, MECHANICAL, NS, THERMAL, default_experiment, export_ssp
+from ballscrew_cosim.coupling.other_tools import export_ssp
+from ballscrew_cosim.fmi.ssp import FMU_NAMES, MECHANICAL, NS, THERMAL, default_experiment
 
 
 @pytest.fixture(scope="module")

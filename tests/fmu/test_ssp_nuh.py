@@ -4,7 +4,7 @@ time in the Jacobi hosts (OSP libcosim, FMPy's SSP runner) shows the warm mechan
 Jacobi hosts step both FMUs and then transfer, so at the stop time the mechanics shows the
 temperatures and nut position of one step before. With NUH's one exchange as the package's step that
 was the cold state (the issue report); the package now steps at the thermal increment and ends one
-increment after the duration (:func:`ballscrew_cosim.fmi.ssp.package_experiment`), so the mechanics
+increment after the duration (:func:`ballscrew_cosim.coupling.other_tools.package_experiment`), so the mechanics
 at the stop time is NUH's warm state. (Stepping at the increment up to the duration only was tried:
 one increment of lag is tens of mm of nut travel and 5 % of the warm displacement.)
 """
@@ -18,9 +18,9 @@ from ballscrew_cosim.fmi.ssp import (
     SENSORS,
     THERMAL,
     default_experiment,
-    export_ssp,
     fmpy_parameter_set,
 )
+from ballscrew_cosim.coupling.other_tools import export_ssp
 
 REL = 1e-6
 """Same FMUs, same increments: the thermal result of another host equals ours to round-off (the UH
@@ -40,7 +40,7 @@ def nuh_package(built_fmus, quick_scenario, tmp_path_factory):
 def ours_nuh(built_fmus, quick_scenario):
     """Our master's NUH run of the quick scenario on the built FMUs."""
     from ballscrew_cosim.coupling.master import run_coupling
-    from ballscrew_cosim.fmi.backend import make_fmu_sides
+    from ballscrew_cosim.coupling.fmu_sides import make_fmu_sides
 
     thermal, mechanical, _ = make_fmu_sides(quick_scenario, next(iter(built_fmus.values())).parent)
     try:

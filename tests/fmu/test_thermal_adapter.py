@@ -14,7 +14,8 @@ import shutil
 
 import numpy as np
 import pytest
-from ballscrew_cosim.fmi.build import UNIT_DEFINITIONS, coupling_table_json
+from ballscrew_cosim.fmi.build import coupling_table_json
+from ballscrew_cosim.fmi.model_description import UNIT_DEFINITIONS
 from ballscrew_rig import PendulumCycle
 from ballscrew_rig.fmi_variables import THERMAL_PARAMETERS, THERMAL_SCALAR_OUTPUTS
 from ballscrew_rig.friction_curve import (

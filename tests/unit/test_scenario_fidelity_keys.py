@@ -10,8 +10,8 @@ import pytest
 
 from ballscrew_cosim.cli import main
 from helpers.scenarios import MINIMAL_SCENARIO_YAML
-from ballscrew_cosim.coupling.sides import mechanical_options
-from ballscrew_cosim.fmi.backend import mechanical_parameters_fmi, thermal_parameters_fmi
+from ballscrew_cosim.coupling.fmu_parameters import mechanical_parameters_fmi, thermal_parameters_fmi
+from ballscrew_cosim.coupling.scenario_inputs import mechanical_options
 from ballscrew_cosim.scenario import load_scenario
 
 GOOD = MINIMAL_SCENARIO_YAML

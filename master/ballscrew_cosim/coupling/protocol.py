@@ -1,14 +1,9 @@
-"""The one small protocol through which the master talks to both models (DESIGN.md, thesis §6.4).
+"""The one small protocol through which the master talks to both models (thesis §6.4).
 
-Two implementations keep it: :mod:`ballscrew_cosim.coupling.inprocess` (the model objects directly) and
-:mod:`ballscrew_cosim.fmi.backend` (the two FMUs through FMPy). The master never knows which one
-it drives, so both give the same numbers.
-
-Also here: how a run is cut into exchange chunks and thermal increments. The thermal side follows
-the scenario's operating cycle itself with one discretisation (``ThermalModel.simulate``: the nut's
-swept path and speed sub-samples in every increment, chunk by chunk with ``cycle_time_offset_s``;
-the thermal FMU's internal-cycle mode does the same); the master feeds it only the nut friction
-torque curve and the ambient temperature (issue 11).
+Two implementations keep it: :mod:`.inprocess` (the model objects directly) and :mod:`.fmu_sides`
+(the two FMUs through FMPy); the master never knows which one it drives. Also here: how a run is cut
+into exchange chunks and thermal increments (the thermal side follows the operating cycle itself;
+the master feeds it the nut friction torque curve and the ambient temperature).
 """
 from __future__ import annotations
 
@@ -20,6 +15,8 @@ import numpy as np
 from ballscrew_rig.cycle import split_increments
 from ballscrew_rig.friction_curve import FrictionCurve
 from ballscrew_rig.vocabulary import COUPLING_COMPONENTS, SENSOR_NAMES  # noqa: F401 - the protocol speaks this vocabulary
+
+from ..fmi.calls import SolverFailure  # noqa: F401 - defined with the FMI calls, which raise it below the coupling
 
 HEAT_FLOW_NAMES = ("fixed_bearing_heat_W", "loose_bearing_heat_W", "nut_screw_heat_W",
                    "convective_loss_W", "sink_loss_W")
@@ -127,7 +124,3 @@ def time_grid(duration_s: float, exchange_steps: int, increment_s: float) -> lis
         b = duration_s * (k + 1) / exchange_steps
         chunks.append(split_increments(b - a, increment_s))
     return chunks
-
-
-class SolverFailure(RuntimeError):
-    """A model did not converge or produced non-finite numbers (the CLI exits with code 1)."""

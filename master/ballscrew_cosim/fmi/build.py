@@ -40,14 +40,12 @@ import shutil
 import subprocess
 import sys
 import tempfile
-import time
-import zipfile
 from pathlib import Path
 
-from ballscrew_rig.units import KELVIN_OFFSET_K, RAD_S_TO_RPM
 from ballscrew_rig.vocabulary import FMI_VERSIONS
 
 from ..output_folder import write_text_umask
+from .model_description import postprocess_model_description
 from .embedding import (
     OWN_PACKAGES,
     EmbeddingError,
@@ -74,43 +72,19 @@ BUILD_OPTIONS = {
 """FMI version -> capability flags of the ``CoSimulation`` element (the builders' keyword names)."""
 FMI3_FOLDER = "fmi3"
 """Subfolder of the output folder for the FMI 3.0 FMUs (same file names as the FMI 2.0 ones)."""
-NO_DIRECT_FEEDTHROUGH = ("BallScrewThermal",)
 """FMUs whose outputs depend on no input directly (the thermal outputs are states)."""
 HASH_FILE = "fmu_sources.sha256.json"
-GUID_FILE = "resources/model_guid.txt"
 """The FMU's GUID (FMI 3.0: instantiation token) for its native loader (FMPy's simulate_fmu unpacks
 resources/ but not modelDescription.xml)."""
 BUILD_TAG_LENGTH = 12
 _HERE = Path(__file__).resolve().parent
 _NATIVE = _HERE / "native"
-_COMMON_BUILDER_FILES = (_HERE / "build.py", _HERE / "embedding.py", _HERE / "runtime.py", _NATIVE / "__init__.py",
+_COMMON_BUILDER_FILES = (_HERE / "build.py", _HERE / "model_description.py", _HERE / "embedding.py", _HERE / "runtime.py",
+                         _NATIVE / "__init__.py",
                          *sorted(_NATIVE.glob("*.h")))
 BUILDER_FILES = {version: (*_COMMON_BUILDER_FILES, _NATIVE / f"fmi{version}_loader.c") for version in FMI_VERSIONS}
 """FMI version -> files of the builder itself (the native loader's source of that version, and the
 native headers, which either loader may include): a change in any of them changes every FMU of that version."""
-
-# unit name -> (base-unit exponents, [(display unit, factor, offset)])
-UNIT_DEFINITIONS = {
-    "K": ({"K": 1}, [("degC", 1.0, -KELVIN_OFFSET_K)]),
-    "rad/s": ({"rad": 1, "s": -1}, [("rpm", RAD_S_TO_RPM, 0.0)]),
-    "rad/s2": ({"rad": 1, "s": -2}, [("rpm/s", RAD_S_TO_RPM, 0.0)]),
-    "rad": ({"rad": 1}, [("deg", 180.0 / 3.141592653589793, 0.0)]),
-    "m": ({"m": 1}, [("mm", 1000.0, 0.0), ("um", 1.0e6, 0.0)]),
-    "N": ({"kg": 1, "m": 1, "s": -2}, []),
-    "N.m": ({"kg": 1, "m": 2, "s": -2}, []),
-    "W": ({"kg": 1, "m": 2, "s": -3}, []),
-    "J": ({"kg": 1, "m": 2, "s": -2}, []),
-    "s": ({"s": 1}, [("min", 1.0 / 60.0, 0.0), ("h", 1.0 / 3600.0, 0.0)]),
-    "Pa": ({"kg": 1, "m": -1, "s": -2}, [("MPa", 1.0e-6, 0.0)]),
-    "W/(m2.K)": ({"kg": 1, "s": -3, "K": -1}, []),
-    "1": ({}, []),
-}
-DEFAULT_DISPLAY = {"K": "degC", "rad/s": "rpm", "rad": "deg", "Pa": "MPa"}
-DISPLAY_OVERRIDES = {("m", "displacement"): "um"}
-"""(unit, variable name) -> display unit where it is not the unit's default (lengths: mm)."""
-DEFAULT_EXPERIMENT = {"BallScrewThermal": {"startTime": "0", "stopTime": "10800", "stepSize": "1"},
-                      "BallScrewMechanical": {"startTime": "0", "stopTime": "10800", "stepSize": "300"}}
-
 
 def check_fmi_version(fmi_version: int) -> int:
     """``fmi_version`` if it is one of ``ballscrew_rig.vocabulary.FMI_VERSIONS``, else UserInputError."""
@@ -349,161 +323,9 @@ def _build_one(name: str, work: Path, rig_path: Path, table_json: str, digest: s
     fmu = Path(builder.build_FMU(entry, dest=dest, project_files=project_files, **BUILD_OPTIONS[fmi_version]))
     slave = getattr(importlib.import_module(FMU_SLAVES[fmi_version][name]), name)
     units = unit_of(slave.ADAPTER, stage)
-    if fmi_version == 2:
-        postprocess_model_description(fmu, name, units)
-    else:
-        postprocess_model_description_fmi3(fmu, name, units)
+    postprocess_model_description(fmu, name, units, fmi_version)
     install_native_loader(fmu, name, fmi_version)  # reads the final modelDescription.xml
     return fmu
-
-
-def postprocess_model_description(fmu: Path, name: str, units: dict[str, str]) -> None:
-    """FMI 2.0: units, display units, InitialUnknowns and DefaultExperiment in modelDescription.xml.
-
-    Parameters
-    ----------
-    units
-        FMI 2.0 variable name -> unit (``ballscrew_rig.fmi_spec.unit_of``); reals not in it get none.
-    """
-    from lxml import etree
-
-    entries = _zip_entries(fmu)
-    root = etree.fromstring(entries["modelDescription.xml"], etree.XMLParser(remove_blank_text=True))
-    variables = root.find("ModelVariables")
-    used_units: set[str] = set()
-    for sv in variables.findall("ScalarVariable"):
-        real = sv.find("Real")
-        unit = units.get(sv.get("name"))
-        if real is not None and unit is not None:
-            _set_unit(real, sv.get("name"), unit)
-            used_units.add(unit)
-    _put_units_and_experiment(root, name, used_units)
-
-    structure = root.find("ModelStructure")
-    for old in structure.findall("InitialUnknowns"):
-        structure.remove(old)
-    outputs = structure.find("Outputs")
-    initial = etree.SubElement(structure, "InitialUnknowns")
-    scalars = variables.findall("ScalarVariable")
-    if outputs is not None:
-        for unknown in outputs.findall("Unknown"):
-            if name in NO_DIRECT_FEEDTHROUGH:
-                unknown.set("dependencies", "")
-            if computed_at_initialisation(scalars[int(unknown.get("index")) - 1]):
-                etree.SubElement(initial, "Unknown", index=unknown.get("index"))
-
-    entries["modelDescription.xml"] = etree.tostring(root, pretty_print=True, xml_declaration=True, encoding="UTF-8")
-    entries[GUID_FILE] = root.get("guid").encode() + b"\n"  # the native loader checks fmi2Instantiate's GUID
-    _write_zip(fmu, entries)
-
-
-def postprocess_model_description_fmi3(fmu: Path, name: str, units: dict[str, str]) -> None:
-    """FMI 3.0: units and display units (attributes of ``Float64``; the same as in FMI 2.0), the
-    ``ModelStructure/InitialUnknown`` elements, DefaultExperiment in modelDescription.xml.
-
-    Parameters
-    ----------
-    units
-        FMI 3.0 variable name -> unit (``ballscrew_rig.fmi_spec.unit_of``); a Float64 not in it (the
-        front end's own ``time``) keeps the unit the front end gave it, if any.
-    """
-    from lxml import etree
-
-    entries = _zip_entries(fmu)
-    root = etree.fromstring(entries["modelDescription.xml"], etree.XMLParser(remove_blank_text=True))
-    variables = root.find("ModelVariables")
-    used_units: set[str] = set()
-    for var in variables.findall("Float64"):
-        unit = units.get(var.get("name"), var.get("unit"))
-        if unit is not None:
-            _set_unit(var, var.get("name"), unit)
-            used_units.add(unit)
-    _put_units_and_experiment(root, name, used_units)
-
-    structure = root.find("ModelStructure")
-    for old in structure.findall("InitialUnknown"):
-        structure.remove(old)
-    by_reference = {var.get("valueReference"): var for var in variables}
-    for output in structure.findall("Output"):
-        if name in NO_DIRECT_FEEDTHROUGH:
-            output.set("dependencies", "")
-        if computed_at_initialisation(by_reference[output.get("valueReference")]):
-            # after every Output (the FMUs have no ContinuousStateDerivative, ClockedState or EventIndicator)
-            etree.SubElement(structure, "InitialUnknown", valueReference=output.get("valueReference"))
-
-    entries["modelDescription.xml"] = etree.tostring(root, pretty_print=True, xml_declaration=True, encoding="UTF-8")
-    # the native loader checks fmi3InstantiateCoSimulation's instantiationToken
-    entries[GUID_FILE] = root.get("instantiationToken").encode() + b"\n"
-    _write_zip(fmu, entries)
-
-
-def display_unit(name: str, unit: str) -> str | None:
-    """Display unit of a variable (FMI 2.0 and 3.0 alike): the unit's default, lengths in mm but
-    :data:`DISPLAY_OVERRIDES`; None: the unit itself."""
-    return DISPLAY_OVERRIDES.get((unit, name), "mm" if unit == "m" else DEFAULT_DISPLAY.get(unit))
-
-
-def _set_unit(element, name: str, unit: str) -> None:
-    """``unit`` and ``displayUnit`` attributes of a ``Real`` (FMI 2.0) or ``Float64`` (FMI 3.0) element."""
-    element.set("unit", unit)
-    display = display_unit(name, unit)
-    if display:
-        element.set("displayUnit", display)
-
-
-def _put_units_and_experiment(root, name: str, used_units: set[str]) -> None:
-    """``UnitDefinitions`` (after ``CoSimulation``) and ``DefaultExperiment`` (after ``LogCategories``):
-    the element order and the unit schema are the same in FMI 2.0 and 3.0."""
-    from lxml import etree
-
-    for old in root.findall("UnitDefinitions"):
-        root.remove(old)
-    units_el = etree.Element("UnitDefinitions")
-    for unit in sorted(used_units):
-        exps, displays = UNIT_DEFINITIONS[unit]
-        u = etree.SubElement(units_el, "Unit", name=unit)
-        etree.SubElement(u, "BaseUnit", **{k: str(v) for k, v in exps.items()})
-        for dname, factor, offset in displays:
-            attrs = {"name": dname, "factor": repr(factor)}
-            if offset:
-                attrs["offset"] = repr(offset)
-            etree.SubElement(u, "DisplayUnit", **attrs)
-    root.find("CoSimulation").addnext(units_el)
-
-    for old in root.findall("DefaultExperiment"):
-        root.remove(old)
-    anchor = root.find("LogCategories") if root.find("LogCategories") is not None else units_el
-    anchor.addnext(etree.Element("DefaultExperiment", **DEFAULT_EXPERIMENT[name]))
-
-
-def _zip_entries(fmu: Path) -> dict[str, bytes]:
-    with zipfile.ZipFile(fmu) as zf:
-        return {i.filename: zf.read(i.filename) for i in zf.infolist()}
-
-
-def _write_zip(fmu: Path, entries: dict[str, bytes]) -> None:
-    tmp = fmu.with_suffix(".tmp")
-    try:
-        with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as zf:
-            for fname, data in entries.items():
-                info = zipfile.ZipInfo(fname, date_time=time.localtime()[:6])
-                info.compress_type = zipfile.ZIP_DEFLATED
-                # rw-r--r-- (rwxr-xr-x for the shared libraries): unpacked, the umask decides (writestr's 0600 did not)
-                info.external_attr = (0o755 if fname.endswith(".so") else 0o644) << 16
-                zf.writestr(info, data)
-        os.replace(tmp, fmu)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-
-
-def computed_at_initialisation(variable) -> bool:
-    """Whether an output belongs to the initial unknowns of ``ModelStructure`` (FMI 2.0 §2.2.8, the
-    same rule in FMI 3.0: the outputs with ``initial`` approx or calculated; an output's default is
-    calculated, exact if constant). ``variable``: a ``ScalarVariable`` (FMI 2.0) or a typed variable
-    element such as ``Float64`` (FMI 3.0)."""
-    default = "exact" if variable.get("variability") == "constant" else "calculated"
-    return variable.get("initial", default) in ("approx", "calculated")
 
 
 def _main(argv: list[str]) -> int:
