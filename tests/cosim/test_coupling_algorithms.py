@@ -1,4 +1,4 @@
-"""The coupling algorithms of issue 10 on the real models (in-process), on a 10-minute variant of
+"""The coupling algorithms (nuh, uh, iterative, adaptive) on the real models (in-process), on a 10-minute variant of
 scenarios/wzl_1000rpm_steinert_uh.yaml (Steinert friction: the mechanics feeds back).
 
 Each test can prove its algorithm wrong: the iterative result must be a fixed point (the friction
@@ -16,7 +16,7 @@ from helpers.scenarios import run_inprocess as run
 
 from ballscrew_cosim.cli import main
 from ballscrew_cosim.coupling.master import run_coupling
-from ballscrew_cosim.coupling.sides import make_sides
+from ballscrew_cosim.coupling.sides import FMU, INPROCESS, make_sides
 from ballscrew_cosim.scenario import Scenario, load_scenario
 
 SCENARIO = ROOT / "scenarios" / "wzl_1000rpm_steinert_uh.yaml"
@@ -88,7 +88,7 @@ def test_max_iterations_fails_with_exit_1_and_the_residual(tmp_path, capsys):
                         "iteration": {"max_iterations": 2, "torque_tolerance_Nm": 1e-300, "temperature_tolerance_K": 1e-300}}
     path = tmp_path / "s.yaml"
     path.write_text(yaml.safe_dump(data))
-    code = main(["run", str(path), "--backend", "inprocess", "--no-progress", "--out", str(tmp_path / "out")])
+    code = main(["run", str(path), "--backend", INPROCESS, "--no-progress", "--out", str(tmp_path / "out")])
     err = capsys.readouterr().err
     assert code == 1
     assert "did not converge" in err and "friction curve residual" in err and "after 2 iterations" in err
@@ -113,7 +113,7 @@ def test_fmu_backend_equals_in_process(built_fmus, coupling):
     numbers: same code, same arithmetic, so equal to 1e-12 relative (measured: bit for bit)."""
     scenario = short(**coupling)
     ours = run(scenario)
-    thermal, mechanical, _ = make_sides(scenario, "fmu")
+    thermal, mechanical, _ = make_sides(scenario, FMU)
     try:
         fmu = run_coupling(scenario, thermal, mechanical)
     finally:

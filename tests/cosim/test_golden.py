@@ -1,5 +1,5 @@
 """Regression: summaries of scenarios/quick.yaml in NUH and UH, and in UH with friction feedback on the
-real models (scaled measured curve, Steinert; issue 11), against golden files; two runs of the same
+real models (scaled measured curve, Steinert), against golden files; two runs of the same
 scenario give the same numbers. Each feedback golden is paired with an independent check: the
 master's UH equals the UH loop of thesis §6.4.3 written out here on the model objects (thermal
 ``simulate`` per interval fed the curve of the last mechanical solve), and without feedback UH

@@ -1,4 +1,4 @@
-"""Issue 11 item 1 (master part) and item 2 on the real models (in-process): the cold state is the
+"""The cold state on the real models (in-process): it is the
 uniform initial temperature, counted once, and cold and warm load cases are one experiment.
 
 Three one-minute variants of scenarios/quick.yaml:
@@ -55,8 +55,8 @@ def _close(a, b):
 
 
 def test_uniform_start_without_heat_equals_constant_temperatures(runs):
-    """A uniform start at 25 degC without heat = constant 25 degC temperatures (issue 11 item 1:
-    before, the elements sat at 2 T_initial - T_ambient), cold and warm, every load case."""
+    """A uniform start at 25 degC without heat = constant 25 degC temperatures, cold and warm, every
+    load case (the initial temperature counted once: not 2 T_initial - T_ambient)."""
     assert abs(runs["uniform"].final_thermal_outputs["T1"] - (25.0 + 273.15)) < 1e-4  # no heat to speak of
     for u, c in zip(runs["uniform"].load_cases, runs["constant"].load_cases):
         assert _close(u.cold, c.cold) and _close(u.warm, c.warm)

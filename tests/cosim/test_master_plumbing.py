@@ -21,6 +21,7 @@ from ballscrew_cosim import run as run_module
 from ballscrew_cosim.coupling.inprocess import ConstantTemperatureThermal, InProcessMechanical, InProcessThermal
 from ballscrew_cosim.coupling.master import run_coupling
 from ballscrew_cosim.coupling.protocol import time_grid
+from ballscrew_cosim.coupling.sides import INPROCESS
 from ballscrew_cosim.scenario import load_scenario
 
 
@@ -204,7 +205,7 @@ def fake_run(monkeypatch):
 
 def test_run_scenario_writes_every_result_file(quick, tmp_path, fake_run):
     scenario = variant(quick, outputs__plots=True, outputs__gif__enabled=True, outputs__gif__frame_interval_s=60.0)
-    summary = run_module.run_scenario(scenario, tmp_path, backend="inprocess", progress=False)
+    summary = run_module.run_scenario(scenario, tmp_path, backend=INPROCESS, progress=False)
     on_disk = json.loads((tmp_path / "summary.json").read_text())
     assert on_disk == summary
     for key in ("scenario", "coupling", "exchange_steps", "load_cases", "sensors_degC", "nut_friction_torque_Nm",
@@ -234,7 +235,7 @@ def test_run_scenario_writes_every_result_file(quick, tmp_path, fake_run):
 
 
 def test_interrupted_run_leaves_the_previous_folder(quick, tmp_path, fake_run, monkeypatch):
-    """An interrupted run writes nothing into ``out``: it keeps the previous run's files (issue 13)."""
+    """An interrupted run writes nothing into ``out``: it keeps the previous run's files."""
     out = tmp_path / "out"
     out.mkdir()
     (out / "summary.json").write_text('{"previous": true}')
@@ -244,7 +245,7 @@ def test_interrupted_run_leaves_the_previous_folder(quick, tmp_path, fake_run, m
 
     monkeypatch.setattr(run_module.Path, "write_text", interrupted)
     with pytest.raises(KeyboardInterrupt):
-        run_module.run_scenario(quick, out, backend="inprocess", progress=False)
+        run_module.run_scenario(quick, out, backend=INPROCESS, progress=False)
     assert [p.name for p in out.iterdir()] == ["summary.json"]
     assert (out / "summary.json").read_text() == '{"previous": true}'
     assert not [p for p in tmp_path.iterdir() if ".partial-" in p.name]  # the staging folder is gone
@@ -264,5 +265,5 @@ def test_solver_failure_is_reported(quick, tmp_path, monkeypatch):
 
     monkeypatch.setattr(run_module, "make_sides", make)
     with pytest.raises(run_module.SolverFailure, match="non-finite"):
-        run_module.run_scenario(quick, tmp_path, backend="inprocess", progress=False)
+        run_module.run_scenario(quick, tmp_path, backend=INPROCESS, progress=False)
     assert not (tmp_path / "summary.json").exists()

@@ -1,10 +1,10 @@
-"""One discretisation of the operating cycle (issue 11 item 7): a calibration evaluation of an
+"""One discretisation of the operating cycle: a calibration evaluation of an
 experiment (``calibration.models.scenario_case`` + ``simulate_case``: one ``ThermalModel.simulate``
 over the whole duration with the calibration's own friction torque) equals ``ballscrew run`` of the same experiment
 as a scenario, which steps the thermal side chunk by chunk (exchange intervals, record intervals),
 in-process and through the thermal FMU's internal-cycle mode.
 
-Tolerance 1e-9 K on every compared sensor at every compared instant (the issue's figure): the two
+Tolerance 1e-9 K on every compared sensor at every compared instant (the required agreement): the two
 paths take the same increments (exchange and record times on the increment grid) and differ only in
 the round-off of the cycle times t_offset + k dt against k dt. The run's rows are taken from its
 recorder (what ``ballscrew run`` writes to timeseries.csv, which rounds to 10 digits, 1e-8 K).
@@ -18,7 +18,7 @@ from helpers import ROOT
 from ballscrew_cosim.calibration.config import load_calibration
 from ballscrew_cosim.calibration.models import scenario_case, simulate_case
 from ballscrew_cosim.coupling.master import run_coupling
-from ballscrew_cosim.coupling.sides import make_sides
+from ballscrew_cosim.coupling.sides import FMU, INPROCESS, make_sides
 from ballscrew_cosim.scenario import Scenario, load_scenario
 
 
@@ -40,9 +40,9 @@ def experiment():
     return scenario, case, calibrated
 
 
-@pytest.mark.parametrize("backend", ["inprocess", "fmu"])
+@pytest.mark.parametrize("backend", [INPROCESS, FMU])
 def test_calibration_evaluation_equals_ballscrew_run(experiment, backend, request):
-    if backend == "fmu":
+    if backend == FMU:
         request.getfixturevalue("built_fmus")
     scenario, case, calibrated = experiment
     thermal, mechanical, _ = make_sides(scenario, backend)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import pytest
 from helpers import ROOT
 
+from ballscrew_cosim.coupling.sides import FMU, INPROCESS
 from ballscrew_cosim.run import run_scenario
 from ballscrew_cosim.scenario import load_scenario
 
@@ -28,8 +29,8 @@ def test_overlay_scenario_same_numbers_on_both_backends(tmp_path, monkeypatch):
     scenario = _scenario(tmp_path)
     assert scenario.rig_data.preload.force_N == PRELOAD_N
     assert scenario.rig_data.sources["preload.force_N"] == "calibrated: test"
-    ours = run_scenario(scenario, tmp_path / "inprocess", backend="inprocess", progress=False)
-    fmu = run_scenario(scenario, tmp_path / "fmu", backend="fmu", progress=False)
+    ours = run_scenario(scenario, tmp_path / INPROCESS, backend=INPROCESS, progress=False)
+    fmu = run_scenario(scenario, tmp_path / FMU, backend=FMU, progress=False)
     built = list((tmp_path / "cache" / "fmus").glob("rig-*/BallScrewMechanical.fmu"))
     assert len(built) == 1  # FMUs for the merged rig, beside (not instead of) the shipped rig's
     for a, b in zip(ours["load_cases"], fmu["load_cases"]):
@@ -38,6 +39,6 @@ def test_overlay_scenario_same_numbers_on_both_backends(tmp_path, monkeypatch):
     # the overlay acts: the rig's own 2500 N preload gives another cold preload at 1000 N (2101 N,
     # tests/cosim/golden/quick_nuh.json); a stiffer preload leaves more after the same relief
     plain = load_scenario(ROOT / "scenarios" / "quick.yaml")
-    base = run_scenario(plain, tmp_path / "plain", backend="inprocess", progress=False)
+    base = run_scenario(plain, tmp_path / "plain", backend=INPROCESS, progress=False)
     assert ours["load_cases"][0]["preload_cold_N"] > base["load_cases"][0]["preload_cold_N"] + 300.0
-    assert "overlay.yaml" in (tmp_path / "fmu" / "scenario.resolved.yaml").read_text()
+    assert "overlay.yaml" in (tmp_path / FMU / "scenario.resolved.yaml").read_text()

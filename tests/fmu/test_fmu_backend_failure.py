@@ -1,4 +1,4 @@
-"""The master's FMU backend after a failed call (issue 13): FMI 2.0 §2.1.3 allows only
+"""The master's FMU backend after a failed call: FMI 2.0 §2.1.3 allows only
 fmi2FreeInstance (or fmi2Reset) after fmi2Error and no call at all after fmi2Fatal, so the backend
 refuses every later call on that instance with one message, and a freed instance is never called
 again (a call on a freed pythonfmu instance reads freed memory)."""

@@ -56,7 +56,7 @@ def test_requirements_cover_every_import_of_the_embedded_code(built_fmus, tmp_pa
             assert dists & listed, f"{name}: import '{module}' ({dists or 'no distribution'}) not in requirements.txt"
     thermal = _distribution_names(zipfile.ZipFile(built_fmus["BallScrewThermal"]).read(
         "resources/requirements.txt").decode())
-    assert {"numba", "pandas"} <= thermal  # issue 9: the hand list missed both
+    assert {"numba", "pandas"} <= thermal  # a hand-written list once missed both
 
 
 def _extract(fmu: Path, folder: Path) -> Path:

@@ -1,4 +1,4 @@
-"""``ballscrew export-ssp`` with the FMI 3.0 FMUs (scenario key ``fmu.fmi_version: 3``; issue 14).
+"""``ballscrew export-ssp`` with the FMI 3.0 FMUs (scenario key ``fmu.fmi_version: 3``).
 
 No SSP tool here runs an FMI 3.0 package (tried with these packages, docs/fmu.md "SSP"): FMPy's
 ``simulate_ssp`` instantiates every FMU as FMI 2.0 (``FMU2Slave``: "Cannot find shared library
@@ -12,7 +12,7 @@ as the FMI 2.0 package, which three tools run equal to our master (tests/cosim/t
 - the SSD and both SSV files validate against the SSP 1.0 schemas (FMPy's reader, validate=True);
 - both components are the FMI 3.0 FMUs, every connector names a variable of its FMU with the
   connector's kind as causality and type Float64, and every connection joins an output to an input
-  of the same size (an array to an array: SSP 1.0 connectors have no dimension, ssp.py says why);
+  of the same size (an array to an array: SSP 1.0 connectors have no dimension, fmi/ssp.py says why);
 - with the arrays written out as their FMI 2.0 element scalars, the connections, the connectors,
   the parameter sets and the default experiment are exactly those of the FMI 2.0 package.
 """

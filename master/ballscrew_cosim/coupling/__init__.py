@@ -1,2 +1,2 @@
-"""The coupling stage: the protocol both models keep, their two implementations (in-process here,
-FMU-backed in :mod:`ballscrew_cosim.fmi.backend`), the master algorithms (NUH, UH) and the recorder."""
+"""The coupling stage: the protocol both models keep, its in-process and FMU-backed sides, the master
+algorithms (nuh, uh, iterative, adaptive), the recorder and what the sides take from a scenario."""

@@ -1,4 +1,5 @@
-"""The coupling algorithms (issue 10): how the exchange intervals are chosen and repeated.
+"""The coupling algorithms (NUH, UH: thesis §6.4.2, §6.4.3; iterative, adaptive): how the exchange
+intervals are chosen and repeated.
 
 Each drives a :class:`~.session.Session` from t = 0 to the end through ``advance`` (one exchange
 interval) and ``snapshot`` / ``restore`` (rollback), and returns what it wants reported.

@@ -1,5 +1,5 @@
 """``ballscrew convergence``: a scenario with refined exchange steps, and the iterative and adaptive
-algorithms, against the exchange step (issue 10).
+algorithms, against the exchange step.
 
 For each quantity (warm displacement per load, warm preload, final sensors) and each UH refinement
 N: the value; from the three finest N (ratio r): the observed order
@@ -17,10 +17,11 @@ from pathlib import Path
 from typing import Any
 
 from ballscrew_rig.units import KELVIN_OFFSET_K
+from ballscrew_rig.vocabulary import Backend
 
 from .algorithms import Adaptive, FixedSteps, Iterative
 from .master import run_coupling
-from .sides import make_sides
+from .sides import INPROCESS, make_sides
 
 AMBIENT_SENSORS = ("T11", "T12")
 
@@ -35,7 +36,7 @@ def quantities(result) -> dict[str, float]:
     return q
 
 
-def run_one(scenario, algorithm, backend: str) -> dict[str, Any]:
+def run_one(scenario, algorithm, backend: Backend) -> dict[str, Any]:
     thermal, mechanical, _ = make_sides(scenario, backend)
     start = time.perf_counter()
     try:
@@ -67,7 +68,7 @@ def within(values: dict[str, float], limit: dict[str, float], tol_um: float, tol
     return True
 
 
-def convergence_study(scenario, exchanges: list[int], backend: str = "inprocess", tol_um: float = 0.01,
+def convergence_study(scenario, exchanges: list[int], backend: Backend = INPROCESS, tol_um: float = 0.01,
                       tol_K: float = 0.01) -> dict[str, Any]:
     """Run UH at each of ``exchanges``, iterative at each, NUH, and adaptive with the tolerances."""
     exchanges = sorted(set(exchanges))

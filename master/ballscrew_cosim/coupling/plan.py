@@ -1,6 +1,6 @@
-"""The master as plain objects (issue 10): a frozen plan built once from the scenario.
+"""The master as plain objects: a frozen plan built once from the scenario.
 
-The thermal side is fed a nut friction torque curve over speed (issue 11): before the first exchange
+The thermal side is fed a nut friction torque curve over speed: before the first exchange
 the cold mechanical state's curve, after every exchange the curve of that exchange's state. With the
 measured Stribeck table unscaled (``friction.source: stribeck_table``, ``friction.scaling: none``)
 that curve is the measured table whatever the state, so nothing feeds back (:attr:`CouplingPlan.feeds_back`).
