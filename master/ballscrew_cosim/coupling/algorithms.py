@@ -1,21 +1,7 @@
 """The coupling algorithms (NUH, UH: thesis §6.4.2, §6.4.3; iterative, adaptive): how the exchange
-intervals are chosen and repeated.
-
-Each drives a :class:`~.session.Session` from t = 0 to the end through ``advance`` (one exchange
-interval) and ``snapshot`` / ``restore`` (rollback), and returns what it wants reported.
-
-- ``nuh``, ``uh`` (:class:`FixedSteps`): N equal intervals, explicit: the mechanics sees the
-  temperatures at the end of each interval, the thermal side the friction curve of the last exchange.
-- ``iterative`` (:class:`Iterative`): each interval repeated from a saved state of both sides, the
-  thermal side fed the friction curve of the previous iteration's mechanics at the interval's end,
-  until the exchanged curve (largest change of its torques) and the coupling temperatures change by
-  less than the tolerances (a fixed point: implicit coupling); more than ``max_iterations`` is a
-  :class:`SolverFailure`.
-- ``adaptive`` (:class:`Adaptive`): the exchange step chosen by step doubling: one step of h
-  against two of h/2 from the same state; the difference in the displacement and preload of the
-  friction load case and in the coupling temperatures, against tolerances, accepts (the two halves
-  are kept) or rejects (h halved) the step; h grows (x2) when the error is below half the
-  tolerance, within [min_step, max_step].
+intervals are chosen and repeated. Each drives a :class:`~.session.Session` from t = 0 to the end
+through ``advance`` (one exchange interval) and ``snapshot`` / ``restore`` (rollback), and returns
+what it wants reported.
 """
 from __future__ import annotations
 
@@ -41,7 +27,8 @@ def max_temperature_change_K(a: dict[str, np.ndarray], b: dict[str, np.ndarray])
 
 @dataclass(frozen=True)
 class FixedSteps:
-    """NUH (``exchange_steps`` = 1) and UH: fixed, equal exchange steps."""
+    """NUH (``exchange_steps`` = 1) and UH: N equal intervals, explicit: the mechanics sees the
+    temperatures at the end of each interval, the thermal side the friction curve of the last exchange."""
 
     name: str
     exchange_steps: int
@@ -55,7 +42,10 @@ class FixedSteps:
 
 @dataclass(frozen=True)
 class Iterative:
-    """Fixed exchange steps, each repeated until the friction curve and the coupling temperatures are converged."""
+    """Fixed exchange steps, each repeated from a saved state of both sides, the thermal side fed the
+    friction curve of the previous iteration's mechanics at the interval's end, until the exchanged
+    curve (largest change of its torques) and the coupling temperatures change by less than the
+    tolerances (a fixed point: implicit coupling); more than ``max_iterations`` is a :class:`SolverFailure`."""
 
     exchange_steps: int
     torque_tolerance_Nm: float
@@ -100,7 +90,10 @@ class Iterative:
 
 @dataclass(frozen=True)
 class Adaptive:
-    """Exchange step chosen by step doubling (one step h against two of h / 2)."""
+    """Exchange step chosen by step doubling: one step of h against two of h / 2 from the same state;
+    the difference in the displacement and preload of the friction load case and in the coupling
+    temperatures, against tolerances, accepts (the two halves are kept) or rejects (h halved) the
+    step; h grows (x2) when the error is below half the tolerance, within [min_step, max_step]."""
 
     initial_step_s: float
     min_step_s: float

@@ -1,26 +1,10 @@
-"""The co-simulation master (thesis §6.4.2, §6.4.3): cold, the coupling algorithm, warm.
-
-With N exchange steps the duration is cut into N equal chunks (NUH: N = 1):
-
-1. mechanics cold at t = 0 (every coupling temperature at the initial temperature, the sensor
-   holder too): the friction load case with the nut where the cycle starts, and every load case of
-   the displacement test with the nut where it stands before the run (the cycle's start;
-   ``load_cases.nut_position_m`` overrides it), each load less the rig's ``load_test.force_offset_N``;
-2. for each chunk: the thermal model follows the operating cycle over the chunk
-   (``ThermalModel.simulate`` / the thermal FMU's internal cycle) fed the ambient temperature and
-   the nut friction torque curve of the last exchange (before the first: the cold state's); then
-   the mechanics is solved once with the current coupling temperatures for the friction load case
-   (sensor holder at the mean of T3 and T4), and its curve goes to the thermal model for the next
-   chunk. With the unscaled measured Stribeck table that curve is the table, so nothing feeds back;
-   scaled (``friction.scaling``) or from Steinert / Olaru it follows the contact state;
-3. mechanics warm at the end: every load case with the nut where the cycle ends (or at
-   ``load_cases.nut_position_m``), and the friction load case with the nut at the start, middle and end of its travel (thesis Fig. 52).
-
-Step 2 is the scenario's coupling algorithm (:mod:`.algorithms`: nuh, uh, iterative, adaptive)
-driving a :class:`~.session.Session` built on a frozen :class:`~.plan.CouplingPlan`.
-
-The mechanical model is quasi-static and solves from its reference state each time, so the cost
-grows linearly with N (the thesis' grew exponentially, §6.4.3).
+"""The co-simulation master (thesis §6.4.2, §6.4.3): mechanics cold at t = 0 (every load case, the
+nut where the cycle starts or at ``load_cases.nut_position_m``, each load less the rig's
+``load_test.force_offset_N``); then the scenario's coupling algorithm (:mod:`.algorithms`) over the
+exchange chunks on a :class:`~.session.Session`, the thermal side fed the ambient and the nut friction
+curve of the last exchange; mechanics warm at the end (every load case, and the friction load case
+at the start, middle and end of the travel, thesis Fig. 52). The quasi-static mechanics solves from
+its reference state each time, so the cost grows linearly with the exchanges (the thesis': exponentially).
 """
 from __future__ import annotations
 

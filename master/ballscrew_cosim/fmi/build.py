@@ -1,33 +1,10 @@
-"""``ballscrew build-fmus``: the two FMUs, rebuilt only when a source or the rig changed.
+"""``ballscrew build-fmus``: the two FMUs of one FMI version, rebuilt only when a source or the rig changed.
 
-FMI 2.0 (``fmi_version=2``, the default) with pythonfmu into ``<out>/<FMU>.fmu``; FMI 3.0
-(``fmi_version=3``) with pythonfmu3 into ``<out>/fmi3/<FMU>.fmu``. The two versions wrap the same
-model adapters in different FMI front ends (``ballscrew_rig.fmi2_guard``, ``ballscrew_rig.fmi3_guard``)
-and have separate content-hash files, so building one never makes the other stale.
-
-Each FMU's ``resources/`` holds:
-
-- the entry module ``<FMU>_<build>.py`` (``slavemodule.txt`` names it), which checks the Python
-  environment and imports the slave class (FMI 3.0: declares it, as a subclass of the front end's
-  slave class, where pythonfmu3's class finder looks for it);
-- the vendor package ``<FMU>_<build>_src/``: this build's copy of the modules the slave reaches
-  (:mod:`ballscrew_cosim.fmi.embedding`), with their imports of ``ballscrew_rig``,
-  ``ballscrew_thermal`` and ``ballscrew_mechanical`` rewritten to ``<FMU>_<build>_src.…``. One build is
-  one set of module names, so two different builds in one process (FMPy shares the host's
-  interpreter) run their own code; its ``__init__`` is :mod:`ballscrew_cosim.fmi.runtime`
-  (requirements check) and ``requirements.json`` maps import names to pip requirements;
-- ``requirements.txt`` generated from those imports, ``rig.yaml`` (the rig), and
-  ``coupling_nodes.json`` (computed here with ``ballscrew_thermal.coupling_node_table`` so the
-  mechanical FMU never imports thermal code).
-
-The builder's modelDescription.xml is then post-processed with lxml (unit definitions with display
-units, units on every real variable from the adapters' variable specs
-(``ballscrew_rig.fmi_spec.unit_of``), the initial unknowns of ``ModelStructure``, a default
-experiment; the GUID / instantiation token copied to ``resources/model_guid.txt`` for the loader's
-check), and the Linux binary (FMI 2.0: ``binaries/linux64``, FMI 3.0: ``binaries/x86_64-linux``)
-becomes the native loader (:mod:`ballscrew_cosim.fmi.native`) so hosts without Python can load it.
-The build runs in a child Python process, so the builders' imports never leave modules in the
-caller's interpreter (which may load the FMUs next, under FMPy).
+FMI 2.0 with pythonfmu into ``<out>/<FMU>.fmu``, FMI 3.0 with pythonfmu3 into ``<out>/fmi3/<FMU>.fmu``
+(the same model adapters in the front ends ``ballscrew_rig.fmi2_guard`` / ``fmi3_guard``; one content
+hash file per version). The builder's modelDescription.xml is post-processed
+(:mod:`.model_description`) and the Linux binary replaced by the native loader (:mod:`.native`). The
+build runs in a child Python process, so the builders' imports never stay in the caller's interpreter.
 """
 from __future__ import annotations
 
@@ -281,7 +258,17 @@ __all__ = ["{name}"]
 
 def _stage(name: str, stage: Path, rig_path: Path, table_json: str, digest: str,
            fmi_version: int) -> tuple[Path, list[Path]]:
-    """Write one FMU's resources into ``stage``; return the entry script and the builder's project files."""
+    """Write one FMU's resources into ``stage``; return the entry script and the builder's project files.
+
+    ``resources/`` holds the entry module ``<FMU>_<build>.py`` (``slavemodule.txt`` names it; it checks
+    the Python environment and imports the slave class, FMI 3.0: declares it as a subclass of the
+    front end's slave class, where pythonfmu3's class finder looks); the vendor package
+    ``<FMU>_<build>_src/``, this build's copy of the modules the slave reaches (:mod:`.embedding`) with
+    their imports of our packages rewritten to ``<FMU>_<build>_src.…`` (two builds in one process run
+    their own code), its ``__init__`` :mod:`.runtime` and ``requirements.json``; ``requirements.txt``,
+    ``rig.yaml`` and ``coupling_nodes.json`` (computed here, so the mechanical FMU never imports
+    thermal code).
+    """
     tag = build_tag(digest)
     vendor = vendor_package(name, digest)
     slave_module = FMU_SLAVES[fmi_version][name]
