@@ -56,8 +56,8 @@ resources/ but not modelDescription.xml)."""
 BUILD_TAG_LENGTH = 12
 _HERE = Path(__file__).resolve().parent
 _NATIVE = _HERE / "native"
-_COMMON_BUILDER_FILES = (_HERE / "build.py", _HERE / "model_description.py", _HERE / "embedding.py", _HERE / "runtime.py",
-                         _NATIVE / "__init__.py",
+_COMMON_BUILDER_FILES = (_HERE / "build.py", _HERE / "model_description.py", _HERE / "embedding.py",
+                         _HERE / "runtime.py", _NATIVE / "__init__.py",
                          *sorted(_NATIVE.glob("*.h")))
 BUILDER_FILES = {version: (*_COMMON_BUILDER_FILES, _NATIVE / f"fmi{version}_loader.c") for version in FMI_VERSIONS}
 """FMI version -> files of the builder itself (the native loader's source of that version, and the

@@ -9,7 +9,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from .ssp import MECHANICAL, SENSORS, THERMAL, CoupledSystem, connections, default_experiment
+from .ssp import FMU_NAMES, MECHANICAL, SENSORS, THERMAL, CoupledSystem, connections, default_experiment
 from .variables import MECHANICAL_OUTPUT_FMI
 
 MECHANICAL_RESULTS = {MECHANICAL_OUTPUT_FMI[field]: field
@@ -83,9 +83,8 @@ def run_system_libcosim(system: CoupledSystem, fmus: dict[str, Path], steps: int
     if abs(step_ns * steps - system.stop_time_s * 1e9) > 1e-3:
         raise ValueError("the exchange step must be a whole number of nanoseconds for libcosim")
     ex = CosimExecution.from_step_size(step_size=step_ns)
-    index = {THERMAL: ex.add_local_slave(CosimLocalSlave(fmu_path=str(fmus["BallScrewThermal"]), instance_name=THERMAL)),
-             MECHANICAL: ex.add_local_slave(CosimLocalSlave(fmu_path=str(fmus["BallScrewMechanical"]),
-                                                            instance_name=MECHANICAL))}
+    index = {name: ex.add_local_slave(CosimLocalSlave(fmu_path=str(fmus[FMU_NAMES[name]]), instance_name=name))
+             for name in (THERMAL, MECHANICAL)}
     refs = {name: _references(ex, i) for name, i in index.items()}
     _set_initial_values(ex, index, refs, system.parameters)
     for a, ac, b, bc in connections(system.node_counts, system.curve_points):  # the FMI 2.0 scalars
