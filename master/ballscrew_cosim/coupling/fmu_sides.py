@@ -14,7 +14,8 @@ from ballscrew_rig.friction_curve import FrictionCurve, friction_curve_speeds_ra
 
 from ..fmi.backend import FmuInstance, fmu_dir_for, read_coupling_table, unpacked_dir
 from ..fmi.build import build_fmus, fmu_version_info
-from ..fmi.variables import THERMAL_FMI_OUTPUTS, ball_variables, coupling_variables, curve_variable
+from ..fmi.variables import (MECHANICAL_FMU, THERMAL_FMI_OUTPUTS, THERMAL_FMU, ball_variables, coupling_variables,
+                             curve_variable)
 from ..scenario import Scenario
 from .fmu_parameters import check_embedded_rig, mechanical_parameters_fmi, scenario_rig_file, thermal_parameters_fmi
 from .inprocess import ConstantTemperatureThermal
@@ -111,8 +112,8 @@ def make_fmu_sides(scenario: Scenario, fmu_dir: Path | None = None) -> tuple[Any
     rig_file = scenario_rig_file(scenario)
     fmu_dir = Path(fmu_dir) if fmu_dir else fmu_dir_for(rig_file)
     paths = build_fmus(fmu_dir, rig_path=rig_file, fmi_version=scenario.fmu.fmi_version)
-    check_embedded_rig(scenario, paths["BallScrewMechanical"], rig_file)
-    table = read_coupling_table(paths["BallScrewMechanical"])
+    check_embedded_rig(scenario, paths[MECHANICAL_FMU], rig_file)
+    table = read_coupling_table(paths[MECHANICAL_FMU])
     counts = {c: len(table[c]) for c in COUPLING_COMPONENTS}
     nodes = {c: np.asarray(table[c], dtype=float).reshape(-1, 2) for c in COUPLING_COMPONENTS}
     curve_points = len(friction_curve_speeds_rad_s(scenario.rig_data))
@@ -120,11 +121,11 @@ def make_fmu_sides(scenario: Scenario, fmu_dir: Path | None = None) -> tuple[Any
     if const is not None:
         thermal: Any = ConstantTemperatureThermal(counts, const, scenario.initial_temperature_K)
     else:
-        inst = FmuInstance(paths["BallScrewThermal"], "thermal", unpacked_dir(paths["BallScrewThermal"]))
+        inst = FmuInstance(paths[THERMAL_FMU], "thermal", unpacked_dir(paths[THERMAL_FMU]))
         inst.set_parameters(thermal_parameters_fmi(scenario))
         inst.initialize(0.0, scenario.duration_s)
         thermal = FmuThermal(inst, counts, curve_points)
-    mech = FmuInstance(paths["BallScrewMechanical"], "mechanical", unpacked_dir(paths["BallScrewMechanical"]))
+    mech = FmuInstance(paths[MECHANICAL_FMU], "mechanical", unpacked_dir(paths[MECHANICAL_FMU]))
     mech.set_parameters(mechanical_parameters_fmi(scenario))
     mech.initialize(0.0, scenario.duration_s)
     mechanical = FmuMechanical(mech, counts, int(table.get("balls", scenario.rig_data.balls_total)), curve_points)

@@ -23,6 +23,7 @@ from ballscrew_rig.vocabulary import FMI_VERSIONS
 
 from ..output_folder import write_text_umask
 from .model_description import postprocess_model_description
+from .variables import MECHANICAL_FMU, THERMAL_FMU
 from .embedding import (
     OWN_PACKAGES,
     EmbeddingError,
@@ -32,8 +33,8 @@ from .embedding import (
 )
 
 FMU_SLAVES = {
-    2: {"BallScrewThermal": "ballscrew_thermal.fmi2_slave", "BallScrewMechanical": "ballscrew_mechanical.fmi2_slave"},
-    3: {"BallScrewThermal": "ballscrew_thermal.fmi3_slave", "BallScrewMechanical": "ballscrew_mechanical.fmi3_slave"},
+    2: {THERMAL_FMU: "ballscrew_thermal.fmi2_slave", MECHANICAL_FMU: "ballscrew_mechanical.fmi2_slave"},
+    3: {THERMAL_FMU: "ballscrew_thermal.fmi3_slave", MECHANICAL_FMU: "ballscrew_mechanical.fmi3_slave"},
 }
 """FMI version -> model identifier (= slave class name, the same in both versions) -> the module that
 defines the slave class."""

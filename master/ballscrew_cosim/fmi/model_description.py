@@ -13,7 +13,9 @@ from typing import Any, Callable
 
 from ballscrew_rig.units import KELVIN_OFFSET_K, RAD_S_TO_RPM
 
-NO_DIRECT_FEEDTHROUGH = ("BallScrewThermal",)
+from .variables import MECHANICAL_FMU, MECHANICAL_OUTPUT_FMI, THERMAL_FMU
+
+NO_DIRECT_FEEDTHROUGH = (THERMAL_FMU,)
 """FMUs whose outputs depend on no input of the same step (``dependencies=""``)."""
 GUID_FILE = "resources/model_guid.txt"
 TOKEN_ATTRIBUTE = {2: "guid", 3: "instantiationToken"}
@@ -36,10 +38,10 @@ UNIT_DEFINITIONS = {
     "1": ({}, []),
 }
 DEFAULT_DISPLAY = {"K": "degC", "rad/s": "rpm", "rad": "deg", "Pa": "MPa"}
-DISPLAY_OVERRIDES = {("m", "displacement"): "um"}
+DISPLAY_OVERRIDES = {("m", MECHANICAL_OUTPUT_FMI["displacement_m"]): "um"}
 """(unit, variable name) -> display unit where it is not the unit's default (lengths: mm)."""
-DEFAULT_EXPERIMENT = {"BallScrewThermal": {"startTime": "0", "stopTime": "10800", "stepSize": "1"},
-                      "BallScrewMechanical": {"startTime": "0", "stopTime": "10800", "stepSize": "300"}}
+DEFAULT_EXPERIMENT = {THERMAL_FMU: {"startTime": "0", "stopTime": "10800", "stepSize": "1"},
+                      MECHANICAL_FMU: {"startTime": "0", "stopTime": "10800", "stepSize": "300"}}
 
 
 

@@ -18,7 +18,8 @@ from ballscrew_rig.fmi_variables import THERMAL_CYCLE_OUTPUTS
 from ballscrew_rig.vocabulary import SENSOR_NAMES
 
 from ..output_folder import is_no_space, no_space_error
-from .variables import MECHANICAL_OUTPUT_FMI, FloatVariable, coupling_variables, curve_variable
+from .calls import FloatVariable
+from .variables import MECHANICAL_FMU, MECHANICAL_OUTPUT_FMI, THERMAL_FMU, coupling_variables, curve_variable
 
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -27,7 +28,7 @@ NS = {
     "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
 }
 THERMAL, MECHANICAL = "thermal", "mechanical"
-FMU_NAMES = {THERMAL: "BallScrewThermal", MECHANICAL: "BallScrewMechanical"}
+FMU_NAMES = {THERMAL: THERMAL_FMU, MECHANICAL: MECHANICAL_FMU}
 PARAMETER_SET = "scenario"
 SENSORS = list(SENSOR_NAMES)
 OBSERVED_OUTPUTS = {THERMAL: SENSORS,

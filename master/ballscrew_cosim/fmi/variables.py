@@ -10,6 +10,9 @@ from ballscrew_rig.vocabulary import COUPLING_COMPONENTS, SENSOR_NAMES
 
 from .calls import FloatVariable
 
+THERMAL_FMU, MECHANICAL_FMU = "BallScrewThermal", "BallScrewMechanical"
+"""Model identifiers (and file stems) of the two FMUs."""
+
 THERMAL_FMI_OUTPUTS = {name: name for name in SENSOR_NAMES}
 THERMAL_FMI_OUTPUTS.update({key: fmi for fmi, key, _, _ in THERMAL_SCALAR_OUTPUTS})
 """Key of ``ThermalModel.outputs()`` -> FMI variable of the thermal FMU."""
