@@ -77,15 +77,14 @@ Setter = Callable[[Any], int]
 class FmiCalls:
     """The co-simulation calls of one instance (FMPy's FMU2Slave / FMU3Slave); statuses are returned
     (hot calls) or raised as FMPy's FMICallException (the rest), and ``FmuInstance`` checks them.
-    A subclass gives :attr:`NAMES`, :attr:`METHODS`, :attr:`START_TYPES`, the instantiation, the
-    initialisation, :meth:`_refs` and :meth:`do_step`."""
+    A subclass gives :attr:`NAMES`, :attr:`START_TYPES`, the instantiation, the initialisation,
+    :meth:`_refs` and :meth:`do_step`."""
 
     NAMES: ClassVar[dict[str, str]]
-    """The FMI function behind each method (for messages; ``get_real`` / ``set_real`` also for the call)."""
-    METHODS: ClassVar[dict[str, str]]
-    """The FMPy slave method behind each of ``get_integer``, ``get_state``, ... ."""
-    START_TYPES: ClassVar[dict[str, tuple[str, type]]]
-    """FMI type of a start value -> (FMPy setter, Python type); other types: a string."""
+    """The FMI function behind each method: for messages, for the hot calls, and (without the
+    ``fmi2`` / ``fmi3`` prefix, first letter lower case) the FMPy slave method of the others."""
+    START_TYPES: ClassVar[dict[str, type]]
+    """FMI type of a start value -> Python type, set with FMPy's ``set<type>``; other types: a string."""
 
     def __init__(self, md: Any, fmu: Any) -> None:
         self.variables = {v.name: v for v in md.modelVariables}
@@ -94,11 +93,13 @@ class FmiCalls:
         self._component = fmu.component
 
     def _method(self, key: str) -> Callable[..., Any]:
-        return getattr(self.fmu, self.METHODS[key])
+        """FMPy's method for ``NAMES[key]``: ``fmi2GetFMUstate`` -> ``getFMUstate``."""
+        name = self.NAMES[key][len("fmi2"):]
+        return getattr(self.fmu, name[0].lower() + name[1:])
 
     def set_start(self, var: Any, value: Any) -> None:
-        method, kind = self.START_TYPES.get(var.type, ("setString", str))
-        getattr(self.fmu, method)([var.valueReference], [kind(value)])
+        kind = self.START_TYPES.get(var.type)
+        getattr(self.fmu, f"set{var.type}" if kind else "setString")([var.valueReference], [(kind or str)(value)])
 
     def _refs(self, variables: list[FloatVariable]) -> tuple[Any, tuple[int, ...], int]:
         """(value references, the count arguments of the get/set call: ``nvr`` and, FMI 3, ``nValues``,
@@ -157,14 +158,9 @@ class Fmi2Calls(FmiCalls):
     NAMES: ClassVar[dict[str, str]] = {
         "instantiate": "fmi2Instantiate", "set_real": "fmi2SetReal", "get_real": "fmi2GetReal",
         "get_integer": "fmi2GetInteger", "do_step": "fmi2DoStep", "get_state": "fmi2GetFMUstate",
-        "set_state": "fmi2SetFMUstate", "serialize_state": "fmi2SerializeFMUstate",
+        "set_state": "fmi2SetFMUstate", "free_state": "fmi2FreeFMUstate", "serialize_state": "fmi2SerializeFMUstate",
         "deserialize_state": "fmi2DeSerializeFMUstate"}
-    METHODS: ClassVar[dict[str, str]] = {
-        "get_integer": "getInteger", "get_state": "getFMUstate", "set_state": "setFMUstate",
-        "free_state": "freeFMUstate", "serialize_state": "serializeFMUstate",
-        "deserialize_state": "deSerializeFMUstate"}
-    START_TYPES: ClassVar[dict[str, tuple[str, type]]] = {
-        "Real": ("setReal", float), "Integer": ("setInteger", int), "Boolean": ("setBoolean", bool)}
+    START_TYPES: ClassVar[dict[str, type]] = {"Real": float, "Integer": int, "Boolean": bool}
 
     def __init__(self, md: Any, unzip_dir: Path, instance_name: str, log: LogCollector) -> None:
         from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
@@ -201,14 +197,9 @@ class Fmi3Calls(FmiCalls):
     NAMES: ClassVar[dict[str, str]] = {
         "instantiate": "fmi3InstantiateCoSimulation", "set_real": "fmi3SetFloat64", "get_real": "fmi3GetFloat64",
         "get_integer": "fmi3GetInt32", "do_step": "fmi3DoStep", "get_state": "fmi3GetFMUState",
-        "set_state": "fmi3SetFMUState", "serialize_state": "fmi3SerializeFMUState",
+        "set_state": "fmi3SetFMUState", "free_state": "fmi3FreeFMUState", "serialize_state": "fmi3SerializeFMUState",
         "deserialize_state": "fmi3DeserializeFMUState"}
-    METHODS: ClassVar[dict[str, str]] = {
-        "get_integer": "getInt32", "get_state": "getFMUState", "set_state": "setFMUState",
-        "free_state": "freeFMUState", "serialize_state": "serializeFMUState",
-        "deserialize_state": "deserializeFMUState"}
-    START_TYPES: ClassVar[dict[str, tuple[str, type]]] = {
-        "Float64": ("setFloat64", float), "Int32": ("setInt32", int), "Boolean": ("setBoolean", bool)}
+    START_TYPES: ClassVar[dict[str, type]] = {"Float64": float, "Int32": int, "Boolean": bool}
 
     def __init__(self, md: Any, unzip_dir: Path, instance_name: str, log: LogCollector) -> None:
         from fmpy.fmi3 import FMU3Slave
