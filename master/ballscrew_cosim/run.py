@@ -114,9 +114,9 @@ def _calibration(scenario: Scenario, calibration_result: Path | str | None) -> A
         calibration_result = scenario.calibration_result_path
     if calibration_result is None:
         return None
-    from .coupling.sides import mechanical_rig
     from .calibration.mechanical.prediction_band import check_rig_carries_calibration
     from .calibration.mechanical.result_file import load_calibration_result
+    from .coupling.scenario_inputs import mechanical_rig
 
     calibration = load_calibration_result(calibration_result)
     check_rig_carries_calibration(mechanical_rig(scenario), calibration, f"scenario '{scenario.name}'",

@@ -20,7 +20,7 @@ from ballscrew_rig import UserInputError
 from ballscrew_rig.overlay import get_value
 
 from ...coupling.master import mechanics_speed_rad_s
-from ...coupling.sides import mechanical_options, mechanical_rig
+from ...coupling.scenario_inputs import mechanical_options, mechanical_rig
 from .fit import RELATIVE_STEP, MechanicalProblem
 from .result_file import Calibration, file_sha256
 
