@@ -323,7 +323,7 @@ def _write_plan(sweep: Sweep, out_dir: Path) -> None:
 
 def _build_fmus_for(todo: list[PlannedRun]) -> None:
     """Build the FMUs the runs need (their rig: backend ``fmu`` has no rig axes, so one rig; each FMI
-    version they ask for) where the workers' :func:`ballscrew_cosim.fmi.backend.make_fmu_sides` looks."""
+    version they ask for) where the workers' :func:`ballscrew_cosim.coupling.fmu_sides.make_fmu_sides` looks."""
     from ..fmi.backend import fmu_dir_for
     from ..fmi.build import build_fmus
 
