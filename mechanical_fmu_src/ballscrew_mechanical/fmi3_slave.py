@@ -2,12 +2,12 @@
 
 The model, its variables and its lifecycle are :class:`ballscrew_mechanical.fmu_adapter.MechanicalAdapter`
 (see that module's docstring), the same as behind the FMI 2.0 slave (``fmi2_slave``);
-:class:`ballscrew_rig.fmi3_guard.GuardedSlave3` registers its variables (an array as one Float64
+:class:`ballscrew_slave.guard_fmi3.GuardedSlave3` registers its variables (an array as one Float64
 with a fixed dimension: ``spindle.T``, ``ball.normal_force`` ...) and owns the FMI call rules.
 """
 from __future__ import annotations
 
-from ballscrew_rig.fmi3_guard import GuardedSlave3
+from ballscrew_slave.guard_fmi3 import GuardedSlave3
 
 from .fmu_adapter import MechanicalAdapter
 

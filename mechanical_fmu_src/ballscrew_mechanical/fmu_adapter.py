@@ -33,7 +33,7 @@ return a non-OK status (fmiDiscard) with an error log message. A solve that fail
 a temperature <= 0 K, a nut outside its travel) logs an error, sets every output to NaN and
 ``solver_status`` to 1; the next valid inputs solve again. A parameter that cannot initialise the
 model fails ``fmiExitInitializationMode``, and a fixed parameter set after initialisation fails its
-``fmiSet*``, each with one message (the front ends, :mod:`ballscrew_rig.fmi_front`: the call is
+``fmiSet*``, each with one message (the front ends, :mod:`ballscrew_slave.rules`: the call is
 refused with fmiError).
 """
 from __future__ import annotations
@@ -44,9 +44,6 @@ from pathlib import Path
 from typing import get_args
 
 import numpy as np
-from ballscrew_rig.fmi_adapter import FmuModelAdapter, Logger
-from ballscrew_rig.fmi_spec import VariableSpec
-from ballscrew_rig.fmi_variables import BALL_OUTPUTS
 from ballscrew_rig.friction_curve import (
     FRICTION_CURVE_VARIABLE,
     friction_curve_speeds_rad_s,
@@ -60,6 +57,9 @@ from ballscrew_rig.vocabulary import (
     LoadJob,
     MappingMethod,
 )
+from ballscrew_slave.adapter import FmuModelAdapter, Logger
+from ballscrew_slave.spec import VariableSpec
+from ballscrew_slave.variables import BALL_OUTPUTS
 
 _PRISTINE_MODELS: dict[tuple, object] = {}
 """Never-solved models by (rig, options): a new instance gets a deep copy instead of assembling the

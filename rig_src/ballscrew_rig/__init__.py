@@ -1,10 +1,7 @@
 """Shared description of the WZL ball-screw test rig and its operation.
 
 Both model packages (``ballscrew_thermal``, ``ballscrew_mechanical``) and the master read the
-rig through this package, so they agree on every number. It depends on pydantic and PyYAML only
-(the FMI front ends ``fmi2_guard`` and ``fmi3_guard`` also on pythonfmu and pythonfmu3; the model
-adapters' base ``fmi_adapter``, the variable table ``fmi_spec`` and the shared call rules
-``fmi_front`` need neither).
+rig through this package, so they agree on every number. It depends on pydantic and PyYAML only.
 """
 from .cycle import PendulumCycle
 from .rig import Rig, ThermalParameterSet, default_rig_path, load_rig

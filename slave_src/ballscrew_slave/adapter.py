@@ -1,9 +1,9 @@
 """The model side of an FMU, shared by its FMI 2.0 and FMI 3.0 front ends (pythonfmu-free).
 
 An FMU of this project is one :class:`FmuModelAdapter` subclass (the model, its variables as
-:class:`~ballscrew_rig.fmi_spec.VariableSpec` objects, its lifecycle) behind two thin front ends:
-:class:`ballscrew_rig.fmi2_guard.GuardedSlave` (pythonfmu, FMI 2.0) and
-:class:`ballscrew_rig.fmi3_guard.GuardedSlave3` (pythonfmu3, FMI 3.0). The front ends own everything
+:class:`~ballscrew_slave.spec.VariableSpec` objects, its lifecycle) behind two thin front ends:
+:class:`ballscrew_slave.guard.GuardedSlave` (pythonfmu, FMI 2.0) and
+:class:`ballscrew_slave.guard_fmi3.GuardedSlave3` (pythonfmu3, FMI 3.0). The front ends own everything
 about the FMI calls (value references, types, causality, the refusal variable, the time check,
 serialisation); the adapter never sees a value reference and never imports an FMI library.
 """
@@ -13,8 +13,9 @@ import json
 from collections.abc import Callable
 from pathlib import Path
 
-from .fmi_spec import VariableSpec
-from .rig import load_rig_cached
+from ballscrew_rig.rig import load_rig_cached
+
+from .spec import VariableSpec
 
 Logger = Callable[[str, bool], None]
 """``log(message, is_error)``: the front end's FMI logger (errors always reach the host)."""

@@ -2,10 +2,10 @@
 
 ``class BallScrewThermal(GuardedSlave): ADAPTER = ThermalAdapter`` is a whole FMI 2.0 co-simulation
 slave: :class:`GuardedSlave` registers ``fmi_call_refused`` (value reference 0), then every
-:class:`~ballscrew_rig.fmi_spec.VariableSpec` of the adapter in order, an array spec as one scalar
+:class:`~ballscrew_slave.spec.VariableSpec` of the adapter in order, an array spec as one scalar
 per element (``spindle.T[1]`` ...). The call rules (refused calls with fmi2Error, Discard for steps
-that cannot run, the FMU state) are :class:`ballscrew_rig.fmi_front.FrontEndRules`, shared with the
-FMI 3.0 front end (:mod:`ballscrew_rig.fmi3_guard`).
+that cannot run, the FMU state) are :class:`ballscrew_slave.rules.FrontEndRules`, shared with the
+FMI 3.0 front end (:mod:`ballscrew_slave.guard_fmi3`).
 """
 from __future__ import annotations
 
@@ -22,7 +22,7 @@ from pythonfmu import (
 )
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
-from .fmi_front import (
+from .rules import (
     REFUSAL_VALUE_REFERENCE,
     REFUSAL_VARIABLE,
     TIME_RELATIVE_TOLERANCE,

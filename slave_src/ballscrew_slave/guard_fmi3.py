@@ -3,11 +3,11 @@
 ``class BallScrewThermal(GuardedSlave3): ADAPTER = ThermalAdapter`` is a whole FMI 3.0 co-simulation
 slave: :class:`GuardedSlave3` registers ``fmi_call_refused`` (Int32, value reference 0), the
 independent variable ``time`` (value reference 1), then every
-:class:`~ballscrew_rig.fmi_spec.VariableSpec` of the adapter in order, an array spec as ONE Float64
+:class:`~ballscrew_slave.spec.VariableSpec` of the adapter in order, an array spec as ONE Float64
 with a fixed dimension (``<Dimension start="576"/>``): a host reads all coupling temperatures of a
 component with one fmi3GetFloat64 of one value reference. The call rules are
-:class:`ballscrew_rig.fmi_front.FrontEndRules`, shared with the FMI 2.0 front end
-(:mod:`ballscrew_rig.fmi2_guard`).
+:class:`ballscrew_slave.rules.FrontEndRules`, shared with the FMI 2.0 front end
+(:mod:`ballscrew_slave.guard`).
 
 What pythonfmu3 0.3.4 does differently from FMI 3.0, and what this front end does about it:
 
@@ -33,14 +33,14 @@ from pythonfmu3 import (
 )
 from pythonfmu3.enums import Fmi3Initial
 
-from .fmi_front import (
+from .rules import (
     REFUSAL_VALUE_REFERENCE,
     REFUSAL_VARIABLE,
     REFUSED_VALUE,
     Entry,
     FrontEndRules,
 )
-from .fmi_spec import FMI3_TYPE_NAMES, VariableSpec
+from .spec import FMI3_TYPE_NAMES, VariableSpec
 
 __all__ = ["REFUSAL_VALUE_REFERENCE", "TIME_VALUE_REFERENCE", "GuardedSlave3"]
 

@@ -32,8 +32,8 @@ A step that cannot run (before initialisation, a step size that is not finite an
 adapter's ``advance`` rejects, e.g. a non-finite input) returns fmiDiscard with an error message;
 the instance stays usable.
 
-The model lives in the adapter (:class:`ballscrew_rig.fmi_adapter.FmuModelAdapter`); a front end
-maps value references to its :class:`~ballscrew_rig.fmi_spec.VariableSpec` objects: FMI 2 one value
+The model lives in the adapter (:class:`ballscrew_slave.adapter.FmuModelAdapter`); a front end
+maps value references to its :class:`~ballscrew_slave.spec.VariableSpec` objects: FMI 2 one value
 reference per array element, FMI 3 one per spec.
 """
 from __future__ import annotations
@@ -46,8 +46,8 @@ from typing import ClassVar
 
 import numpy as np
 
-from .fmi_adapter import FmuModelAdapter
-from .fmi_spec import VariableSpec
+from .adapter import FmuModelAdapter
+from .spec import VariableSpec
 
 REFUSAL_VARIABLE = "fmi_call_refused"
 REFUSAL_VALUE_REFERENCE = 0
@@ -102,7 +102,7 @@ class Entry:
 
 
 class FrontEndRules:
-    """The rules of :mod:`ballscrew_rig.fmi_front` for a front end that mixes this class into its
+    """The rules of :mod:`ballscrew_slave.rules` for a front end that mixes this class into its
     pythonfmu(3) slave class. The front end sets ``FUNCTION_PREFIX`` ("fmi2"/"fmi3"), ``TYPE_NAME``
     (kind -> FMI type name in function names), implements :meth:`_log_message` and calls
     :meth:`_start_rules` after registering its variables."""

@@ -1,9 +1,9 @@
 """The FMI variables of an FMU, declared once for both FMI front ends (pythonfmu-free).
 
-A model adapter (:class:`ballscrew_rig.fmi_adapter.FmuModelAdapter`) lists its variables as
-:class:`VariableSpec` objects. The FMI 3.0 front end (:mod:`ballscrew_rig.fmi3_guard`) registers each
+A model adapter (:class:`ballscrew_slave.adapter.FmuModelAdapter`) lists its variables as
+:class:`VariableSpec` objects. The FMI 3.0 front end (:mod:`ballscrew_slave.guard_fmi3`) registers each
 spec as one variable, an array spec as one Float64 with a fixed dimension; the FMI 2.0 front end
-(:mod:`ballscrew_rig.fmi2_guard`) registers an array spec as one scalar per element, named by
+(:mod:`ballscrew_slave.guard`) registers an array spec as one scalar per element, named by
 :attr:`VariableSpec.element_name` (``spindle.T[1]`` ...). The names, units and descriptions a host
 sees therefore come from one table in either version.
 """

@@ -32,7 +32,7 @@ def _expected_arrays(rig) -> dict[str, dict[str, tuple[int, str]]]:
     table, the rig's friction-curve speeds and ball count, and the mechanical model's beam elements
     (interfaces_14.md §4), none of them read from the FMU."""
     from ballscrew_mechanical import MechanicalModel, MechanicalOptions
-    from ballscrew_rig.fmi_variables import BALL_OUTPUTS
+    from ballscrew_slave.variables import BALL_OUTPUTS
     from ballscrew_rig.friction_curve import friction_curve_speeds_rad_s
     from ballscrew_rig.vocabulary import COUPLING_COMPONENTS
     from ballscrew_thermal import coupling_node_table
@@ -170,7 +170,7 @@ def test_embedded_front_end_and_requirements(fmi3_fmus, tmp_path):
             requirements = zf.read("resources/requirements.txt").decode()
         (tmp_path / f"{entry}.py").write_text(text)
         assert get_class_name(tmp_path / f"{entry}.py") == name
-        assert f"resources/{entry}_src/ballscrew_rig/fmi3_guard.py" in names
+        assert f"resources/{entry}_src/ballscrew_slave/guard_fmi3.py" in names
         assert not any(n.endswith("fmi2_guard.py") for n in names)
         assert "resources/pythonfmu3/fmi3slave.py" in names
         assert "pythonfmu" not in requirements and "numpy>=" in requirements
@@ -212,9 +212,9 @@ def test_rebuilt_only_when_stale_and_versions_independent(fmi3_fmus, tmp_path, r
     # each version's hash covers its own front end and slave modules
     modules3 = set().union(*(m for m in fmu_build.embedded_files(3).values()))
     modules2 = set().union(*(m for m in fmu_build.embedded_files(2).values()))
-    assert {"ballscrew_rig.fmi3_guard", "ballscrew_thermal.fmi3_slave", "ballscrew_mechanical.fmi3_slave"} <= modules3
-    assert not modules3 & {"ballscrew_rig.fmi2_guard", "ballscrew_thermal.fmi2_slave"}
-    assert "ballscrew_rig.fmi2_guard" in modules2 and "ballscrew_rig.fmi3_guard" not in modules2
+    assert {"ballscrew_slave.guard_fmi3", "ballscrew_thermal.fmi3_slave", "ballscrew_mechanical.fmi3_slave"} <= modules3
+    assert not modules3 & {"ballscrew_slave.guard", "ballscrew_thermal.fmi2_slave"}
+    assert "ballscrew_slave.guard" in modules2 and "ballscrew_slave.guard_fmi3" not in modules2
 
 
 def test_cli_fmi_version(tmp_path, capsys):

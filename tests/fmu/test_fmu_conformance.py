@@ -93,7 +93,7 @@ def test_wrong_or_null_guid_is_refused_naming_both(script_driver, unpacked_fmus,
 @pytest.mark.parametrize("name", FMU_NAMES)
 def test_step_must_start_at_the_fmu_time(script_driver, unpacked_fmus, name):
     """FMI 2.0 §4.2.2: the communication point of a step is the previous one plus its step size.
-    Accepted within the relative tolerance 1e-9 of max(|t|, h) (ballscrew_rig.fmi2_guard)."""
+    Accepted within the relative tolerance 1e-9 of max(|t|, h) (ballscrew_slave.guard)."""
     fmu = unpacked_fmus[name]
     script = [f"instantiate {fmu.guid}", "setup 10", "enter", "exit",
               ("step 0 1", ERROR),             # the start time is 10

@@ -13,7 +13,7 @@ import pickle
 import numpy as np
 import pytest
 from ballscrew_rig import default_rig_path, load_rig
-from ballscrew_rig.fmi_variables import BALL_OUTPUTS
+from ballscrew_slave.variables import BALL_OUTPUTS
 from ballscrew_rig.friction_curve import friction_curve_speeds_rad_s
 from ballscrew_rig.vocabulary import COUPLING_COMPONENTS
 

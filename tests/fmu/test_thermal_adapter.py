@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from ballscrew_cosim.fmi.build import UNIT_DEFINITIONS, coupling_table_json
 from ballscrew_rig import PendulumCycle
-from ballscrew_rig.fmi_variables import THERMAL_PARAMETERS, THERMAL_SCALAR_OUTPUTS
+from ballscrew_slave.variables import THERMAL_PARAMETERS, THERMAL_SCALAR_OUTPUTS
 from ballscrew_rig.friction_curve import (
     FRICTION_CURVE_VARIABLE,
     FrictionCurve,

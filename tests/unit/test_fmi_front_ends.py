@@ -3,7 +3,7 @@
 A toy adapter (a first-order lag per array element, y' = (u - y) / tau, stepped exactly) is driven
 in Python through the FMI 2.0 front end (pythonfmu) and the FMI 3.0 front end (pythonfmu3) the way
 their C wrappers call them. Oracles: the closed-form solution y(t) = u + (y0 - u) exp(-t / tau),
-the spec table (names, sizes, causalities), and each rule of ``ballscrew_rig.fmi_front``.
+the spec table (names, sizes, causalities), and each rule of ``ballscrew_slave.rules``.
 """
 from __future__ import annotations
 
@@ -14,11 +14,11 @@ import shutil
 import numpy as np
 import pytest
 
-from ballscrew_rig.fmi2_guard import GuardedSlave
-from ballscrew_rig.fmi3_guard import TIME_VALUE_REFERENCE, GuardedSlave3
-from ballscrew_rig.fmi_adapter import FmuModelAdapter
-from ballscrew_rig.fmi_front import REFUSAL_VALUE_REFERENCE
-from ballscrew_rig.fmi_spec import VariableSpec, unit_of
+from ballscrew_slave.guard import GuardedSlave
+from ballscrew_slave.guard_fmi3 import TIME_VALUE_REFERENCE, GuardedSlave3
+from ballscrew_slave.adapter import FmuModelAdapter
+from ballscrew_slave.rules import REFUSAL_VALUE_REFERENCE
+from ballscrew_slave.spec import VariableSpec, unit_of
 from ballscrew_rig.paths import shipped_rigs
 
 N = 5

@@ -1,15 +1,15 @@
 """The thermal FMU's model adapter: its FMI variables and lifecycle, once for FMI 2.0 and FMI 3.0.
 
-:class:`ThermalAdapter` declares the variables (:class:`~ballscrew_rig.fmi_spec.VariableSpec`) and
+:class:`ThermalAdapter` declares the variables (:class:`~ballscrew_slave.spec.VariableSpec`) and
 drives the physics, ``ballscrew_thermal.ThermalModel`` (embedded in the FMU's resources with
 ``ballscrew_rig``, the rig file ``rig.yaml`` and the coupling-node table ``coupling_nodes.json``).
 It imports no FMI library: the front ends ``ballscrew_thermal.fmi2_slave`` (pythonfmu,
-:class:`ballscrew_rig.fmi2_guard.GuardedSlave`) and ``ballscrew_thermal.fmi3_slave`` (pythonfmu3,
-:class:`ballscrew_rig.fmi3_guard.GuardedSlave3`) expose it. In FMI 2 an array variable is one scalar
+:class:`ballscrew_slave.guard.GuardedSlave`) and ``ballscrew_thermal.fmi3_slave`` (pythonfmu3,
+:class:`ballscrew_slave.guard_fmi3.GuardedSlave3`) expose it. In FMI 2 an array variable is one scalar
 per element (``spindle.T[1]`` ...), in FMI 3 one Float64 array (``spindle.T``). Units: SI, one per
 Real variable (declared in modelDescription.xml by ``ballscrew build-fmus``).
 
-Robustness (the front ends, :mod:`ballscrew_rig.fmi2_guard` and :mod:`ballscrew_rig.fmi3_guard`): a
+Robustness (the front ends, :mod:`ballscrew_slave.guard` and :mod:`ballscrew_slave.guard_fmi3`): a
 non-finite input (the friction-curve torques included, in both modes), a step <= 0, a step of more
 than :data:`MAX_INCREMENTS_PER_STEP` internal increments or a step before initialisation makes
 ``DoStep`` return Discard with an error log message; the instance
@@ -43,14 +43,14 @@ from pathlib import Path
 
 import numpy as np
 from ballscrew_rig import PendulumCycle
-from ballscrew_rig.fmi_adapter import FmuModelAdapter, Logger
-from ballscrew_rig.fmi_spec import VariableSpec
-from ballscrew_rig.fmi_variables import THERMAL_PARAMETERS, THERMAL_SCALAR_OUTPUTS
 from ballscrew_rig.friction_curve import FRICTION_CURVE_VARIABLE, FrictionCurve
 from ballscrew_rig.rig import load_rig_cached as load_rig
 from ballscrew_rig.units import RPM_TO_RAD_S
 from ballscrew_rig.vocabulary import COUPLING_COMPONENTS as COMPONENTS
 from ballscrew_rig.vocabulary import SENSOR_NAMES
+from ballscrew_slave.adapter import FmuModelAdapter, Logger
+from ballscrew_slave.spec import VariableSpec
+from ballscrew_slave.variables import THERMAL_PARAMETERS, THERMAL_SCALAR_OUTPUTS
 
 _MODEL_POOL: dict[tuple, list] = {}
 """Built models of terminated instances, by (rig, parameters, increment, initial temperature).

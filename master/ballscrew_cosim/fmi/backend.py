@@ -21,9 +21,9 @@ from typing import Any, Callable, ClassVar, Sequence
 
 import numpy as np
 
-from ballscrew_rig.fmi_variables import BALL_OUTPUTS, THERMAL_SCALAR_OUTPUTS
+from ballscrew_slave.variables import BALL_OUTPUTS, THERMAL_SCALAR_OUTPUTS
 from ballscrew_rig.friction_curve import FRICTION_CURVE_VARIABLE, FrictionCurve, friction_curve_speeds_rad_s
-from ballscrew_rig.fmi_variables import THERMAL_PARAMETERS as THERMAL_PARAMETER_TABLE
+from ballscrew_slave.variables import THERMAL_PARAMETERS as THERMAL_PARAMETER_TABLE
 from ballscrew_rig.vocabulary import SENSOR_NAMES
 
 from ..coupling.protocol import BALL_QUANTITIES, COUPLING_COMPONENTS, MechanicalResult, SolverFailure

@@ -336,7 +336,7 @@ def _stage(name: str, stage: Path, rig_path: Path, table_json: str, digest: str,
 def _build_one(name: str, work: Path, rig_path: Path, table_json: str, digest: str, fmi_version: int) -> Path:
     import importlib
 
-    from ballscrew_rig.fmi_spec import unit_of
+    from ballscrew_slave.spec import unit_of
 
     from .native import install_native_loader
 

@@ -16,7 +16,7 @@ import re
 import sys
 from pathlib import Path
 
-OWN_PACKAGES = ("ballscrew_rig", "ballscrew_thermal", "ballscrew_mechanical")
+OWN_PACKAGES = ("ballscrew_rig", "ballscrew_slave", "ballscrew_thermal", "ballscrew_mechanical")
 """The project's packages an FMU may embed (vendored under a per-build name)."""
 EMBEDDED_BY_PYTHONFMU = ("pythonfmu", "pythonfmu3")
 """Packages the FMU builders copy into every FMU's resources themselves (pythonfmu for FMI 2.0,

@@ -96,7 +96,7 @@ def compile_loader(target: Path, fmi_version: FmiVersion = 2) -> None:
     if not (include / "Python.h").is_file():
         raise RuntimeError(f"building the FMUs' native loader needs the Python headers: no {include / 'Python.h'} "
                            "(install the Python development package)")
-    from ballscrew_rig.fmi_front import (
+    from ballscrew_slave.rules import (
         REFUSAL_VALUE_REFERENCE,
         REFUSAL_VARIABLE,
         TIME_RELATIVE_TOLERANCE,

@@ -30,7 +30,7 @@
  *     messages only with loggingOn / fmi2SetDebugLogging(on). pythonfmu passes each message as the
  *     format string, so a '%' in it broke printf-style loggers: the loader doubles every '%'.
  *   - A refused call (the slave sets the Integer REFUSAL_VALUE_REFERENCE, see
- *     ballscrew_rig/fmi2_guard.py) returns fmi2Error: read after fmi2ExitInitializationMode,
+ *     ballscrew_slave/guard.py) returns fmi2Error: read after fmi2ExitInitializationMode,
  *     fmi2Set*, fmi2Get* and fmi2DoStep, the calls a slave can refuse (an unknown value reference
  *     or a variable of another type, a step at the wrong time, a step with non-finite outputs...).
  *   - fmi2Instantiate checks the GUID against the FMU's (read once from resources/model_guid.txt,
@@ -43,7 +43,7 @@
  *     one the loader never returned), fmi2FreeInstance twice included, returns fmi2Error (or
  *     nothing) with a message on stderr; pythonfmu never sees it (it would work on freed memory).
  *   - fmi2DeSerializeFMUstate of bytes that are not a state of the FMU is refused by the slave
- *     (ballscrew_rig/fmi_front.py: it returns a placeholder and the reason), which the loader frees:
+ *     (ballscrew_slave/rules.py: it returns a placeholder and the reason), which the loader frees:
  *     fmi2Error, the host's FMU-state pointer unchanged, the instance usable (a state saved before
  *     can be restored). fmi2SetFMUstate is refusable too.
  *   - Messages longer than LOG_MESSAGE_LIMIT bytes are cut at a UTF-8 character boundary (FMPy's
@@ -90,7 +90,7 @@ typedef struct {
 } fmi2CallbackFunctions;
 
 #ifndef REFUSAL_VALUE_REFERENCE
-#error "compile with -DREFUSAL_VALUE_REFERENCE=<vr> (ballscrew_rig.fmi2_guard.REFUSAL_VALUE_REFERENCE)"
+#error "compile with -DREFUSAL_VALUE_REFERENCE=<vr> (ballscrew_slave.guard.REFUSAL_VALUE_REFERENCE)"
 #endif
 
 /* Argument checks of the forwarders: a message if pythonfmu must not get these arguments, else NULL. */

@@ -63,11 +63,11 @@
  *     included, would make pythonfmu3 work on freed memory: the loader keeps the instances it hands
  *     out in a set (loader_common.h) and refuses any other with fmi3Error and a message on stderr.
  *   - fmi3DeserializeFMUState of bytes that are not a state of the FMU: the slave refuses it
- *     (ballscrew_rig/fmi_front.py: a placeholder and the reason, never a Python exception, which
+ *     (ballscrew_slave/rules.py: a placeholder and the reason, never a Python exception, which
  *     would lose the instance); the loader frees the placeholder and leaves the host's state as it
  *     was, so a state saved before can still be restored.
  *   - A refused call (the slave sets its Int32 variable REFUSAL_VARIABLE, see
- *     ballscrew_rig/fmi3_guard.py) returns fmi3Error: read after fmi3EnterInitializationMode,
+ *     ballscrew_slave/guard_fmi3.py) returns fmi3Error: read after fmi3EnterInitializationMode,
  *     fmi3ExitInitializationMode, fmi3Get* / fmi3Set*, fmi3DoStep and the FMU-state calls.
  * Any failure to load makes fmi3InstantiateCoSimulation log the reason and return NULL.
  */
@@ -88,7 +88,7 @@
 #define MAX_VALUE_REFERENCE 10000000u
 
 #if !defined(REFUSAL_VARIABLE) || !defined(TIME_RELATIVE_TOLERANCE)
-#error "compile with -DREFUSAL_VARIABLE='\"<name>\"' -DTIME_RELATIVE_TOLERANCE=<tol> (ballscrew_rig.fmi_front)"
+#error "compile with -DREFUSAL_VARIABLE='\"<name>\"' -DTIME_RELATIVE_TOLERANCE=<tol> (ballscrew_slave.rules)"
 #endif
 
 /* ---- the FMU's variables (resources/VARIABLES_FILE) ---- */
@@ -167,7 +167,7 @@ static int read_variables(const char *folder) {
             return 0;
         }
     }
-    return fail("%s has no scalar Int32 variable %s (the refusal variable of ballscrew_rig.fmi3_guard)", file,
+    return fail("%s has no scalar Int32 variable %s (the refusal variable of ballscrew_slave.guard_fmi3)", file,
                 REFUSAL_VARIABLE);
 }
 
