@@ -1,18 +1,14 @@
-"""FMI 3.0 co-simulation slave of the mechanical model (pythonfmu3): the front end only.
-
-The model, its variables and its lifecycle are :class:`ballscrew_mechanical.fmu_adapter.MechanicalAdapter`
-(see that module's docstring), the same as behind the FMI 2.0 slave (``fmi2_slave``);
-:class:`ballscrew_slave.guard_fmi3.GuardedSlave3` registers its variables (an array as one Float64
-with a fixed dimension: ``spindle.T``, ``ball.normal_force`` ...) and owns the FMI call rules.
+"""FMI 3.0 co-simulation slave of the mechanical model (pythonfmu3): the front end
+:func:`ballscrew_slave.guard.guarded_slave` over :class:`MechanicalAdapter` (its module documents the variables).
 """
 from __future__ import annotations
 
-from ballscrew_slave.guard_fmi3 import GuardedSlave3
+from ballscrew_slave.guard import guarded_slave
 
 from .fmu_adapter import MechanicalAdapter
 
 
-class BallScrewMechanical(GuardedSlave3):
+class BallScrewMechanical(guarded_slave(3)):
     """Beam / Hertz-contact model of the ball-screw nut system as an FMI 3.0 co-simulation slave."""
 
     ADAPTER = MechanicalAdapter

@@ -96,6 +96,11 @@ class Entry:
         return self.spec.element_name.format(name=self.spec.name, i=self.element + 1)
 
     @property
+    def description(self) -> str:
+        """The variable's description (an FMI 2 element: with its index)."""
+        return self.spec.description if self.element is None else self.spec.fmi2_description(self.element)
+
+    @property
     def count(self) -> int:
         """Number of values this value reference takes in a get/set call."""
         return self.spec.size if (self.element is None and self.spec.size is not None) else 1

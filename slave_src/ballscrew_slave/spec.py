@@ -21,8 +21,11 @@ Causality = Literal["parameter", "input", "output", "local", "independent"]
 Variability = Literal["constant", "fixed", "discrete", "continuous"]
 Initial = Literal["exact", "calculated"]
 
-FMI3_TYPE_NAMES: dict[str, str] = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String"}
-"""Kind -> the FMI 3.0 type name (fmi3GetFloat64 ...)."""
+FMI_TYPE_NAMES: dict[int, dict[str, str]] = {
+    2: {"Real": "Real", "Integer": "Integer", "Boolean": "Boolean", "String": "String"},
+    3: {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String"},
+}
+"""FMI version -> kind -> the FMI type name (fmi2GetReal, fmi3GetFloat64 ...; pythonfmu(3)'s class names)."""
 
 
 @dataclass(frozen=True)

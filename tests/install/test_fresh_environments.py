@@ -57,7 +57,7 @@ def test_wheel_contains_the_package_data(wheel):
     # FMI 3.0 (issue 14): its loader with the header it includes, and both FMI 3 front ends
     assert {"ballscrew_cosim/fmi/native/fmi3_loader.c", "ballscrew_cosim/fmi/native/python_embedding.h",
             "ballscrew_thermal/fmi3_slave.py", "ballscrew_mechanical/fmi3_slave.py",
-            "ballscrew_slave/guard_fmi3.py"} <= set(names)
+            "ballscrew_slave/guard.py"} <= set(names)
 
 
 def test_wheel_in_a_fresh_venv_runs_the_quick_scenario_from_another_folder(wheel, tmp_path):

@@ -1,4 +1,4 @@
-"""The two FMI front ends of one model adapter (issue 14): the same variables, values and rules.
+"""The two FMI front ends of one model adapter: the same variables, values and rules.
 
 A toy adapter (a first-order lag per array element, y' = (u - y) / tau, stepped exactly) is driven
 in Python through the FMI 2.0 front end (pythonfmu) and the FMI 3.0 front end (pythonfmu3) the way
@@ -13,13 +13,11 @@ import shutil
 
 import numpy as np
 import pytest
-
-from ballscrew_slave.guard import GuardedSlave
-from ballscrew_slave.guard_fmi3 import TIME_VALUE_REFERENCE, GuardedSlave3
+from ballscrew_rig.paths import shipped_rigs
 from ballscrew_slave.adapter import FmuModelAdapter
+from ballscrew_slave.guard import TIME_VALUE_REFERENCE, guarded_slave
 from ballscrew_slave.rules import REFUSAL_VALUE_REFERENCE
 from ballscrew_slave.spec import VariableSpec, unit_of
-from ballscrew_rig.paths import shipped_rigs
 
 N = 5
 
@@ -69,11 +67,11 @@ class LagAdapter(FmuModelAdapter):
         self.y, self.count = state["y"].copy(), state["count"]
 
 
-class Lag2(GuardedSlave):
+class Lag2(guarded_slave(2)):
     ADAPTER = LagAdapter
 
 
-class Lag3(GuardedSlave3):
+class Lag3(guarded_slave(3)):
     ADAPTER = LagAdapter
 
 

@@ -1,15 +1,14 @@
 """FMI 2.0 co-simulation slave of the thermal model (pythonfmu): the front end
-:class:`ballscrew_slave.guard.GuardedSlave` over :class:`~ballscrew_thermal.fmu_adapter.ThermalAdapter`
-(the variables, the two modes and the robustness rules are documented in
-:mod:`ballscrew_thermal.fmu_adapter`)."""
+:func:`ballscrew_slave.guard.guarded_slave` over :class:`ThermalAdapter` (its module documents the variables).
+"""
 from __future__ import annotations
 
-from ballscrew_slave.guard import GuardedSlave
+from ballscrew_slave.guard import guarded_slave
 
 from .fmu_adapter import ThermalAdapter
 
 
-class BallScrewThermal(GuardedSlave):
+class BallScrewThermal(guarded_slave(2)):
     """Thermal FE model of the ball-screw test rig as an FMI 2.0 co-simulation slave."""
 
     ADAPTER = ThermalAdapter
