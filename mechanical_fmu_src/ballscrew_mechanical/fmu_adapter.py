@@ -23,8 +23,8 @@ The model is quasi-static: its outputs follow directly from its inputs (direct f
 They are solved lazily, when an output is read after an input changed, and in ``fmiDoStep``.
 Per ball the outputs are those of the ball-screw groove contact (thesis Fig. 50); the normal
 force is the same on both contacts. ``nut_friction_curve.torque[k]`` is the nut friction torque at
-the constant speeds ``nut_friction_curve.speed[k]`` for the current contact state (issue 11; the
-thermal FMU's inputs of the same names); ``nut_friction_torque`` is that curve at ``spindle_speed``.
+the constant speeds ``nut_friction_curve.speed[k]`` for the current contact state (the thermal
+FMU's inputs of the same names); ``nut_friction_torque`` is that curve at ``spindle_speed``.
 ``sensor_displacement`` is what the rig's displacement sensor reads (rig ``displacement_sensor``;
 input ``sensor_holder_temperature``), ``displacement`` the MTPlus quantity.
 
@@ -59,7 +59,14 @@ from ballscrew_rig.vocabulary import (
 )
 from ballscrew_slave.adapter import FmuModelAdapter, Logger
 from ballscrew_slave.spec import VariableSpec
-from ballscrew_slave.variables import BALL_OUTPUTS
+from ballscrew_slave.variables import (
+    BALL_OUTPUTS,
+    INITIAL_TEMPERATURE,
+    MECHANICAL_OPERATING_INPUTS,
+    MECHANICAL_SCALAR_OUTPUTS,
+    MECHANICAL_SOLVER_OUTPUTS,
+    PRELOAD,
+)
 
 _PRISTINE_MODELS: dict[tuple, object] = {}
 """Never-solved models by (rig, options): a new instance gets a deep copy instead of assembling the
@@ -69,26 +76,6 @@ CHOICES = {"mapping": get_args(MappingMethod), "friction_model": get_args(Fricti
            "friction_parameters": get_args(FrictionParameters), "load_job": get_args(LoadJob),
            "friction_scaling": get_args(FrictionScaling)}
 """String parameters -> their allowed values (ballscrew_rig.vocabulary)."""
-
-SCALAR_INPUTS = (
-    ("axial_load", "N", "external axial load on the test nut"),
-    ("spindle_speed", "rad/s", "signed spindle speed (friction models)"),
-    ("nut_position", "m", "test-nut centre in the spindle frame"),
-    ("sensor_holder_temperature", "K", ("temperature of the displacement sensor's holder (the master feeds "
-                                        "mean(T3, T4), thesis §3.2)")),
-)
-"""(FMI name, unit, description) of the scalar inputs."""
-
-SCALAR_OUTPUTS = (
-    ("displacement", "m", "test nut relative to the screw thread next to it, 0 at the cold preloaded unloaded state"),
-    ("sensor_displacement", "m", "reading of the rig's displacement sensor, 0 at the same state"),
-    ("spindle_windup", "m", ("the spindle's twist at the test nut as axial thread shift (test nut relative to the "
-                             "spindle under it minus displacement)")),
-    ("preload_force", "N", "force in the preload spacer"),
-    ("nut_friction_torque", "N.m", "nut friction torque of the chosen friction model"),
-    ("solver_residual", "N", "force residual of the last solve"),
-)
-"""(FMI name = key of the adapter's result, unit, description) of the Real scalar outputs."""
 
 START_TEMPERATURE_K = 293.15
 """Start value of the temperature inputs and of ``initial_temperature`` [K]."""
@@ -128,16 +115,16 @@ class MechanicalAdapter(FmuModelAdapter):
         lo, _ = self.rig.nut_center_range_m()
 
         self._temps = {k: np.full(len(v), START_TEMPERATURE_K) for k, v in self._nodes.items()}
-        self._inputs = {"axial_load": 0.0, "spindle_speed": 0.0, "nut_position": lo,
-                        "sensor_holder_temperature": START_TEMPERATURE_K}
+        start = {"nut_position_m": lo, "sensor_holder_temperature_K": START_TEMPERATURE_K}
+        self._inputs = {name: start.get(key, 0.0) for name, key, _, _ in MECHANICAL_OPERATING_INPUTS}
         self._parameters = {"mapping": "weighted_mean_v2", "friction_model": "stribeck_table",
                             "friction_parameters": "literature", "load_job": "static_implicit",
                             "friction_scaling": "none", "minimum_nodes": 30, "load_steps": 5,
-                            "preload": float(self.rig.preload.force_N), "initial_temperature": START_TEMPERATURE_K,
+                            PRELOAD: float(self.rig.preload.force_N), INITIAL_TEMPERATURE: START_TEMPERATURE_K,
                             "radial_thermal_expansion": True, "ring_compliance": True, "rig": ""}
         # the element counts are the embedded rig's (the FMU's array sizes): from the pristine model of
         # the default parameters, which the usual initialisation then copies
-        pristine, _ = _pristine_model(self.resources / "rig.yaml", self.rig, self._parameters["preload"],
+        pristine, _ = _pristine_model(self.resources / "rig.yaml", self.rig, self._parameters[PRELOAD],
                                       self._options(), self._nodes)
         self._n_elements = element_counts(pristine)
 
@@ -155,12 +142,12 @@ class MechanicalAdapter(FmuModelAdapter):
             for comp in COMPONENTS]
         specs += [VariableSpec(name, "Real", "input", "continuous", text, getter=lambda n=name: self._inputs[n],
                                setter=lambda v, n=name: self._set_input(n, v), unit=unit)
-                  for name, unit, text in SCALAR_INPUTS]
+                  for name, _, unit, text in MECHANICAL_OPERATING_INPUTS]
         specs += [self._parameter(name, "String", "one of " + ", ".join(choices)) for name, choices in CHOICES.items()]
         specs += [self._parameter("minimum_nodes", "Integer", "minimum nodes parameter of the mapping (§6.3)"),
                   self._parameter("load_steps", "Integer", "partial load steps of the external load"),
-                  self._parameter("preload", "Real", "preload force of the spacer", "N"),
-                  self._parameter("initial_temperature", "Real", "uniform temperature of the cold reference state "
+                  self._parameter(PRELOAD, "Real", "preload force of the spacer", "N"),
+                  self._parameter(INITIAL_TEMPERATURE, "Real", "uniform temperature of the cold reference state "
                                   "(displacement and sensor reading 0 there)", "K"),
                   self._parameter("radial_thermal_expansion", "Boolean", "grooves and balls also expand radially "
                                   "(false: axial thermal loads only, as MTPlus)"),
@@ -168,11 +155,9 @@ class MechanicalAdapter(FmuModelAdapter):
                                   "screw in series with each ball (false: rigid rings, as MTPlus)"),
                   self._parameter("rig", "String", "rig YAML file; empty: the embedded rig")]
         specs += [VariableSpec(name, "Real", "output", "continuous", text, getter=lambda n=name: self._scalar(n),
-                               unit=unit, initial="calculated") for name, unit, text in SCALAR_OUTPUTS]
-        specs += [VariableSpec("solver_iterations", "Integer", "output", "discrete", "iterations of the last solve",
-                               getter=lambda: self._result["iterations"], initial="calculated"),
-                  VariableSpec("solver_status", "Integer", "output", "discrete", "0: last solve converged, 1: failed",
-                               getter=lambda: self._result["status"], initial="calculated")]
+                               unit=unit, initial="calculated") for name, _, unit, text in MECHANICAL_SCALAR_OUTPUTS]
+        specs += [VariableSpec(name, "Integer", "output", "discrete", text, getter=lambda key=key: self._result[key],
+                               initial="calculated") for name, key, _, text in MECHANICAL_SOLVER_OUTPUTS]
         n_curve = self._curve_speeds.size
         specs += [VariableSpec(
             f"{FRICTION_CURVE_VARIABLE}.torque", "Real", "output", "continuous",
@@ -248,14 +233,14 @@ class MechanicalAdapter(FmuModelAdapter):
         for name, choices in CHOICES.items():
             if p[name] not in choices:
                 raise ValueError(f"parameter {name} = {p[name]!r}; allowed: {', '.join(choices)}")
-        for name in ("preload", "initial_temperature"):
+        for name in (PRELOAD, INITIAL_TEMPERATURE):
             if not (math.isfinite(p[name]) and p[name] > 0):
                 raise ValueError(f"parameter {name} = {p[name]!r}; allowed: a finite number > 0")
         rig = self.rig if not p["rig"] else load_rig(p["rig"])
-        if float(p["preload"]) != float(rig.preload.force_N):
-            rig = rig.model_copy(update={"preload": rig.preload.model_copy(update={"force_N": float(p["preload"])})})
+        if float(p[PRELOAD]) != float(rig.preload.force_N):
+            rig = rig.model_copy(update={"preload": rig.preload.model_copy(update={"force_N": float(p[PRELOAD])})})
         rig_file = Path(p["rig"]) if p["rig"] else self.resources / "rig.yaml"
-        pristine, pristine_rig = _pristine_model(rig_file, rig, p["preload"], self._options(), self._nodes)
+        pristine, pristine_rig = _pristine_model(rig_file, rig, p[PRELOAD], self._options(), self._nodes)
         self._check_sizes(pristine)
         self._model = copy.deepcopy(pristine, memo={id(pristine_rig): pristine_rig})  # the frozen rig is shared
         self._dirty = True
@@ -288,9 +273,10 @@ class MechanicalAdapter(FmuModelAdapter):
 
     def _empty_result(self) -> dict:
         """The outputs before the first solve: no load, no balls, no element temperatures yet."""
-        return {"displacement": 0.0, "sensor_displacement": 0.0, "spindle_windup": 0.0, "preload_force": float(self.rig.preload.force_N),
-                "nut_friction_torque": 0.0, "nut_friction_curve": np.zeros(self._curve_speeds.size),
-                "solver_residual": 0.0, "iterations": 0, "status": 0, **self._nan_result()}
+        preload = float(self.rig.preload.force_N)
+        return {**{name: preload if key == "preload_force_N" else 0.0 for name, key, _, _ in MECHANICAL_SCALAR_OUTPUTS},
+                "nut_friction_curve": np.zeros(self._curve_speeds.size), "iterations": 0, "status": 0,
+                **self._nan_result()}
 
     def refresh(self) -> None:
         """Solve if an input changed since the last solve (and the model is built)."""
@@ -302,27 +288,23 @@ class MechanicalAdapter(FmuModelAdapter):
             self._fail(bad)
             return
         try:
-            res = self._model.solve({k: v.copy() for k, v in self._temps.items()}, float(self._inputs["axial_load"]),
-                                    float(self._inputs["spindle_speed"]), float(self._inputs["nut_position"]),
-                                    initial_temperature_K=float(self._parameters["initial_temperature"]),
-                                    sensor_holder_temperature_K=float(self._inputs["sensor_holder_temperature"]))
+            inputs = {key: float(self._inputs[name]) for name, key, _, _ in MECHANICAL_OPERATING_INPUTS}
+            res = self._model.solve({k: v.copy() for k, v in self._temps.items()},
+                                    initial_temperature_K=float(self._parameters[INITIAL_TEMPERATURE]), **inputs)
             balls = {}
             for _, key, _, _ in BALL_OUTPUTS:
                 arr = np.asarray(getattr(res.balls, key), dtype=float)
                 balls[key] = arr[:, 0] if arr.ndim == 2 else arr.ravel()  # column 0: the ball-screw contact
-            result = {"displacement": float(res.displacement_m), "preload_force": float(res.preload_force_N),
-                      "sensor_displacement": float(res.sensor_displacement_m),
-                      "spindle_windup": float(res.spindle_windup_m),
-                      "nut_friction_torque": float(res.nut_friction_torque_Nm),
+            result = {**{name: float(getattr(res, key)) for name, key, _, _ in MECHANICAL_SCALAR_OUTPUTS},
                       "nut_friction_curve": np.array(res.nut_friction_curve_Nm, dtype=float),
-                      "solver_residual": float(res.residual_N), "iterations": int(res.iterations), "status": 0,
+                      "iterations": int(res.iterations), "status": 0,
                       "balls": balls,
                       "element_T": {k: np.array(res.element_temperatures_K[k], dtype=float) for k in COMPONENTS}}
         except Exception as exc:  # noqa: BLE001
             self._fail(f"mechanical solve failed: {type(exc).__name__}: {exc}")
             return
-        if not (all(math.isfinite(result[k]) for k in ("displacement", "sensor_displacement", "spindle_windup",
-                                                        "preload_force", "nut_friction_torque"))
+        # the solver residual is a diagnostic, not checked
+        if not (all(math.isfinite(result[name]) for name, key, _, _ in MECHANICAL_SCALAR_OUTPUTS if key != "residual_N")
                 and np.all(np.isfinite(result["nut_friction_curve"]))):
             self._fail("mechanical solve gave non-finite results")
             return
@@ -336,9 +318,9 @@ class MechanicalAdapter(FmuModelAdapter):
         self._failed_message = message
         self.log(message, True)
         nan = float("nan")
-        self._result = {"displacement": nan, "sensor_displacement": nan, "spindle_windup": nan, "preload_force": nan,
-                        "nut_friction_torque": nan, "nut_friction_curve": np.full(self._curve_speeds.size, nan),
-                        "solver_residual": nan, "iterations": 0, "status": 1, **self._nan_result()}
+        self._result = {**{name: nan for name, _, _, _ in MECHANICAL_SCALAR_OUTPUTS},
+                        "nut_friction_curve": np.full(self._curve_speeds.size, nan), "iterations": 0, "status": 1,
+                        **self._nan_result()}
 
     def undefined_outputs_reason(self) -> str:
         """A coupling temperature <= 0 K: refused by the solve (``solver_status = 1``, NaN outputs, the

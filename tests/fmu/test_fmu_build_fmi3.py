@@ -170,8 +170,7 @@ def test_embedded_front_end_and_requirements(fmi3_fmus, tmp_path):
             requirements = zf.read("resources/requirements.txt").decode()
         (tmp_path / f"{entry}.py").write_text(text)
         assert get_class_name(tmp_path / f"{entry}.py") == name
-        assert f"resources/{entry}_src/ballscrew_slave/guard_fmi3.py" in names
-        assert not any(n.endswith("fmi2_guard.py") for n in names)
+        assert f"resources/{entry}_src/ballscrew_slave/guard.py" in names
         assert "resources/pythonfmu3/fmi3slave.py" in names
         assert "pythonfmu" not in requirements and "numpy>=" in requirements
     mech = zipfile.ZipFile(fmi3_fmus["BallScrewMechanical"]).namelist()
@@ -212,9 +211,9 @@ def test_rebuilt_only_when_stale_and_versions_independent(fmi3_fmus, tmp_path, r
     # each version's hash covers its own front end and slave modules
     modules3 = set().union(*(m for m in fmu_build.embedded_files(3).values()))
     modules2 = set().union(*(m for m in fmu_build.embedded_files(2).values()))
-    assert {"ballscrew_slave.guard_fmi3", "ballscrew_thermal.fmi3_slave", "ballscrew_mechanical.fmi3_slave"} <= modules3
-    assert not modules3 & {"ballscrew_slave.guard", "ballscrew_thermal.fmi2_slave"}
-    assert "ballscrew_slave.guard" in modules2 and "ballscrew_slave.guard_fmi3" not in modules2
+    assert {"ballscrew_slave.guard", "ballscrew_thermal.fmi3_slave", "ballscrew_mechanical.fmi3_slave"} <= modules3
+    assert not modules3 & {"ballscrew_thermal.fmi2_slave", "ballscrew_mechanical.fmi2_slave"}
+    assert "ballscrew_slave.guard" in modules2 and "ballscrew_thermal.fmi3_slave" not in modules2
 
 
 def test_cli_fmi_version(tmp_path, capsys):

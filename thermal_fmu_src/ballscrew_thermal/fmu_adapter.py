@@ -50,7 +50,17 @@ from ballscrew_rig.vocabulary import COUPLING_COMPONENTS as COMPONENTS
 from ballscrew_rig.vocabulary import SENSOR_NAMES
 from ballscrew_slave.adapter import FmuModelAdapter, Logger
 from ballscrew_slave.spec import VariableSpec
-from ballscrew_slave.variables import THERMAL_PARAMETERS, THERMAL_SCALAR_OUTPUTS
+from ballscrew_slave.variables import (
+    AMBIENT_TEMPERATURE,
+    INITIAL_TEMPERATURE,
+    INTERNAL_CYCLE,
+    THERMAL_CYCLE_OUTPUTS,
+    THERMAL_CYCLE_PARAMETERS,
+    THERMAL_INPUTS,
+    THERMAL_PARAMETERS,
+    THERMAL_SCALAR_OUTPUTS,
+    TIME_INCREMENT,
+)
 
 _MODEL_POOL: dict[tuple, list] = {}
 """Built models of terminated instances, by (rig, parameters, increment, initial temperature).
@@ -58,20 +68,14 @@ _MODEL_POOL: dict[tuple, list] = {}
 Building the FE model (meshes, matrices, factorisation) takes seconds; a new instance with the
 same parameters takes a pooled model and resets it to its initial state instead."""
 _POOL_SIZE = 2
-CYCLE_PARAMETERS = (
-    ("cycle_travel_length", "m", "stroke of the internal cycle"),
-    ("cycle_max_speed", "rad/s", "maximum speed of the internal cycle"),
-    ("cycle_acceleration", "rad/s2", "acceleration of the internal cycle"),
-    ("cycle_dwell", "s", "dwell at each reversal of the internal cycle"),
-    ("cycle_start_position", "m", "test-nut centre at t = 0 of the internal cycle"),
-)
-"""(FMI name, unit, description) of the internal cycle's parameters (``PendulumCycle`` in this order)."""
 MAX_INCREMENTS_PER_STEP = 1_000_000
 """Most internal increments one communication step may take. The time stepping holds per-increment
 arrays of a whole step (measured: about 1.6 kB per increment in internal-cycle mode, 0.3 kB with held
 inputs), so a step of 1e9 increments would allocate gigabytes before it failed; 1e6 is 11.6 days at
 the default 1 s increment (about 1.6 GB at most). A larger step returns Discard at once."""
-POSITIVE_PARAMETERS = tuple(n for n, *_ in THERMAL_PARAMETERS) + ("time_increment", "initial_temperature")
+INPUT_NAME = {key: name for name, key, _, _ in THERMAL_INPUTS}
+"""``ThermalInputs`` field -> FMI name of the input."""
+POSITIVE_PARAMETERS = tuple(n for n, *_ in THERMAL_PARAMETERS) + (TIME_INCREMENT, INITIAL_TEMPERATURE)
 """Real parameters that must be finite and > 0 to build the model."""
 
 
@@ -99,14 +103,14 @@ class ThermalAdapter(FmuModelAdapter):
         measured = FrictionCurve.measured(self.rig)
         self._curve_speeds = measured.speeds_rad_s
         self._curve_torques = _read_only(measured.torques_Nm.copy())
+        input_start = {"nut_position_m": lo, "ambient_temperature_K": 293.15}
+        cycle_start = {"travel_length_m": 0.5, "max_speed_rad_s": 500.0 * RPM_TO_RAD_S,
+                       "acceleration_rad_s2": 3000.0 * RPM_TO_RAD_S, "dwell_s": 0.5, "start_position_m": lo}
         self._values: dict[str, object] = {
-            # inputs
-            "spindle_speed": 0.0, "nut_position": lo, "nut_friction_torque": 0.0, "ambient_temperature": 293.15,
-            # parameters
+            **{name: input_start.get(key, 0.0) for name, key, _, _ in THERMAL_INPUTS},
             **{fmi_name: float(getattr(params, field)) for fmi_name, field, _, _ in THERMAL_PARAMETERS},
-            "time_increment": 1.0, "initial_temperature": 293.15, "rig": "", "internal_cycle": False,
-            "cycle_travel_length": 0.5, "cycle_max_speed": 500.0 * RPM_TO_RAD_S,
-            "cycle_acceleration": 3000.0 * RPM_TO_RAD_S, "cycle_dwell": 0.5, "cycle_start_position": lo,
+            TIME_INCREMENT: 1.0, INITIAL_TEMPERATURE: 293.15, "rig": "", INTERNAL_CYCLE: False,
+            **{name: cycle_start[key] for name, key, _, _ in THERMAL_CYCLE_PARAMETERS},
         }
         """Value of every scalar input and parameter, by FMI name."""
         self._model = None
@@ -130,32 +134,27 @@ class ThermalAdapter(FmuModelAdapter):
         """Inputs, friction-curve torques, parameters, sensors, heat flows and accounts, the cycle
         outputs, the friction-curve speeds, the coupling temperatures (the FMI 2 order)."""
         curve_size = int(self._curve_speeds.size)
-        specs = [self._settable("spindle_speed", "Real", "input", "signed spindle speed", "rad/s"),
-                 self._settable("nut_position", "Real", "input", "test-nut centre in the spindle frame", "m"),
-                 self._settable("nut_friction_torque", "Real", "input", "nut friction torque", "N.m"),
-                 self._settable("ambient_temperature", "Real", "input", "ambient air temperature", "K"),
-                 VariableSpec(f"{FRICTION_CURVE_VARIABLE}.torque", "Real", "input", "continuous",
+        specs = [self._settable(name, "Real", "input", text, unit) for name, _, unit, text in THERMAL_INPUTS]
+        specs += [VariableSpec(f"{FRICTION_CURVE_VARIABLE}.torque", "Real", "input", "continuous",
                               "nut friction torques at the curve speeds (internal-cycle mode; start: the measured "
                               "Stribeck table)", getter=lambda: self._curve_torques, setter=self._set_curve_torques,
                               size=curve_size, unit="N.m",
                               element_description="nut friction torque at the curve speed {i} (internal-cycle mode; "
                                                   "start: the measured Stribeck table)")]
         specs += [self._settable(fmi_name, "Real", "parameter", text, unit) for fmi_name, _, unit, text in THERMAL_PARAMETERS]
-        specs += [self._settable("time_increment", "Real", "parameter", "internal time increment", "s"),
-                  self._settable("initial_temperature", "Real", "parameter", "temperature of all bodies at t = 0", "K"),
+        specs += [self._settable(TIME_INCREMENT, "Real", "parameter", "internal time increment", "s"),
+                  self._settable(INITIAL_TEMPERATURE, "Real", "parameter", "temperature of all bodies at t = 0", "K"),
                   self._settable("rig", "String", "parameter", "rig YAML file; empty: the embedded rig", None),
-                  self._settable("internal_cycle", "Boolean", "parameter", "follow the pendulum cycle of the cycle_* "
+                  self._settable(INTERNAL_CYCLE, "Boolean", "parameter", "follow the pendulum cycle of the cycle_* "
                                  "parameters instead of the spindle_speed / nut_position inputs", None)]
-        specs += [self._settable(name, "Real", "parameter", text, unit) for name, unit, text in CYCLE_PARAMETERS]
+        specs += [self._settable(name, "Real", "parameter", text, unit) for name, _, unit, text in THERMAL_CYCLE_PARAMETERS]
         specs += [self._output_spec(key, f"virtual sensor {key}", lambda key=key: self._output(key), "K")
                   for key in SENSOR_NAMES]
         specs += [self._output_spec(fmi_name, text, lambda key=key: self._output(key), unit)
                   for fmi_name, key, unit, text in THERMAL_SCALAR_OUTPUTS]
-        specs += [self._output_spec("cycle_nut_position", "test-nut centre at the current time (internal cycle; "
-                                    "else the nut_position input), for the mechanical FMU", self._cycle_position, "m"),
-                  self._output_spec("cycle_peak_speed", "peak spindle speed of the internal cycle (else "
-                                    "|spindle_speed|): the speed at which the mechanics evaluates friction",
-                                    self._cycle_speed, "rad/s"),
+        (position, _, position_unit, position_text), (speed, _, speed_unit, speed_text) = THERMAL_CYCLE_OUTPUTS
+        specs += [self._output_spec(position, position_text, self._cycle_position, position_unit),
+                  self._output_spec(speed, speed_text, self._cycle_speed, speed_unit),
                   VariableSpec(f"{FRICTION_CURVE_VARIABLE}.speed", "Real", "output", "constant",
                                "spindle speeds of the nut friction curve (the rig's curve speeds)",
                                getter=lambda: self._curve_speeds, size=curve_size, unit="rad/s",
@@ -188,7 +187,7 @@ class ThermalAdapter(FmuModelAdapter):
         params = rig.thermal_parameters.calibrated.model_copy(
             update={field: float(self._values[fmi]) for fmi, field, _, _ in THERMAL_PARAMETERS})
         rig_file = Path(rig_text) if rig_text else self.resources / "rig.yaml"
-        increment, initial_K = float(self._values["time_increment"]), float(self._values["initial_temperature"])
+        increment, initial_K = float(self._values[TIME_INCREMENT]), float(self._values[INITIAL_TEMPERATURE])
         self._pool_key = (hashlib.sha256(rig_file.read_bytes()).hexdigest(), tuple(sorted(params.model_dump().items())),
                           increment, initial_K)
         pooled = _MODEL_POOL.get(self._pool_key)
@@ -201,8 +200,8 @@ class ThermalAdapter(FmuModelAdapter):
         self._outputs = {}
         self._time = 0.0
         self._cycle = None
-        if self._values["internal_cycle"]:
-            self._cycle = PendulumCycle(*(float(self._values[name]) for name, _, _ in CYCLE_PARAMETERS),
+        if self._values[INTERNAL_CYCLE]:
+            self._cycle = PendulumCycle(*(float(self._values[name]) for name, _, _, _ in THERMAL_CYCLE_PARAMETERS),
                                         rig.spindle.thread.lead_m)
         self._dirty = True
 
@@ -217,8 +216,8 @@ class ThermalAdapter(FmuModelAdapter):
 
     def _bad_input(self, current_time: float) -> str:
         """Error message for the first input this step uses that is not allowed, else ""."""
-        used = ["ambient_temperature"] if self._cycle is not None else \
-            ["ambient_temperature", "spindle_speed", "nut_position", "nut_friction_torque"]
+        held = [name for name, _, _, _ in THERMAL_INPUTS if name != AMBIENT_TEMPERATURE]
+        used = [AMBIENT_TEMPERATURE] + ([] if self._cycle is not None else held)
         for name in used:
             value = self._values[name]
             if not isinstance(value, (int, float)) or not math.isfinite(value):
@@ -238,7 +237,7 @@ class ThermalAdapter(FmuModelAdapter):
     def _too_many_increments(self, step_size: float) -> str:
         """Error message if the step needs more than :data:`MAX_INCREMENTS_PER_STEP` internal
         increments, else "" (checked before anything is allocated)."""
-        increment = float(self._values["time_increment"])
+        increment = float(self._values[TIME_INCREMENT])
         count = math.ceil(step_size / increment - 1e-9)
         if count <= MAX_INCREMENTS_PER_STEP:
             return ""
@@ -262,12 +261,11 @@ class ThermalAdapter(FmuModelAdapter):
         try:
             if self._cycle is not None:
                 curve = FrictionCurve(self._curve_speeds, self._curve_torques)
-                self._model.simulate(self._cycle, float(step_size), curve, float(v["ambient_temperature"]),
+                self._model.simulate(self._cycle, float(step_size), curve, float(v[AMBIENT_TEMPERATURE]),
                                      record_every_s=float(step_size), cycle_time_offset_s=float(current_time))
             else:
                 self._model.step(float(step_size), ThermalInputs(
-                    float(v["spindle_speed"]), float(v["nut_position"]), float(v["nut_friction_torque"]),
-                    float(v["ambient_temperature"])))
+                    **{key: float(v[name]) for name, key, _, _ in THERMAL_INPUTS}))
         except Exception as exc:  # noqa: BLE001 - reported as a failed step, never raised to the FMI boundary
             self.log(f"thermal step failed at t = {current_time}: {type(exc).__name__}: {exc}", True)
             return False
@@ -288,7 +286,7 @@ class ThermalAdapter(FmuModelAdapter):
         self.refresh()
         if key in self._outputs:
             return self._outputs[key]
-        return float(self._values["initial_temperature"]) if key.startswith("T") else 0.0
+        return float(self._values[INITIAL_TEMPERATURE]) if key.startswith("T") else 0.0
 
     def _coupling_values(self, comp: str) -> np.ndarray:
         self.refresh()
@@ -297,12 +295,12 @@ class ThermalAdapter(FmuModelAdapter):
     def _cycle_position(self) -> float:
         if self._cycle is not None:
             return float(self._cycle.nut_position(self._time))
-        return float(self._values["nut_position"])
+        return float(self._values[INPUT_NAME["nut_position_m"]])
 
     def _cycle_speed(self) -> float:
         if self._cycle is not None:
             return float(self._cycle.peak_speed_rad_s)
-        return abs(float(self._values["spindle_speed"]))
+        return abs(float(self._values[INPUT_NAME["spindle_speed_rad_s"]]))
 
     # -- state: the model's ThermalState and the time of the cycle ---------------------------
     def model_state(self) -> dict:
