@@ -80,10 +80,10 @@ def driver(tmp_path_factory) -> Path:
 
 
 def _with_loader(fmus: dict[str, Path]) -> dict[str, Path]:
+    """The FMUs, each checked to carry the native loader (every build installs it: a failure, not a skip)."""
     for path in fmus.values():
         with zipfile.ZipFile(path) as zf:
-            if f"{BINARY_FOLDER[3]}/{KEPT_LIBRARY[3]}" not in zf.namelist():
-                pytest.skip(f"{path} has no native FMI 3 loader yet (the build does not install it)")
+            assert f"{BINARY_FOLDER[3]}/{KEPT_LIBRARY[3]}" in zf.namelist(), f"{path} has no native FMI 3 loader"
     return fmus
 
 
