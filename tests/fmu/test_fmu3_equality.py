@@ -1,4 +1,4 @@
-"""FMI 3.0 and FMI 2.0 FMUs give the same numbers (issue 14: within 1e-12).
+"""FMI 3.0 and FMI 2.0 FMUs give the same numbers (within 1e-12).
 
 1. ``ballscrew run`` of a short UH scenario with friction feedback (the measured curve scaled by
    Steinert, so the curve travels mechanical -> thermal as an array and the preload feeds back),

@@ -1,4 +1,4 @@
-"""FMI 2.0 conformance of both FMUs at their C boundary (issue 13), through the native C host
+"""FMI 2.0 conformance of both FMUs at their C boundary, through the native C host
 (tests/fmu/native/fmi2_driver.c, script mode) in a child process with an empty environment:
 
 - an unknown value reference or a variable of another type, in every fmi2Get* / fmi2Set*, is

@@ -1,4 +1,4 @@
-"""FMU-backed and in-process runs of the same scenario agree to 1e-9 relative (DESIGN.md)."""
+"""FMU-backed and in-process runs of the same scenario agree to 1e-9 relative."""
 from __future__ import annotations
 
 import numpy as np

@@ -1,4 +1,4 @@
-"""Rollback needs state (issue 10): both sides get and set (and the FMUs serialise) their whole
+"""Rollback needs state: both sides get and set (and the FMUs serialise) their whole
 state, and a restored state reproduces the next step bit for bit, through FMPy and in-process.
 
 Tolerance: none (``==`` on the float arrays): a restore must give the identical next step, since the

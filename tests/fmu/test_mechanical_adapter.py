@@ -1,4 +1,4 @@
-"""The mechanical FMU's model adapter alone (no FMI library, issue 14): it solves like
+"""The mechanical FMU's model adapter alone (no FMI library): it solves like
 ``MechanicalModel.solve``, its element temperatures are the model's mapped temperatures (thesis
 §6.3), and its array sizes come from the coupling table and the rig.
 
@@ -18,7 +18,7 @@ from ballscrew_rig.friction_curve import friction_curve_speeds_rad_s
 from ballscrew_rig.vocabulary import COUPLING_COMPONENTS
 
 RTOL = 1e-12
-"""Adapter vs the model called directly: the same arithmetic on the same inputs (issue 14: 1e-12)."""
+"""Adapter vs the model called directly: the same arithmetic on the same inputs (1e-12)."""
 
 
 @pytest.fixture(scope="module")
@@ -140,9 +140,9 @@ def test_array_sizes_come_from_the_coupling_table_and_the_rig(resources):
     assert all(spec.unit for spec in specs.values() if spec.kind == "Real"), "every Real variable has a unit"
 
 
-def test_fmi2_order_is_the_registration_order_of_before_issue_14(resources):
+def test_fmi2_order_is_the_registration_order(resources):
     """FMI 2 value references follow ``variables()``: the names up to the friction curve in the order
-    the FMU had before issue 14 (so their value references are unchanged); then the per-ball outputs
+    the FMU has always had (so their value references are unchanged); then the per-ball outputs
     field by field (before: ball by ball, the one accepted change), then the new element temperatures."""
     adapter, specs, _ = _adapter(resources)
     names = [n for spec in adapter.variables() for n in spec.fmi2_names()]

@@ -1,4 +1,4 @@
-"""The thermal FMU's model adapter alone, without an FMI front end (issue 14): its variables come from
+"""The thermal FMU's model adapter alone, without an FMI front end: its variables come from
 the rig and the coupling table, carry units, and driving it step by step is the thermal model itself.
 
 References: ``ThermalModel.simulate`` over the whole run (internal-cycle mode; chunked simulate equals
