@@ -1,29 +1,10 @@
-"""Native-host loader of the FMUs: a C shim that makes a pythonfmu (FMI 2.0) or pythonfmu3 (FMI 3.0)
-FMU loadable by any FMI tool.
-
-pythonfmu's ``binaries/linux64/<id>.so`` (pythonfmu3's ``binaries/x86_64-linux/<id>.so``) calls the
-Python C API but is not linked to libpython, so a host process that is not Python cannot load it.
-:func:`install_native_loader` compiles ``fmi2_loader.c`` (``fmi3_loader.c``) with the system C
-compiler (``cc``) into that file and keeps the Python library's own binary next to it as
-``libpythonfmu-export.so`` (``libpythonfmu3-export.so``). On the first instantiation the shim opens
-libpython (RTLD_GLOBAL), initialises Python with the environment described by
-``resources/python_environment.txt`` (written here, from the build interpreter; the code both shims
-share is ``python_embedding.h``) and forwards the FMI functions (in a Python host it only forwards).
-It also releases the interpreter state at exit before the library's own static destructor does:
-pythonfmu 0.7.0 and pythonfmu3 0.3.4 release it twice at exit, which corrupts the heap (see the .c
-files, which list what else each shim guards against). The Windows binaries are not touched.
-
-FMI 3.0 only: ``resources/value_references.txt`` (value reference, type, element count, causality
-and name of every variable, from the FMU's modelDescription.xml, see :func:`variable_table`) lets the
-shim check every get/set call (types, value references, nValues) before pythonfmu3 sees it.
-
-Both libraries load into one process (an FMI 2.0 and an FMI 3.0 FMU of the same model in one host):
-their same-named C++ symbols are bound locally (RTLD_LOCAL), the shared STB_GNU_UNIQUE ones are
-libstdc++ template statics identical in both.
-
-The environment file can be replaced at run time: environment variable ``BALLSCREW_FMU_PYTHON_ENV``
-names another file of the same format, made with ``python -m ballscrew_cosim.fmi.native`` by the Python
-of that environment (see :func:`environment_text`).
+"""Native-host loader of the FMUs: a C shim (``fmi2_loader.c`` / ``fmi3_loader.c`` over the shared
+``python_embedding.h`` and ``loader_common.h``) that makes a pythonfmu (FMI 2.0) or pythonfmu3 (FMI 3.0)
+FMU loadable by any FMI tool. pythonfmu's binary calls the Python C API but is not linked to libpython;
+:func:`install_native_loader` compiles the shim with ``cc`` into ``<BINARY_FOLDER>/<id>.so`` and keeps the
+library's own binary beside it. On the first instantiation the shim starts Python with the environment
+of ``resources/python_environment.txt`` (or the file named by ``BALLSCREW_FMU_PYTHON_ENV``, made with
+``python -m ballscrew_cosim.fmi.native``) and forwards the FMI calls, guarding against what the .c files list.
 """
 from __future__ import annotations
 
@@ -37,6 +18,7 @@ import zipfile
 from pathlib import Path
 
 from ballscrew_rig.vocabulary import FmiVersion
+from ballscrew_slave.rules import REFUSAL_VALUE_REFERENCE, REFUSAL_VARIABLE, TIME_RELATIVE_TOLERANCE
 
 _HERE = Path(__file__).resolve().parent
 SOURCES = {2: _HERE / "fmi2_loader.c", 3: _HERE / "fmi3_loader.c"}
@@ -96,12 +78,6 @@ def compile_loader(target: Path, fmi_version: FmiVersion = 2) -> None:
     if not (include / "Python.h").is_file():
         raise RuntimeError(f"building the FMUs' native loader needs the Python headers: no {include / 'Python.h'} "
                            "(install the Python development package)")
-    from ballscrew_slave.rules import (
-        REFUSAL_VALUE_REFERENCE,
-        REFUSAL_VARIABLE,
-        TIME_RELATIVE_TOLERANCE,
-    )
-
     if fmi_version == 2:
         defines = [f"-DREFUSAL_VALUE_REFERENCE={REFUSAL_VALUE_REFERENCE}"]
     else:  # the FMI 3.0 headers (fmi3Functions.h) as pythonfmu3 ships them; the refusal variable by name

@@ -11,17 +11,10 @@
  *      then releases the GIL so that pythonfmu's PyGILState_Ensure works from any thread. pythonfmu
  *      then finds Python initialised and neither initialises nor finalises it;
  *   3. opens pythonfmu's library and forwards every fmi2* function to it.
- * (Steps 1 and 2 are python_embedding.h, shared with the FMI 3 loader fmi3_loader.c.)
- * Exit: pythonfmu 0.7.0 releases its global std::shared_ptr<PyState> twice at process exit (its
- * __attribute__((destructor)) assigns nullptr to the shared_ptr after the C++ static destructor
- * has already released it; the library is never unloaded before exit as it has STB_GNU_UNIQUE
- * symbols), which decrements a counter in freed heap memory; glibc aborts later, typically in the
- * exit-time destructor of numpy's or scipy's libgfortran ("corrupted double-linked list"). This
- * loader registers pythonfmu's finalizePythonInterpreter() with atexit after loading it, so the
- * state is released once, before the static destructor runs (or when this loader is dlclosed).
- * Neither library is ever unloaded (RTLD_NODELETE: extension modules are bound to libpython, and
- * that atexit function lives in pythonfmu) and Python is never finalised here: finalising at exit
- * would run Python code while the numerical libraries tear down. The OS reclaims everything.
+ * (Steps 1 and 2 are python_embedding.h; loading pythonfmu's library once, with its exit-time
+ * double release of the interpreter state avoided, is loader_common.h, both shared with the FMI 3
+ * loader.) Python is never finalised here: finalising at exit would run Python code while the
+ * numerical libraries tear down. The OS reclaims everything.
  * Any failure makes fmi2Instantiate log the reason through the host's logger and return NULL.
  *
  * Status and log, per instance (struct instance wraps pythonfmu's instance):
@@ -57,7 +50,7 @@
  */
 #define _GNU_SOURCE
 #include "python_embedding.h" /* load_python(), fail(), own_folder(), read_first_line() */
-#include "loader_common.h"    /* live_add(), live_check(), live_or_refuse(), utf8_prefix() */
+#include "loader_common.h"    /* open_fmi_library(), load_once(), live_*(), token_mismatch(), utf8_prefix() */
 
 #include <pthread.h>
 
@@ -178,18 +171,14 @@ static const char *null_string(size_t n, const fmi2ValueReference vr[], const fm
     return NULL;
 }
 
-static pthread_mutex_t load_mutex = PTHREAD_MUTEX_INITIALIZER;
-static int load_state; /* 0: not tried, 1: loaded, -1: failed (error holds the reason) */
 static char model_guid[256];       /* the guid attribute of this FMU's modelDescription.xml */
 static char guid_file[PATH_MAX + 32]; /* the file it was read from (resources/GUID_FILE) */
 
-/* Open pythonfmu's library next to this one, resolve every forwarded function and have its
- * interpreter state released at exit before its static destructor runs (see the top). */
+/* Open pythonfmu's library next to this one and resolve every forwarded function. */
 static int load_pythonfmu(const char *folder) {
     char file[PATH_MAX + 32];
-    snprintf(file, sizeof file, "%s/%s", folder, PYTHONFMU_LIBRARY);
-    void *lib = dlopen(file, RTLD_NOW | RTLD_LOCAL | RTLD_NODELETE);
-    if (!lib) return fail("cannot load pythonfmu's library %s: %s", file, dlerror());
+    void *lib = open_fmi_library(folder, PYTHONFMU_LIBRARY, "pythonfmu 0.7", file);
+    if (!lib) return -1;
 #define RESOLVE(name, params, args, check) \
     if (!(p_##name = (fmi2Status(*) params)dlsym(lib, #name))) return fail("%s lacks " #name, file);
     FMI2_REFUSABLE_FUNCTIONS(RESOLVE)
@@ -200,25 +189,14 @@ static int load_pythonfmu(const char *folder) {
         !(p_fmi2DeSerializeFMUstate = (fmi2Status(*)(fmi2Component, const fmi2Byte[], size_t, fmi2FMUstate *))
               dlsym(lib, "fmi2DeSerializeFMUstate")))
         return fail("%s lacks fmi2Instantiate, fmi2FreeInstance, fmi2FreeFMUstate or fmi2DeSerializeFMUstate", file);
-    void (*release_state)(void) = (void (*)(void))dlsym(lib, "finalizePythonInterpreter");
-    if (!release_state || atexit(release_state))
-        return fail("%s lacks finalizePythonInterpreter (not pythonfmu 0.7?)", file);
     return 0;
 }
 
-/* Load once per process (thread safe); 0 when pythonfmu's functions are ready. */
-static int load(void) {
-    pthread_mutex_lock(&load_mutex);
-    if (!load_state) {
-        char folder[PATH_MAX];
-        int failed = own_folder(folder) ||
-                     read_first_line(folder, GUID_FILE, model_guid, sizeof model_guid, guid_file,
-                                     "the FMU's GUID, to check the one given to fmi2Instantiate") ||
-                     load_python(folder) || load_pythonfmu(folder);
-        load_state = failed ? -1 : 1;
-    }
-    pthread_mutex_unlock(&load_mutex);
-    return load_state == 1 ? 0 : -1;
+/* What load_once() does the first time. */
+static int load_steps(const char *folder) {
+    return read_first_line(folder, GUID_FILE, model_guid, sizeof model_guid, guid_file,
+                           "the FMU's GUID, to check the one given to fmi2Instantiate") ||
+           load_python(folder) || load_pythonfmu(folder);
 }
 
 EXPORT const char *fmi2GetTypesPlatform(void) { return "default"; }
@@ -301,7 +279,7 @@ static fmi2Status refuse_unusable(const instance *w, const char *function) {
 EXPORT fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
                                      fmi2String resources, const fmi2CallbackFunctions *functions,
                                      fmi2Boolean visible, fmi2Boolean loggingOn) {
-    if (load()) {
+    if (load_once(load_steps)) {
         if (functions && functions->logger)
             emit(functions, name, fmi2Error, "logStatusError", error);
         else
@@ -310,10 +288,7 @@ EXPORT fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String 
     }
     if (!guid || strcmp(guid, model_guid)) {
         char message[sizeof model_guid + sizeof guid_file + 512];
-        snprintf(message, sizeof message, "fmi2Instantiate: the GUID %s%.*s%s does not match this FMU's "
-                 "GUID \"%s\" (%s); allowed: the guid of the modelDescription.xml of the unpacked FMU (an "
-                 "FMU of another build?)", guid ? "\"" : "", guid ? (int)utf8_prefix(guid, 256) : 4,
-                 guid ? guid : "NULL", guid ? "\"" : "", model_guid, guid_file);
+        token_mismatch(message, sizeof message, "fmi2Instantiate", "GUID", guid, model_guid, guid_file);
         if (functions && functions->logger)
             emit(functions, name, fmi2Error, "logStatusError", message);
         else

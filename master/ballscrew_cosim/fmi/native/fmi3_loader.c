@@ -9,10 +9,8 @@
  * against that header, so each definition has the standard's signature.
  *
  * What pythonfmu3 0.3.4 gets wrong, and what the loader does about it:
- *   - Exit: the same double release of its global std::shared_ptr<PyState> as pythonfmu 0.7 (its
- *     __attribute__((destructor)) assigns nullptr after the static destructor released it: heap
- *     corruption at exit). The loader registers pythonfmu3's finalizePythonInterpreter() with
- *     atexit, so the state is released once, first.
+ *   - Exit: the same double release of its interpreter state as pythonfmu 0.7 (loader_common.h
+ *     avoids it for both).
  *   - A Python exception in a slave method: pythonfmu3 releases the slave object (its
  *     cleanPyObject() leaves the pointers dangling) and reports fmi3Fatal; the next call on that
  *     instance, fmi3Reset or fmi3FreeInstance would use or release it again. The loader reports
@@ -67,13 +65,13 @@
  *     would lose the instance); the loader frees the placeholder and leaves the host's state as it
  *     was, so a state saved before can still be restored.
  *   - A refused call (the slave sets its Int32 variable REFUSAL_VARIABLE, see
- *     ballscrew_slave/guard_fmi3.py) returns fmi3Error: read after fmi3EnterInitializationMode,
+ *     ballscrew_slave/guard.py) returns fmi3Error: read after fmi3EnterInitializationMode,
  *     fmi3ExitInitializationMode, fmi3Get* / fmi3Set*, fmi3DoStep and the FMU-state calls.
  * Any failure to load makes fmi3InstantiateCoSimulation log the reason and return NULL.
  */
 #define _GNU_SOURCE
 #include "python_embedding.h"
-#include "loader_common.h" /* live_add(), live_check(), live_or_refuse(), utf8_prefix() */
+#include "loader_common.h" /* open_fmi_library(), load_once(), live_*(), token_mismatch(), utf8_prefix() */
 
 #include <math.h>
 #include <pthread.h>
@@ -111,10 +109,8 @@ static variable *variables; /* indexed by value reference */
 static size_t n_variables;  /* largest value reference + 1 */
 static fmi3ValueReference refusal_vr;
 
-/* ---- what load() sets up once per process ---- */
+/* ---- what load_steps() sets up once per process ---- */
 
-static pthread_mutex_t load_mutex = PTHREAD_MUTEX_INITIALIZER;
-static int load_state; /* 0: not tried, 1: loaded, -1: failed (error holds the reason) */
 static char model_token[256];          /* the instantiationToken of this FMU's modelDescription.xml */
 static char token_file[PATH_MAX + 32]; /* the file it was read from */
 static char resources[PATH_MAX + 2];   /* this FMU's resources folder, with a trailing '/' */
@@ -167,7 +163,7 @@ static int read_variables(const char *folder) {
             return 0;
         }
     }
-    return fail("%s has no scalar Int32 variable %s (the refusal variable of ballscrew_slave.guard_fmi3)", file,
+    return fail("%s has no scalar Int32 variable %s (the refusal variable of ballscrew_slave.rules)", file,
                 REFUSAL_VARIABLE);
 }
 
@@ -255,39 +251,25 @@ static fmi3FreeInstanceTYPE *p_fmi3FreeInstance;
 #define DECLARE_POINTER(name) static name##TYPE *p_##name;
 FORWARDED(DECLARE_POINTER)
 
-/* Open pythonfmu3's library next to this one, resolve the forwarded functions and have its
- * interpreter state released at exit before its static destructor runs (see the top). */
+/* Open pythonfmu3's library next to this one and resolve the forwarded functions. */
 static int load_pythonfmu3(const char *folder) {
     char file[PATH_MAX + 32];
-    snprintf(file, sizeof file, "%s/%s", folder, PYTHONFMU3_LIBRARY);
-    void *lib = dlopen(file, RTLD_NOW | RTLD_LOCAL | RTLD_NODELETE);
-    if (!lib) return fail("cannot load pythonfmu3's library %s: %s", file, dlerror());
+    void *lib = open_fmi_library(folder, PYTHONFMU3_LIBRARY, "pythonfmu3 0.3", file);
+    if (!lib) return -1;
 #define RESOLVE(name) \
     if (!(p_##name = (name##TYPE *)dlsym(lib, #name))) return fail("%s lacks " #name, file);
     FORWARDED(RESOLVE)
     RESOLVE(fmi3InstantiateCoSimulation)
     RESOLVE(fmi3FreeInstance)
-    void (*release_state)(void) = (void (*)(void))dlsym(lib, "finalizePythonInterpreter");
-    if (!release_state || atexit(release_state))
-        return fail("%s lacks finalizePythonInterpreter (not pythonfmu3 0.3?)", file);
     return 0;
 }
 
-/* Load once per process (thread safe); 0 when pythonfmu3's functions are ready. */
-static int load(void) {
-    pthread_mutex_lock(&load_mutex);
-    if (!load_state) {
-        char folder[PATH_MAX];
-        int failed = own_folder(folder) ||
-                     read_first_line(folder, TOKEN_FILE, model_token, sizeof model_token, token_file,
-                                     "the FMU's instantiationToken, to check the one given to "
-                                     "fmi3InstantiateCoSimulation") ||
-                     read_variables(folder) || read_resources(folder) || load_python(folder) ||
-                     resolve_import_api() || load_pythonfmu3(folder);
-        load_state = failed ? -1 : 1;
-    }
-    pthread_mutex_unlock(&load_mutex);
-    return load_state == 1 ? 0 : -1;
+/* What load_once() does the first time. */
+static int load_steps(const char *folder) {
+    return read_first_line(folder, TOKEN_FILE, model_token, sizeof model_token, token_file,
+                           "the FMU's instantiationToken, to check the one given to fmi3InstantiateCoSimulation") ||
+           read_variables(folder) || read_resources(folder) || load_python(folder) || resolve_import_api() ||
+           load_pythonfmu3(folder);
 }
 
 /* ---- instances ---- */
@@ -398,47 +380,28 @@ static int bad_values(const fmi3ValueReference vr[], size_t nvr, const void *val
     return 0;
 }
 
-/* fmi3Get / fmi3Set forwarded to pythonfmu3 after the checks; the slave may refuse the call. */
-#define GETTER(Type, TYPE)                                                                          \
-    fmi3Status fmi3Get##Type(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,             \
-                             fmi3##Type values[], size_t nValues) {                                 \
-        instance *w = usable(c, "fmi3Get" #Type);                                                   \
+/* fmi3Get<Type> / fmi3Set<Type>: the checks of bad_values(), then `forward` (pythonfmu3's function,
+ * which the slave may refuse, or a refusal for the types pythonfmu3 does not implement). */
+#define IS_SET_Get false
+#define IS_SET_Set true
+#define ACCESSOR(Action, Type, TYPE, qualifier, forward)                                            \
+    fmi3Status fmi3##Action##Type(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,        \
+                                  qualifier fmi3##Type values[], size_t nValues) {                  \
+        instance *w = usable(c, "fmi3" #Action #Type);                                              \
         char why[600];                                                                              \
         if (!w) return fmi3Error;                                                                   \
-        if (bad_values(vr, nvr, values, nValues, TYPE, false, why, sizeof why))                     \
-            return refuse(w, "fmi3Get" #Type, why);                                                 \
-        return nvr ? refusal(w, p_fmi3Get##Type(w->inner, vr, nvr, values, nValues)) : fmi3OK;     \
+        if (bad_values(vr, nvr, values, nValues, TYPE, IS_SET_##Action, why, sizeof why))           \
+            return refuse(w, "fmi3" #Action #Type, why);                                            \
+        return nvr ? forward : fmi3OK;                                                              \
     }
-#define SETTER(Type, TYPE)                                                                          \
-    fmi3Status fmi3Set##Type(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,             \
-                             const fmi3##Type values[], size_t nValues) {                           \
-        instance *w = usable(c, "fmi3Set" #Type);                                                   \
-        char why[600];                                                                              \
-        if (!w) return fmi3Error;                                                                   \
-        if (bad_values(vr, nvr, values, nValues, TYPE, true, why, sizeof why))                      \
-            return refuse(w, "fmi3Set" #Type, why);                                                 \
-        return nvr ? refusal(w, p_fmi3Set##Type(w->inner, vr, nvr, values, nValues)) : fmi3OK;     \
-    }
+#define GETTER(Type, TYPE) ACCESSOR(Get, Type, TYPE, , refusal(w, p_fmi3Get##Type(w->inner, vr, nvr, values, nValues)))
+#define SETTER(Type, TYPE) \
+    ACCESSOR(Set, Type, TYPE, const, refusal(w, p_fmi3Set##Type(w->inner, vr, nvr, values, nValues)))
 /* Types pythonfmu3 has no variables of (its functions throw through C): only nValueReferences = 0. */
-#define MISSING(Type, TYPE)                                                                         \
-    fmi3Status fmi3Get##Type(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,             \
-                             fmi3##Type values[], size_t nValues) {                                 \
-        instance *w = usable(c, "fmi3Get" #Type);                                                   \
-        char why[600];                                                                              \
-        if (!w) return fmi3Error;                                                                   \
-        if (bad_values(vr, nvr, values, nValues, TYPE, false, why, sizeof why))                     \
-            return refuse(w, "fmi3Get" #Type, why);                                                 \
-        return nvr ? refuse(w, "fmi3Get" #Type, "pythonfmu3 0.3.4 does not implement it") : fmi3OK; \
-    }                                                                                               \
-    fmi3Status fmi3Set##Type(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,             \
-                             const fmi3##Type values[], size_t nValues) {                           \
-        instance *w = usable(c, "fmi3Set" #Type);                                                   \
-        char why[600];                                                                              \
-        if (!w) return fmi3Error;                                                                   \
-        if (bad_values(vr, nvr, values, nValues, TYPE, true, why, sizeof why))                      \
-            return refuse(w, "fmi3Set" #Type, why);                                                 \
-        return nvr ? refuse(w, "fmi3Set" #Type, "pythonfmu3 0.3.4 does not implement it") : fmi3OK; \
-    }
+#define NOT_IMPLEMENTED(action) refuse(w, "fmi3" #action, "pythonfmu3 0.3.4 does not implement it")
+#define MISSING(Type, TYPE)                                          \
+    ACCESSOR(Get, Type, TYPE, , NOT_IMPLEMENTED(Get##Type))          \
+    ACCESSOR(Set, Type, TYPE, const, NOT_IMPLEMENTED(Set##Type))
 GETTER(Float64, FLOAT64) GETTER(Int32, INT32) GETTER(Int64, INT64) GETTER(UInt64, UINT64)
 GETTER(Boolean, BOOLEAN) GETTER(String, STRING)
 SETTER(Float64, FLOAT64) SETTER(Int32, INT32) SETTER(Int64, INT64) SETTER(UInt64, UINT64)
@@ -559,7 +522,7 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String name, fmi3String token, fmi3
                                          fmi3IntermediateUpdateCallback intermediate_update) {
     (void)early_return_allowed, (void)required, (void)n_required, (void)intermediate_update;
     char message[sizeof model_token + sizeof token_file + 1024];
-    if (load()) {
+    if (load_once(load_steps)) {
         snprintf(message, sizeof message, "fmi3InstantiateCoSimulation: %s", error);
         host_error(environment, logger, message);
         return NULL;
@@ -569,11 +532,8 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String name, fmi3String token, fmi3
         return NULL;
     }
     if (!token || strcmp(token, model_token)) {
-        snprintf(message, sizeof message, "fmi3InstantiateCoSimulation: the instantiationToken %s%.*s%s does "
-                 "not match this FMU's \"%s\" (%s); allowed: the instantiationToken of the modelDescription.xml "
-                 "of the unpacked FMU (an FMU of another build?)", token ? "\"" : "",
-                 token ? (int)utf8_prefix(token, 256) : 4, token ? token : "NULL", token ? "\"" : "", model_token,
-                 token_file);
+        token_mismatch(message, sizeof message, "fmi3InstantiateCoSimulation", "instantiationToken", token,
+                       model_token, token_file);
         host_error(environment, logger, message);
         return NULL;
     }

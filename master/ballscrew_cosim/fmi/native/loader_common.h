@@ -1,5 +1,14 @@
-/* What both native loaders (fmi2_loader.c, fmi3_loader.c) need besides Python: the set of live
- * instances and cutting a message at a UTF-8 character boundary.
+/* What both native loaders (fmi2_loader.c, fmi3_loader.c) share besides starting Python
+ * (python_embedding.h): loading the FMI library once, the set of live instances, the check of the
+ * token given to Instantiate, and cutting a message at a UTF-8 character boundary.
+ *
+ * Loading: the Python library's own binary (pythonfmu's or pythonfmu3's, kept next to the loader)
+ * is opened RTLD_LOCAL (both load into one process) and RTLD_NODELETE (extension modules are bound
+ * to libpython, and the exit function below lives in it). pythonfmu 0.7.0 and pythonfmu3 0.3.4
+ * release their global std::shared_ptr<PyState> twice at process exit (an __attribute__((destructor))
+ * assigns nullptr after the C++ static destructor released it: heap corruption, glibc aborts later);
+ * the loader registers the library's finalizePythonInterpreter() with atexit, so the state is
+ * released once, before the static destructor runs.
  *
  * Live instances: FMI says nothing of a call with a freed instance (undefined behaviour for the
  * host), but pythonfmu and pythonfmu3 then work on freed memory (SIGSEGV, "double free or
@@ -12,10 +21,45 @@
 #ifndef BALLSCREW_LOADER_COMMON_H
 #define BALLSCREW_LOADER_COMMON_H
 
+#include "python_embedding.h" /* fail(), own_folder() */
+
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+/* Open the FMI library `name` (e.g. libpythonfmu-export.so) in `folder` and register its
+ * finalizePythonInterpreter with atexit (see the top); `file` (PATH_MAX + 32) gets its path. NULL
+ * (with fail()) if it cannot. */
+static void *open_fmi_library(const char *folder, const char *name, const char *library, char *file) {
+    snprintf(file, PATH_MAX + 32, "%s/%s", folder, name);
+    void *lib = dlopen(file, RTLD_NOW | RTLD_LOCAL | RTLD_NODELETE);
+    if (!lib) {
+        fail("cannot load %s's library %s: %s", library, file, dlerror());
+        return NULL;
+    }
+    void (*release_state)(void) = (void (*)(void))dlsym(lib, "finalizePythonInterpreter");
+    if (!release_state || atexit(release_state)) {
+        fail("%s lacks finalizePythonInterpreter (not the %s this loader was written for?)", file, library);
+        return NULL;
+    }
+    return lib;
+}
+
+/* Run steps(folder of this library) once per process (thread safe); 0 when it succeeded, else -1
+ * (each later call too; `error` holds the reason). */
+static int load_once(int (*steps)(const char *folder)) {
+    static pthread_mutex_t load_mutex = PTHREAD_MUTEX_INITIALIZER;
+    static int load_state; /* 0: not tried, 1: loaded, -1: failed */
+    pthread_mutex_lock(&load_mutex);
+    if (!load_state) {
+        char folder[PATH_MAX];
+        load_state = own_folder(folder) || steps(folder) ? -1 : 1;
+    }
+    pthread_mutex_unlock(&load_mutex);
+    return load_state == 1 ? 0 : -1;
+}
+
 
 static pthread_mutex_t live_mutex = PTHREAD_MUTEX_INITIALIZER;
 static void **live_instances; /* the instances handed out and not freed, in no order */
@@ -72,6 +116,16 @@ static size_t utf8_prefix(const char *s, size_t max) {
     n = max;
     while (n > 0 && ((unsigned char)s[n] & 0xC0) == 0x80) n--; /* s[n] continues a character */
     return n;
+}
+
+/* The message for a token given to Instantiate (`given`, maybe NULL) that is not the FMU's
+ * (`expected`, read from `file`): `what` names it (GUID, instantiationToken). */
+static void token_mismatch(char *out, size_t size, const char *function, const char *what, const char *given,
+                           const char *expected, const char *file) {
+    snprintf(out, size, "%s: the %s %s%.*s%s does not match this FMU's %s \"%s\" (%s); allowed: the %s of the "
+             "modelDescription.xml of the unpacked FMU (an FMU of another build?)", function, what,
+             given ? "\"" : "", given ? (int)utf8_prefix(given, 256) : 4, given ? given : "NULL", given ? "\"" : "",
+             what, expected, file, what);
 }
 
 #endif
