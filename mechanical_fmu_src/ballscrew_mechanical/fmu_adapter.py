@@ -1,40 +1,11 @@
-"""The mechanical FMU's model side, shared by its FMI 2.0 and FMI 3.0 front ends (no FMI library).
+"""The mechanical FMU's model adapter (thesis §2.3, ch. 5-6): its FMI variables and lifecycle, once for
+FMI 2.0 and FMI 3.0 (front ends ``fmi2_slave``, ``fmi3_slave``; no FMI library here).
 
-The physics is ``ballscrew_mechanical.MechanicalModel`` (embedded in the FMU's resources with
-``ballscrew_rig``, the rig file ``rig.yaml`` and the coupling-node table ``coupling_nodes.json``
-written at build time, so this FMU never imports thermal code). The mapping of the thermal
-coupling nodes to the beam elements (thesis §6.3) runs inside. :class:`MechanicalAdapter` declares
-the variables once (:meth:`MechanicalAdapter.variables`); ``fmi2_slave.BallScrewMechanical``
-(pythonfmu) and ``fmi3_slave.BallScrewMechanical`` (pythonfmu3) are its two front ends.
-
-Arrays: FMI 3 has one Float64 array per quantity with a fixed dimension, FMI 2 one scalar per
-element with the FMI 2 name in brackets (``spindle.T`` / ``spindle.T[i]``; the per-ball outputs
-``ball.normal_force`` / ``ball[j].normal_force``). The sizes come from the FMU's coupling table and
-rig when it is built: the coupling temperatures ``spindle.T``, ``nut.T``, ``counternut.T`` (one per
-coupling node), the per-ball outputs (one per ball), the nut friction curve (one per curve speed)
-and the mapped element temperatures ``spindle.element_T``, ``nut.element_T``,
-``counternut.element_T`` [K] (one per beam element of that body: the temperature the mechanics
-uses, :meth:`MechanicalModel.mapping_matrix` @ the coupling temperatures). The beam elements are
-fixed by the rig (spindle elements of ``spindle_element_length_m`` between the rig's section
-edges, ``nut_elements`` per nut in the nut's own frame), not by the nut position; a ``rig``
-parameter whose model has other sizes than the embedded rig's is refused at initialisation.
-
-The model is quasi-static: its outputs follow directly from its inputs (direct feedthrough).
-They are solved lazily, when an output is read after an input changed, and in ``fmiDoStep``.
-Per ball the outputs are those of the ball-screw groove contact (thesis Fig. 50); the normal
-force is the same on both contacts. ``nut_friction_curve.torque[k]`` is the nut friction torque at
-the constant speeds ``nut_friction_curve.speed[k]`` for the current contact state (the thermal
-FMU's inputs of the same names); ``nut_friction_torque`` is that curve at ``spindle_speed``.
-``sensor_displacement`` is what the rig's displacement sensor reads (rig ``displacement_sensor``;
-input ``sensor_holder_temperature``), ``displacement`` the MTPlus quantity.
-
-Robustness: non-finite inputs, a step <= 0 or a step before initialisation make ``fmiDoStep``
-return a non-OK status (fmiDiscard) with an error log message. A solve that fails (no equilibrium,
-a temperature <= 0 K, a nut outside its travel) logs an error, sets every output to NaN and
-``solver_status`` to 1; the next valid inputs solve again. A parameter that cannot initialise the
-model fails ``fmiExitInitializationMode``, and a fixed parameter set after initialisation fails its
-``fmiSet*``, each with one message (the front ends, :mod:`ballscrew_slave.rules`: the call is
-refused with fmiError).
+The model is quasi-static (direct feedthrough): the outputs are solved lazily, when one is read after an
+input changed. The array sizes (coupling temperatures, balls, friction-curve speeds, beam elements
+``<body>.element_T``) are fixed by the embedded rig and coupling table; a ``rig`` parameter with other
+sizes is refused at initialisation. A failed solve logs an error, sets every output to NaN and
+``solver_status`` to 1; the next valid inputs solve again.
 """
 from __future__ import annotations
 

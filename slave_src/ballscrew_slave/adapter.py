@@ -1,11 +1,6 @@
-"""The model side of an FMU, shared by its FMI 2.0 and FMI 3.0 front ends (pythonfmu-free).
-
-An FMU of this project is one :class:`FmuModelAdapter` subclass (the model, its variables as
-:class:`~ballscrew_slave.spec.VariableSpec` objects, its lifecycle) behind two thin front ends:
-:class:`ballscrew_slave.guard.GuardedSlave` (pythonfmu, FMI 2.0) and
-:class:`ballscrew_slave.guard_fmi3.GuardedSlave3` (pythonfmu3, FMI 3.0). The front ends own everything
-about the FMI calls (value references, types, causality, the refusal variable, the time check,
-serialisation); the adapter never sees a value reference and never imports an FMI library.
+"""The model side of an FMU, shared by its FMI 2.0 and FMI 3.0 front ends (pythonfmu-free): the model,
+its variables as :class:`~ballscrew_slave.spec.VariableSpec` objects and its lifecycle; the front end
+(:func:`ballscrew_slave.guard.guarded_slave`) owns everything about the FMI calls.
 """
 from __future__ import annotations
 

@@ -1,40 +1,6 @@
-"""The FMI call rules both front ends share (FMI 2.0: ``fmi2_guard``, FMI 3.0: ``fmi3_guard``).
-
-pythonfmu (0.7) and pythonfmu3 (0.3) cannot report fmiError from Python, and an exception in a slave
-method is worse than no report: their C++ wrappers release the slave object on the exception and
-again when the instance is freed (a double ``Py_DECREF``), so any later call on that instance, or
-freeing it, works on freed memory and can crash the host. So a front-end method never raises. It
-*refuses* a call instead: it logs one error message naming the variable, the value and what is
-allowed, leaves its state unchanged, and sets the variable ``fmi_call_refused`` (value reference 0,
-registered first). The FMU's native loader (:mod:`ballscrew_cosim.fmi.native`) reads it after the
-calls that can be refused and returns fmiError from that call.
-
-Refused (fmiError, one message):
-
-- ``fmiExitInitializationMode`` when the parameters cannot initialise the model (a Real parameter
-  that is not finite, or what the adapter's ``initialise`` rejects);
-- ``fmiGet*`` / ``fmiSet*`` of an unknown value reference, of a variable of another type, and
-  ``fmiSet*`` of a variable that is not an input or a parameter, or of a parameter of fixed
-  variability after initialisation, or with another number of values than the variables have
-  (no value of that call is applied; a refused get returns NaN, 0, false or "");
-- ``fmiDoStep`` whose ``currentCommunicationPoint`` is not the FMU's time (the start time, then
-  the end of the last successful step; relative tolerance :data:`TIME_RELATIVE_TOLERANCE`), and a
-  step after which an output is not finite (the FMU's time does not advance).
-
-- ``fmiDeSerializeFMUstate`` of bytes that are not a state this FMU serialised (the host gets no
-  state; the instance stays usable, a state saved before can be restored), and ``fmiSetFMUstate``
-  of anything but a state of this FMU. The deserialisation is a class method in pythonfmu(3): it
-  cannot log or refuse for an instance, so it returns a :class:`RefusedState` and leaves the reason
-  for this thread in :data:`_PENDING_REFUSAL`; the loader's refusal read right after it (same
-  thread) logs the reason through the instance and reports the refusal.
-
-A step that cannot run (before initialisation, a step size that is not finite and > 0, what the
-adapter's ``advance`` rejects, e.g. a non-finite input) returns fmiDiscard with an error message;
-the instance stays usable.
-
-The model lives in the adapter (:class:`ballscrew_slave.adapter.FmuModelAdapter`); a front end
-maps value references to its :class:`~ballscrew_slave.spec.VariableSpec` objects: FMI 2 one value
-reference per array element, FMI 3 one per spec.
+"""The FMI call rules both front ends share (:mod:`ballscrew_slave.guard`): a call a slave cannot
+take is refused (an error message, the state unchanged, ``fmi_call_refused`` set, which the native
+loader turns into fmiError), never raised; see :class:`FrontEndRules`.
 """
 from __future__ import annotations
 
@@ -70,7 +36,7 @@ STATE_FUNCTIONS = {
 SERIALISATION_VERSION = 2
 """Layout of a serialised state: {"variables", "model", "fmu_time", "version"} (after the adapter's tag)."""
 _PENDING_REFUSAL = threading.local()
-"""``message``: why the last deserialisation on this thread was refused (see the module docstring)."""
+"""``message``: why the last deserialisation on this thread was refused (see FrontEndRules)."""
 
 
 @dataclass(frozen=True)
@@ -107,10 +73,45 @@ class Entry:
 
 
 class FrontEndRules:
-    """The rules of :mod:`ballscrew_slave.rules` for a front end that mixes this class into its
-    pythonfmu(3) slave class. The front end sets ``FUNCTION_PREFIX`` ("fmi2"/"fmi3"), ``TYPE_NAME``
-    (kind -> FMI type name in function names), implements :meth:`_log_message` and calls
-    :meth:`_start_rules` after registering its variables."""
+    """The FMI call rules, for a front end that mixes this class into its pythonfmu(3) slave class.
+
+    The front end sets ``FUNCTION_PREFIX`` ("fmi2"/"fmi3"), ``TYPE_NAME`` (kind -> FMI type name in
+    function names), implements :meth:`_log_message` and calls :meth:`_start_rules` after
+    registering its variables; it maps value references to the adapter's
+    :class:`~ballscrew_slave.spec.VariableSpec` objects (FMI 2 one per array element, FMI 3 one per spec).
+
+    pythonfmu (0.7) and pythonfmu3 (0.3) cannot report fmiError from Python, and an exception in a slave
+    method is worse than no report: their C++ wrappers release the slave object on the exception and
+    again when the instance is freed (a double ``Py_DECREF``), so any later call on that instance, or
+    freeing it, works on freed memory and can crash the host. So a front-end method never raises. It
+    *refuses* a call instead: it logs one error message naming the variable, the value and what is
+    allowed, leaves its state unchanged, and sets the variable ``fmi_call_refused`` (value reference 0,
+    registered first). The FMU's native loader (:mod:`ballscrew_cosim.fmi.native`) reads it after the
+    calls that can be refused and returns fmiError from that call.
+
+    Refused (fmiError, one message):
+
+    - ``fmiExitInitializationMode`` when the parameters cannot initialise the model (a Real parameter
+      that is not finite, or what the adapter's ``initialise`` rejects);
+    - ``fmiGet*`` / ``fmiSet*`` of an unknown value reference, of a variable of another type, and
+      ``fmiSet*`` of a variable that is not an input or a parameter, or of a parameter of fixed
+      variability after initialisation, or with another number of values than the variables have
+      (no value of that call is applied; a refused get returns NaN, 0, false or "");
+    - ``fmiDoStep`` whose ``currentCommunicationPoint`` is not the FMU's time (the start time, then
+      the end of the last successful step; relative tolerance :data:`TIME_RELATIVE_TOLERANCE`), and a
+      step after which an output is not finite (the FMU's time does not advance).
+
+    - ``fmiDeSerializeFMUstate`` of bytes that are not a state this FMU serialised (the host gets no
+      state; the instance stays usable, a state saved before can be restored), and ``fmiSetFMUstate``
+      of anything but a state of this FMU. The deserialisation is a class method in pythonfmu(3): it
+      cannot log or refuse for an instance, so it returns a :class:`RefusedState` and leaves the reason
+      for this thread in :data:`_PENDING_REFUSAL`; the loader's refusal read right after it (same
+      thread) logs the reason through the instance and reports the refusal.
+
+    A step that cannot run (before initialisation, a step size that is not finite and > 0, what the
+    adapter's ``advance`` rejects, e.g. a non-finite input) returns fmiDiscard with an error message;
+    the instance stays usable.
+    """
 
     ADAPTER: type[FmuModelAdapter]
     FUNCTION_PREFIX = "fmi"
@@ -168,7 +169,7 @@ class FrontEndRules:
                 if not np.all(np.isfinite(value)):
                     raise ValueError(f"parameter {spec.name} = {value!r}; allowed: a finite number")
             self.adapter.initialise()
-        except Exception as exc:  # noqa: BLE001 - refused, never raised (see the module docstring)
+        except Exception as exc:  # noqa: BLE001 - refused, never raised (see FrontEndRules)
             self.refuse(f"initialisation failed: {exc}")
             return
         self._initialized = True
@@ -211,7 +212,7 @@ class FrontEndRules:
             if not self.adapter.advance(float(current_time), float(step_size)):
                 return False
             bad = self._non_finite_output()
-        except Exception as exc:  # noqa: BLE001 - refused, never raised (see the module docstring)
+        except Exception as exc:  # noqa: BLE001 - refused, never raised (see FrontEndRules)
             self.refuse(f"{self.FUNCTION_PREFIX}DoStep from t = {current_time!r} by {step_size!r} failed: "
                         f"{type(exc).__name__}: {exc}")
             return False
@@ -274,7 +275,7 @@ class FrontEndRules:
         if not message:
             try:
                 return self._read(vrs, kind)
-            except Exception as exc:  # noqa: BLE001 - refused, never raised (see the module docstring)
+            except Exception as exc:  # noqa: BLE001 - refused, never raised (see FrontEndRules)
                 message = f"{function} of value references {vrs} failed: {type(exc).__name__}: {exc}"
         self.refuse(f"{message}; no value of this call was read")
         return [REFUSED_VALUE[kind]] * self._value_count(vrs)
@@ -312,7 +313,7 @@ class FrontEndRules:
             try:
                 self._write(vrs, values, kind)
                 return
-            except Exception as exc:  # noqa: BLE001 - refused, never raised (see the module docstring)
+            except Exception as exc:  # noqa: BLE001 - refused, never raised (see FrontEndRules)
                 message = f"{function} of value references {vrs} failed: {type(exc).__name__}: {exc}"
         self.refuse(f"{message}; no value of this call was applied")
 
@@ -372,11 +373,11 @@ class FrontEndRules:
     @classmethod
     def _fmu_state_from_bytes(cls, data: bytes):
         """fmiDeSerializeFMUstate: the state, or a :class:`RefusedState` with the reason pending for
-        the loader's refusal read (never an exception: see the module docstring)."""
+        the loader's refusal read (never an exception: see FrontEndRules)."""
         _PENDING_REFUSAL.message = None
         try:
             return cls._parse_state(bytes(data))
-        except Exception as exc:  # noqa: BLE001 - refused, never raised (see the module docstring)
+        except Exception as exc:  # noqa: BLE001 - refused, never raised (see FrontEndRules)
             why = str(exc) if isinstance(exc, ValueError) else f"{type(exc).__name__}: {exc}"
             names = STATE_FUNCTIONS[cls.FUNCTION_PREFIX]
             message = (f"{names['deserialize']} of {len(data)} bytes refused: {why}; allowed: the bytes of "

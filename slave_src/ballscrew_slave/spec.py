@@ -1,11 +1,7 @@
-"""The FMI variables of an FMU, declared once for both FMI front ends (pythonfmu-free).
-
-A model adapter (:class:`ballscrew_slave.adapter.FmuModelAdapter`) lists its variables as
-:class:`VariableSpec` objects. The FMI 3.0 front end (:mod:`ballscrew_slave.guard_fmi3`) registers each
-spec as one variable, an array spec as one Float64 with a fixed dimension; the FMI 2.0 front end
-(:mod:`ballscrew_slave.guard`) registers an array spec as one scalar per element, named by
-:attr:`VariableSpec.element_name` (``spindle.T[1]`` ...). The names, units and descriptions a host
-sees therefore come from one table in either version.
+"""The FMI variables of an FMU, declared once for both FMI versions (pythonfmu-free): a model adapter
+lists them as :class:`VariableSpec` objects; the front end (:mod:`ballscrew_slave.guard`) registers an
+array spec as one Float64 with a fixed dimension (FMI 3) or one scalar per element (FMI 2,
+:attr:`VariableSpec.element_name`: ``spindle.T[1]`` ...), so names, units and descriptions come from one table.
 """
 from __future__ import annotations
 

@@ -1,39 +1,14 @@
-"""The thermal FMU's model adapter: its FMI variables and lifecycle, once for FMI 2.0 and FMI 3.0.
+"""The thermal FMU's model adapter (thesis ch. 4): its FMI variables and lifecycle, once for FMI 2.0
+and FMI 3.0 (front ends ``fmi2_slave``, ``fmi3_slave``; no FMI library here).
 
-:class:`ThermalAdapter` declares the variables (:class:`~ballscrew_slave.spec.VariableSpec`) and
-drives the physics, ``ballscrew_thermal.ThermalModel`` (embedded in the FMU's resources with
-``ballscrew_rig``, the rig file ``rig.yaml`` and the coupling-node table ``coupling_nodes.json``).
-It imports no FMI library: the front ends ``ballscrew_thermal.fmi2_slave`` (pythonfmu,
-:class:`ballscrew_slave.guard.GuardedSlave`) and ``ballscrew_thermal.fmi3_slave`` (pythonfmu3,
-:class:`ballscrew_slave.guard_fmi3.GuardedSlave3`) expose it. In FMI 2 an array variable is one scalar
-per element (``spindle.T[1]`` ...), in FMI 3 one Float64 array (``spindle.T``). Units: SI, one per
-Real variable (declared in modelDescription.xml by ``ballscrew build-fmus``).
-
-Robustness (the front ends, :mod:`ballscrew_slave.guard` and :mod:`ballscrew_slave.guard_fmi3`): a
-non-finite input (the friction-curve torques included, in both modes), a step <= 0, a step of more
-than :data:`MAX_INCREMENTS_PER_STEP` internal increments or a step before initialisation makes
-``DoStep`` return Discard with an error log message; the instance
-stays usable. A parameter that cannot initialise the model (non-finite or <= 0) fails
-``ExitInitializationMode``, and a fixed parameter set after initialisation fails its ``Set*``, each
-with one message (the call is refused with Error).
-
-Two ways to feed the model:
-
-* Internal-cycle mode (parameter ``internal_cycle = true``), the exact discretisation: the slave
-  follows the pendulum cycle of the ``cycle_*`` parameters itself and every ``do_step`` is
-  ``ThermalModel.simulate`` over the step with ``cycle_time_offset_s`` = the communication point,
-  the one discretisation of an operating cycle the ``ballscrew`` master and the calibration use
-  (the swept nut path, the time integral of M(|omega(t)|) |omega(t)| over every increment). The
-  nut friction torque is the curve of the inputs ``nut_friction_curve.torque[k]`` [N m] at the
-  constant outputs ``nut_friction_curve.speed[k]`` [rad/s] (linear between them, held beyond the
-  last); their start values are the rig's measured Stribeck table sampled at the curve speeds
-  (``FrictionCurve.measured``: the table exactly), so a standalone run uses the measured curve and
-  a connected mechanical FMU can feed its load-dependent curve.
-* External-input mode (``internal_cycle = false``), for users' own co-simulations: the inputs
-  ``spindle_speed``, ``nut_position`` and ``nut_friction_torque`` are held constant over each
-  communication step (the held-input discretisation, ``ThermalModel.step``): heat M omega at the
-  held speed, the nut at rest at the held position. It converges to the cycle's as the step shrinks;
-  internal-cycle mode is exact for any step.
+Two ways to feed ``ThermalModel``. Internal-cycle mode (``internal_cycle = true``, exact): every step is
+``ThermalModel.simulate`` along the pendulum cycle of the ``cycle_*`` parameters, with the nut friction
+torque the curve of the inputs ``nut_friction_curve.torque[k]`` at the constant outputs
+``nut_friction_curve.speed[k]`` (start: the rig's measured Stribeck table). External-input mode: the
+inputs ``spindle_speed``, ``nut_position``, ``nut_friction_torque`` are held over each step
+(``ThermalModel.step``). A non-finite input, a step <= 0 or of more than :data:`MAX_INCREMENTS_PER_STEP`
+increments, or before initialisation is Discard with a message; a parameter that cannot build the
+model fails ``ExitInitializationMode``.
 """
 from __future__ import annotations
 
