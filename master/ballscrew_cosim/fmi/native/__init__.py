@@ -18,7 +18,11 @@ import zipfile
 from pathlib import Path
 
 from ballscrew_rig.vocabulary import FmiVersion
-from ballscrew_slave.rules import REFUSAL_VALUE_REFERENCE, REFUSAL_VARIABLE, TIME_RELATIVE_TOLERANCE
+from ballscrew_slave.rules import (
+    REFUSAL_VALUE_REFERENCE,
+    REFUSAL_VARIABLE,
+    TIME_RELATIVE_TOLERANCE,
+)
 
 _HERE = Path(__file__).resolve().parent
 SOURCES = {2: _HERE / "fmi2_loader.c", 3: _HERE / "fmi3_loader.c"}
