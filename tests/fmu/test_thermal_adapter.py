@@ -1,4 +1,4 @@
-"""The thermal FMU's model adapter alone, without an FMI front end (issue 14): its variables come from
+"""The thermal FMU's model adapter alone, without an FMI front end: its variables come from
 the rig and the coupling table, carry units, and driving it step by step is the thermal model itself.
 
 References: ``ThermalModel.simulate`` over the whole run (internal-cycle mode; chunked simulate equals
@@ -17,7 +17,7 @@ import pytest
 from ballscrew_cosim.fmi.build import coupling_table_json
 from ballscrew_cosim.fmi.model_description import UNIT_DEFINITIONS
 from ballscrew_rig import PendulumCycle
-from ballscrew_rig.fmi_variables import THERMAL_PARAMETERS, THERMAL_SCALAR_OUTPUTS
+from ballscrew_slave.variables import THERMAL_PARAMETERS, THERMAL_SCALAR_OUTPUTS
 from ballscrew_rig.friction_curve import (
     FRICTION_CURVE_VARIABLE,
     FrictionCurve,
@@ -77,7 +77,7 @@ def test_array_sizes_are_the_coupling_table_and_the_curve(resources, rig):
 def test_every_real_spec_has_a_unit_the_build_defines(resources):
     """Every Real variable has a unit of ``build.UNIT_DEFINITIONS`` (Boolean and String none); the
     physical quantities by name: temperatures K, speeds rad/s, torques N.m, the parameters' and
-    heat flows' units those of the shared tables (fmi_variables)."""
+    heat flows' units those of the shared tables (ballscrew_slave.variables)."""
     _, specs = _adapter(resources, [])
     for spec in specs.values():
         assert (spec.unit in UNIT_DEFINITIONS) if spec.kind == "Real" else spec.unit is None, spec.name

@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from ballscrew_rig import UserInputError
-from ballscrew_rig.fmi_variables import (AMBIENT_TEMPERATURE, INITIAL_TEMPERATURE, INTERNAL_CYCLE,
+from ballscrew_slave.variables import (AMBIENT_TEMPERATURE, INITIAL_TEMPERATURE, INTERNAL_CYCLE,
                                          MECHANICAL_OPTION_PARAMETERS, PRELOAD, THERMAL_CYCLE_PARAMETERS,
                                          TIME_INCREMENT)
 from ballscrew_rig.overlay import write_rig_with_overlay

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from ballscrew_rig.fmi_variables import (AMBIENT_TEMPERATURE, MECHANICAL_OPERATING_INPUTS, MECHANICAL_SCALAR_OUTPUTS,
+from ballscrew_slave.variables import (AMBIENT_TEMPERATURE, MECHANICAL_OPERATING_INPUTS, MECHANICAL_SCALAR_OUTPUTS,
                                          MECHANICAL_SOLVER_OUTPUTS)
 from ballscrew_rig.friction_curve import FrictionCurve, friction_curve_speeds_rad_s
 

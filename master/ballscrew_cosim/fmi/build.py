@@ -1,7 +1,7 @@
 """``ballscrew build-fmus``: the two FMUs of one FMI version, rebuilt only when a source or the rig changed.
 
 FMI 2.0 with pythonfmu into ``<out>/<FMU>.fmu``, FMI 3.0 with pythonfmu3 into ``<out>/fmi3/<FMU>.fmu``
-(the same model adapters in the front ends ``ballscrew_rig.fmi2_guard`` / ``fmi3_guard``; one content
+(the same model adapters behind the one front end ``ballscrew_slave.guard`` for both versions; one content
 hash file per version). The builder's modelDescription.xml is post-processed
 (:mod:`.model_description`) and the Linux binary replaced by the native loader (:mod:`.native`). The
 build runs in a child Python process, so the builders' imports never stay in the caller's interpreter.
@@ -298,7 +298,7 @@ def _stage(name: str, stage: Path, rig_path: Path, table_json: str, digest: str,
 def _build_one(name: str, work: Path, rig_path: Path, table_json: str, digest: str, fmi_version: int) -> Path:
     import importlib
 
-    from ballscrew_rig.fmi_spec import unit_of
+    from ballscrew_slave.spec import unit_of
 
     from .native import install_native_loader
 

@@ -104,7 +104,7 @@ def postprocess_model_description(fmu: Path, name: str, units: dict[str, str], f
     name
         Model identifier.
     units
-        Variable name -> unit (``ballscrew_rig.fmi_spec.unit_of``).
+        Variable name -> unit (``ballscrew_slave.spec.unit_of``).
     fmi_version
         2 or 3.
     """

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from lxml import etree
 
-from ballscrew_rig.fmi_variables import THERMAL_CYCLE_OUTPUTS
+from ballscrew_slave.variables import THERMAL_CYCLE_OUTPUTS
 from ballscrew_rig.vocabulary import SENSOR_NAMES
 
 from ..output_folder import is_no_space, no_space_error

@@ -1,10 +1,10 @@
-"""Handles of the two FMUs' variables, named from the FMI variable table (``ballscrew_rig.fmi_variables``):
+"""Handles of the two FMUs' variables, named from the FMI variable table (``ballscrew_slave.variables``):
 scalars, and the arrays FMI 3.0 holds as one variable and FMI 2.0 as one scalar per element."""
 from __future__ import annotations
 
-from ballscrew_rig.fmi_variables import (BALL_OUTPUTS, MECHANICAL_OPERATING_INPUTS, MECHANICAL_SCALAR_OUTPUTS,
+from ballscrew_slave.variables import (BALL_OUTPUTS, MECHANICAL_OPERATING_INPUTS, MECHANICAL_SCALAR_OUTPUTS,
                                          THERMAL_SCALAR_OUTPUTS)
-from ballscrew_rig.fmi_variables import THERMAL_PARAMETERS as THERMAL_PARAMETER_TABLE
+from ballscrew_slave.variables import THERMAL_PARAMETERS as THERMAL_PARAMETER_TABLE
 from ballscrew_rig.friction_curve import FRICTION_CURVE_VARIABLE
 from ballscrew_rig.vocabulary import COUPLING_COMPONENTS, SENSOR_NAMES
 

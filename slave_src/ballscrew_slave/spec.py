@@ -1,11 +1,7 @@
-"""The FMI variables of an FMU, declared once for both FMI front ends (pythonfmu-free).
-
-A model adapter (:class:`ballscrew_rig.fmi_adapter.FmuModelAdapter`) lists its variables as
-:class:`VariableSpec` objects. The FMI 3.0 front end (:mod:`ballscrew_rig.fmi3_guard`) registers each
-spec as one variable, an array spec as one Float64 with a fixed dimension; the FMI 2.0 front end
-(:mod:`ballscrew_rig.fmi2_guard`) registers an array spec as one scalar per element, named by
-:attr:`VariableSpec.element_name` (``spindle.T[1]`` ...). The names, units and descriptions a host
-sees therefore come from one table in either version.
+"""The FMI variables of an FMU, declared once for both FMI versions (pythonfmu-free): a model adapter
+lists them as :class:`VariableSpec` objects; the front end (:mod:`ballscrew_slave.guard`) registers an
+array spec as one Float64 with a fixed dimension (FMI 3) or one scalar per element (FMI 2,
+:attr:`VariableSpec.element_name`: ``spindle.T[1]`` ...), so names, units and descriptions come from one table.
 """
 from __future__ import annotations
 
@@ -21,8 +17,11 @@ Causality = Literal["parameter", "input", "output", "local", "independent"]
 Variability = Literal["constant", "fixed", "discrete", "continuous"]
 Initial = Literal["exact", "calculated"]
 
-FMI3_TYPE_NAMES: dict[str, str] = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String"}
-"""Kind -> the FMI 3.0 type name (fmi3GetFloat64 ...)."""
+FMI_TYPE_NAMES: dict[int, dict[str, str]] = {
+    2: {"Real": "Real", "Integer": "Integer", "Boolean": "Boolean", "String": "String"},
+    3: {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String"},
+}
+"""FMI version -> kind -> the FMI type name (fmi2GetReal, fmi3GetFloat64 ...; pythonfmu(3)'s class names)."""
 
 
 @dataclass(frozen=True)
