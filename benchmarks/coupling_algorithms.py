@@ -16,7 +16,7 @@ from pathlib import Path
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-from ballscrew_cosim.coupling.convergence import convergence_study, format_table  # noqa: E402
+from ballscrew_cosim.convergence import convergence_study, format_table  # noqa: E402
 from ballscrew_cosim.scenario import load_scenario  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -169,7 +169,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_convergence(args: argparse.Namespace) -> int:
-    from .coupling.convergence import convergence_study, default_study_folder, format_table, write_study
+    from .convergence import convergence_study, default_study_folder, format_table, write_study
     from .output_folder import CONVERGENCE, OutputFolder
     from .scenario import load_scenario
 

@@ -19,9 +19,10 @@ from typing import Any
 from ballscrew_rig.units import KELVIN_OFFSET_K
 from ballscrew_rig.vocabulary import Backend
 
-from .algorithms import Adaptive, FixedSteps, Iterative
-from .master import run_coupling
-from .sides import INPROCESS, make_sides
+from .coupling.algorithms import Adaptive, FixedSteps, Iterative
+from .coupling.master import run_coupling
+from .coupling.sides import INPROCESS, make_sides
+from .run import default_output_folder
 
 AMBIENT_SENSORS = ("T11", "T12")
 
@@ -148,7 +149,5 @@ def write_study(study: dict[str, Any], out_dir: Path) -> dict[str, Path]:
 def default_study_folder(scenario_name: str) -> Path:
     """``results/<scenario name>_convergence``: beside the run's default folder ``results/<name>``,
     not inside it (a folder inside made a later ``ballscrew run`` refuse the run's folder)."""
-    from ..run import default_output_folder
-
     run_folder = default_output_folder(scenario_name)
     return run_folder.with_name(f"{run_folder.name}_convergence")
