@@ -17,8 +17,9 @@ SENSOR_NAMES: tuple[str, ...] = get_args(SensorName)
 AMBIENT_SENSORS = ("T11", "T12")
 """The sensors that measure the ambient air (thesis §3.2)."""
 
-COUPLING_COMPONENTS = ("spindle", "nut", "counternut")
+CouplingComponent = Literal["spindle", "nut", "counternut"]
 """Components with coupling nodes, in FMI variable order (``spindle.T[i]``, ``nut.T[i]``, ``counternut.T[i]``)."""
+COUPLING_COMPONENTS: tuple[str, ...] = get_args(CouplingComponent)
 
 MappingMethod = Literal["interpolation", "node_average", "weighted_mean", "weighted_mean_v2"]
 """Thermal nodes -> mechanical elements (thesis §6.3)."""
