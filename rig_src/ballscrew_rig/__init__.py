@@ -7,7 +7,8 @@ adapters' base ``fmi_adapter``, the variable table ``fmi_spec`` and the shared c
 ``fmi_front`` need neither).
 """
 from .cycle import PendulumCycle
-from .rig import Rig, ThermalParameterSet, default_rig_path, load_rig
+from .rig import Rig, default_rig_path, load_rig
+from .rig_thermal import ThermalParameterSet
 from .safe_yaml import UserInputError, load_yaml_mapping
 
 __all__ = ["PendulumCycle", "Rig", "ThermalParameterSet", "UserInputError", "default_rig_path",

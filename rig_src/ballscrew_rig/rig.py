@@ -7,20 +7,22 @@ objects, so model code reads ``rig.spindle.length_m`` as a float in SI units.
 """
 from __future__ import annotations
 
-import math
 from functools import cached_property
 from pathlib import Path
 from typing import Any, Literal
 
-import numpy as np
-from pydantic import Field, PrivateAttr, field_validator, model_validator
+from pydantic import Field, PrivateAttr, model_validator
 
+from .overlay import apply_overlay
+from .paths import shipped_rigs
+from .rig_checks import check_rig
+from .rig_drive import Bearings, DisplacementSensor, FrictionParameters, LoadTestApparatus, Preload, StribeckTable
+from .rig_geometry import BearingDummy, Lubricant, Material, Nuts, Socket, Spindle, Support, Table
+from .rig_thermal import ThermalMesh, ThermalParameterSets
 from .safe_yaml import UserInputError, load_yaml_mapping
-from .units import RAD_S_TO_RPM, degC_to_K
+from .units import degC_to_K
 from .validation import StrictModel, validate_or_raise
-from .vocabulary import SENSOR_NAMES
-
-PosFloat = Field(gt=0, allow_inf_nan=False)
+from .vocabulary import SENSOR_NAMES, THERMAL_PARAMETER_NAMES
 
 # Keys whose value is a name or a choice, not a measured number: they need no source.
 DESCRIPTIVE_KEYS = frozenset({
@@ -70,284 +72,6 @@ def strip_sources(data: Any, path: str = "", sources: dict[str, str] | None = No
     return data, sources
 
 
-class Material(StrictModel):
-    density_kg_m3: float = PosFloat
-    specific_heat_J_kgK: float = PosFloat
-    conductivity_W_mK: float = PosFloat
-    youngs_modulus_Pa: float = PosFloat
-    poisson_ratio: float = Field(gt=0, lt=0.5)
-    thermal_expansion_1_K: float = PosFloat
-
-
-class Lubricant(StrictModel):
-    designation: str
-    density_kg_m3: float = PosFloat
-    kinematic_viscosity_20degC_mm2_s: float = PosFloat
-    kinematic_viscosity_40degC_mm2_s: float = PosFloat
-    pressure_viscosity_coefficient_1_Pa: float = PosFloat
-    thermal_conductivity_W_mK: float = PosFloat
-    temperature_viscosity_coefficient_1_K: float = PosFloat
-
-
-class SpindleSection(StrictModel):
-    name: str
-    z_start_m: float = Field(ge=0, allow_inf_nan=False)
-    z_end_m: float = PosFloat
-    outer_diameter_m: float = PosFloat
-
-
-class Thread(StrictModel):
-    nominal_diameter_m: float = PosFloat
-    root_diameter_m: float = PosFloat
-    lead_m: float = PosFloat
-    ball_diameter_m: float = PosFloat
-    groove_conformity: float = Field(gt=0.5, lt=1.0)
-    contact_angle_deg: float = Field(gt=0, lt=90)
-    groove_depth_length_m: float = PosFloat
-
-    @property
-    def helix_angle_rad(self) -> float:
-        """Lead angle of the helix at the nominal diameter, atan(P / (pi d_m)) [rad]."""
-        return math.atan(self.lead_m / (math.pi * self.nominal_diameter_m))
-
-    @property
-    def helix_length_per_turn_m(self) -> float:
-        """Length of one helix turn at the nominal diameter [m]."""
-        return math.hypot(math.pi * self.nominal_diameter_m, self.lead_m)
-
-
-class TravelRegion(StrictModel):
-    z_start_m: float = PosFloat
-    z_end_m: float = PosFloat
-    segments: int = Field(gt=0)
-
-    @property
-    def segment_edges_m(self) -> list[float]:
-        """Axial edges of the equal-area segments, in position order (never by name) [m]."""
-        n, a, b = self.segments, self.z_start_m, self.z_end_m
-        return [a + (b - a) * i / n for i in range(n + 1)]
-
-
-class Spindle(StrictModel):
-    length_m: float = PosFloat
-    sections: list[SpindleSection]
-    thread: Thread
-    travel_region: TravelRegion
-
-    @model_validator(mode="after")
-    def _sections_tile_spindle(self) -> "Spindle":
-        z = 0.0
-        for s in self.sections:
-            if abs(s.z_start_m - z) > 1e-12 or s.z_end_m <= s.z_start_m:
-                raise ValueError(f"section '{s.name}' spans {s.z_start_m}..{s.z_end_m} m; allowed: sections "
-                                 f"that follow each other from 0 to length_m without gaps (expected start {z})")
-            z = s.z_end_m
-        if abs(z - self.length_m) > 1e-12:
-            raise ValueError(f"sections end at {z} m; allowed: they end at length_m = {self.length_m}")
-        thread = self.section("thread")
-        tr = self.travel_region
-        if not (thread.z_start_m <= tr.z_start_m < tr.z_end_m <= thread.z_end_m):
-            raise ValueError("travel_region must lie within the thread section")
-        return self
-
-    def section(self, name: str) -> SpindleSection:
-        for s in self.sections:
-            if s.name == name:
-                return s
-        raise KeyError(name)
-
-    def volume_m3(self) -> float:
-        return sum(math.pi / 4 * s.outer_diameter_m ** 2 * (s.z_end_m - s.z_start_m) for s in self.sections)
-
-    def free_surface_m2(self) -> float:
-        """Outer cylinders plus the two end faces plus the annular shoulders [m^2]."""
-        area = sum(math.pi * s.outer_diameter_m * (s.z_end_m - s.z_start_m) for s in self.sections)
-        d = [0.0] + [s.outer_diameter_m for s in self.sections] + [0.0]
-        area += sum(math.pi / 4 * abs(d[i + 1] ** 2 - d[i] ** 2) for i in range(len(d) - 1))
-        return area
-
-
-class Nut(StrictModel):
-    center_offset_m: float = Field(allow_inf_nan=False)
-    length_m: float = PosFloat
-    inner_diameter_m: float = PosFloat
-    outer_diameter_m: float = PosFloat
-    flange_outer_diameter_m: float = PosFloat
-    flange_length_m: float = Field(ge=0, allow_inf_nan=False)
-    flange_side: Literal["near", "far"]
-    turns: int = Field(gt=0)
-    balls_per_turn: int = Field(gt=0)
-    groove_conformity: float = Field(gt=0.5, lt=1.0)
-    contact_angle_deg: float = Field(gt=0, lt=90)
-
-    @model_validator(mode="after")
-    def _geometry(self) -> "Nut":
-        if not self.inner_diameter_m < self.outer_diameter_m <= self.flange_outer_diameter_m:
-            raise ValueError("allowed: inner_diameter_m < outer_diameter_m <= flange_outer_diameter_m")
-        if self.flange_length_m >= self.length_m:
-            raise ValueError("allowed: flange_length_m < length_m")
-        return self
-
-    @property
-    def balls(self) -> int:
-        return self.turns * self.balls_per_turn
-
-    def volume_m3(self) -> float:
-        body = math.pi / 4 * (self.outer_diameter_m ** 2 - self.inner_diameter_m ** 2) * self.length_m
-        flange = math.pi / 4 * (self.flange_outer_diameter_m ** 2 - self.outer_diameter_m ** 2) * self.flange_length_m
-        return body + flange
-
-    def free_surface_m2(self) -> float:
-        """Outer cylinder, flange rim and the faces (bore excluded: it is the nut-screw contact) [m^2]."""
-        outer = math.pi * self.outer_diameter_m * (self.length_m - self.flange_length_m)
-        rim = math.pi * self.flange_outer_diameter_m * self.flange_length_m
-        faces = math.pi / 4 * (self.outer_diameter_m ** 2 - self.inner_diameter_m ** 2) \
-            + math.pi / 4 * (self.flange_outer_diameter_m ** 2 - self.inner_diameter_m ** 2)
-        return outer + rim + faces
-
-    def bore_area_m2(self) -> float:
-        return math.pi * self.inner_diameter_m * self.length_m
-
-
-class Nuts(StrictModel):
-    test_nut: Nut
-    counter_nut: Nut
-    support_nut: Nut
-
-    @field_validator("test_nut")
-    @classmethod
-    def _test_nut_is_origin(cls, v: Nut) -> Nut:
-        if v.center_offset_m != 0.0:
-            raise ValueError("allowed: 0 (the nut position is the test nut's centre)")
-        return v
-
-
-class Preload(StrictModel):
-    force_N: float = PosFloat
-    spacer_stiffness_N_m: float = PosFloat
-    spacer_length_m: float = PosFloat
-
-
-SensorMount = Literal["thread_at_test_nut", "support_nut"]
-"""What the displacement sensor reads the test nut against: the screw thread next to the test nut
-(the thesis' comparison quantity, §3.2 and §6.5) or a support nut on the same thread that carries
-the sensor's holder (thesis §3.1, Fig. 19)."""
-
-
-class LoadTestApparatus(StrictModel):
-    """How the rig's load test applies its force (thesis §3.1: hydraulic actuators on a second ball
-    screw, load sensors between actuator and test nut).
-
-    ``force_offset_N``: force measured by the load sensor but not reaching the test nut's balls
-    (guide friction of the test-nut table, a zero offset of the load sensor): the nut carries
-    ``F - force_offset_N`` when the test reads ``F``.
-    """
-
-    force_offset_N: float = Field(default=0.0, ge=-1.0e5, le=1.0e5, allow_inf_nan=False)
-
-    def nut_load_N(self, applied_load_N: float) -> float:
-        """Axial load on the test nut's balls for a load-test reading ``applied_load_N`` [N]."""
-        return float(applied_load_N) - self.force_offset_N
-
-
-class DisplacementSensor(StrictModel):
-    """The axial displacement sensor (LVDT) that reads the test nut (thesis §3.1-3.2).
-
-    ``mount`` ``support_nut``: the holder is clamped at the support nut's centre and reaches the
-    test nut's touch point; ``holder_length_m`` is the holder length between the clamp and the
-    sensor tip (its thermal growth is in the reading), ``holder_material`` a key of ``materials``,
-    ``touch_point_z_m`` the touch point in the test nut's own frame (origin at its centre).
-    ``thread_at_test_nut``: the test nut relative to the thread next to it (holder values unused).
-    """
-
-    mount: SensorMount
-    holder_length_m: float = PosFloat
-    holder_material: str
-    touch_point_z_m: float = Field(allow_inf_nan=False)
-
-
-class Socket(StrictModel):
-    holds: list[str]
-    center_offset_m: float = Field(allow_inf_nan=False)
-    length_m: float = PosFloat
-    inner_diameter_m: float = PosFloat
-    outer_diameter_m: float = PosFloat
-
-    def volume_m3(self) -> float:
-        return math.pi / 4 * (self.outer_diameter_m ** 2 - self.inner_diameter_m ** 2) * self.length_m
-
-    def free_surface_m2(self) -> float:
-        return math.pi * self.outer_diameter_m * self.length_m \
-            + 2 * math.pi / 4 * (self.outer_diameter_m ** 2 - self.inner_diameter_m ** 2)
-
-
-class Table(StrictModel):
-    carries: str
-    width_m: float = PosFloat
-    length_m: float = PosFloat
-    thickness_m: float = PosFloat
-    guide_contact_area_m2: float = PosFloat
-
-    def volume_m3(self) -> float:
-        return self.width_m * self.length_m * self.thickness_m
-
-    def free_surface_m2(self) -> float:
-        """Top, sides and bottom less the guide carriages [m^2]."""
-        top = self.width_m * self.length_m
-        sides = 2 * (self.width_m + self.length_m) * self.thickness_m
-        return 2 * top + sides - self.guide_contact_area_m2
-
-
-class Support(StrictModel):
-    bearing: Literal["fixed", "loose"]
-    width_m: float = PosFloat
-    height_m: float = PosFloat
-    length_m: float = PosFloat
-    bore_diameter_m: float = PosFloat
-    base_contact_area_m2: float = PosFloat
-
-    def volume_m3(self) -> float:
-        return self.width_m * self.height_m * self.length_m - math.pi / 4 * self.bore_diameter_m ** 2 * self.length_m
-
-    def free_surface_m2(self) -> float:
-        faces = 2 * (self.width_m * self.height_m - math.pi / 4 * self.bore_diameter_m ** 2)
-        box = 2 * self.height_m * self.length_m + 2 * self.width_m * self.length_m
-        return faces + box - self.base_contact_area_m2
-
-
-class BearingDummy(StrictModel):
-    bearing: Literal["fixed", "loose"]
-    z_start_m: float = PosFloat
-    z_end_m: float = PosFloat
-    inner_diameter_m: float = PosFloat
-    outer_diameter_m: float = PosFloat
-
-    def volume_m3(self) -> float:
-        return math.pi / 4 * (self.outer_diameter_m ** 2 - self.inner_diameter_m ** 2) * (self.z_end_m - self.z_start_m)
-
-    def free_surface_m2(self) -> float:
-        return 2 * math.pi / 4 * (self.outer_diameter_m ** 2 - self.inner_diameter_m ** 2)
-
-
-class FixedBearing(StrictModel):
-    designation: str
-    count: int = Field(gt=0)
-    reference_torque_Nm: float = PosFloat
-
-
-class LooseBearing(StrictModel):
-    designation: str
-    count: int = Field(gt=0)
-    f0: float = PosFloat
-    mean_diameter_mm: float = PosFloat
-    grease_base_oil_viscosity_mm2_s: float = PosFloat
-
-
-class Bearings(StrictModel):
-    fixed: FixedBearing
-    loose: LooseBearing
-
-
 class Sensor(StrictModel):
     component: str
     z_m: float | None = None
@@ -357,11 +81,14 @@ class Sensor(StrictModel):
     source_note: str | None = None
 
 
+ContactParameter = Literal[tuple(name.removesuffix("_W_m2K") for name in THERMAL_PARAMETER_NAMES
+                                 if name.startswith("alpha_"))]
+"""The heat transfer coefficient of a contact: a thermal parameter ``alpha_*`` without its unit."""
+
+
 class Contact(StrictModel):
     name: str
-    parameter: Literal[
-        "alpha_nut_screw", "alpha_nut_counternut", "alpha_nut_socket", "alpha_socket_support",
-        "alpha_bearings_spindle", "alpha_bearings_supports", "alpha_sink"]
+    parameter: ContactParameter
     between: tuple[str, str]
 
 
@@ -370,80 +97,6 @@ class ConvectionSurface(StrictModel):
     surface: str
     moving: ConvectionCase
     still: ConvectionCase
-
-
-class StribeckTable(StrictModel):
-    """The measured nut friction torque over spindle speed (thesis §6.4)."""
-
-    speed_rpm: list[float]
-    torque_Nm: list[float]
-
-    def torque_Nm_at(self, spindle_speed_rad_s):
-        """Nut friction torque [N m] at |speed| (a float or an array of speeds [rad/s]): linear in
-        the table, held constant beyond its ends."""
-        torque = np.interp(np.abs(spindle_speed_rad_s) * RAD_S_TO_RPM, self.speed_rpm, self.torque_Nm)
-        return float(torque) if np.ndim(torque) == 0 else torque
-
-    @model_validator(mode="after")
-    def _monotonic(self) -> "StribeckTable":
-        s = self.speed_rpm
-        if len(s) < 2 or len(s) != len(self.torque_Nm):
-            raise ValueError("allowed: at least two points and as many torques as speeds")
-        if any(b <= a for a, b in zip(s, s[1:])) or s[0] < 0:
-            raise ValueError("allowed: speeds >= 0 in strictly increasing order")
-        if any(not (t > 0 and math.isfinite(t)) for t in self.torque_Nm):
-            raise ValueError("allowed: positive finite torques")
-        return self
-
-
-class SteinertParameters(StrictModel):
-    B: float = PosFloat
-    C: float = PosFloat
-    roughness_ball_um: float = PosFloat
-    roughness_groove_um: float = PosFloat
-    slide_friction: float = PosFloat
-    slide_friction_adjusted: float = PosFloat
-    coulomb_friction: float = PosFloat
-    coulomb_friction_adjusted: float = PosFloat
-    damping_constant: float = PosFloat
-
-
-class OlaruParameters(StrictModel):
-    B: float = PosFloat
-    C: float = PosFloat
-    roughness_ball_um: float = PosFloat
-    roughness_groove_um: float = PosFloat
-    mu_0: float = PosFloat
-    mu_0_adjusted: float = PosFloat
-    mu_min: float = PosFloat
-    ball_friction: float = PosFloat
-    slide_friction: float = PosFloat
-
-
-class FrictionParameters(StrictModel):
-    steinert: SteinertParameters
-    olaru: OlaruParameters
-
-
-class ThermalParameterSet(StrictModel):
-    """The calibration parameters of thesis Tables 4 and 5 (one set)."""
-
-    fix_bearing_factor: float = PosFloat
-    loose_bearing_factor: float = PosFloat
-    nut_screw_factor: float = PosFloat
-    internal_conduction: float = PosFloat
-    alpha_bearings_spindle_W_m2K: float = PosFloat
-    alpha_bearings_supports_W_m2K: float = PosFloat
-    alpha_sink_W_m2K: float = PosFloat
-    alpha_nut_screw_W_m2K: float = PosFloat
-    alpha_nut_counternut_W_m2K: float = PosFloat
-    alpha_nut_socket_W_m2K: float = PosFloat
-    alpha_socket_support_W_m2K: float = PosFloat
-
-
-class ThermalParameterSets(StrictModel):
-    literature: ThermalParameterSet
-    calibrated: ThermalParameterSet
 
 
 class Rig(StrictModel):
@@ -570,14 +223,12 @@ def load_rig(path: Path | str, overlay: Path | str | None = None) -> Rig:
     path = Path(path)
     raw = load_yaml_mapping(path, "rig")
     if overlay is not None:
-        from .overlay import apply_overlay
         raw = apply_overlay(raw, overlay)
     plain, sources = strip_sources(raw)
     # a value from the overlay is named with the overlay: that is the file the user must change
     where = f"rig file '{path}'" + (f" with overlay '{overlay}'" if overlay is not None else "")
     rig = validate_or_raise(Rig, plain, where)
-    from .rig_checks import check_rig  # geometry across sections
-    check_rig(rig, where)
+    check_rig(rig, where)  # geometry across sections
     rig._sources = sources
     rig._path = path.resolve()
     return rig
@@ -602,35 +253,4 @@ DEFAULT_RIG_NAME = "wzl_test_rig"
 def default_rig_path() -> Path:
     """The WZL test rig shipped with the package (``ballscrew_rig/rigs/wzl_test_rig.yaml``; the rig
     the FMUs embed by default). Scenarios name it as ``rig: wzl_test_rig``."""
-    from .paths import shipped_rigs
-
     return shipped_rigs()[DEFAULT_RIG_NAME]
-
-
-class ThermalMesh(StrictModel):
-    """Mesh settings of the axisymmetric thermal finite-element model (issue 3).
-
-    Element sizes are upper bounds [m]: every interval between geometric edges is cut into
-    ``ceil(length / size)`` equal elements, times ``refinement`` (a uniform refinement factor).
-    In the spindle's travel region there are ``refinement`` elements per surface segment.
-    ``socket_base_contact_width_m`` is a property of the equivalent bodies: the flat base of a nut
-    socket on its table (contact area = width x socket length).
-    """
-
-    refinement: int = Field(ge=1, le=8)
-    spindle_radial_element_m: float = PosFloat
-    spindle_axial_element_m: float = PosFloat
-    nut_radial_element_m: float = PosFloat
-    nut_axial_element_m: float = PosFloat
-    socket_radial_element_m: float = PosFloat
-    socket_axial_element_m: float = PosFloat
-    bearing_dummy_radial_element_m: float = PosFloat
-    bearing_dummy_axial_element_m: float = PosFloat
-    support_radial_element_m: float = PosFloat
-    support_axial_element_m: float = PosFloat
-    table_radial_element_m: float = PosFloat
-    table_thickness_element_m: float = PosFloat
-    socket_base_contact_width_m: float = PosFloat
-
-
-Rig.model_rebuild()

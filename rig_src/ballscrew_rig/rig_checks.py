@@ -1,6 +1,6 @@
-"""Geometry consistency of a rig (issue 13): what each section's schema alone cannot see.
+"""Geometry consistency of a rig: what each section's schema alone cannot see.
 
-The schema of :mod:`ballscrew_rig.rig` checks each value (positive lengths, angles in range) and each
+The rig's schema checks each value (positive lengths, angles in range) and each
 section (spindle sections tile the spindle, a nut's bore is inside its body). These checks relate the
 sections to each other, so that an impossible rig is a user mistake (exit 2) before any model runs:
 the thread's root inside its nominal diameter, the nut bores around the screw, the balls on their

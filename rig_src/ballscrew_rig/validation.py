@@ -12,7 +12,7 @@ import types
 import typing
 from typing import Annotated, Any, Literal, Union, get_args, get_origin
 
-from pydantic import BaseModel, ConfigDict, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from .safe_yaml import UserInputError, _short
 
@@ -97,6 +97,10 @@ def _not_a_number(annotation: Any, value: Any, key: str) -> InputValueError | No
                 if found is not None:
                     return found
     return None
+
+
+PosFloat = Field(gt=0, allow_inf_nan=False)
+"""A positive finite number (most rig values: lengths, masses, coefficients)."""
 
 
 class StrictModel(BaseModel):

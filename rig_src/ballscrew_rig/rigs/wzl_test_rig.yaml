@@ -321,13 +321,13 @@ thermal_mesh:
   # component is tiled by a tensor grid whose intervals are cut at every geometric edge and contact
   # end, then subdivided into ceil(length / element size) equal elements, times `refinement`. In the
   # travel region the spindle has `refinement` elements per surface segment (156 segments).
-  # Default sizes: the coarsest that passes the convergence criterion of issue 3 (refining uniformly
+  # Default sizes: the coarsest that passes the mesh convergence criterion (refining uniformly
   # once changes no virtual sensor by more than 0.05 K after 3 h at 500 rpm).
   refinement: {value: 1, source: "assumed: converged default (benchmarks/thermal_convergence.py)"}
   spindle_radial_element_m: {value: 0.015, source: "assumed: mesh setting, Biot number of the spindle < 0.01"}
   spindle_axial_element_m: {value: 0.020, source: "assumed: mesh setting outside the travel region"}
-  nut_radial_element_m: {value: 0.006, source: "assumed: mesh setting; 3 node lines across the 11.5 mm nut wall, so with the axial size below the counter nut has 63 and the test nut 84 coupling nodes, at least twice minimum_nodes = 30 (issue 11 item 5, thesis §6.3)"}
-  nut_axial_element_m: {value: 0.0025, source: "assumed: mesh setting; half the mechanical nut element (50 mm / 10 = 5 mm), so every nut element holds three node columns (issue 11 item 5)"}
+  nut_radial_element_m: {value: 0.006, source: "assumed: mesh setting; 3 node lines across the 11.5 mm nut wall, so with the axial size below the counter nut has 63 and the test nut 84 coupling nodes, at least twice minimum_nodes = 30 (thesis §6.3)"}
+  nut_axial_element_m: {value: 0.0025, source: "assumed: mesh setting; half the mechanical nut element (50 mm / 10 = 5 mm), so every nut element holds three node columns"}
   socket_radial_element_m: {value: 0.0325, source: "assumed: mesh setting"}
   socket_axial_element_m: {value: 0.03, source: "assumed: mesh setting"}
   bearing_dummy_radial_element_m: {value: 0.025, source: "assumed: mesh setting"}
