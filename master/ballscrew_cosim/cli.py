@@ -1,4 +1,4 @@
-"""The ``ballscrew`` command line (DESIGN.md, "Command line").
+"""The ``ballscrew`` command line: one subcommand per job, driven by scenario YAML files.
 
 Exit codes: 0 success, 1 solver failure (with its message), 2 user mistake (one message naming
 the key, the value and what is allowed; never a traceback), 130 interrupted by Ctrl-C (SIGINT) or
@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import os
 
-# One scenario runs on one core (DESIGN.md "Scale"): the mechanical model's small dense solves only
+# One scenario runs on one core (sweeps and calibrations scale by processes): the mechanical model's small dense solves only
 # lose time to BLAS threads (measured: 7.9 s single-threaded against 17.2 s with two threads for
 # the reference scenario). Set before NumPy loads; a user's own setting wins.
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
@@ -23,9 +23,13 @@ from pathlib import Path  # noqa: E402
 from typing import Sequence  # noqa: E402
 
 from ballscrew_rig import UserInputError, load_rig  # noqa: E402
-from ballscrew_rig.vocabulary import FMI_VERSIONS  # noqa: E402
+from ballscrew_rig.vocabulary import BACKENDS, DEFAULT_BACKEND, FMI_VERSIONS, Backend  # noqa: E402
 
 EXIT_OK, EXIT_SOLVER_FAILURE, EXIT_USER_ERROR, EXIT_INTERRUPTED = 0, 1, 2, 130
+
+CONVERGENCE_BACKEND: Backend = "inprocess"
+"""``ballscrew convergence --backend`` default: the model objects in-process; a study is about ten
+runs of one scenario, the numbers are the FMUs' and the FMU overhead buys nothing there."""
 
 # At import, not in main(): Dask's worker processes import this module again (multiprocessing spawn
 # runs the console script as __mp_main__), and a relaunched tracker may be theirs.
@@ -154,7 +158,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     scenario = Scenario.from_file(args.scenario)
     if args.fmi_version is not None:
         version = _fmi_version("--fmi-version", args.fmi_version)
-        if args.backend != "fmu":
+        if args.backend != "fmu":  # the one backend with FMUs
             raise UserInputError(f"--fmi-version {version} with --backend {args.backend}; allowed: "
                                  "--fmi-version only with --backend fmu (the in-process backend has no FMUs)")
         scenario = scenario.with_fmi_version(version)
@@ -248,11 +252,26 @@ def _plots_note(sweep: object, res: dict, out: Path) -> str:
             "has two values)")
 
 
+FMI_VERSION_METAVAR = "{" + ",".join(map(str, FMI_VERSIONS)) + "}"
+
+
 def build_parser() -> argparse.ArgumentParser:
+    """The ``ballscrew`` argument parser: every subcommand with its options."""
+    from .results.cli import add_commands as add_results_commands  # compare, regress, report
+
     parser = argparse.ArgumentParser(prog="ballscrew", description=(
         "Thermo-mechanical FMI co-simulation of ball-screw drives (thermal FEM + beam/Hertz mechanics)."))
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    _add_scenario_commands(sub)
+    _add_build_commands(sub)
+    _add_run_commands(sub)
+    _add_study_commands(sub)
+    add_results_commands(sub)
+    return parser
 
+
+def _add_scenario_commands(sub: argparse._SubParsersAction) -> None:
+    """``validate``, ``schema`` and ``rig-info``: look at inputs, run nothing."""
     p = sub.add_parser("validate", help="check scenario files without running them")
     p.add_argument("files", nargs="+", metavar="SCENARIO.yaml")
     p.set_defaults(func=_cmd_validate)
@@ -265,21 +284,33 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("rig", metavar="RIG", help="a shipped rig by name (wzl_test_rig) or a rig YAML file")
     p.set_defaults(func=_cmd_rig_info)
 
+
+def _add_build_commands(sub: argparse._SubParsersAction) -> None:
+    """``build-fmus`` and ``export-ssp``: the FMUs and an SSP package for other tools."""
     p = sub.add_parser("build-fmus", help="build fmus/BallScrewThermal.fmu and fmus/BallScrewMechanical.fmu "
                        "(FMI 3.0: fmus/fmi3/...)")
     p.add_argument("--out", default="fmus", help="output folder (default: fmus)")
     p.add_argument("--force", action="store_true", help="rebuild even if nothing changed")
     p.add_argument("--rig", help="rig the FMUs embed: a shipped rig by name or a rig YAML file (default: wzl_test_rig)")
-    p.add_argument("--fmi-version", default="2", metavar="{" + ",".join(map(str, FMI_VERSIONS)) + "}",
+    p.add_argument("--fmi-version", default="2", metavar=FMI_VERSION_METAVAR,
                    help="2: FMI 2.0 (default); 3: FMI 3.0 with Float64 arrays, into the output folder's fmi3/")
     p.set_defaults(func=_cmd_build_fmus)
 
-    p = sub.add_parser("run", help="run a scenario (NUH or UH) and write results")
+    p = sub.add_parser("export-ssp", help="write an SSP package (both FMUs, connections, parameters)")
+    p.add_argument("scenario", metavar="SCENARIO.yaml")
+    p.add_argument("-o", "--output", required=True, metavar="FILE.ssp")
+    p.set_defaults(func=_cmd_export_ssp)
+
+
+def _add_run_commands(sub: argparse._SubParsersAction) -> None:
+    """``run`` and ``convergence``: one scenario, once or with refined exchange steps."""
+    p = sub.add_parser("run", help="run a scenario (coupling algorithm NUH, UH, iterative or adaptive) and write "
+                       "results")
     p.add_argument("scenario", metavar="SCENARIO.yaml")
     p.add_argument("--out", help="output folder (default: results/<scenario name>)")
-    p.add_argument("--backend", choices=["fmu", "inprocess"], default="fmu",
+    p.add_argument("--backend", choices=BACKENDS, default=DEFAULT_BACKEND,
                    help="co-simulate the FMUs through FMPy (default) or the model objects in-process")
-    p.add_argument("--fmi-version", metavar="{" + ",".join(map(str, FMI_VERSIONS)) + "}",
+    p.add_argument("--fmi-version", metavar=FMI_VERSION_METAVAR,
                    help="FMI version of the FMUs (default: the scenario's fmu.fmi_version, else 2)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--calibration-result", metavar="RESULT.json",
@@ -293,16 +324,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--exchanges", default="5,10,20,40", help="UH / iterative exchange counts (default 5,10,20,40)")
     p.add_argument("--tolerance-um", type=float, default=0.01, help="displacement tolerance [um] (default 0.01)")
     p.add_argument("--tolerance-K", type=float, default=0.01, help="sensor tolerance [K] (default 0.01)")
-    p.add_argument("--backend", choices=["fmu", "inprocess"], default="inprocess",
+    p.add_argument("--backend", choices=BACKENDS, default=CONVERGENCE_BACKEND,
                    help="the model objects in-process (default) or the FMUs through FMPy")
     p.add_argument("--out", help="output folder (default: results/<scenario name>_convergence)")
     p.set_defaults(func=_cmd_convergence)
 
-    p = sub.add_parser("export-ssp", help="write an SSP package (both FMUs, connections, parameters)")
-    p.add_argument("scenario", metavar="SCENARIO.yaml")
-    p.add_argument("-o", "--output", required=True, metavar="FILE.ssp")
-    p.set_defaults(func=_cmd_export_ssp)
 
+def _add_study_commands(sub: argparse._SubParsersAction) -> None:
+    """``calibrate`` and ``sweep``: many runs on Dask."""
     p = sub.add_parser("calibrate", help="fit thermal parameters to sensor logs (particle swarm on Dask), or "
                        "mechanical ones to a cold load test (stage: mechanical; least squares)")
     p.add_argument("file", metavar="CALIBRATION.yaml")
@@ -320,11 +349,6 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--dry-run", action="store_true", help="validate every combination and write the plan; run nothing")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_sweep)
-
-    from .results.cli import add_commands as add_results_commands  # compare, regress, report
-
-    add_results_commands(sub)
-    return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -9,12 +9,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from ballscrew_rig.units import KELVIN_OFFSET_K  # noqa: E402
+from ballscrew_rig.vocabulary import SENSOR_GROUPS  # noqa: E402
 
 from .coupling.master import CouplingResult  # noqa: E402
 from .coupling.protocol import MechanicalResult  # noqa: E402
-from .results.figures import SENSOR_GROUPS  # noqa: E402,F401 - the panels of the sensor plot
 from .scenario import Scenario  # noqa: E402
-
 
 
 def write_plots(scenario: Scenario, result: CouplingResult, coupling_nodes: dict[str, np.ndarray],

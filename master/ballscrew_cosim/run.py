@@ -1,12 +1,7 @@
-"""``ballscrew run`` and :func:`simulate`: one scenario end to end, as a
-:class:`~ballscrew_cosim.results.run_result.RunResult` and, with an output folder, its files.
-
-:func:`simulate` is the one code path: the Python API calls it, ``ballscrew run`` calls it through
-:func:`run_scenario`. With ``out`` it writes ``timeseries.csv``, ``exchanges.csv``,
-``scenario.resolved.yaml``, ``plots/*.png`` (and ``plots/temperature_field.gif`` when asked),
-``summary.json`` (DESIGN.md lists its keys) and ``report.html``, all into a staging folder beside
-``out`` that replaces it at the end (:mod:`.output_folder`): ``out`` holds one run's complete files
-or the previous run's; an interrupted or failed run leaves nothing.
+"""``ballscrew run`` and :func:`simulate`: one scenario end to end (thesis §6), as a
+:class:`~ballscrew_cosim.results.run_result.RunResult` and, with an output folder, its files
+(``timeseries.csv``, ``exchanges.csv``, ``scenario.resolved.yaml``, plots, ``summary.json``,
+``report.html``), staged beside the folder and renamed into place at the end (:mod:`.output_folder`).
 """
 from __future__ import annotations
 
@@ -20,11 +15,12 @@ import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 from ballscrew_rig import UserInputError
 from ballscrew_rig.units import KELVIN_OFFSET_K
+from ballscrew_rig.vocabulary import BACKENDS, DEFAULT_BACKEND, Backend
 
 from . import __version__, interrupts
 from .coupling.master import CouplingResult, run_coupling
@@ -38,11 +34,8 @@ from .scenario import Scenario
 
 __all__ = ["SolverFailure", "check_before_run", "default_output_folder", "run_scenario", "simulate", "summary_dict"]
 
-Backend = Literal["fmu", "inprocess"]
-BACKENDS = ("fmu", "inprocess")
 
-
-def simulate(scenario: Scenario, backend: Backend = "fmu", *, algorithm: str | None = None,
+def simulate(scenario: Scenario, backend: Backend = DEFAULT_BACKEND, *, algorithm: str | None = None,
              exchange_steps: int | None = None, out: Path | str | None = None, progress: bool = False,
              calibration_result: Path | str | None = None, report: bool = True) -> RunResult:
     """Run NUH, UH, iterative or adaptive coupling as the scenario says; the result in memory, and its
@@ -87,7 +80,7 @@ def simulate(scenario: Scenario, backend: Backend = "fmu", *, algorithm: str | N
     if coupling:
         scenario = scenario.with_changes(**coupling)
     if backend not in BACKENDS:
-        raise UserInputError(f"backend '{backend}'; allowed: 'fmu' or 'inprocess'")
+        raise UserInputError(f"backend '{backend}'; allowed: {' or '.join(map(repr, BACKENDS))}")
     check_before_run(scenario)
     calibration = _calibration(scenario, calibration_result)  # checked before the run: a mistake costs no time
     with _interrupts_between_model_calls():
@@ -100,7 +93,7 @@ def simulate(scenario: Scenario, backend: Backend = "fmu", *, algorithm: str | N
         return result
 
 
-def run_scenario(scenario: Scenario, out_dir: Path, backend: Backend = "fmu", progress: bool = True,
+def run_scenario(scenario: Scenario, out_dir: Path, backend: Backend = DEFAULT_BACKEND, progress: bool = True,
                  calibration_result: Path | str | None = None, report: bool = True) -> dict:
     """:func:`simulate` into ``out_dir``; returns the summary as written to ``summary.json``."""
     result = simulate(scenario, backend, out=out_dir, progress=progress, calibration_result=calibration_result,
@@ -185,7 +178,8 @@ def _interrupts_between_model_calls() -> Iterator[None]:
 
 def summary_dict(scenario: Scenario, result: CouplingResult, wall_time_s: float, backend: str,
                  bands: dict | None = None) -> dict:
-    """The keys of DESIGN.md ("Command line"), displacements in um, temperatures in degC; with
+    """The keys of ``summary.json`` (:class:`~ballscrew_cosim.results.run_result.RunSummary`),
+    displacements in um, temperatures in degC; with
     ``bands`` (:func:`ballscrew_cosim.uncertainty.prediction_bands`) per load case
     ``<output>_band: [lo, hi]``, ``<output>_sigma`` and the key ``uncertainty``."""
     out = result.final_thermal_outputs

@@ -178,6 +178,18 @@ def load_yaml_mapping(path: Path | str, what: str = "file") -> dict[str, Any]:
     """
     p = Path(path)
     check_input_path(p, what)
+    data = _parse(_read_text(p, what), f"{what} file '{p}'")
+    if data is None:
+        raise UserInputError(f"{what} file '{p}' is empty; allowed: a YAML mapping of keys to values")
+    if not isinstance(data, dict):
+        raise UserInputError(
+            f"{what} file '{p}': the top level is a {type(data).__name__} ({_short(data)}); "
+            "allowed: a mapping of keys to values")
+    return data
+
+
+def _read_text(p: Path, what: str) -> str:
+    """The file's text: at most :data:`MAX_FILE_BYTES` of UTF-8, not blank (else UserInputError)."""
     size = p.stat().st_size
     if size > MAX_FILE_BYTES:
         raise UserInputError(
@@ -195,35 +207,33 @@ def load_yaml_mapping(path: Path | str, what: str = "file") -> dict[str, Any]:
                              f"{MAX_FILE_BYTES} bytes")
     if not text.strip():
         raise UserInputError(f"{what} file '{p}' is empty; allowed: a YAML mapping of keys to values")
+    return text
+
+
+def _parse(text: str, where: str) -> Any:
+    """The one YAML document of ``text`` (``where``: the file, for messages), read by the strict loader."""
     loader = None
     try:
-        loader = _StrictLoader(text, f"{what} file '{p}'")  # the reader refuses raw control characters here
-        data = loader.get_single_data()
+        loader = _StrictLoader(text, where)  # the reader refuses raw control characters here
+        return loader.get_single_data()
     except UserInputError:
         raise
     except yaml.reader.ReaderError as exc:
         line = text.count("\n", 0, exc.position) + 1
         column = exc.position - (text.rfind("\n", 0, exc.position) + 1) + 1
         raise UserInputError(
-            f"{what} file '{p}': line {line}, column {column}: the control character U+{exc.character:04X} "
+            f"{where}: line {line}, column {column}: the control character U+{exc.character:04X} "
             "is not allowed; allowed: printable UTF-8 text (tab and newline are fine)") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
+        at = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise UserInputError(f"{what} file '{p}': {where}not valid YAML ({problem}); allowed: a YAML mapping") from None
+        raise UserInputError(f"{where}: {at}not valid YAML ({problem}); allowed: a YAML mapping") from None
     except RecursionError:
-        raise UserInputError(f"{what} file '{p}': nesting too deep; allowed: at most {MAX_DEPTH} levels") from None
+        raise UserInputError(f"{where}: nesting too deep; allowed: at most {MAX_DEPTH} levels") from None
     finally:
         if loader is not None:
             loader.dispose()
-    if data is None:
-        raise UserInputError(f"{what} file '{p}' is empty; allowed: a YAML mapping of keys to values")
-    if not isinstance(data, dict):
-        raise UserInputError(
-            f"{what} file '{p}': the top level is a {type(data).__name__} ({_short(data)}); "
-            "allowed: a mapping of keys to values")
-    return data
 
 
 def plain(value: Any) -> Any:

@@ -16,6 +16,13 @@ SensorName = Literal["T1", "T2", "T3", "T4", "T5", "T6", "T7", "T8", "T9", "T10"
 SENSOR_NAMES: tuple[str, ...] = get_args(SensorName)
 AMBIENT_SENSORS = ("T11", "T12")
 """The sensors that measure the ambient air (thesis §3.2)."""
+SENSOR_GROUPS = (
+    ("nuts and socket", ("T1", "T2", "T3", "T4", "T9", "T10")),
+    ("tables", ("T5", "T6", "T7", "T8")),
+    ("bearing supports", ("T13", "T14", "T15", "T16")),
+    ("spindle surface and ambient", ("T17", "T18", "T11", "T12")),
+)
+"""The sensors by where they sit (thesis §3.2, Fig. 21): the panels of the sensor plots, so no colour repeats."""
 
 CouplingComponent = Literal["spindle", "nut", "counternut"]
 """Components with coupling nodes, in FMI variable order (``spindle.T[i]``, ``nut.T[i]``, ``counternut.T[i]``)."""
@@ -54,6 +61,9 @@ THERMAL_PARAMETER_SETS: tuple[str, ...] = get_args(ThermalParameterSetName)
 Backend = Literal["fmu", "inprocess"]
 """How the master runs the models: the FMUs through FMPy, or the model objects in the same process."""
 BACKENDS: tuple[str, ...] = get_args(Backend)
+DEFAULT_BACKEND: Backend = "fmu"
+"""The backend of a run when none is named (``simulate``, ``ballscrew run``, a regress suite): the
+FMUs, the product this tool ships and what a co-simulation with other tools runs."""
 
 Spacing = Literal["linear", "log"]
 """Spacing of a generated range of values (sweep axes, calibration search scales)."""

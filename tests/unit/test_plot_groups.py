@@ -1,5 +1,5 @@
 """The sensor plot shows every virtual sensor exactly once (thesis §3.2: T1..T18)."""
-from ballscrew_cosim.plots import SENSOR_GROUPS
+from ballscrew_rig.vocabulary import SENSOR_GROUPS
 from ballscrew_cosim.coupling.protocol import SENSOR_NAMES
 
 

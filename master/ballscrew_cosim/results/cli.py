@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from ballscrew_rig import UserInputError
+from ballscrew_rig.vocabulary import BACKENDS, DEFAULT_BACKEND
 
 from ..output_folder import output_file_path as output_path
 
@@ -92,7 +93,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     p.add_argument("suite", metavar="SUITE", help="a suite folder (scenarios, reference/, tolerances.yaml) or suite YAML")
     p.add_argument("--out", help="output folder (default: results/regress_<suite name>)")
     p.add_argument("--update", action="store_true", help="re-baseline: write each run as its new reference")
-    p.add_argument("--backend", choices=["fmu", "inprocess"], help="how the scenarios run (default: the suite's, else fmu)")
+    p.add_argument("--backend", choices=BACKENDS, help=f"how the scenarios run (default: the suite's, else {DEFAULT_BACKEND})")
     p.add_argument("--tolerances", action="append", metavar="FILE", help="tolerance YAML over the suite's (repeatable)")
     p.add_argument("--scheduler", help="address of a running Dask scheduler (default: a local cluster)")
     p.add_argument("--workers", type=int, help="workers of the local cluster (default: one per core)")

@@ -11,14 +11,8 @@ import math
 from typing import Any
 
 import numpy as np
+from ballscrew_rig.vocabulary import SENSOR_GROUPS
 
-SENSOR_GROUPS = (
-    ("nuts and socket", ("T1", "T2", "T3", "T4", "T9", "T10")),
-    ("tables", ("T5", "T6", "T7", "T8")),
-    ("bearing supports", ("T13", "T14", "T15", "T16")),
-    ("spindle surface and ambient", ("T17", "T18", "T11", "T12")),
-)
-"""Sensors per panel, grouped by where they sit (thesis §3.2, Fig. 21), so no colour repeats."""
 
 MAX_PLOT_POINTS = 1500
 """Points per curve drawn (longer series are thinned evenly): keeps the report page small."""

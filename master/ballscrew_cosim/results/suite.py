@@ -9,12 +9,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
 
 import yaml
 from ballscrew_rig import UserInputError, load_yaml_mapping
 from ballscrew_rig.paths import resolve_path
 from ballscrew_rig.validation import StrictModel, validate_or_raise
+from ballscrew_rig.vocabulary import DEFAULT_BACKEND, Backend
 from pydantic import Field
 
 SUITE_FILE = "suite.yaml"
@@ -32,7 +32,7 @@ class SuiteFile(StrictModel):
     references: str = Field(REFERENCE_DIR, description="folder with one reference results folder per scenario "
                                                        "(named as the scenario file, without .yaml)")
     tolerances: str | None = Field(None, description="tolerance file over the defaults (see docs/ci.md)")
-    backend: Literal["fmu", "inprocess"] = Field("fmu", description="how the scenarios run (as ballscrew run)")
+    backend: Backend = Field(DEFAULT_BACKEND, description="how the scenarios run (as ballscrew run)")
 
 
 @dataclass(frozen=True)
