@@ -1,21 +1,6 @@
-"""The result folder of a run: checked before the run, filled beside it, moved into place at the end.
-
-``out`` always holds one run's complete files, or the previous run's, or does not exist:
-
-- before the simulation, :class:`OutputFolder` takes an exclusive lock (``fcntl.flock``) on the file
-  ``.<name>.lock`` beside ``out`` (a second run into the same folder fails at once with one message;
-  it does not wait), checks that ``out`` is new, empty or a previous run's folder (only the files a
-  run writes; anything else is refused rather than deleted) and creates the staging folder
-  ``.<name>.partial-<pid>-<hex>`` beside ``out`` (same file system, so the final move is a rename);
-  a folder that cannot be written fails here, before any simulation;
-- the run writes into the staging folder; :meth:`OutputFolder.commit` exchanges it with the previous
-  folder in one atomic rename (Linux ``renameat2(RENAME_EXCHANGE)``; elsewhere two renames) and
-  removes the previous files, so a rerun leaves no stale plots;
-- an interrupted or failed run removes its staging folder; one killed with SIGKILL leaves it, and
-  the next run into ``out`` removes it (under the lock, so it is not another run's).
-
-Folders and files are created with the modes the umask gives (no ``mkdtemp``/``mkstemp``, which
-make 0700/0600).
+"""The result folder of a run: checked before the run, filled beside it, moved into place at the end
+(:class:`OutputFolder`); ``out`` always holds one run's complete files, or the previous run's, or
+does not exist.
 """
 from __future__ import annotations
 
@@ -167,7 +152,24 @@ class FolderLock:
 
 
 class OutputFolder:
-    """Lock, check and stage the result folder ``out`` (see the module docstring).
+    """Lock, check and stage the result folder ``out``.
+
+    ``out`` always holds one run's complete files, or the previous run's, or does not exist:
+
+    - before the simulation, :class:`OutputFolder` takes an exclusive lock (``fcntl.flock``) on the file
+      ``.<name>.lock`` beside ``out`` (a second run into the same folder fails at once with one message;
+      it does not wait), checks that ``out`` is new, empty or a previous run's folder (only the files a
+      run writes; anything else is refused rather than deleted) and creates the staging folder
+      ``.<name>.partial-<pid>-<hex>`` beside ``out`` (same file system, so the final move is a rename);
+      a folder that cannot be written fails here, before any simulation;
+    - the run writes into the staging folder; :meth:`OutputFolder.commit` exchanges it with the previous
+      folder in one atomic rename (Linux ``renameat2(RENAME_EXCHANGE)``; elsewhere two renames) and
+      removes the previous files, so a rerun leaves no stale plots;
+    - an interrupted or failed run removes its staging folder; one killed with SIGKILL leaves it, and
+      the next run into ``out`` removes it (under the lock, so it is not another run's).
+
+    Folders and files are created with the modes the umask gives (no ``mkdtemp``/``mkstemp``, which
+    make 0700/0600).
 
     Use as a context manager: ``with OutputFolder(out) as folder: write into folder.staging; folder.commit()``.
     Leaving the block without :meth:`commit` (an exception, Ctrl-C) removes the staging folder.

@@ -34,7 +34,7 @@ written again is the same text."""
 
 @dataclass(frozen=True)
 class RunSummary:
-    """``summary.json`` as typed fields (DESIGN.md, "Command line", lists the keys). Displacements in
+    """``summary.json`` as typed fields (these fields are its keys). Displacements in
     um, forces in N, temperatures in degC, heat flows in W, torques in N m; None where a run with
     constant temperatures has no thermal model. :meth:`to_dict` gives the file's mapping exactly."""
 

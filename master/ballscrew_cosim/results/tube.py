@@ -1,21 +1,4 @@
-"""The tolerance tube around a reference time series (csv-compare / funnel).
-
-The Modelica Association's csv-compare and LBNL's funnel (used for the FMI cross-check results)
-put a rectangle of half-width ``dt`` in time and half-height ``dy`` in value around every reference
-point and take the envelope of those rectangles along the reference curve, linear between points,
-as the tube; a candidate passes when every one of its points lies inside. For a reference that is
-linear between its points, that envelope is exactly the Minkowski sum of the curve and the
-rectangle, whose vertical section at time ``t`` is
-
-    [min(y_ref over [t - dt, t + dt]) - dy,  max(y_ref over [t - dt, t + dt]) + dy]
-
-(the curve is continuous, so the section is one interval). Where the reference rises, the upper
-bound is the curve shifted left by ``dt`` (the upper-left rectangle corners) and the lower bound the
-curve shifted right (the lower-right corners), as funnel selects corners by the sign of the slope;
-at a local extremum the window holds the extremum, which replaces funnel's intersection points.
-A window extremum is the larger or smaller of the curve at the window's two ends and at the
-reference points inside, found here by a sparse table (O(n log n) set-up, O(1) per query).
-"""
+"""The tolerance tube around a reference time series (csv-compare / funnel)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -86,6 +69,22 @@ def _range_reduce(levels: list[np.ndarray], start: np.ndarray, stop: np.ndarray,
 def tube_bounds(t_ref: np.ndarray, y_ref: np.ndarray, t_query: np.ndarray, dt: float, dy: float
                 ) -> tuple[np.ndarray, np.ndarray]:
     """Lower and upper bound of the tube at ``t_query``.
+
+    The Modelica Association's csv-compare and LBNL's funnel (used for the FMI cross-check results)
+    put a rectangle of half-width ``dt`` in time and half-height ``dy`` in value around every reference
+    point and take the envelope of those rectangles along the reference curve, linear between points,
+    as the tube; a candidate passes when every one of its points lies inside. For a reference that is
+    linear between its points, that envelope is exactly the Minkowski sum of the curve and the
+    rectangle, whose vertical section at time ``t`` is
+
+        [min(y_ref over [t - dt, t + dt]) - dy,  max(y_ref over [t - dt, t + dt]) + dy]
+
+    (the curve is continuous, so the section is one interval). Where the reference rises, the upper
+    bound is the curve shifted left by ``dt`` (the upper-left rectangle corners) and the lower bound the
+    curve shifted right (the lower-right corners), as funnel selects corners by the sign of the slope;
+    at a local extremum the window holds the extremum, which replaces funnel's intersection points.
+    A window extremum is the larger or smaller of the curve at the window's two ends and at the
+    reference points inside, found here by a sparse table (O(n log n) set-up, O(1) per query).
 
     Parameters
     ----------
