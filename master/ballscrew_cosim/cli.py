@@ -77,7 +77,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 
 
 def _cmd_schema(args: argparse.Namespace) -> int:
-    from .output_folder import write_text_umask
+    from .files import write_text_umask
     from .scenario import Scenario
 
     text = json.dumps(Scenario.model_json_schema(), indent=2)
@@ -130,7 +130,7 @@ def _cmd_build_fmus(args: argparse.Namespace) -> int:
     from ballscrew_rig.paths import resolve_rig_reference
 
     from .fmi.build import build_fmus
-    from .output_folder import reported_if_full
+    from .files import reported_if_full
 
     fmi_version = _fmi_version("--fmi-version", args.fmi_version)
     out = Path(args.out)
@@ -375,7 +375,7 @@ def _failure(exc: Exception) -> int:
 
     from . import interrupts
     from .coupling.protocol import SolverFailure
-    from .output_folder import is_no_space, no_space_error
+    from .files import is_no_space, no_space_error
 
     if interrupts.interrupted():  # a failure the signal caused (e.g. inside a library call)
         return _interrupted()

@@ -19,7 +19,7 @@ from .scenario import Scenario  # noqa: E402
 def write_plots(scenario: Scenario, result: CouplingResult, coupling_nodes: dict[str, np.ndarray],
                 plot_dir: Path, bands: dict | None = None) -> list[Path]:
     """Write every plot of the run into ``plot_dir``; returns the files written. ``bands``
-    (:func:`ballscrew_cosim.uncertainty.prediction_bands`) shade the displacement plot."""
+    (:func:`ballscrew_cosim.calibration.mechanical.prediction_band.prediction_bands`) shade the displacement plot."""
     plot_dir.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
     if scenario.outputs.plots:

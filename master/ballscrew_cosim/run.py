@@ -22,13 +22,15 @@ from ballscrew_rig import UserInputError
 from ballscrew_rig.units import KELVIN_OFFSET_K
 from ballscrew_rig.vocabulary import BACKENDS, DEFAULT_BACKEND, Backend
 
-from . import __version__, interrupts
+from . import interrupts
+from .version import __version__
 from .coupling.master import CouplingResult, run_coupling
 from .coupling.protocol import HEAT_FLOW_NAMES, SENSOR_NAMES, SolverFailure
 from .coupling.recorder import FRAME_SPOOL_DIR
 from .coupling.sides import make_sides
 from .interrupts import guard_calls
-from .output_folder import OutputFolder, write_text_umask
+from .output_folder import OutputFolder
+from .files import write_text_umask
 from .results.run_result import LiveRun, RunResult, RunSummary
 from .scenario import Scenario
 
@@ -61,7 +63,7 @@ def simulate(scenario: Scenario, backend: Backend = DEFAULT_BACKEND, *, algorith
     calibration_result
         result.json of a mechanical calibration (default: the scenario's
         ``uncertainty.calibration_result``): the load cases get +/- 2 sigma bands of cold and warm
-        displacement and preload (:mod:`ballscrew_cosim.uncertainty`); the scenario's rig must be the
+        displacement and preload (:mod:`ballscrew_cosim.calibration.mechanical.prediction_band`); the scenario's rig must be the
         calibration's and carry the calibrated values (``rig_overlay``).
     report
         Write ``report.html`` into ``out`` (:func:`ballscrew_cosim.results.report.write_report`).
@@ -181,7 +183,7 @@ def summary_dict(scenario: Scenario, result: CouplingResult, wall_time_s: float,
                  bands: dict | None = None) -> dict:
     """The keys of ``summary.json`` (:class:`~ballscrew_cosim.results.run_result.RunSummary`),
     displacements in um, temperatures in degC; with
-    ``bands`` (:func:`ballscrew_cosim.uncertainty.prediction_bands`) per load case
+    ``bands`` (:func:`ballscrew_cosim.calibration.mechanical.prediction_band.prediction_bands`) per load case
     ``<output>_band: [lo, hi]``, ``<output>_sigma`` and the key ``uncertainty``."""
     out = result.final_thermal_outputs
     constant = scenario.thermal.constant_temperatures_degC is not None

@@ -1,4 +1,4 @@
-"""The nut friction torque curve exchanged between the two models (issue 11), defined once.
+"""The nut friction torque curve exchanged between the two models, defined once.
 
 The mechanical side returns the nut friction torque at a fixed set of spindle speeds for its
 current contact state; the thermal side interpolates that curve at the speed of every sub-sample of

@@ -1,7 +1,7 @@
 """``report.html`` of a sweep from its folder: the page's tables hold results.csv's numbers exactly,
 a failed run is named at the top, the plots are inline, nothing comes from the network.
 
-The folder is made here in the layout of ``ballscrew sweep`` (:mod:`ballscrew_cosim.sweep_report`'s
+The folder is made here in the layout of ``ballscrew sweep`` (:mod:`ballscrew_cosim.sweep.report`'s
 docstring: results.csv, plan.csv, sweep_summary.json, sweep.resolved.yaml, plots/*.png), so the page
 is tested apart from a sweep's run time."""
 from __future__ import annotations

@@ -106,7 +106,7 @@ def test_twin_recovers_values_within_predicted_tolerance(tmp_path):
     twin_load_test(tmp_path / "load.csv", default_rig_path(), truth, LOADS, noise_um=0.02, seed=3,
                    model_options={"load_steps": 2})
     path = _write(tmp_path)
-    # through the CLI (stage: mechanical -> mechanical_fit; the CLI sets single-threaded BLAS, which keeps
+    # through the CLI (stage: mechanical -> calibration.mechanical; the CLI sets single-threaded BLAS, which keeps
     # this test at ~5 s when other processes load the machine)
     r = subprocess.run([sys.executable, "-m", "ballscrew_cosim.cli", "calibrate", str(path), "--out",
                         str(tmp_path / "out")], check=False, capture_output=True, text=True, cwd=tmp_path, timeout=300)

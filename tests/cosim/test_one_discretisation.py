@@ -1,5 +1,5 @@
 """One discretisation of the operating cycle: a calibration evaluation of an
-experiment (``calibration.models.scenario_case`` + ``simulate_case``: one ``ThermalModel.simulate``
+experiment (``calibration.thermal.models.scenario_case`` + ``simulate_case``: one ``ThermalModel.simulate``
 over the whole duration with the calibration's own friction torque) equals ``ballscrew run`` of the same experiment
 as a scenario, which steps the thermal side chunk by chunk (exchange intervals, record intervals),
 in-process and through the thermal FMU's internal-cycle mode.

@@ -255,3 +255,12 @@ def test_no_history_or_missing_files_in_the_source():
             if "design.md" in lowered or any(w + d in lowered for w in HISTORY_WORDS for d in "0123456789"):
                 found.append(f"{path.relative_to(ROOT)}:{number}: {line.strip()[:90]}")
     assert not found, "history or unshipped files cited:\n" + "\n".join(found)
+
+
+def test_every_package_folder_is_in_the_distribution():
+    """A package folder missing from pyproject's ``packages`` would be left out of a wheel install."""
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    listed = set(config["packages"])
+    folders = {name for name, path in modules().items() if path.name == "__init__.py"}
+    assert folders - listed == set(), f"package folders not in pyproject's packages: {sorted(folders - listed)}"
+    assert listed - folders == set(), f"pyproject lists packages that do not exist: {sorted(listed - folders)}"

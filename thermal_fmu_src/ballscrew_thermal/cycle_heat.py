@@ -1,4 +1,4 @@
-"""Heat of the speed-dependent sources over the increments of an operating cycle (issue 11 item 4).
+"""Heat of the speed-dependent sources over the increments of an operating cycle.
 
 A source of power P(|omega|) [W] (nut-screw M_rn(|omega|) |omega| nutScrewFactor, Eq. 33; the
 bearings, Eq. 34, 35 and 46-48) delivers over an increment [t_a, t_b] the energy

@@ -7,7 +7,8 @@ from pathlib import Path
 from ballscrew_rig import UserInputError
 from ballscrew_rig.safe_yaml import load_yaml_mapping
 
-from ..output_folder import MECHANICAL_CALIBRATION, OutputFolder, reported_if_full
+from ..output_folder import MECHANICAL_CALIBRATION, OutputFolder
+from ..files import reported_if_full
 from .mechanical.calibrate import calibrate_mechanical
 from .mechanical.config import load_mechanical_calibration
 from .thermal.calibrate import calibrate

@@ -21,7 +21,7 @@ from pathlib import Path
 
 from ballscrew_rig.vocabulary import FMI_VERSIONS
 
-from ..output_folder import write_text_umask
+from ..files import write_text_umask
 from .model_description import postprocess_model_description
 from .variables import MECHANICAL_FMU, THERMAL_FMU
 from .embedding import (

@@ -17,7 +17,7 @@ from lxml import etree
 from ballscrew_slave.variables import THERMAL_CYCLE_OUTPUTS
 from ballscrew_rig.vocabulary import SENSOR_NAMES
 
-from ..output_folder import is_no_space, no_space_error
+from ..files import is_no_space, no_space_error
 from .calls import FloatVariable
 from .variables import MECHANICAL_FMU, MECHANICAL_OUTPUT_FMI, THERMAL_FMU, coupling_variables, curve_variable
 

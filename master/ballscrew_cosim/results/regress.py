@@ -2,7 +2,7 @@
 reference by :mod:`.compare`'s rules, and write one JUnit file and one HTML summary.
 
 The runs are the sweep's tasks (:func:`ballscrew_cosim.sweep.execute_run`) on the sweep's Dask
-cluster (:func:`ballscrew_cosim.calibration.executors.dask_client`: a local cluster, or
+cluster (:func:`ballscrew_cosim.calibration.dask_cluster.dask_client`: a local cluster, or
 ``--scheduler``), or in this process with ``serial``. ``update`` re-baselines: each run's files
 replace its reference folder, with ``baseline.json`` saying which version wrote it and when.
 """
@@ -130,7 +130,7 @@ def _store(result: dict[str, Any], folder: Path, skip: frozenset[str] = frozense
 
 
 def _baseline(suite: Suite, case: str, backend: str) -> dict[str, Any]:
-    from .. import __version__
+    from ..version import __version__
 
     return {"ballscrew_cosim": __version__, "written_utc": dt.datetime.now(dt.UTC).isoformat(timespec="seconds"),
             "scenario_file": str(suite.scenarios[case].relative_to(suite.base_dir)

@@ -56,7 +56,7 @@ class RunSummary:
     warnings: list[str]
     wall_time_s: float
     uncertainty: dict[str, Any] | None = None
-    """The prediction band's settings and checks (:mod:`ballscrew_cosim.uncertainty`); None without a band."""
+    """The prediction band's settings and checks (:mod:`ballscrew_cosim.calibration.mechanical.prediction_band`); None without a band."""
     _data: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
 
     @classmethod
@@ -118,7 +118,7 @@ class RunResult:
         """Write the run's files into the (staging) folder ``folder``; ``report``: and ``report.html``."""
         import yaml
 
-        from ..output_folder import write_text_umask
+        from ..files import write_text_umask
 
         self.timeseries.to_csv(folder / TIMESERIES, index=False, float_format=CSV_FLOAT_FORMAT)
         self.exchanges.to_csv(folder / EXCHANGES, index=False, float_format=CSV_FLOAT_FORMAT)

@@ -1,6 +1,6 @@
 """``report.html`` of a sweep folder: one self-contained page from the files a sweep writes.
 
-It reads ``results.csv`` (one row per combination and load case, :mod:`ballscrew_cosim.sweep_report`),
+It reads ``results.csv`` (one row per combination and load case, :mod:`ballscrew_cosim.sweep.report`),
 ``plan.csv`` (the axes: its columns after ``combination`` and ``run_id``), ``sweep_summary.json``
 and ``sweep.resolved.yaml`` when they are there, and ``plots/*.png``: the failed runs in a box at
 the top, what was swept, the counts and the wall time, every plot inline, and the results table

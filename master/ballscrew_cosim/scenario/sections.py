@@ -228,7 +228,7 @@ class FmuSettings(StrictModel):
 
 
 class UncertaintySettings(StrictModel):
-    """The prediction band of the load cases (:mod:`ballscrew_cosim.uncertainty`)."""
+    """The prediction band of the load cases (:mod:`ballscrew_cosim.calibration.mechanical.prediction_band`)."""
 
     calibration_result: str | None = Field(
         default=None, min_length=1,

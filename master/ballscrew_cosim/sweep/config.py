@@ -28,7 +28,7 @@ from ballscrew_rig.validation import StrictModel, validate_or_raise
 from ballscrew_rig.vocabulary import Backend
 from pydantic import Field, model_validator
 
-from .. import __version__
+from ..version import __version__
 from ..scenario import Scenario, check_travel, load_scenario
 from .axes import (
     MAX_RUNS,

@@ -20,7 +20,7 @@ RUN_ENTRY_FILES = frozenset({"scenario.yaml", "rig.yaml", "summary.json", "failu
                              "exchanges.csv", "scenario.resolved.yaml"})
 RUN_ID = re.compile(r"^[0-9a-f]{16}$")
 LEFTOVER = re.compile(r"^\..+\.\d+-[0-9a-f]{8}\.tmp$")
-"""A file a killed sweep left while writing (:func:`ballscrew_cosim.output_folder.write_bytes_umask`)."""
+"""A file a killed sweep left while writing (:func:`ballscrew_cosim.files.write_bytes_umask`)."""
 SEAL_KEY = "sweep_run"
 LOAD_CASE_KEYS = ("displacement_cold_um", "displacement_warm_um", "preload_cold_N", "preload_warm_N")
 

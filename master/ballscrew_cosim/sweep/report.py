@@ -119,7 +119,7 @@ def summary_rows(summary: dict[str, Any]) -> list[dict[str, Any]]:
 
 def write_table(df: pd.DataFrame, out_dir: Path) -> dict[str, Path | str]:
     """``results.csv`` always; ``results.parquet`` when a Parquet engine (pyarrow) is installed."""
-    from ..output_folder import atomic_path
+    from ..files import atomic_path
 
     out: dict[str, Path | str] = {}
     csv = out_dir / "results.csv"
@@ -189,7 +189,7 @@ def write_plots(sweep: Sweep, df: pd.DataFrame, plot_dir: Path) -> list[Path]:
 
 
 def _save(fig: Any, path: Path) -> None:
-    from ..output_folder import atomic_path
+    from ..files import atomic_path
 
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=110, format="png")

@@ -136,7 +136,7 @@ def run_sweep(sweep: Sweep, out_dir: Path | str, *, scheduler: str | None = None
     ``results.csv`` (one row per combination and load case, :mod:`ballscrew_cosim.sweep.report`),
     ``plots/*.png``, ``sweep_summary.json`` and ``report.html`` (:mod:`ballscrew_cosim.results.sweep_page`).
     """
-    from ..output_folder import reported_if_full
+    from ..files import reported_if_full
 
     out_dir = Path(out_dir)
     with _sweep_folder(out_dir, sweep, "runs"):  # two sweeps into one folder would mix their runs and table
@@ -299,7 +299,7 @@ def _run_on_dask(client: Any, sweep: Sweep, todo: list[PlannedRun], store: Calla
 # -- files -----------------------------------------------------------------------------------
 def write_plan(sweep: Sweep, out_dir: Path) -> None:
     """``ballscrew sweep --dry-run``: check the folder like a sweep (locked, this sweep's) and write the plan."""
-    from ..output_folder import reported_if_full
+    from ..files import reported_if_full
 
     with _sweep_folder(Path(out_dir), sweep), reported_if_full(out_dir, "the previous plan is kept"):
         _write_plan(sweep, Path(out_dir))
@@ -310,7 +310,7 @@ def _write_plan(sweep: Sweep, out_dir: Path) -> None:
     identity, :meth:`~ballscrew_cosim.sweep.config.Sweep.identity`) into `out_dir`, each whole."""
     import pandas as pd
 
-    from ..output_folder import atomic_path, write_text_umask
+    from ..files import atomic_path, write_text_umask
 
     rows = [{"combination": r.index, "run_id": r.run_id,
              **{k: _cell(v) for k, v in r.values.items()}} for r in sweep.runs]
@@ -342,7 +342,7 @@ def _write_inputs(run: PlannedRun, folder: Path) -> None:
 
 
 def _write_if_changed(path: Path, text: str) -> None:
-    from ..output_folder import write_text_umask
+    from ..files import write_text_umask
 
     if not path.is_file() or path.read_text(encoding="utf-8") != text:
         write_text_umask(path, text)
@@ -350,7 +350,7 @@ def _write_if_changed(path: Path, text: str) -> None:
 
 def _store_result(folder: Path, result: dict[str, Any]) -> dict[str, Any]:
     """Write one run's files (each whole; its sealed ``summary.json`` last) or its ``failure.json``."""
-    from ..output_folder import write_bytes_umask
+    from ..files import write_bytes_umask
     from .folder import seal_summary
 
     folder.mkdir(parents=True, exist_ok=True)

@@ -1,5 +1,5 @@
 """Calibration and run discretise the operating cycle the same way: a calibration
-evaluation of a scenario (``calibration.models.scenario_case`` + ``simulate_case``: one
+evaluation of a scenario (``calibration.thermal.models.scenario_case`` + ``simulate_case``: one
 ``ThermalModel.simulate`` over the whole run) equals ``ballscrew run`` of the scenario (the in-process
 master, which steps the same call chunk by chunk between its exchanges and records)."""
 from __future__ import annotations

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 from ballscrew_rig import UserInputError
 
-from ...output_folder import write_text_umask
+from ...files import write_text_umask
 from .pso import MAX_ITERATIONS, SwarmState
 
 FORMAT_VERSION = 1
