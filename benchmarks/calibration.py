@@ -1,4 +1,4 @@
-"""Benchmark: a thesis-size nut calibration (issue 6, DESIGN.md "Numbers to reach").
+"""Benchmark: a thesis-size nut calibration (target: under 200 s on two workers, 1.8x from one).
 
 ``scenarios/calibration_nuts.yaml``: 6 parameters, the Eq. 51 swarm (20 particles), 100
 iterations, 500 rpm (6 s increment) and 1000 rpm (4 s increment) for 3 h each, real thermal model,

@@ -1,4 +1,4 @@
-"""Issue 12: `ballscrew run --calibration-result` -> +/- 2 sigma bands of displacement and preload.
+"""`ballscrew run --calibration-result` -> +/- 2 sigma bands of displacement and preload.
 
 A 2-parameter twin calibration (preload, contact angle; the 4-parameter file in scenarios/ does not
 determine its parameters: standard errors of 130-2500 %, so its band is flagged, not tested here),

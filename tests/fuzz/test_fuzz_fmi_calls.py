@@ -1,4 +1,4 @@
-"""Fuzzer of the FMI calls (issue 13): random FMI 2.0 and 3.0 call sequences on both FMUs, each run
+"""Fuzzer of the FMI calls: random FMI 2.0 and 3.0 call sequences on both FMUs, each run
 by the native C host (tests/fmu/native/fmi2_driver.c or fmi3_driver.c, script mode) in its own
 process with an empty environment, so a crash of the host is seen as a death by a signal and a hang
 as a timeout.
@@ -13,7 +13,7 @@ bytes that are no state), reset, terminate, free, and calls on an instance the h
 host may make but the loader detects. Excluded: calls on an instance never made (a refused
 instantiate: NULL, which the FMU cannot tell from a host that checks nothing).
 
-Property (FMI 2.0 §2.1.3 and issue 13): the process exits by itself with code 0 within
+Property (FMI 2.0 §2.1.3; an FMU never crashes its host): the process exits by itself with code 0 within
 :data:`TIMEOUT_S`; every call returns fmi2OK, fmi2Warning, fmi2Discard or fmi2Error (never
 fmi2Fatal: our FMUs have no state shared between instances that a call could corrupt); every
 fmi2Discard or fmi2Error comes with a log message of that severity, logged during that call; a

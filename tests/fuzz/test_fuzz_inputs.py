@@ -1,4 +1,4 @@
-"""Fuzzer of the input files (issue 13): random mutations of the shipped scenarios and of the shipped rig.
+"""Fuzzer of the input files: random mutations of the shipped scenarios and of the shipped rig.
 
 Mutations: delete a key, replace a value by junk of another type (None, bools, huge / tiny / negative
 integers and floats, nan, inf, text with control characters, numeric-looking text such as "3_0_0"),
@@ -6,7 +6,7 @@ add an unknown key, nest junk lists and mappings, insert random characters into 
 keeping the structure valid so that the physics checks decide, replace numbers by extreme, negative,
 scaled or non-finite ones or add optional number keys (``mutated_numbers``).
 
-Property (issue 13): :func:`ballscrew_cosim.scenario.load_scenario` (in-process) either returns a
+Property: :func:`ballscrew_cosim.scenario.load_scenario` (in-process) either returns a
 Scenario whose resolved numbers are all finite (and whose rig has positive finite volumes and
 surfaces), or raises :class:`ballscrew_rig.UserInputError` with a one-line message; any other
 exception is a bug. A handful of examples go through ``ballscrew validate`` in a subprocess: exit 0 or

@@ -1,4 +1,4 @@
-"""The fuzzer's budget (issue 13): a small, derandomised (fixed-seed) budget in CI, a deep one with
+"""The fuzzer's budget: a small, derandomised (fixed-seed) budget in CI, a deep one with
 ``pytest --fuzz-long``. Fuzz tests use ``@settings(FUZZ)`` or ``fuzz_settings(...)``; the profile
 chosen at start-up sets the number of examples and the deadline."""
 from __future__ import annotations

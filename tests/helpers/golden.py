@@ -7,7 +7,7 @@ Regenerate (after an intended change of the physics; review the diff of the JSON
 
 It runs ``scenarios/quick.yaml`` through the FMUs in NUH and in UH with 5 exchange steps (the
 measured Stribeck curve: nothing feeds back), and in UH with 5 exchange steps with friction feedback
-(issue 11): the measured curve scaled by Steinert's load dependence (``uh_scaled``) and Steinert's
+(friction feedback): the measured curve scaled by Steinert's load dependence (``uh_scaled``) and Steinert's
 model itself (``uh_steinert``); it writes ``tests/cosim/golden/quick_<case>.json`` (the summary
 without wall time).
 """

@@ -54,7 +54,7 @@ def test_wheel_contains_the_package_data(wheel):
     assert "ballscrew_rig/rigs/wzl_test_rig.yaml" in names
     assert "ballscrew_cosim/fmi/native/fmi2_loader.c" in names
     assert "ballscrew_thermal/fmi2_slave.py" in names and "ballscrew_mechanical/fmi2_slave.py" in names
-    # FMI 3.0 (issue 14): its loader with the header it includes, and both FMI 3 front ends
+    # FMI 3.0: its loader with the header it includes, and both FMI 3 front ends
     assert {"ballscrew_cosim/fmi/native/fmi3_loader.c", "ballscrew_cosim/fmi/native/python_embedding.h",
             "ballscrew_thermal/fmi3_slave.py", "ballscrew_mechanical/fmi3_slave.py",
             "ballscrew_slave/guard.py"} <= set(names)
@@ -77,7 +77,7 @@ def test_wheel_in_a_fresh_venv_runs_the_quick_scenario_from_another_folder(wheel
     # same numbers as the checkout's golden NUH run, tolerances of tests/cosim/test_golden.py
     assert compare({k: v for k, v in summary.items() if k in golden}, golden) == []
     # the same scenario through FMI 3.0 FMUs built from the wheel's package data: the same numbers
-    # (issue 14: FMI 3 equals FMI 2 within 1e-12; the FMUs share one model adapter)
+    # (FMI 3 equals FMI 2 within 1e-12; the FMUs share one model adapter)
     proc = subprocess.run([str(ballscrew), "run", str(ROOT / "scenarios" / "quick.yaml"), "--out", "out3",
                            "--no-progress", "--fmi-version", "3"], cwd=elsewhere, env=env, capture_output=True,
                           text=True, timeout=1200)

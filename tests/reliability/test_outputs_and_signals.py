@@ -1,5 +1,5 @@
 """``ballscrew run`` from outside (a subprocess, signals by os.kill): output folder, file modes,
-SIGINT/SIGTERM, GIF frames, progress, and the one-message mistakes of schema / build-fmus (issue 13).
+SIGINT/SIGTERM, GIF frames, progress, and the one-message mistakes of schema / build-fmus.
 
 The reference for every assertion is the CLI's contract (cli.py docstring, README "Outputs and exit
 codes"): exit 0 / 1 / 2 / 130, one line on stderr and never a traceback, a result folder that holds
@@ -215,7 +215,7 @@ def test_signal_during_run_exits_130_and_leaves_nothing(tmp_path, backend, sig, 
     children = run.tagged_processes()
     os.kill(run.proc.pid, sig)
     code = run.finish()
-    assert not out.exists()  # no partial folder (before issue 13: an empty out/ was created at the start)
+    assert not out.exists()  # no partial folder (not even an empty out/)
     assert not [p for p in tmp_path.iterdir() if ".partial-" in p.name]
     done = subprocess.CompletedProcess([], code, "", run.stderr)
     assert "fmi2" not in run.stderr and "solver failure" not in run.stderr  # was: fmi2DoStep ... KeyboardInterrupt

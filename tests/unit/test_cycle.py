@@ -1,4 +1,4 @@
-"""Pendulum operating cycle: position is exactly the integral of speed (issue 2 item 7)."""
+"""Pendulum operating cycle: position is exactly the integral of speed."""
 from __future__ import annotations
 
 import math
@@ -22,7 +22,7 @@ def cycle(request):
 
 
 def test_position_is_integral_of_speed(cycle):
-    """z(t) - z(0) = P / 2pi * int_0^t omega dt, to 1e-12 relative (issue 2 item 7)."""
+    """z(t) - z(0) = P / 2pi * int_0^t omega dt, to 1e-12 relative."""
     period = cycle.period_s
     # breakpoints where the speed profile has kinks, so quad integrates each smooth piece exactly
     tr, tc, ts, dw = cycle.ramp_time_s, cycle.cruise_time_s, cycle.stroke_time_s, cycle.dwell_s

@@ -1,6 +1,6 @@
 """The rig file: every number has a source, derived counts agree, geometry is plausible.
 
-References: issue 2 item 4; thesis Table 9 (168 balls), §4.2.2 (156 equal-area segments).
+References: thesis Table 9 (168 balls), §4.2.2 (156 equal-area segments).
 """
 from __future__ import annotations
 
@@ -32,7 +32,7 @@ def _leaves_without_source(node, path=""):
 
 def test_every_number_has_a_source(rig_path):
     raw = yaml.safe_load(rig_path.read_text())
-    assert _leaves_without_source(raw) == []  # issue 2: every value carries a source
+    assert _leaves_without_source(raw) == []  # every value carries a source
 
 
 def test_sources_use_the_documented_vocabulary(rig):
@@ -140,8 +140,8 @@ def test_every_assumed_value_gives_its_reason(rig):
     assert bare == []
 
 
-# -- impossible rigs (issue 13): ballscrew_rig.rig_checks ------------------------------------------
-def _rig_with(tmp_path, rig_path, edits) -> "Path":
+# -- impossible rigs: ballscrew_rig.rig_checks ------------------------------------------
+def _rig_with(tmp_path, rig_path, edits):
     """A copy of the shipped rig with ``edits`` (dotted key -> new value) applied to {value, source} leaves."""
     raw = yaml.safe_load(rig_path.read_text())
     for key, value in edits.items():

@@ -1,6 +1,6 @@
 """Every user mistake in a scenario file: exit code 2 and one message naming key, value, allowed.
 
-Reference: issue 2 item 6 and DESIGN.md "Scenario YAML". Each test runs ``ballscrew validate``
+Reference: the scenario contract (README, docs/interfaces.md). Each test runs ``ballscrew validate``
 through :func:`ballscrew_cosim.cli.main` and asserts the exit code and the words of the message.
 """
 from __future__ import annotations
@@ -180,7 +180,7 @@ def test_console_script_exit_code_and_no_traceback(tmp_path):
     assert proc.returncode == 2 and "Traceback" not in proc.stderr and "top level" in proc.stderr
 
 
-# -- issue 13: what a user sees, through the console script in a subprocess ------------------------
+# -- what a user sees, through the console script in a subprocess ------------------------
 def _cli(*args: str) -> tuple[int, str]:
     """``ballscrew <args>`` in a subprocess: exit code and stderr (never a traceback, one line)."""
     proc = subprocess.run([sys.executable, "-m", "ballscrew_cosim.cli", *args], capture_output=True, text=True,

@@ -1,4 +1,4 @@
-"""The scenario keys of issue 11 (``friction.scaling``, ``load_cases.nut_position_m``,
+"""The fidelity keys of the scenario (``friction.scaling``, ``load_cases.nut_position_m``,
 ``mechanics.radial_thermal_expansion``, ``mechanics.ring_compliance``): defaults, what they pass to
 both backends, and the user mistakes (exit code 2, one message naming key, value and what is allowed).
 """

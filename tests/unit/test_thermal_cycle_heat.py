@@ -1,4 +1,4 @@
-"""One discretisation of the operating cycle (issue 11 items 4 and 7): the heat of every increment is
+"""One discretisation of the operating cycle: the heat of every increment is
 the time integral of the speed-dependent sources over the cycle's speed, and a run stepped chunk by
 chunk is the same run."""
 from __future__ import annotations
@@ -73,7 +73,7 @@ def test_speed_is_linear_between_the_knots(rig, kind):
 @pytest.mark.parametrize("curve", ["measured", "steinert_like"])
 @pytest.mark.parametrize("acceleration_rpm_s", [3000.0, 356.0])
 def test_increment_heat_is_the_integral_of_torque_times_speed(rig, increment_s, curve, acceleration_rpm_s):
-    """Issue 11: a pendulum cycle with dwell heats the nut by the integral of M(omega(t)) omega(t) dt.
+    """A pendulum cycle with dwell heats the nut by the integral of M(omega(t)) omega(t) dt.
     Every increment's nut heat against a 1e-4 s trapezoid of the cycle's speed (numpy): the
     quadrature is exact for the piecewise-linear speed and torque, the trapezoid's own error is
     O(1e-4^2) at the kinks, so 1e-6 relative per increment (the issue asks 1 %). Also the bearings
@@ -151,7 +151,7 @@ def test_chunked_simulate_equals_one_simulate(rig, increment_s):
     """simulate over [t, t + h] with cycle_time_offset_s = t, repeatedly (chunks of 1, 2, 5 and 7
     increments, on the increment grid, across convection refreshes), equals one simulate over the
     whole duration: every sensor at every chunk end to 1e-9 K, every node at the end to 1e-9 K, heat
-    in to 1e-9 relative (issue 11 item 7)."""
+    in to 1e-9 relative."""
     cycle = reference_cycle(rig, 356.0)
     curve = FrictionCurve.measured(rig)
     chunks = [1, 2, 5, 7] * 6

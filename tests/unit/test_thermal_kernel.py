@@ -1,6 +1,6 @@
 """The compiled time loop (ballscrew_thermal.kernel) against plain SciPy/LAPACK.
 
-References: issue 3 item 5 and Performance (the factorised solve reused, the time step within 1.5x
+References: the performance contract (the factorised solve reused, the time step within 1.5x
 of one solve); LAPACK dpbtrf/dpbtrs (upper band storage). Tolerances: the banded solve agrees with
 scipy.linalg.solveh_banded to 1e-12 relative (round-off of a well-conditioned system); a run of the
 model agrees with a per-step NumPy + dpbtrs implementation of the same scheme to 1e-10 K at every

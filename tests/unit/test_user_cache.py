@@ -1,5 +1,5 @@
-"""The per-user cache: compiled thermal kernels and the air table survive the process (issue 9:
-every new FMU process paid 11-15 s of numba compilation and ~4 s of CoolProp import)."""
+"""The per-user cache: compiled thermal kernels and the air table survive the process (without
+the cache every new FMU process paid 11-15 s of numba compilation and ~4 s of CoolProp import)."""
 from __future__ import annotations
 
 import os
