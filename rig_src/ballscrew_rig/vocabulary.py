@@ -68,3 +68,9 @@ FMUs, the product this tool ships and what a co-simulation with other tools runs
 Spacing = Literal["linear", "log"]
 """Spacing of a generated range of values (sweep axes, calibration search scales)."""
 SPACINGS: tuple[str, ...] = get_args(Spacing)
+
+CouplingAlgorithmName = Literal["nuh", "uh", "iterative", "adaptive"]
+"""The master's coupling algorithm: NUH (one exchange, thesis §6.4.2), UH (fixed exchange steps,
+§6.4.3), iterative (each exchange repeated from saved FMU states until it converges) or adaptive
+(error-controlled exchange steps)."""
+COUPLING_ALGORITHMS: tuple[str, ...] = get_args(CouplingAlgorithmName)

@@ -10,9 +10,9 @@ from typing import Literal
 from pydantic import AliasChoices, Field, field_validator, model_validator
 
 from ballscrew_rig.validation import InputValueError, StrictModel
-from ballscrew_rig.vocabulary import (FMI_VERSIONS, CouplingComponent, FmiVersion, FrictionModel, FrictionParameters,
-                                      FrictionScaling, LoadJob, MappingMethod, ThermalParameterName,
-                                      ThermalParameterSetName)
+from ballscrew_rig.vocabulary import (FMI_VERSIONS, CouplingAlgorithmName, CouplingComponent, FmiVersion,
+                                      FrictionModel, FrictionParameters, FrictionScaling, LoadJob, MappingMethod,
+                                      ThermalParameterName, ThermalParameterSetName)
 
 from .limits import MAX_DURATION_S, MAX_LOAD_CASES, MAX_LOAD_N, MIN_TIME_INCREMENT_S
 
@@ -83,7 +83,6 @@ class MappingSettings(StrictModel):
     minimum_nodes: int = Field(default=30, ge=1, le=10000, description="minimum nodes parameter (thesis §6.3)")
 
 
-CouplingAlgorithmName = Literal["nuh", "uh", "iterative", "adaptive"]
 
 
 class IterationSettings(StrictModel):
