@@ -14,23 +14,12 @@ import zipfile
 
 import numpy as np
 import pytest
-from ballscrew_rig.vocabulary import FMI_VERSIONS
 from helpers import ROOT
 from helpers.fmu import fmus_of_version
 
 FMU_NAMES = ("BallScrewThermal", "BallScrewMechanical")
 ELEMENT_INDEX = re.compile(r"\[(\d+)\]")
 LIBRARY = {2: "pythonfmu", 3: "pythonfmu3"}
-
-
-@pytest.fixture(scope="module", params=FMI_VERSIONS)
-def version(request) -> int:
-    return request.param
-
-
-@pytest.fixture(scope="module")
-def fmus(version) -> dict:
-    return fmus_of_version(version)
 
 
 @pytest.fixture(scope="module")

@@ -17,8 +17,7 @@ import pytest
 from ballscrew_cosim.coupling.protocol import SolverFailure
 from ballscrew_cosim.coupling.fmu_parameters import mechanical_parameters_fmi, thermal_parameters_fmi
 from ballscrew_cosim.fmi.backend import FmuInstance
-from ballscrew_rig.vocabulary import FMI_VERSIONS
-from helpers.fmu import CYCLES, MEMORY_BOUND_KIB, SOLVE_EVERY, fmus_of_version, rss_kib
+from helpers.fmu import CYCLES, MEMORY_BOUND_KIB, SOLVE_EVERY, rss_kib
 
 OK, WARNING, DISCARD, ERROR, FATAL = range(5)
 NAMES = ("BallScrewThermal", "BallScrewMechanical")
@@ -27,16 +26,6 @@ PROBE_OUTPUT = {"BallScrewThermal": "T1", "BallScrewMechanical": "preload_force"
 TYPE = {2: {"Real": "Real", "Integer": "Integer", "Boolean": "Boolean", "String": "String"},
         3: {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String"}}
 """FMI version -> kind -> the type in the FMI function names (fmi2GetReal, fmi3GetFloat64 ...)."""
-
-
-@pytest.fixture(scope="module", params=FMI_VERSIONS)
-def version(request) -> int:
-    return request.param
-
-
-@pytest.fixture(scope="module")
-def fmus(version) -> dict:
-    return fmus_of_version(version)
 
 
 def _open(fmus, quick_scenario, name: str, version: int) -> FmuInstance:
