@@ -264,3 +264,12 @@ def test_every_package_folder_is_in_the_distribution():
     folders = {name for name, path in modules().items() if path.name == "__init__.py"}
     assert folders - listed == set(), f"package folders not in pyproject's packages: {sorted(folders - listed)}"
     assert listed - folders == set(), f"pyproject lists packages that do not exist: {sorted(listed - folders)}"
+
+
+def test_the_fmi_table_names_the_vocabulary_thermal_parameters():
+    """The FMI variable table spells each thermal parameter's FMI name beside its field: the fields
+    must be the vocabulary's names, in its order (one definition, the table only adds the FMI side)."""
+    from ballscrew_rig.vocabulary import THERMAL_PARAMETER_NAMES
+    from ballscrew_slave.variables import THERMAL_PARAMETERS
+
+    assert tuple(field for _, field, _, _ in THERMAL_PARAMETERS) == THERMAL_PARAMETER_NAMES

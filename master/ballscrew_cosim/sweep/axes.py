@@ -9,6 +9,7 @@ from typing import Any, Literal
 
 from ballscrew_rig import UserInputError
 from ballscrew_rig.validation import StrictModel
+from ballscrew_rig.vocabulary import Spacing
 from pydantic import (
     Field,
     ValidationError,
@@ -28,7 +29,7 @@ class RangeAxis(StrictModel):
     stop: float = Field(allow_inf_nan=False)
     num: int | None = Field(default=None, ge=2, le=MAX_AXIS_VALUES, description="number of values, ends included")
     step: float | None = Field(default=None, gt=0, allow_inf_nan=False, description="spacing (linear only)")
-    spacing: Literal["linear", "log"] = "linear"
+    spacing: Spacing = "linear"
 
     @model_validator(mode="after")
     def _one_of(self) -> RangeAxis:
@@ -62,7 +63,7 @@ class SampleRange(StrictModel):
 
     low: float = Field(allow_inf_nan=False)
     high: float = Field(allow_inf_nan=False)
-    spacing: Literal["linear", "log"] = "linear"
+    spacing: Spacing = "linear"
     integer: bool = Field(default=False, description="round down to whole numbers (each equally likely)")
 
     @model_validator(mode="after")
