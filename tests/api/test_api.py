@@ -17,6 +17,8 @@ import yaml
 from ballscrew_cosim.results.run_result import RunSummary
 from helpers import ROOT
 
+pytestmark = [pytest.mark.slow, pytest.mark.subprocess]
+
 QUICK = ROOT / "scenarios" / "quick.yaml"
 
 

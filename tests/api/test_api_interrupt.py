@@ -14,6 +14,8 @@ import time
 import pytest
 from helpers import ROOT
 
+pytestmark = [pytest.mark.slow, pytest.mark.subprocess, pytest.mark.fmu]
+
 HANG_BOUND_S = 600   # not a timing assertion: the bound after which a hang counts as a failure
 SCRIPT = """
 import sys

@@ -13,6 +13,8 @@ from helpers import ROOT
 from helpers.calibration import write_small_calibration
 from helpers.dask_processes import scheduler_and_workers
 
+pytestmark = [pytest.mark.slow, pytest.mark.dask]
+
 QUIET = lambda s: None  # noqa: E731
 
 

@@ -92,6 +92,8 @@ def test_bad_input_one_message(tmp_path, case, pattern):
         load_mechanical_calibration(path)
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 def test_lift_off_exits_2_through_the_cli(tmp_path):
     path = _write(tmp_path, csv_text="axial_load_N,displacement_um\n1000,0.8\n5000,3.9\n12000,9.0\n")
     env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1")
@@ -101,6 +103,8 @@ def test_lift_off_exits_2_through_the_cli(tmp_path):
     assert "line(s) 4" in r.stderr and "lift off" in r.stderr and "12000 N" in r.stderr
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 def test_twin_recovers_values_within_predicted_tolerance(tmp_path):
     truth = dict(TRUTH, **{"nuts.counter_nut.contact_angle_deg": TRUTH["nuts.test_nut.contact_angle_deg"]})
     twin_load_test(tmp_path / "load.csv", default_rig_path(), truth, LOADS, noise_um=0.02, seed=3,
@@ -152,6 +156,8 @@ print(json.dumps({"mean": band.mean.tolist(), "sigma": band.sigma.tolist(), "mc_
 """
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 def test_linearised_band_matches_monte_carlo():
     """Warm displacement and preload at 4 kN: linearised +-sigma against 30 Monte Carlo samples
     (in a single-threaded-BLAS subprocess: 2 s instead of 10-30 s on a loaded machine)."""

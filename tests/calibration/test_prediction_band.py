@@ -19,6 +19,8 @@ import yaml
 from ballscrew_cosim.calibration.mechanical.calibrate import twin_load_test
 from ballscrew_rig import default_rig_path
 
+pytestmark = [pytest.mark.slow, pytest.mark.subprocess]
+
 ROOT = Path(__file__).resolve().parents[2]
 LOADS = [-4000.0, -2000.0, 1000.0, 3000.0, 5000.0, 6500.0]
 """Up to near lift-off on both sides: with ring compliance preload and contact angle are

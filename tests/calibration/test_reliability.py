@@ -34,6 +34,8 @@ from helpers import ROOT
 from helpers.calibration import TRUTH, write_small_calibration
 from helpers.dask_processes import free_port, surviving_pids
 
+pytestmark = [pytest.mark.slow, pytest.mark.subprocess, pytest.mark.dask]
+
 BALLSCREW = str(Path(sys.executable).parent / "ballscrew")  # the installed console script
 HANG_BOUND_S = 600  # not a timing assertion: only the bound after which a hang counts as a failure
 ENV = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [str(ROOT / "tests"), os.environ.get("PYTHONPATH")])))

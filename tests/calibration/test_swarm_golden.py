@@ -15,6 +15,8 @@ import numpy as np
 import pytest
 from helpers.swarm_golden import GOLDEN, record
 
+pytestmark = [pytest.mark.slow, pytest.mark.dask]
+
 REL = 1e-12
 
 

@@ -24,6 +24,8 @@ from helpers.golden import CASES, GOLDEN, compare, run_case, scenario
 from ballscrew_rig.friction_curve import FrictionCurve, friction_curve_speeds_rad_s
 from ballscrew_rig.units import KELVIN_OFFSET_K
 
+pytestmark = [pytest.mark.slow, pytest.mark.fmu]
+
 
 @pytest.fixture(scope="module")
 def runs(built_fmus, tmp_path_factory):

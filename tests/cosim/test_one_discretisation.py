@@ -21,6 +21,8 @@ from ballscrew_cosim.coupling.master import run_coupling
 from ballscrew_cosim.coupling.sides import FMU, INPROCESS, make_sides
 from ballscrew_cosim.scenario import Scenario, load_scenario
 
+pytestmark = [pytest.mark.slow, pytest.mark.fmu]
+
 
 @pytest.fixture(scope="module")
 def experiment():

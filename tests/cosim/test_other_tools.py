@@ -8,6 +8,10 @@ import numpy as np
 
 from ballscrew_cosim.coupling.fmu_parameters import mechanical_parameters_fmi, thermal_parameters_fmi
 
+import pytest
+
+pytestmark = [pytest.mark.slow, pytest.mark.fmu]
+
 REL = 1e-6
 
 

@@ -10,6 +10,8 @@ from ballscrew_cosim.coupling.sides import FMU, INPROCESS
 from ballscrew_cosim.run import run_scenario
 from ballscrew_cosim.scenario import load_scenario
 
+pytestmark = [pytest.mark.slow, pytest.mark.fmu]
+
 PRELOAD_N = 2900.0
 
 

@@ -19,6 +19,8 @@ import pytest
 from ballscrew_cosim.coupling.other_tools import export_ssp
 from ballscrew_cosim.fmi.ssp import MECHANICAL, PARAMETER_SET, SENSORS, THERMAL, default_experiment, fmpy_parameter_set
 
+pytestmark = [pytest.mark.slow, pytest.mark.fmu]
+
 REL = 1e-6  # the brief's tolerance; the same FMUs and the same exchanges give the same floats here
 
 

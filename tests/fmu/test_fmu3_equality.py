@@ -31,6 +31,8 @@ import yaml
 from helpers.golden import VOLATILE, flatten
 from helpers.scenarios import MINIMAL_SCENARIO_YAML
 
+pytestmark = [pytest.mark.slow, pytest.mark.subprocess, pytest.mark.fmu]
+
 REL, ZERO_ABS = 1e-12, 1e-12
 VERSIONS = (2, 3)
 

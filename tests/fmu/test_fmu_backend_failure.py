@@ -10,6 +10,8 @@ from ballscrew_cosim.coupling.protocol import SolverFailure
 from ballscrew_cosim.coupling.fmu_parameters import thermal_parameters_fmi
 from ballscrew_cosim.fmi.backend import FmuInstance
 
+pytestmark = [pytest.mark.slow, pytest.mark.fmu]
+
 
 @pytest.fixture()
 def thermal(built_fmus, quick_scenario):

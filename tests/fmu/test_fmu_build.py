@@ -17,6 +17,8 @@ import pytest
 from helpers import ROOT
 from helpers.fmu import fmus_of_version
 
+pytestmark = [pytest.mark.slow, pytest.mark.subprocess, pytest.mark.fmu]
+
 FMU_NAMES = ("BallScrewThermal", "BallScrewMechanical")
 ELEMENT_INDEX = re.compile(r"\[(\d+)\]")
 LIBRARY = {2: "pythonfmu", 3: "pythonfmu3"}

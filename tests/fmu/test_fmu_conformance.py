@@ -20,6 +20,8 @@ import math
 import pytest
 from helpers.fmi_calls import DISCARD, ERROR, FMU_NAMES, OK, initialised, run_script, script_driver, unpacked_fmus
 
+pytestmark = [pytest.mark.slow, pytest.mark.subprocess, pytest.mark.fmu]
+
 __all__ = ["script_driver", "unpacked_fmus"]  # fixtures used here
 
 TYPES = ("Real", "Integer", "Boolean", "String")

@@ -15,6 +15,8 @@ from pathlib import Path
 import pytest
 from helpers import ROOT
 
+pytestmark = [pytest.mark.slow, pytest.mark.subprocess, pytest.mark.fmu]
+
 FMI2_ERROR = 3
 """fmi2Status value of fmi2Error (FMI 2.0.4 standard, section 2.1.3)."""
 

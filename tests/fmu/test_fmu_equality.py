@@ -9,6 +9,8 @@ from ballscrew_cosim.coupling.fmu_sides import make_fmu_sides
 from ballscrew_cosim.coupling.master import run_coupling
 from ballscrew_cosim.coupling.sides import make_sides
 
+pytestmark = [pytest.mark.slow, pytest.mark.fmu]
+
 REL = 1e-9
 
 

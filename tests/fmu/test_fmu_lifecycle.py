@@ -28,6 +28,8 @@ from helpers.fmi_calls import (
     unpacked_fmus3,
 )
 
+pytestmark = [pytest.mark.slow, pytest.mark.subprocess, pytest.mark.fmu]
+
 __all__ = ["script_driver", "script_driver3", "unpacked_fmus", "unpacked_fmus3"]  # fixtures used here
 
 VERSIONS = (2, 3)

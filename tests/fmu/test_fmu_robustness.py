@@ -19,6 +19,8 @@ from ballscrew_cosim.coupling.fmu_parameters import mechanical_parameters_fmi, t
 from ballscrew_cosim.fmi.backend import FmuInstance
 from helpers.fmu import CYCLES, MEMORY_BOUND_KIB, SOLVE_EVERY, rss_kib
 
+pytestmark = [pytest.mark.slow, pytest.mark.fmu]
+
 OK, WARNING, DISCARD, ERROR, FATAL = range(5)
 NAMES = ("BallScrewThermal", "BallScrewMechanical")
 PROBE_OUTPUT = {"BallScrewThermal": "T1", "BallScrewMechanical": "preload_force"}

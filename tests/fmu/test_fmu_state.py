@@ -16,6 +16,8 @@ from ballscrew_rig.friction_curve import FrictionCurve, friction_curve_speeds_ra
 from ballscrew_cosim.coupling.sides import make_sides
 from ballscrew_cosim.coupling.fmu_sides import make_fmu_sides
 
+pytestmark = [pytest.mark.slow, pytest.mark.fmu]
+
 
 def _sides(scenario, backend, fmu_dir):
     return make_fmu_sides(scenario, fmu_dir) if backend == "fmu" else make_sides(scenario, backend)[:2] + ({},)

@@ -12,6 +12,8 @@ from ballscrew_cosim.coupling.protocol import COUPLING_COMPONENTS
 from ballscrew_cosim.coupling.sides import make_sides
 from ballscrew_cosim.coupling.fmu_sides import make_fmu_sides
 
+pytestmark = [pytest.mark.slow, pytest.mark.fmu]
+
 REL = 1e-9
 
 

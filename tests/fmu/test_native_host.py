@@ -15,6 +15,8 @@ from pathlib import Path
 import pytest
 from ballscrew_cosim.fmi.native import ENVIRONMENT_VARIABLE, libpython_path
 
+pytestmark = [pytest.mark.slow, pytest.mark.subprocess, pytest.mark.fmu]
+
 DRIVER_SOURCE = Path(__file__).parent / "native" / "fmi2_driver.c"
 
 FMPY_HOST = """

@@ -27,6 +27,8 @@ from helpers.fmi_calls import DISCARD, ERROR, OK, Unpacked, run_script, unpack
 # The FMI 2 memory bound and cycle plan (one definition, tests/fmu/test_fmu_robustness.py).
 from helpers.fmu import CYCLES, MEMORY_BOUND_KIB, SOLVE_EVERY
 
+pytestmark = [pytest.mark.slow, pytest.mark.subprocess, pytest.mark.fmu]
+
 NATIVE = Path(__file__).parent / "native"
 NAMES = ("BallScrewThermal", "BallScrewMechanical")
 THERMAL_INPUTS = {"spindle_speed": 104.7, "nut_friction_torque": 0.5, "nut_position": 0.9}

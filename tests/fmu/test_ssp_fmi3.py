@@ -28,6 +28,8 @@ from lxml import etree
 from ballscrew_cosim.coupling.other_tools import export_ssp
 from ballscrew_cosim.fmi.ssp import FMU_NAMES, MECHANICAL, NS, THERMAL, default_experiment
 
+pytestmark = [pytest.mark.slow, pytest.mark.fmu]
+
 
 @pytest.fixture(scope="module")
 def scenario(quick_scenario):

@@ -22,6 +22,8 @@ from ballscrew_cosim.fmi.ssp import (
 )
 from ballscrew_cosim.coupling.other_tools import export_ssp
 
+pytestmark = [pytest.mark.slow, pytest.mark.fmu]
+
 REL = 1e-6
 """Same FMUs, same increments: the thermal result of another host equals ours to round-off (the UH
 package tests use the same tolerance)."""

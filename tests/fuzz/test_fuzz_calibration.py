@@ -51,6 +51,8 @@ from helpers.fuzz import (
 from hypothesis import event, given, settings
 from hypothesis import strategies as st
 
+pytestmark = [pytest.mark.slow, pytest.mark.subprocess]
+
 SCENARIOS = ROOT / "scenarios"
 THERMAL_FILES = ("calibration_bearings.yaml", "calibration_nuts.yaml")
 MECHANICAL_FILES = ("calibration_mechanical.yaml", "calibration_wzl_cold.yaml")

@@ -44,6 +44,8 @@ from helpers.fuzz import examples
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+pytestmark = [pytest.mark.slow, pytest.mark.subprocess]
+
 __all__ = ["script_driver", "script_driver3", "unpacked_fmus", "unpacked_fmus3"]  # fixtures used here
 
 TIMEOUT_S = 120.0

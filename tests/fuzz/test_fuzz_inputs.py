@@ -33,6 +33,8 @@ from ballscrew_cosim.scenario import Scenario, load_scenario
 from ballscrew_rig import UserInputError, default_rig_path
 from helpers.fuzz import examples
 
+pytestmark = [pytest.mark.slow, pytest.mark.subprocess]
+
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIO_FILES = sorted(p for p in (ROOT / "scenarios").glob("*.yaml")
                         if "operating_cycle" in yaml.safe_load(p.read_text(encoding="utf-8")))

@@ -19,6 +19,8 @@ import pytest
 from helpers import ROOT
 from helpers.golden import GOLDEN, VOLATILE, compare, flatten
 
+pytestmark = [pytest.mark.slow, pytest.mark.subprocess, pytest.mark.fmu]
+
 
 def _venv(folder: Path) -> Path:
     venv.EnvBuilder(with_pip=True, clear=True).create(folder)

@@ -22,6 +22,8 @@ import yaml
 from helpers import ROOT
 from helpers.sweep import write_base, write_sweep
 
+pytestmark = [pytest.mark.slow, pytest.mark.subprocess, pytest.mark.fmu]
+
 BALLSCREW = str(Path(sys.executable).parent / "ballscrew")
 HANG_BOUND_S = 900  # not a timing assertion: only the bound after which a hang counts as a failure
 PAGE = 4096

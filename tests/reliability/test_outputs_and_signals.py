@@ -25,6 +25,8 @@ import psutil
 import pytest
 import yaml
 
+pytestmark = [pytest.mark.slow, pytest.mark.subprocess, pytest.mark.fmu]
+
 ROOT = Path(__file__).resolve().parents[2]
 QUICK = ROOT / "scenarios" / "quick.yaml"
 RUN_FILES = {"timeseries.csv", "exchanges.csv", "scenario.resolved.yaml", "summary.json"}

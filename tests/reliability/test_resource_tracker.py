@@ -16,6 +16,10 @@ import psutil
 
 from helpers.sweep import write_sweep
 
+import pytest
+
+pytestmark = [pytest.mark.slow, pytest.mark.subprocess]
+
 BALLSCREW = str(Path(sys.executable).parent / "ballscrew")
 HANG_BOUND_S = 900  # not a timing assertion: only the bound after which a hang counts as a failure
 

@@ -21,6 +21,8 @@ import yaml
 
 from helpers.sweep import write_base, write_sweep
 
+pytestmark = [pytest.mark.slow, pytest.mark.subprocess, pytest.mark.fmu]
+
 BALLSCREW = str(Path(sys.executable).parent / "ballscrew")
 HANG_BOUND_S = 900  # not a timing assertion: only the bound after which a hang counts as a failure
 OVERLAY_PRELOAD_N = 3100.0

@@ -11,6 +11,8 @@ from ballscrew_cosim import __version__
 from helpers import ROOT
 from results_cli import ballscrew
 
+pytestmark = [pytest.mark.slow, pytest.mark.dask]
+
 SUITE = ROOT / "scenarios" / "regression"
 
 

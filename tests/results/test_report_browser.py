@@ -12,6 +12,8 @@ from ballscrew_cosim.results.report import number_text
 from results_browser import PageSession, chromium
 from results_cli import ballscrew
 
+pytestmark = [pytest.mark.slow, pytest.mark.subprocess]
+
 needs_chromium = pytest.mark.skipif(chromium() is None, reason="chromium is not installed (Debian package 'chromium'; "
                                                               ".ci/run installs it when it runs as root)")
 

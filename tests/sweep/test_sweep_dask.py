@@ -16,6 +16,8 @@ from ballscrew_cosim.sweep.run import run_sweep
 from helpers.dask_processes import scheduler_and_workers
 from helpers.sweep import RESULT_COLUMNS, write_sweep
 
+pytestmark = [pytest.mark.slow, pytest.mark.dask]
+
 BODY = {"grid": {"operating_cycle.max_speed_rpm": [500, 1000, 2000], "ambient_degC": [20, 25]}}
 COLS = ["combination", "run_id", "status", "operating_cycle.max_speed_rpm", "ambient_degC"] + RESULT_COLUMNS
 

@@ -17,6 +17,8 @@ from pathlib import Path
 import pytest
 from helpers import ROOT
 
+pytestmark = [pytest.mark.slow, pytest.mark.subprocess]
+
 CLI = "import sys; from ballscrew_cosim.cli import main; sys.argv[0] = 'ballscrew'; sys.exit(main())"
 NOBODY = 65534
 

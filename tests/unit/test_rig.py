@@ -227,6 +227,8 @@ def test_element_estimate_is_a_close_lower_bound_of_the_real_mesh(rig):
         assert est <= real <= 1.1 * est, (refinement, est, real)
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 def test_impossible_rig_via_cli_one_line_exit_2(tmp_path, rig_path):
     import subprocess
     import sys

@@ -173,6 +173,8 @@ def test_relative_rig_path_resolves_against_scenario_file(tmp_path, rig_path, ca
         os.chdir(cwd)
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 def test_console_script_exit_code_and_no_traceback(tmp_path):
     path = _write(tmp_path, "- not a mapping\n")
     proc = subprocess.run([sys.executable, "-m", "ballscrew_cosim.cli", "validate", str(path)],
@@ -198,6 +200,8 @@ def _one_line_error(code: int, err: str, *words: str) -> None:
         assert word in err, (word, err)
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 @pytest.mark.parametrize("extra, words", [
     # the air property table starts at 230 K (ballscrew_thermal.air.TABLE_T_MIN_K); run crashed with
     # "film temperature outside the air table" before the fix
@@ -227,6 +231,8 @@ def test_validate_refuses_what_run_refused_or_hung_on(tmp_path, rig_path, extra,
     _one_line_error(*_cli("validate", str(_write(tmp_path, _good(rig_path, extra)))), *words)
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 @pytest.mark.parametrize("old, new, words", [
     ("duration_s: 600", "duration_s: true", ["'duration_s'", "True", "not true/false"]),     # ran 1 s before
     ("duration_s: 600", 'duration_s: "3_0_0"', ["'duration_s'", "'3_0_0'", "not text"]),   # ran 300 s before
@@ -253,6 +259,8 @@ def test_yaml_12_numbers_are_numbers(tmp_path, rig_path):
     assert s.ambient_degC == 20.0 and s.mapping.minimum_nodes == 10
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 @pytest.mark.parametrize("junk, words", [("\x00", ["U+0000", "line 1"]), ("\x07", ["U+0007"]), ("\x1b", ["U+001B"])])
 def test_control_character_in_scenario(tmp_path, rig_path, junk, words):
     path = tmp_path / "s.yaml"
@@ -260,18 +268,24 @@ def test_control_character_in_scenario(tmp_path, rig_path, junk, words):
     _one_line_error(*_cli("validate", str(path)), "control character", *words)
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 def test_escaped_control_character_in_scenario(tmp_path, rig_path):
     """'\\0' as a YAML escape is a NUL inside the value (the rig path then crashed with 'embedded null byte')."""
     text = _good(rig_path).replace(f"rig: {rig_path}", 'rig: "a\\0b.yaml"')
     _one_line_error(*_cli("validate", str(_write(tmp_path, text))), "U+0000", "line 2")
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 def test_control_character_in_rig(tmp_path, rig_path):
     rig = tmp_path / "rig.yaml"
     rig.write_text(rig_path.read_text().replace("name: WZL", "name: W\x07ZL", 1), encoding="utf-8")
     _one_line_error(*_cli("validate", str(_write(tmp_path, _good(rig)))), "rig file", "U+0007")
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 def test_rig_symlink_loop(tmp_path, rig_path):
     (tmp_path / "a.yaml").symlink_to(tmp_path / "b.yaml")
     (tmp_path / "b.yaml").symlink_to(tmp_path / "a.yaml")
@@ -280,6 +294,8 @@ def test_rig_symlink_loop(tmp_path, rig_path):
     _one_line_error(*_cli("rig-info", str(tmp_path / "a.yaml")), "a.yaml", "symlink loop")
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 def test_directory_as_rig_or_scenario(tmp_path, rig_path):
     (tmp_path / "rigdir.yaml").mkdir()
     text = _good(rig_path).replace(str(rig_path), "rigdir.yaml")
@@ -347,6 +363,8 @@ def test_scenario_bounds_are_the_thermal_models():
     film_air(lowest_K, air_property_rows(), np.zeros(4))  # air and bodies at the lowest: inside the table
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 def test_run_at_the_temperature_bounds_is_finite(tmp_path, rig_path):
     """A short run at the lowest ambient and the highest initial temperature validate allows: exit 0
     and finite numbers (before the fix -45 degC crashed; the bounds are now exactly what runs)."""
@@ -369,6 +387,8 @@ def test_run_at_the_temperature_bounds_is_finite(tmp_path, rig_path):
     assert all(MIN_TEMPERATURE_DEGC <= v <= MAX_INITIAL_TEMPERATURE_DEGC + 1.0 for v in summary["sensors_degC"].values())
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 def test_sweep_base_that_is_a_directory(tmp_path):
     (tmp_path / "base.yaml").mkdir()
     sweep = tmp_path / "s.yaml"

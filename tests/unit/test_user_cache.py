@@ -9,6 +9,7 @@ import textwrap
 from dataclasses import fields
 
 import numpy as np
+import pytest
 
 CHILD = textwrap.dedent("""
     from ballscrew_rig import default_rig_path, load_rig
@@ -31,6 +32,8 @@ def _child(cache_dir) -> tuple[int, int]:
     return int(words[words.index("HITS") + 1]), int(words[words.index("MISSES") + 1])
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 def test_second_process_loads_the_kernels_from_the_user_cache(tmp_path):
     hits, misses = _child(tmp_path)
     assert misses > 0 and hits == 0  # empty cache: compiled

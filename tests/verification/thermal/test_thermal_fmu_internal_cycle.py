@@ -15,6 +15,8 @@ from ballscrew_rig.friction_curve import FRICTION_CURVE_VARIABLE, FrictionCurve,
 from ballscrew_rig.vocabulary import SENSOR_NAMES
 from ballscrew_thermal import ThermalModel
 
+pytestmark = [pytest.mark.slow, pytest.mark.fmu]
+
 RPM = 2 * math.pi / 60
 STEP_S = 7.0
 """Communication step: 7 thermal increments, so the cycle's ramps and dwells fall inside steps."""
