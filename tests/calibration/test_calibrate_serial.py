@@ -9,6 +9,8 @@ from ballscrew_cosim.calibration.thermal.config import load_calibration
 from ballscrew_cosim.calibration.thermal.report import read_index_table
 from helpers.calibration import TRUTH, write_small_calibration
 
+pytestmark = [pytest.mark.slow]
+
 
 def test_noise_free_twin_recovers_truth_and_writes_outputs(tmp_path):
     path = write_small_calibration(tmp_path, iterations=40, names=("nut_screw_factor", "alpha_nut_screw_W_m2K"))

@@ -172,6 +172,7 @@ def test_linearised_band_matches_monte_carlo():
     assert np.all(b["lo"] < b["mean"]) and np.all(b["mean"] < b["hi"])
 
 
+@pytest.mark.slow
 def test_weights_and_nut_positions_enter_the_residuals(tmp_path):
     from ballscrew_cosim.calibration.mechanical.fit import MechanicalProblem
 

@@ -6,6 +6,10 @@ from ballscrew_cosim.calibration.thermal.config import load_calibration
 from ballscrew_cosim.calibration.thermal.twin import identifiability
 from helpers.calibration import TRUTH, write_small_calibration
 
+import pytest
+
+pytestmark = [pytest.mark.slow]
+
 
 def test_noisy_twin_recovers_within_identifiability_tolerance(tmp_path):
     path = write_small_calibration(tmp_path, iterations=30, time_increment_s=30.0, duration_s=10800.0,

@@ -39,6 +39,7 @@ def test_the_shipped_calibration_is_of_the_shipped_rig_and_test():
         assert overlay[name]["value"] == value and overlay[name]["source"].startswith("calibrated")
 
 
+@pytest.mark.slow
 def test_the_shipped_calibration_meets_the_rig_within_3_percent():
     """Target of the validation: mean |deviation| of the model from the rig's cold test <= 3 % of
     the measured value, every parameter inside its bounds and determined (standard error below
@@ -57,6 +58,7 @@ def test_the_shipped_calibration_meets_the_rig_within_3_percent():
     assert now == pytest.approx(table["model_calibrated_um"].to_numpy(), abs=1e-6)
 
 
+@pytest.mark.slow
 def test_the_offset_shifts_the_curve_by_its_compliance_times_the_offset():
     """d(F; F0) = d(F - F0; 0): the offset moves the cold curve along the load axis, by the local
     compliance times the offset (midpoint rule: d(F) - d(F; F0) = F0 d'(F - F0/2) + O(F0^3 d''');
@@ -78,6 +80,7 @@ def test_the_offset_shifts_the_curve_by_its_compliance_times_the_offset():
     assert d0 - d1 == pytest.approx(offset * compliance, rel=1e-3)
 
 
+@pytest.mark.slow
 def test_the_calibration_recovers_a_twin_of_the_rig_test(tmp_path):
     """A twin of the real test: the model at a known preload and offset (near the calibrated ones)
     plus 0.02 um noise, at the rig test's loads, fitted as the real test is: both values recovered

@@ -37,4 +37,4 @@ def test_fmi_imports_neither_coupling_nor_scenario():
 def test_relative_imports_resolve_as_python_does():
     """The resolution above, checked on a known edge (else the first test could pass vacuously)."""
     assert "ballscrew_cosim.fmi.calls" in _imported(FMI / "backend.py")
-    assert "ballscrew_cosim.output_folder" in _imported(FMI / "build.py")
+    assert "ballscrew_cosim.files" in _imported(FMI / "build.py")

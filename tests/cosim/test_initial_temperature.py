@@ -21,6 +21,8 @@ from helpers.scenarios import scenario_variant
 
 from ballscrew_cosim.scenario import load_scenario
 
+pytestmark = [pytest.mark.slow]
+
 UM, N = 1e-5, 1e-2
 ALL_25 = {"spindle": 25.0, "nut": 25.0, "counternut": 25.0}
 

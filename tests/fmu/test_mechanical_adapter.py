@@ -183,6 +183,7 @@ def test_a_failed_solve_gives_nan_outputs_status_1_and_an_error_then_recovers(re
     np.testing.assert_allclose(specs["nut.element_T"].getter(), 300.0, rtol=1e-14)
 
 
+@pytest.mark.slow
 def test_a_pickled_model_state_reproduces_the_next_solve(resources):
     """model_state -> picklable_model_state -> pickle round trip -> set_model_state: the next solve
     equals the one after the capture bit for bit (Newton starts from the restored warm vectors)."""

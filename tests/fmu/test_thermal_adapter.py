@@ -95,6 +95,7 @@ def _set(specs, values: dict) -> None:
         specs[name].setter(value)
 
 
+@pytest.mark.slow
 def test_internal_cycle_steps_equal_simulate(resources, rig, reference_model):
     """Internal-cycle mode, 30 steps of 7 s with a friction curve rising 4x over the curve speeds set
     through the torque array: every sensor after every step, and the coupling temperatures at the

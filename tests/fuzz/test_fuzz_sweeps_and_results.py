@@ -25,6 +25,10 @@ from helpers.fuzz import assert_one_message, examples, mutated_document
 from hypothesis import event, given, settings
 from hypothesis import strategies as st
 
+import pytest
+
+pytestmark = [pytest.mark.slow]
+
 SCENARIOS = ROOT / "scenarios"
 RESULT = SCENARIOS / "calibrated" / "wzl_cold" / "result.json"
 

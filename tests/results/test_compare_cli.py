@@ -9,6 +9,8 @@ from xml.etree import ElementTree as ET
 import pytest
 from results_cli import ballscrew
 
+pytestmark = [pytest.mark.slow]
+
 
 def _copy(src, dst):
     shutil.copytree(src, dst)

@@ -13,6 +13,8 @@ from ballscrew_cosim.sweep.report import summary_rows
 from ballscrew_cosim.sweep.run import run_sweep
 from helpers.sweep import RESULT_COLUMNS, write_sweep
 
+pytestmark = [pytest.mark.slow]
+
 BODY = {"grid": {"operating_cycle.max_speed_rpm": [500, 1500], "rig.preload.force_N": [2500, 3000]}}
 
 

@@ -49,6 +49,7 @@ def test_curve_in_one_call_equals_the_scalar_loop(states, fm, fp, load_N):
                                    err_msg=name)
 
 
+@pytest.mark.slow
 def test_solve_with_friction_scaling_uses_the_scalar_loop_curve(rig):
     # friction_scaling steinert (Fig. 10 / §5.3 scaling): curve = M_table * M_steinert(state) /
     # M_steinert(reference) at every speed; M_steinert(state) recomputed here speed by speed with the

@@ -51,6 +51,7 @@ def test_cold_unloaded_state_is_the_zero_and_carries_the_preload(rig, model):
     assert r.residual_N <= model.options.force_tolerance_N
 
 
+@pytest.mark.slow
 def test_displacement_grows_with_load_and_the_counter_nut_unloads(model):
     res = model.load_sweep([1000.0, 2000.0, 3000.0, 4000.0, 5000.0, 6000.0])
     d = [r.displacement_m for r in res]
@@ -64,6 +65,7 @@ def test_displacement_grows_with_load_and_the_counter_nut_unloads(model):
     assert 1e-6 < d[-1] < 2e-5
 
 
+@pytest.mark.slow
 def test_static_explicit_drifts_but_stays_close_to_static_implicit(rig):
     imp = MechanicalModel(rig, MechanicalOptions(load_job="static_implicit", load_steps=5)).solve(None, 6000.0)
     exp = MechanicalModel(rig, MechanicalOptions(load_job="static_explicit", load_steps=50)).solve(None, 6000.0)
@@ -71,6 +73,7 @@ def test_static_explicit_drifts_but_stays_close_to_static_implicit(rig):
     assert imp.residual_N <= 1e-3 < exp.residual_N
 
 
+@pytest.mark.slow
 def test_static_explicit_with_too_few_steps_fails_loudly(rig):
     """Static Explicit with 5 load steps to 20 kN (beyond the counter nut's lift-off at
     2^1.5 x preload = 7 kN) ends with a negative preload (-960 N) far out of equilibrium; its final
@@ -125,6 +128,7 @@ def test_bad_inputs_raise_user_input_error(rig, model):
         MechanicalModel(rig, MechanicalOptions(), {"spindle": np.zeros((4, 2))})
 
 
+@pytest.mark.slow
 def test_coupling_temperatures_are_mapped_onto_the_elements(rig):
     """Element temperature = the mapped coupling temperature (no initial + mapped -
     ambient). Coupling temperatures uniformly at 25 degC, initial 25 degC, equal a run with every
@@ -174,6 +178,7 @@ def test_nut_position_changes_which_spindle_temperatures_load_the_balls(rig):
     assert a.preload_force_N > b.preload_force_N > c.preload_force_N
 
 
+@pytest.mark.slow
 def test_the_thermal_models_coupling_node_table_maps(rig):
     # the real coupling nodes (ballscrew_thermal.coupling_node_table): every mapping runs, and a
     # uniform field gives the run with every element at that temperature (1e-15 m: rounding)
@@ -188,6 +193,7 @@ def test_the_thermal_models_coupling_node_table_maps(rig):
         assert r.displacement_m == pytest.approx(const.displacement_m, abs=1e-15)
 
 
+@pytest.mark.slow
 def test_warm_solves_along_the_travel_do_not_depend_on_the_solve_history(rig):
     """An elastic model's equilibrium is a function of its loads only (regression: a new nut
     position after a warm solve started its cold preload equilibrium from the warm state and did

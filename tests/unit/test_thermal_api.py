@@ -72,6 +72,7 @@ def test_state_rollback_reproduces_the_run(rig, model):
     assert model.outputs() == pytest.approx(first, rel=1e-12, abs=1e-12)
 
 
+@pytest.mark.slow
 def test_step_length_is_independent_of_the_internal_increment(rig):
     a = ThermalModel(rig, rig.thermal_parameters.calibrated, time_increment_s=1.0)
     b = ThermalModel(rig, rig.thermal_parameters.calibrated, time_increment_s=1.0)
@@ -135,6 +136,7 @@ def test_postprocessing_removes_start_offsets():
         postprocess_sensor_log(pd.DataFrame({"T1": [1.0]}))
 
 
+@pytest.mark.slow
 def test_simulate_in_chunks_with_cycle_offset_equals_one_run(rig):
     cycle = PendulumCycle(0.5, 52.36, 100.0, 1.0, rig.nut_center_range_m()[0], rig.spindle.thread.lead_m)
     whole = ThermalModel(rig, rig.thermal_parameters.calibrated)

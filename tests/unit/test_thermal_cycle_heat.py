@@ -102,6 +102,7 @@ def test_increment_heat_is_the_integral_of_torque_times_speed(rig, increment_s, 
             assert mean[i] * (b - a) == pytest.approx(ref, rel=1e-6, abs=1e-9), (name, i)
 
 
+@pytest.mark.slow
 def test_held_peak_torque_against_the_curve_over_3_h(rig):
     """The heat of the nut over 3 h of the 500 rpm reference cycle (the model's heat_in minus a run
     without nut torque, i.e. what the model was fed) with the measured curve equals the cycle's

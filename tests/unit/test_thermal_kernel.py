@@ -60,6 +60,7 @@ def _box_overlap(centre: np.ndarray, half: float, lo: np.ndarray, hi: np.ndarray
     return np.maximum(np.minimum(centre[..., None] + half, hi) - np.maximum(centre[..., None] - half, lo), 0.0)
 
 
+@pytest.mark.slow
 def test_mean_overlap_is_the_time_mean_of_the_box_overlap(rig):
     m = ThermalModel(rig, rig.thermal_parameters.calibrated).system
     lo, hi = m.nuts.segment_lo_m, m.nuts.segment_hi_m
@@ -151,6 +152,7 @@ def _python_refresh(system, state: ThermalState) -> None:
     state.refreshed_at_s = state.time_s
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("spread_K", [0.0, 3.0, 40.0])
 def test_compiled_convection_refresh_matches_per_surface_evaluation(rig, spread_K):
     """Surfaces hotter and colder than the air (both buoyancy branches of the horizontal plates),

@@ -42,6 +42,7 @@ def test_second_process_loads_the_kernels_from_the_user_cache(tmp_path):
     assert hits > 0 and misses == 0  # a new process: every kernel from the cache, nothing compiled
 
 
+@pytest.mark.slow
 def test_cached_air_table_equals_coolprop(tmp_path, monkeypatch):
     from ballscrew_thermal import air
 

@@ -12,6 +12,7 @@ from double_nut_closed_form import DoubleNut, Thermal  # noqa: E402 (this folder
 LOADS_N = (1000.0, 2000.0, 3000.0, 4000.0, 5000.0, 6000.0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("ring", [False, True])
 def test_cold_load_curve_matches_the_rigid_ring_double_nut_in_series_with_the_bars(rig, ring):
     """Cold 1-6 kN displacement and preload against the closed form (rigid-ring halves of Z equal

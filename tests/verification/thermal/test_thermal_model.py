@@ -28,6 +28,7 @@ def test_energy_balance_closes_over_a_pendulum_run(rig, calibrated_model):
     assert np.all(np.diff(log["heat_in_J"]) > 0)
 
 
+@pytest.mark.slow
 def test_energy_balance_with_irregular_steps_and_inputs(rig):
     m = ThermalModel(rig, rig.thermal_parameters.literature, time_increment_s=2.0)
     rng = np.random.default_rng(1)
@@ -109,6 +110,7 @@ def test_spindle_segments_are_in_position_order(rig, calibrated_model):
     assert edges[covered[0]] <= lo + 1e-12 and edges[covered[-1] + 1] >= hi - 1e-12
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("rpm", [500.0, 1000.0])
 def test_default_increment_against_fully_implicit_reference(rig, rpm):
     m = ThermalModel(rig, rig.thermal_parameters.calibrated, time_increment_s=1.0)
