@@ -203,6 +203,7 @@ def fake_run(monkeypatch):
     monkeypatch.setattr(run_module, "make_sides", make)
 
 
+@pytest.mark.slow
 def test_run_scenario_writes_every_result_file(quick, tmp_path, fake_run):
     scenario = variant(quick, outputs__plots=True, outputs__gif__enabled=True, outputs__gif__frame_interval_s=60.0)
     summary = run_module.run_scenario(scenario, tmp_path, backend=INPROCESS, progress=False)

@@ -147,6 +147,7 @@ def _sensors(frame_row) -> np.ndarray:
     return np.array([frame_row[s] for s in SENSOR_NAMES])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("increment_s", [1.0, 6.0])
 def test_chunked_simulate_equals_one_simulate(rig, increment_s):
     """simulate over [t, t + h] with cycle_time_offset_s = t, repeatedly (chunks of 1, 2, 5 and 7
@@ -174,6 +175,7 @@ def test_chunked_simulate_equals_one_simulate(rig, increment_s):
     assert np.ptp(_sensors(log.iloc[-1])) > 0.1      # the run heated the rig: the comparison means something
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("torque", [-0.1, float("nan"), lambda w: 0.4 - 0.01 * w])
 def test_negative_or_non_finite_torque_is_refused_with_its_value(rig, torque):
     """A torque < 0 or NaN where the cycle evaluates it: UserInputError naming the key and the value

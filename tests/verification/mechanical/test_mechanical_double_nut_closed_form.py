@@ -50,6 +50,7 @@ def test_the_spindle_carries_the_power_balance_torque_to_the_motor(rig):
     assert torque == pytest.approx(F * rig.spindle.thread.lead_m / (2 * math.pi), rel=0.005)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("ring", [False, True])
 @pytest.mark.parametrize("dT_spindle, dT_nut", [(2.0, 5.0), (0.0, 3.0), (3.0, 0.0)])
 def test_thermal_preload_change_matches_the_closed_form(rig, ring, dT_spindle, dT_nut):

@@ -35,6 +35,7 @@ def test_uniformly_heated_spindle_lengthens_freely_without_force(rig, radial, to
     assert abs(warm.displacement_m) < (1e-9 if radial else 2e-8)
 
 
+@pytest.mark.slow
 def test_incremental_and_at_once_thermal_loads_give_the_same_equilibrium(rig):
     # §6.4.3: UH applies the temperature change in increments; the model is elastic, so 1 and 7
     # increments reach the same equilibrium (force criterion 1e-6 N: displacement within 1e-12 m)

@@ -23,6 +23,7 @@ def _variant(scenario, section: str, **values):
     return new
 
 
+@pytest.mark.slow
 def test_calibration_evaluation_of_a_scenario_equals_the_run(quick_scenario):
     """Every sensor T1..T18 at every record of scenarios/quick.yaml (5 min at 500 rpm, NUH, records
     every 5 s; initial temperature 2 K below the ambient so that the two temperatures are not

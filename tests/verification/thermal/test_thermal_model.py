@@ -70,6 +70,7 @@ def test_heat_never_flows_from_cold_to_hot_across_a_contact(rig, calibrated_mode
         assert q_a == pytest.approx(-flows[c.name], rel=1e-9, abs=1e-12), c.name
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("segments", [156, 97, 40])
 def test_moving_source_puts_exactly_its_heat_into_the_spindle(rig, segments):
     tr = rig.spindle.travel_region
@@ -136,6 +137,7 @@ def test_default_increment_against_fully_implicit_reference(rig, rpm):
     assert log["T1"].iloc[-1] - 293.15 > 0.2  # the run did heat the nut
 
 
+@pytest.mark.slow
 def test_mesh_refinement_changes_no_sensor_by_more_than_0p05_K(rig, calibrated_model):
     """The default mesh is converged (3 h at 500 rpm, refined uniformly once)."""
     fine_rig = rig.model_copy(update={"thermal_mesh": rig.thermal_mesh.model_copy(update={"refinement": 2})})
