@@ -128,7 +128,7 @@ def _check_explicit_residual(model, cfg, res: float, axial_load_N: float, steps:
             f"{cfg.nut_position_m:.4f} m); allowed: more load_steps, or load_job static_implicit")
 
 
-def external_load_job(model, cfg, u_eq, f_eq, axial_load_N, job, steps, factor=None):
+def external_load_job(model, cfg, u_eq, f_eq, axial_load_N, *, job, steps, factor=None):
     """Static Implicit / Static Explicit (Fig. 10) from the Static Equilibrium state ``u_eq`` under
     the load ``f_eq``, in ``steps`` equal load steps. Returns u, ball state, iterations, residual [N]
     and the state after each step."""

@@ -189,8 +189,8 @@ class MechanicalModel:
         history_u = []
         if axial_load_N != 0.0:
             f_eq = fR_th + load_jobs.spacer_load(self, cfg, overlap, len(cfg.R))
-            u, st, it, res, history_u = load_jobs.external_load_job(self, cfg, u, f_eq, axial_load_N, job, steps,
-                                                                    factor)
+            u, st, it, res, history_u = load_jobs.external_load_job(self, cfg, u, f_eq, axial_load_N, job=job,
+                                                                    steps=steps, factor=factor)
             iters += it
         d_ref = cfg.disp_op @ u_ref
         history = [(axial_load_N * (k + 1) / steps, float(cfg.disp_op @ uu - d_ref),

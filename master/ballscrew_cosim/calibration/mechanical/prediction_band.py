@@ -207,7 +207,8 @@ def prediction_bands(scenario, result, coupling_nodes: dict, cal: Calibration, *
     sensitivities = {"displacement_warm_um_per_K_nut": [float(v) for v in g_nut[m:2 * m]],
                      "displacement_warm_um_per_K_spindle": [float(v) for v in g_spindle[m:2 * m]],
                      "displacement_warm_um_per_mm": [float(v) / 1000.0 for v in g_position[m:2 * m]]}
-    uncertainty = _uncertainty_block(settings, cal, sigma, cases, sensitivities, mc, warnings)
+    uncertainty = _uncertainty_block(settings, cal, sigma, cases, sensitivities=sensitivities, mc=mc,
+                                     warnings=warnings)
     return {"load_cases": cases, "uncertainty": uncertainty, "warnings": warnings}
 
 
@@ -250,7 +251,7 @@ def _load_case_bands(mean: np.ndarray, total: np.ndarray, parts: dict, sigma: fl
     return cases
 
 
-def _uncertainty_block(settings, cal: Calibration, sigma: float, cases: list[dict], sensitivities: dict, mc: dict,
+def _uncertainty_block(settings, cal: Calibration, sigma: float, cases: list[dict], *, sensitivities: dict, mc: dict,
                        warnings: list[str]) -> dict:
     """The ``uncertainty`` block of summary.json: the settings, the parameters, the checks."""
     widths = [c["displacement_warm_um_band"][1] - c["displacement_warm_um_band"][0] for c in cases]
