@@ -1,5 +1,5 @@
 """A per-user cache folder this user cannot write (a shared ``BALLSCREW_CACHE_DIR`` of another user):
-the tool runs without the on-disk kernel cache and says so once (ballscrew_thermal.compile_cache).
+the tool runs without the on-disk kernel cache and says so once (ballscrew_rig.compile_cache).
 
 Run the way a user meets it: the ``ballscrew`` command in a child process of another, unprivileged
 user. As root, chmod does not stop the process, so it runs as ``nobody`` (setpriv); as another user,
