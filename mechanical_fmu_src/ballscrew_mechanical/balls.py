@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import hertz
+from . import ball_kernel, hertz
 
 SCREW, NUT = 0, 1
 """Column of the screw (ball-screw) and nut (ball-nut) contact in the per-contact arrays."""
@@ -71,6 +71,13 @@ class BallSet:
     def n(self) -> int:
         return self.normal0.shape[0]
 
+    def kernel_frame(self) -> ball_kernel.BallFrame:
+        """The per-ball arrays as :func:`.ball_kernel.evaluate_ball_contacts` reads them (float64, contiguous)."""
+        per_ball = lambda x: np.ascontiguousarray(np.broadcast_to(np.asarray(x, dtype=float), (self.n,)))
+        vectors = lambda x: np.ascontiguousarray(x, dtype=float)
+        return ball_kernel.BallFrame(vectors(self.normal0), vectors(self.radial_dir), vectors(self.axial_dir),
+                                     per_ball(self.centre_distance_scale), per_ball(self.ring_compliance_m_N))
+
     @property
     def centre_distance0_m(self) -> float:
         """A0 = (f_s + f_n - 1) D [m]."""
@@ -116,41 +123,10 @@ class BallState:
     ring_deflection_m: np.ndarray | float = 0.0  # (n,) c_r Q_r: radial give of nut ring + screw core
 
 
-def _ring_radial_force(A_lin, e_r, c, K, s, *, x0=None, tol=1e-13, max_iter=60):
-    """Radial force x = Q_r of every ball with the ring spring in series (:class:`BallSet`).
-
-    Solves g(x) = Q(A(x)) (A(x).e_r)/|A(x)| - x = 0, A(x) = A_lin - c x e_r, Q = K (|A| - s)^1.5,
-    per ball by Newton safeguarded with bisection in [0, g(0)] (g decreases monotonically).
-    """
-    def g_and_slope(x):
-        A = A_lin - (c * x)[:, None] * e_r
-        L = np.linalg.norm(A, axis=1)
-        ar = np.einsum("ij,ij->i", A, e_r)
-        cr = ar / L
-        d = np.maximum(L - s, 0.0)
-        Q = K * d * np.sqrt(d)
-        dQ = -1.5 * K * np.sqrt(d) * c * cr
-        dcr = -c * (1 - cr ** 2) / L
-        return Q * cr - x, dQ * cr + Q * dcr - 1.0
-
-    lo = np.zeros(len(c))
-    hi = np.maximum(g_and_slope(lo)[0], 0.0)
-    x = np.clip(hi if x0 is None else x0, lo, hi)
-    for _ in range(max_iter):
-        g, dg = g_and_slope(x)
-        lo = np.where(g > 0, x, lo)
-        hi = np.where(g > 0, hi, x)
-        x_new = x - g / dg
-        x_new = np.where((x_new >= lo) & (x_new <= hi), x_new, 0.5 * (lo + hi))
-        done = np.abs(x_new - x) <= tol * np.maximum(np.abs(x), 1e-6)
-        x = x_new
-        if np.all(done):
-            break
-    return x
-
-
 def evaluate_balls(bs: BallSet, relative_displacement) -> BallState:
     """Normal forces, contact angles and tangent of every ball for given groove displacements.
+
+    Compiled: :func:`.ball_kernel.evaluate_ball_contacts`, started from the last call's ellipticities.
 
     Parameters
     ----------
@@ -158,61 +134,36 @@ def evaluate_balls(bs: BallSet, relative_displacement) -> BallState:
         Ball geometry.
     relative_displacement
         (n, 3) Delta = u_screw(centre_s) - u_nut(centre_n) [m]; its component along the groove
-        (helix) direction does not load the ball.
+        (helix) direction does not load the ball: the curvature-centre locus of a groove is the
+        helix (a circle in a bearing, Jones' torus), and a relative displacement along the groove
+        direction t = e_a x e_r moves a centre along its own locus.
 
     Returns
     -------
     BallState
-        The tangent d(Qe)/dDelta = Q'(delta) e e^T + Q/|A| (I - e e^T) with Q' = 1.5 K delta^0.5;
-        the slow change of K with the contact angle is left out of the tangent (it only slows the
-        Newton iteration slightly; the residual is exact).
+        With ring compliance (two passes: K at the angle of the rigid-ring geometry, then at the
+        angle with the ring give), the contact angle is that of the second pass. The tangent
+        d(Qe)/dDelta = Q'(delta) e e^T + Q/|A| (I - e e^T) - Q/|A| t t^T (the normal-plane
+        projection) with Q' = 1.5 K delta^0.5; with the ring spring c_r in series
+        T0 (I + c e_r e_r^T T0)^-1 by Sherman-Morrison. The slow change of K with the contact angle
+        is left out of the tangent (it only slows the Newton iteration slightly; the residual is exact).
     """
-    A0 = bs.centre_distance0_m
-    # the curvature-centre locus of a groove is the helix (a circle in a bearing, Jones' torus): a
-    # relative displacement along the groove direction t = e_a x e_r moves a centre along its own
-    # locus and leaves the contact unchanged, so only the part in the groove's normal plane counts
-    t = np.cross(bs.axial_dir, bs.radial_dir)
-    normal_plane = relative_displacement - np.einsum("ij,ij->i", relative_displacement, t)[:, None] * t
-    A = (A0 - 0.5 * bs.clearance_m) * bs.normal0 + normal_plane
-    s = A0 * bs.centre_distance_scale
-    c = np.broadcast_to(np.asarray(bs.ring_compliance_m_N, float), (bs.n,))
-    ring = bool(np.any(c > 0))
-    alpha = _contact_angle(bs, A)
-    g_s, g_n, K = bs.contact_constants(alpha)
-    x = 0.0
-    if ring:
-        # two passes: K at the angle of the rigid-ring geometry, then at the angle with the ring give
-        A_lin = A
-        x = _ring_radial_force(A_lin, bs.radial_dir, c, K, s)
-        alpha = _contact_angle(bs, A_lin - (c * x)[:, None] * bs.radial_dir)
-        g_s, g_n, K = bs.contact_constants(alpha)
-        x = _ring_radial_force(A_lin, bs.radial_dir, c, K, s, x0=x)
-        A = A_lin - (c * x)[:, None] * bs.radial_dir
-    L = np.linalg.norm(A, axis=1)
-    e = A / L[:, None]
-    delta = L - s
-    dpos = np.maximum(delta, 0.0)
-    sq = np.sqrt(dpos)
-    Q = K * dpos * sq
-    dQ = 1.5 * K * sq
-    eeT = e[:, :, None] * e[:, None, :]
-    eye = np.eye(3)[None]
-    tangent = dQ[:, None, None] * eeT + (Q / L)[:, None, None] * (eye - eeT)
-    # (the exact-geometry K changes with alpha; its derivative is left out of the tangent)
-    # d/dDelta of the normal-plane projection: T0 (I - t t^T) = T0 - (Q/L) t t^T (e is normal to t)
-    tangent = tangent - (Q / L)[:, None, None] * t[:, :, None] * t[:, None, :]
-    if ring:
-        # d(Qe)/dDelta with A = A_lin(Delta) - c e_r e_r.(Qe): T0 (I + c e_r e_r^T T0)^-1, by
-        # Sherman-Morrison T0 - c (T0 e_r)(T0 e_r)^T / (1 + c e_r.T0 e_r) (T0 symmetric)
-        Te = np.einsum("nij,nj->ni", tangent, bs.radial_dir)
-        denom = 1.0 + c * np.einsum("ni,ni->n", bs.radial_dir, Te)
-        tangent = tangent - (c / denom)[:, None, None] * Te[:, :, None] * Te[:, None, :]
-    return BallState(delta, Q, alpha, e, Q[:, None] * e, tangent, g_s, g_n, c * x)
-
-
-def _contact_angle(bs: BallSet, A) -> np.ndarray:
-    """Loaded contact angle: the direction of A in the groove's normal plane [rad]."""
-    return np.arctan2(np.abs(np.einsum("ij,ij->i", A, bs.axial_dir)), np.einsum("ij,ij->i", A, bs.radial_dir))
+    n = bs.n
+    out = ball_kernel.BallContacts.empty(n)
+    ks = getattr(bs, "_k_start", None)
+    if ks is not None and np.shape(ks[0]) == (n,):
+        out.geometry[0, 1], out.geometry[1, 1] = ks
+    else:
+        out.geometry[:, 1] = 0.0   # Hamrock-Brewe start values
+    ball_kernel.evaluate_ball_contacts(bs.kernel_frame(), ball_kernel.groove_constants(bs),
+                                       np.ascontiguousarray(relative_displacement, dtype=float), out)
+    g = out.geometry
+    bs._k_start = (g[0, 1].copy(), g[1, 1].copy())
+    eta = bs.compliance_1_Pa
+    g_s, g_n = (hertz.ContactGeometry(g[c, 0], g[c, 1], g[c, 2], g[c, 3], eta) for c in (SCREW, NUT))
+    Q = out.normal_force_N
+    return BallState(out.deformation_m, Q, out.contact_angle_rad, out.direction, Q[:, None] * out.direction,
+                     out.tangent, g_s, g_n, out.ring_deflection_m)
 
 
 @dataclass

@@ -40,9 +40,10 @@ import sys
 import tempfile
 from pathlib import Path
 
-from ballscrew_rig.paths import user_cache_dir
 from numba.core import caching
 from numba.core.caching import _CacheLocator, _SourceFileBackedLocatorMixin
+
+from ballscrew_rig.paths import user_cache_dir
 
 _PACKAGES: dict[Path, tuple[str, ...]] = {}
 """Registered package folders -> their files that hold numba functions."""
