@@ -258,3 +258,42 @@ def evaluate_ball_contacts(frame, groove, relative_displacement, out):
         for a in range(3):
             out.direction[i, a] = A[a] / L
         _tangent(A, Q, 1.5 * Kc * math.sqrt(dpos), t, e_r, c, out.tangent[i])
+
+
+@njit(cache=True, nogil=True)
+def relative_displacements(coef, idx, u, out):
+    """Delta of every ball from the retained displacements: out[b] = coef[b] @ u[idx[b]] [m]
+    (``coef`` (n, 3, m) the ball operator, ``idx`` (n, m) its retained DOFs; :mod:`.configuration`)."""
+    for b in range(coef.shape[0]):
+        for i in range(3):
+            total = 0.0
+            for q in range(coef.shape[2]):
+                total += coef[b, i, q] * u[idx[b, q]]
+            out[b, i] = total
+
+
+@njit(cache=True, nogil=True)
+def scatter_ball_forces(coef, idx, force_on_ball_pair, out):
+    """The balls' forces on the retained DOFs: out = sum over balls of coef[b]^T (Q e)[b] at idx[b] [N]."""
+    out[:] = 0.0
+    for b in range(coef.shape[0]):
+        f0, f1, f2 = force_on_ball_pair[b, 0], force_on_ball_pair[b, 1], force_on_ball_pair[b, 2]
+        for q in range(coef.shape[2]):
+            out[idx[b, q]] += coef[b, 0, q] * f0 + coef[b, 1, q] * f1 + coef[b, 2, q] * f2
+
+
+@njit(cache=True, nogil=True)
+def add_ball_tangent(J, coef, idx, tangent):
+    """J[idx[b], idx[b]] += coef[b]^T tangent[b] coef[b] for every ball, in place: the balls' part of
+    the condensed tangent (R x R) [N/m]."""
+    m = coef.shape[2]
+    CT = np.empty((3, m))
+    for b in range(coef.shape[0]):
+        for i in range(3):
+            for q in range(m):
+                CT[i, q] = tangent[b, i, 0] * coef[b, 0, q] + tangent[b, i, 1] * coef[b, 1, q] \
+                    + tangent[b, i, 2] * coef[b, 2, q]
+        for p in range(m):
+            row, c0, c1, c2 = idx[b, p], coef[b, 0, p], coef[b, 1, p], coef[b, 2, p]
+            for q in range(m):
+                J[row, idx[b, q]] += c0 * CT[0, q] + c1 * CT[1, q] + c2 * CT[2, q]

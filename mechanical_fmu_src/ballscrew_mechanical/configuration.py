@@ -33,10 +33,8 @@ class Configuration:
     S_spacer: np.ndarray       # with it
     X: np.ndarray              # K_CC^-1 K_CR (dense, len(C) x len(R))
     lu_CC: object
-    coef: np.ndarray           # (n, 3, 24) relative groove displacement operator
-    coefT: np.ndarray          # (n, 24, 3) its transpose, contiguous
-    idx: np.ndarray            # (n, 24) indices into R
-    flat_idx: np.ndarray       # (n, 24*24) indices into the flattened R x R tangent
+    coef: np.ndarray           # (n, 3, 24) relative groove displacement operator (contiguous)
+    idx: np.ndarray            # (n, 24) indices into R (int64, contiguous)
     T: np.ndarray | None       # rigid-body map q -> u_R (rigid_axial) or None
     spacer_tn: int             # R index of the test-nut spacer face u_z
     spacer_cn: int
@@ -177,7 +175,6 @@ def build_configuration(rig, options, structure: Structure, nut_position_m: floa
     nR = len(condensed.R)
     nut_centre = np.where(nut_index == 0, nut_position_m, nut_position_m + rig.nuts.counter_nut.center_offset_m)
     coef, idx = _ball_operator(structure, bs, nut_index, nut_centre, g2r)
-    flat_idx = (idx[:, :, None] * nR + idx[:, None, :]).reshape(bs.n, -1)
     i_tn, i_cn = g2r[structure.spacer_dofs[0]], g2r[structure.spacer_dofs[1]]
     tnb = structure.bodies["nut"]
     load_tn = g2r[tnb.dof(int(np.argmin(np.abs(tnb.node_z_m))), UZ)]
@@ -186,5 +183,5 @@ def build_configuration(rig, options, structure: Structure, nut_position_m: floa
     return Configuration(
         nut_position_m=nut_position_m, balls=bs, ball_nut_index=nut_index, ball_z=z_ball, R=condensed.R,
         C=condensed.C, S=condensed.S, S_spacer=_with_spacer(condensed.S, i_tn, i_cn, structure.spacer_stiffness_N_m),
-        X=condensed.X, lu_CC=condensed.lu_CC, coef=coef, coefT=np.ascontiguousarray(coef.transpose(0, 2, 1)),
-        idx=idx, flat_idx=flat_idx, T=T, spacer_tn=i_tn, spacer_cn=i_cn, load_tn=load_tn, **ops)
+        X=condensed.X, lu_CC=condensed.lu_CC, coef=np.ascontiguousarray(coef, dtype=float),
+        idx=np.ascontiguousarray(idx, dtype=np.int64), T=T, spacer_tn=i_tn, spacer_cn=i_cn, load_tn=load_tn, **ops)

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
+from . import ball_kernel
 from .balls import evaluate_balls
 
 POLISH_STEPS = 2
@@ -69,22 +70,25 @@ class TangentFactor:
 
 def ball_forces(cfg, u: np.ndarray, tangent: bool):
     """Ball state, ball forces on the retained DOFs and (``tangent``) their tangent at ``u``."""
-    delta = np.einsum("nik,nk->ni", cfg.coef, u[cfg.idx])
+    delta = np.empty((cfg.balls.n, 3))
+    ball_kernel.relative_displacements(cfg.coef, cfg.idx, u, delta)
     if cfg.thermal_delta is not None:
         delta = delta + cfg.thermal_delta
     st = evaluate_balls(cfg.balls, delta)
-    nR = len(u)
-    f = np.bincount(cfg.idx.ravel(), np.einsum("nik,ni->nk", cfg.coef, st.force_on_ball_pair).ravel(), nR)
+    f = np.empty(len(u))
+    ball_kernel.scatter_ball_forces(cfg.coef, cfg.idx, st.force_on_ball_pair, f)
     if not tangent:
         return st, f, None
     return st, f, ball_tangent(cfg, st)
 
 
-def ball_tangent(cfg, st) -> np.ndarray:
-    """Sum over balls of coef^T (dQe/dDelta) coef, scattered into the dense R x R matrix."""
+def ball_tangent(cfg, st, stiffness: np.ndarray | None = None) -> np.ndarray:
+    """Sum over balls of coef^T (dQe/dDelta) coef on the R x R retained DOFs, added to a copy of
+    ``stiffness`` (R x R) when given."""
     nR = len(cfg.R)
-    blk = np.matmul(cfg.coefT, np.matmul(st.tangent, cfg.coef))
-    return np.bincount(cfg.flat_idx.ravel(), blk.ravel(), nR * nR).reshape(nR, nR)
+    J = np.zeros((nR, nR)) if stiffness is None else np.array(stiffness, dtype=float, order="C")
+    ball_kernel.add_ball_tangent(J, cfg.coef, cfg.idx, st.tangent)
+    return J
 
 
 @dataclass
@@ -105,7 +109,7 @@ class LoadStep:
 
     def factor(self, st) -> TangentFactor:
         self.counts.factorisations += 1
-        return TangentFactor(self.K + ball_tangent(self.cfg, st), self.cfg.T)
+        return TangentFactor(ball_tangent(self.cfg, st, self.K), self.cfg.T)
 
 
 def solve_equilibrium(problem: LoadStep, u0: np.ndarray, label: str, *, tolerance_N: float, max_iterations: int,
