@@ -10,6 +10,7 @@ which the cantilever and simply-supported tests use.
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -118,8 +119,9 @@ class BeamBody:
     def element_centre_m(self) -> np.ndarray:
         return 0.5 * (self.node_z_m[1:] + self.node_z_m[:-1])
 
-    @property
+    @functools.cached_property
     def element_area_m2(self) -> np.ndarray:
+        """Cross-section area of every element [m^2] (the sections do not change: computed once)."""
         return np.array([s.area_m2 for s in self.sections])
 
     def dof(self, node: int | np.ndarray, component: int) -> int | np.ndarray:
@@ -172,8 +174,9 @@ def thermal_load_vector(body: BeamBody, element_temperature_K, youngs_modulus_Pa
     """
     dT = np.asarray(element_temperature_K, float) - reference_K
     F = youngs_modulus_Pa * expansion_1_K * body.element_area_m2 * dT
+    nodal = np.zeros(len(F) + 1)
+    nodal[:-1] -= F
+    nodal[1:] += F
     f = np.zeros(n_dofs)
-    e = np.arange(len(F))
-    np.add.at(f, body.dof(e, UZ), -F)
-    np.add.at(f, body.dof(e + 1, UZ), F)
+    f[body.dof(0, UZ): body.dof(len(F), UZ) + 1: DOF_PER_NODE] = nodal
     return f

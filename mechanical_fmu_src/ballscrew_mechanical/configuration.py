@@ -47,6 +47,9 @@ class Configuration:
     u_cold: dict = field(default_factory=dict)   # initial temperature -> u_R
     sensor_cold: dict = field(default_factory=dict)   # initial temperature -> raw sensor reading
     u_warm: np.ndarray | None = None
+    ball_elements: tuple[np.ndarray, np.ndarray] | None = None
+    """(n,) element of the spindle under each ball's screw centre and of its nut under its nut
+    centre (:func:`.thermal_loads.set_radial_expansion`; a function of the configuration only)."""
 
 
 def ring_compliance_m_N(nut, thread, youngs_modulus_Pa: float, poisson_ratio: float) -> float:

@@ -74,20 +74,32 @@ def set_radial_expansion(model, cfg, element_T: dict) -> None:
         return
     bs = cfg.balls
     T_ref = model.assembly_temperature_K
-    e_s, _ = model.spindle.locate(bs.centre_screw[:, 2])
+    e_s, e_n = _ball_elements(model, cfg)
     dT_s = element_T["spindle"][e_s] - T_ref
     dT_n = np.empty(bs.n)
     for k, name in enumerate(("nut", "counternut")):
         sel = cfg.ball_nut_index == k
-        centre = cfg.nut_position_m + (model.rig.nuts.counter_nut.center_offset_m if k else 0.0)
-        e_n, _ = model.bodies[name].locate(bs.centre_nut[sel, 2] - centre)
-        dT_n[sel] = element_T[name][e_n] - T_ref
+        dT_n[sel] = element_T[name][e_n[sel]] - T_ref
     a = model.alpha_T
     # a point (x, y) of a cross-section moves radially by alpha dT (x, y)
     shift = a * (dT_s[:, None] * bs.centre_screw - dT_n[:, None] * bs.centre_nut)
     shift[:, 2] = 0.0
     cfg.thermal_delta = shift
     cfg.balls.centre_distance_scale = 1.0 + a * 0.5 * (dT_s + dT_n)
+
+
+def _ball_elements(model, cfg) -> tuple[np.ndarray, np.ndarray]:
+    """:attr:`.configuration.Configuration.ball_elements`, located once per configuration."""
+    if cfg.ball_elements is None:
+        bs = cfg.balls
+        e_s, _ = model.spindle.locate(bs.centre_screw[:, 2])
+        e_n = np.zeros(bs.n, dtype=int)
+        for k, name in enumerate(("nut", "counternut")):
+            sel = cfg.ball_nut_index == k
+            centre = cfg.nut_position_m + (model.rig.nuts.counter_nut.center_offset_m if k else 0.0)
+            e_n[sel], _ = model.bodies[name].locate(bs.centre_nut[sel, 2] - centre)
+        cfg.ball_elements = (e_s, e_n)
+    return cfg.ball_elements
 
 
 def thermal_load(model, cfg, element_T: dict):
