@@ -15,8 +15,10 @@ import scipy.linalg as sla
 from . import ball_kernel
 from .balls import evaluate_balls
 
-POLISH_STEPS = 2
-"""Accepted Newton steps after the force criterion (:func:`solve_equilibrium`)."""
+POLISH_STEPS = 3
+"""Accepted steps after the force criterion at most (:func:`solve_equilibrium`): with the last
+step's factor kept, each cuts the residual 1e2..1e4-fold, so three reach the round-off floor from the
+force tolerance."""
 POLISH_FLOOR_N = 1e-9
 """Largest residual [N] below which polishing stops: the round-off floor of the residual is a few
 1e-10 N (forces of 1e3..1e5 N), and 1e-9 N through the softest retained path (the spindle's twist,
@@ -124,11 +126,15 @@ def solve_equilibrium(problem: LoadStep, u0: np.ndarray, label: str, *, toleranc
       step that cut the residual norm by ``REUSE_CONTRACTION`` (a thousandfold): the iteration is
       then deep in Newton's quadratic range, where the old factor converges as fast as a new one
       (Dennis & Schnabel, Numerical Methods for Unconstrained Optimization, §5.4 and §6.1). After a
-      slower step the tangent is factorised again: a residual evaluation (every ball, Hertz
-      geometry, ring compliance) costs more than a factorisation of the condensed tangent;
+      slower step the tangent is factorised again before the force criterion is reached;
     - past the force criterion, up to ``POLISH_STEPS`` more steps while each cuts the residual norm
       tenfold, until the largest residual is below ``POLISH_FLOOR_N``: converged to round-off, so a
-      solve after other solves and one on a fresh model agree (to about 1e-12 relative).
+      solve after other solves and one on a fresh model agree (to about 1e-12 relative). The
+      polish starts with the last step's factor, however much that step gained, and factorises
+      again only when a step with it fails to cut the residual tenfold: a residual evaluation (the
+      compiled ball contacts, 0.4 ms for the 168 balls of the WZL rig) costs less than a new
+      factor (tangent assembly and Cholesky of the 256 x 256 condensed tangent, 0.7 ms), so a
+      modified-Newton step is the cheaper one there.
 
     The factor is passed from one load step to the next within a solve, never kept between
     solves: a solve is a function of the model's warm-start state, so a restored state reproduces
@@ -142,7 +148,7 @@ def solve_equilibrium(problem: LoadStep, u0: np.ndarray, label: str, *, toleranc
         res = float(np.max(np.abs(rq)))
         if res <= tolerance_N:
             if polish:
-                u, st, rq, factor = _polish(problem, u, st, rq, factor if keep else None)
+                u, st, rq, factor = _polish(problem, u, st, rq, factor)
             return u, st, it, float(np.max(np.abs(rq))), factor
         if not math.isfinite(res):  # a NaN residual never recovers: fail now, not after all iterations
             raise ConvergenceError(f"mechanical model: {label} did not converge: residual {res} after {it} "
@@ -173,9 +179,9 @@ def _line_search(problem: LoadStep, u, du, norm0):
 
 
 def _polish(problem: LoadStep, u, st, rq, factor):
-    """Steps past the force criterion (:func:`solve_equilibrium`): each must cut the residual norm tenfold; a
-    kept factor (``factor`` not None) that does not is replaced by one at the current iterate and
-    the step retried. Returns u, ball state, residual and the last factor."""
+    """Steps past the force criterion (:func:`solve_equilibrium`): each must cut the residual norm
+    tenfold or end below ``POLISH_FLOOR_N``; a kept factor (``factor`` not None) that does neither is
+    replaced by one at the current iterate and the step retried. Returns u, ball state, residual and the last factor."""
     accepted = 0
     fresh = False
     while accepted < POLISH_STEPS and float(np.max(np.abs(rq))) > POLISH_FLOOR_N:
@@ -183,7 +189,9 @@ def _polish(problem: LoadStep, u, st, rq, factor):
             factor, fresh = problem.factor(st), True
         u_new = u + factor.step(rq)
         rq_new, st_new = problem.residual(u_new)
-        if np.linalg.norm(rq_new) < CONTRACTION * np.linalg.norm(rq):
+        norm, norm_new = np.linalg.norm(rq), np.linalg.norm(rq_new)
+        # tenfold, or a gain that reaches the round-off floor (there no step gains tenfold)
+        if norm_new < CONTRACTION * norm or (norm_new < norm and float(np.max(np.abs(rq_new))) <= POLISH_FLOOR_N):
             u, st, rq = u_new, st_new, rq_new
             accepted += 1
             problem.counts.polish_steps += 1
