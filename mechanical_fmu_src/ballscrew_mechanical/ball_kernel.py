@@ -69,7 +69,9 @@ class BallFrame(NamedTuple):
 class BallContacts(NamedTuple):
     """What the kernel writes per ball (n = balls): deformation, normal force, loaded contact angle,
     ring give c_r Q_r (n,); direction e (n, 3); tangent d(Qe)/dDelta (n, 3, 3); the Hertz geometry
-    (2, 4, n): contact (screw, nut) x (sum_rho [1/m], k [-], K, E) x ball."""
+    (2, 4, n): contact (screw, nut) x (sum_rho [1/m], k [-], K, E) x ball; the start values of k
+    (2, n) of the first pass and of the second (ring compliance) pass, read and left there
+    (<= 0: none, Hamrock-Brewe): each pass starts from its own k of the last call, the nearest."""
 
     deformation_m: np.ndarray
     normal_force_N: np.ndarray
@@ -78,11 +80,13 @@ class BallContacts(NamedTuple):
     direction: np.ndarray
     tangent: np.ndarray
     geometry: np.ndarray
+    first_pass_k: np.ndarray
+    ring_pass_k: np.ndarray
 
     @classmethod
     def empty(cls, n: int) -> BallContacts:
         return cls(np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty((n, 3)), np.empty((n, 3, 3)),
-                   np.empty((2, 4, n)))
+                   np.empty((2, 4, n)), np.zeros((2, n)), np.zeros((2, n)))
 
 
 def groove_constants(bs) -> np.ndarray:
@@ -145,14 +149,16 @@ def hertz_stiffness(groove, sum_rho, k, K, E):
 
 
 @njit(cache=True, nogil=True)
-def _contact_pair(groove, alpha, i, geometry):
-    """Hertz geometry of ball ``i``'s screw and nut contacts at angle ``alpha`` into ``geometry``
-    (started from the k there, if > 0) and their series constant (:func:`.hertz.combined_stiffness`)."""
+def _contact_pair(groove, alpha, i, k_start, geometry):
+    """Hertz geometry of ball ``i``'s screw and nut contacts at angle ``alpha`` into ``geometry``,
+    started from ``k_start[:, i]`` (<= 0: none) and left there, and their series constant
+    (:func:`.hertz.combined_stiffness`)."""
     total = 0.0
     for c in range(2):
         sum_rho, F = groove_curvature(groove, alpha, c == 0)
-        k, K, E = ellipticity(F, geometry[c, 1, i])
+        k, K, E = ellipticity(F, k_start[c, i])
         geometry[c, 0, i], geometry[c, 1, i], geometry[c, 2, i], geometry[c, 3, i] = sum_rho, k, K, E
+        k_start[c, i] = k
         total += hertz_stiffness(groove, sum_rho, k, K, E) ** (-2 / 3)
     return total ** -1.5
 
@@ -225,7 +231,7 @@ def _tangent(A, Q, dQ, t, e_r, c, T):
 @njit(cache=True, nogil=True)
 def evaluate_ball_contacts(frame, groove, relative_displacement, out):
     """Every ball's contacts for the relative displacements (n, 3) [m] into ``out``
-    (:class:`BallContacts`; its ``geometry[:, 1]`` holds the start values of k, <= 0 for none)."""
+    (:class:`BallContacts`, with the start values of k in ``first_pass_k`` and ``ring_pass_k``)."""
     A, A_lin, t = np.empty(3), np.empty(3), np.empty(3)
     for i in range(relative_displacement.shape[0]):
         e_r, e_a, n0, u = frame.radial_dir[i], frame.axial_dir[i], frame.normal0[i], relative_displacement[i]
@@ -237,7 +243,7 @@ def evaluate_ball_contacts(frame, groove, relative_displacement, out):
         s = groove[A0] * frame.centre_distance_scale[i]
         c = frame.ring_compliance_m_N[i]
         alpha = _contact_angle(A, e_a, e_r)
-        Kc = _contact_pair(groove, alpha, i, out.geometry)
+        Kc = _contact_pair(groove, alpha, i, out.first_pass_k, out.geometry)
         x = 0.0
         if c > 0:
             # two passes: K at the angle of the rigid-ring geometry, then at the angle with the ring give
@@ -246,7 +252,7 @@ def evaluate_ball_contacts(frame, groove, relative_displacement, out):
             for a in range(3):
                 A[a] = A_lin[a] - c * x * e_r[a]
             alpha = _contact_angle(A, e_a, e_r)
-            Kc = _contact_pair(groove, alpha, i, out.geometry)
+            Kc = _contact_pair(groove, alpha, i, out.ring_pass_k, out.geometry)
             x = ring_radial_force(A_lin, e_r, c, Kc, s, x)
             for a in range(3):
                 A[a] = A_lin[a] - c * x * e_r[a]

@@ -101,7 +101,7 @@ class BallSet:
             ks = None
         g = hertz.contact_geometry(np.concatenate([np.ravel(sr_s), np.ravel(sr_n)]),
                                    np.concatenate([np.ravel(F_s), np.ravel(F_n)]), eta,
-                                   None if ks is None else np.concatenate(ks))
+                                   None if ks is None else np.concatenate(ks[:2]))
         g_s, g_n = (hertz.ContactGeometry(g.sum_rho_1_m[sl], g.ellipticity[sl], g.K[sl], g.E[sl], eta)
                     for sl in (slice(0, n), slice(n, 2 * n)))
         self._k_start = (g_s.ellipticity, g_n.ellipticity)
@@ -150,15 +150,16 @@ def evaluate_balls(bs: BallSet, relative_displacement) -> BallState:
     """
     n = bs.n
     out = ball_kernel.BallContacts.empty(n)
+    # the start values of the ellipticity: each pass's own of the last call (four arrays), or the
+    # two of BallSet.contact_constants for both passes; none: Hamrock-Brewe (zeros)
     ks = getattr(bs, "_k_start", None)
     if ks is not None and np.shape(ks[0]) == (n,):
-        out.geometry[0, 1], out.geometry[1, 1] = ks
-    else:
-        out.geometry[:, 1] = 0.0   # Hamrock-Brewe start values
+        out.first_pass_k[:] = ks[:2]
+        out.ring_pass_k[:] = ks[2:] if len(ks) == 4 else ks
     ball_kernel.evaluate_ball_contacts(bs.kernel_frame(), ball_kernel.groove_constants(bs),
                                        np.ascontiguousarray(relative_displacement, dtype=float), out)
     g = out.geometry
-    bs._k_start = (g[0, 1].copy(), g[1, 1].copy())
+    bs._k_start = (*out.first_pass_k.copy(), *out.ring_pass_k.copy())
     eta = bs.compliance_1_Pa
     g_s, g_n = (hertz.ContactGeometry(g[c, 0], g[c, 1], g[c, 2], g[c, 3], eta) for c in (SCREW, NUT))
     Q = out.normal_force_N

@@ -7,6 +7,7 @@ closed-form, so ``nut_position(t)`` is exactly the integral of ``spindle_speed(t
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -48,31 +49,31 @@ class PendulumCycle:
         if not (math.isfinite(self.dwell_s) and self.dwell_s >= 0):
             raise ValueError(f"dwell_s = {self.dwell_s!r}; allowed: a finite number >= 0")
 
-    # -- stroke geometry ------------------------------------------------------------------------
-    @property
+    # -- stroke geometry (computed once: every sample of the cycle reads them) -----------------------
+    @functools.cached_property
     def stroke_angle_rad(self) -> float:
         """Spindle rotation of one stroke, Theta = 2 pi L / P [rad]."""
         return 2.0 * math.pi * self.travel_length_m / self.lead_m
 
-    @property
+    @functools.cached_property
     def peak_speed_rad_s(self) -> float:
         """Highest speed reached in a stroke (omega_max, or less for a triangular profile) [rad/s]."""
         return min(self.max_speed_rad_s, math.sqrt(self.stroke_angle_rad * self.acceleration_rad_s2))
 
-    @property
+    @functools.cached_property
     def ramp_time_s(self) -> float:
         return self.peak_speed_rad_s / self.acceleration_rad_s2
 
-    @property
+    @functools.cached_property
     def cruise_time_s(self) -> float:
         w = self.peak_speed_rad_s
         return (self.stroke_angle_rad - w * w / self.acceleration_rad_s2) / w
 
-    @property
+    @functools.cached_property
     def stroke_time_s(self) -> float:
         return 2.0 * self.ramp_time_s + self.cruise_time_s
 
-    @property
+    @functools.cached_property
     def period_s(self) -> float:
         """One forward stroke, dwell, return stroke, dwell [s]."""
         return 2.0 * (self.stroke_time_s + self.dwell_s)
