@@ -12,6 +12,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from .access import MAX_PLANS, AccessPlan
 from .adapter import FmuModelAdapter
 from .spec import VariableSpec
 
@@ -123,6 +124,7 @@ class FrontEndRules:
         self._initialized = False
         self._fmu_time_s = 0.0
         self._entries: dict[int, Entry] = {}
+        self._plans: dict[tuple, AccessPlan] = {}
         for attribute in ("author", "description", "version"):  # the FMI libraries' __init__ set them None
             setattr(self, attribute, getattr(self.ADAPTER, attribute))
         return self.ADAPTER(resources, self._adapter_log)
@@ -135,6 +137,7 @@ class FrontEndRules:
 
     def _add_entry(self, vr: int, entry: Entry) -> None:
         self._entries[vr] = entry
+        self._plans.clear()
 
     def _refusal_spec(self) -> VariableSpec:
         """The variable the native loader reads after every call a slave can refuse (value reference 0)."""
@@ -271,73 +274,57 @@ class FrontEndRules:
             return [refused]
         self._refused = 0
         function = f"{self.FUNCTION_PREFIX}Get{self.TYPE_NAME[kind]}"
-        message = self._reference_error(function, vrs, kind)
+        plan, message = self._plan(function, vrs, kind)
         if not message:
             try:
-                return self._read(vrs, kind)
+                if kind != "String":
+                    self.adapter.refresh()
+                return plan.read(CONVERT[kind])
             except Exception as exc:  # noqa: BLE001 - refused, never raised (see FrontEndRules)
                 message = f"{function} of value references {vrs} failed: {type(exc).__name__}: {exc}"
         self.refuse(f"{message}; no value of this call was read")
         return [REFUSED_VALUE[kind]] * self._value_count(vrs)
 
+    def _plan(self, function: str, vrs: list, kind: str) -> tuple[AccessPlan | None, str]:
+        """The access plan of ``vrs`` (made once per list, :mod:`.access`) and "", or None and why
+        ``function`` cannot take them (:meth:`_reference_error`)."""
+        key = (function, tuple(vrs))
+        plan = self._plans.get(key)
+        if plan is None:
+            message = self._reference_error(function, vrs, kind)
+            if message:
+                return None, message
+            if len(self._plans) >= MAX_PLANS:
+                self._plans.clear()
+            plan = self._plans[key] = AccessPlan.of(self._entries, vrs)
+        if plan.fixed and self._initialized and "Set" in function:
+            return None, self._reference_error(function, vrs, kind)
+        return plan, ""
+
     def _read(self, vrs, kind: str) -> list:
+        """The values of valid ``vrs`` (the per-variable getters the FMI libraries register)."""
         if kind != "String":
             self.adapter.refresh()
-        convert = CONVERT[kind]
-        arrays: dict[int, np.ndarray] = {}
-        out: list = []
-        for vr in vrs:
-            entry = self._entries[vr]
-            spec = entry.spec
-            if spec.size is None:
-                out.append(convert(spec.getter()))
-                continue
-            values = arrays.get(id(spec))
-            if values is None:
-                values = arrays[id(spec)] = np.asarray(spec.getter(), dtype=float)
-            if entry.element is None:
-                out.extend(values.tolist())
-            else:
-                out.append(float(values[entry.element]))
-        return out
+        return AccessPlan.of(self._entries, vrs).read(CONVERT[kind])
+
+    def _write(self, vrs, values, kind: str) -> None:
+        """Set valid ``vrs`` (the per-variable setters the FMI libraries register)."""
+        AccessPlan.of(self._entries, vrs).write(values, CONVERT[kind])
 
     def _guarded_set(self, vrs, values, kind: str) -> None:
         vrs, values = list(vrs), list(values)
         self._refused = 0
         function = f"{self.FUNCTION_PREFIX}Set{self.TYPE_NAME[kind]}"
-        message = self._reference_error(function, vrs, kind)
-        if not message and len(values) != self._value_count(vrs):
-            message = (f"{function}: {len(values)} values for value references {vrs}, which have "
-                       f"{self._value_count(vrs)}")
+        plan, message = self._plan(function, vrs, kind)
+        if not message and len(values) != plan.count:
+            message = f"{function}: {len(values)} values for value references {vrs}, which have {plan.count}"
         if not message:
             try:
-                self._write(vrs, values, kind)
+                plan.write(values, CONVERT[kind])
                 return
             except Exception as exc:  # noqa: BLE001 - refused, never raised (see FrontEndRules)
                 message = f"{function} of value references {vrs} failed: {type(exc).__name__}: {exc}"
         self.refuse(f"{message}; no value of this call was applied")
-
-    def _write(self, vrs, values, kind: str) -> None:
-        convert = CONVERT[kind]
-        pending: dict[int, tuple[VariableSpec, np.ndarray]] = {}
-        position = 0
-        for vr in vrs:
-            entry = self._entries[vr]
-            spec = entry.spec
-            if spec.size is None:
-                spec.setter(convert(values[position]))
-                position += 1
-                continue
-            if entry.element is None:
-                pending[id(spec)] = (spec, np.array(values[position:position + spec.size], dtype=float))
-                position += spec.size
-                continue
-            if id(spec) not in pending:
-                pending[id(spec)] = (spec, np.array(spec.getter(), dtype=float))
-            pending[id(spec)][1][entry.element] = float(values[position])
-            position += 1
-        for spec, array in pending.values():
-            spec.setter(array)
 
     # -- FMU state: the settable variables, the adapter's model state, the FMU's time -------
     def _get_fmu_state(self):

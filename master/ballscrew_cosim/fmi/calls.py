@@ -8,9 +8,10 @@ layout) is a table per version and two small subclasses (FMI 2.0 and FMI 3.0 sta
 from __future__ import annotations
 
 import ctypes
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, ClassVar, Sequence
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -109,10 +110,11 @@ class FmiCalls:
     def float_setter(self, variables: list[FloatVariable]) -> Setter:
         vr, counts, n = self._refs(variables)
         buf = (ctypes.c_double * n)()
+        view = np.frombuffer(buf, dtype=np.float64, count=n)   # filled by NumPy, not value by value
         fn, component, nvr, tail = self._fn[self.NAMES["set_real"]], self._component, counts[0], counts[1:]
 
         def setter(values: Any) -> int:
-            buf[:] = values
+            view[:] = values
             return fn(component, vr, nvr, buf, *tail)
 
         return setter
@@ -163,7 +165,12 @@ class Fmi2Calls(FmiCalls):
     START_TYPES: ClassVar[dict[str, type]] = {"Real": float, "Integer": int, "Boolean": bool}
 
     def __init__(self, md: Any, unzip_dir: Path, instance_name: str, log: LogCollector) -> None:
-        from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+        from fmpy.fmi2 import (
+            FMU2Slave,
+            defaultCallbacks,
+            fmi2CallbackFunctions,
+            fmi2CallbackLoggerTYPE,
+        )
 
         self._logger = fmi2CallbackLoggerTYPE(lambda env, inst, status, category, message: log.record(status, message))
         callbacks = fmi2CallbackFunctions()
