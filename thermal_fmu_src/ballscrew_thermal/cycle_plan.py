@@ -79,13 +79,19 @@ def build_plan(system, cycle, duration_s: float, cycle_time_offset_s: float, tor
     # rounded to 1e-9 rad/s so that equal speeds (cruise, dwell) compare equal despite round-off
     mean_speed = np.round(np.diff(angle) / dts, 9)
     mid = 0.5 * (tc[:-1] + tc[1:])
-    sign = np.sign(np.asarray(cycle.spindle_speed(mid), dtype=float))
-    speed = np.where(sign < 0, -mean_speed, mean_speed)
-    position = np.asarray(cycle.nut_position(mid), dtype=float)
     frac = np.arange(system.nut_path_samples + 1) / system.nut_path_samples
-    path = np.asarray(cycle.nut_position(tc[:-1, None] + dts[:, None] * frac), dtype=float)
     sub = (np.arange(system.speed_samples) + 0.5) / system.speed_samples
-    speed_samples = np.asarray(cycle.spindle_speed(tc[:-1, None] + dts[:, None] * sub), dtype=float)
+    # one call of the cycle per quantity for all the times it is wanted at (elementwise: the same
+    # values as one call per set of times)
+    positions = np.asarray(cycle.nut_position(np.concatenate([mid, (tc[:-1, None] + dts[:, None] * frac).ravel()])),
+                           dtype=float)
+    speeds = np.asarray(cycle.spindle_speed(np.concatenate([mid, (tc[:-1, None] + dts[:, None] * sub).ravel()])),
+                        dtype=float)
+    sign = np.sign(speeds[:n_inc])
+    speed = np.where(sign < 0, -mean_speed, mean_speed)
+    position = positions[:n_inc]
+    path = positions[n_inc:].reshape(n_inc, frac.size)
+    speed_samples = speeds[n_inc:].reshape(n_inc, sub.size)
     check_positions(path.ravel(), system.nuts.position_range_m)
     heat = CycleHeat.of(system.rig, SpeedPieces.of_cycle(cycle, tc), torque_at, breaks)
     return CyclePlan(dts, mean_speed, speed, position, np.ascontiguousarray(path, dtype=float), speed_samples, heat,
