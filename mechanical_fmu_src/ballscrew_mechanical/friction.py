@@ -10,20 +10,8 @@ import math
 
 import numpy as np
 
+from . import friction_kernel
 from .balls import NUT, SCREW
-
-ROELANDS_P0_PA = 1.96e8
-"""Roelands pressure constant: 1 / 5.1e-9 Pa."""
-_GL_X, _GL_W = np.polynomial.legendre.leggauss(12)
-_ROLLING_NEWTON_STEPS = 6
-"""Newton steps of :func:`pure_rolling_distance` (quadratic from |y - y*| < 0.01: round-off after 4)."""
-
-
-_DRILL_RHO = 0.5 * (_GL_X + 1)            # radial coordinate of the drilling rule, in [0, 1]
-_DRILL_PHI = 0.25 * np.pi * (_GL_X + 1)   # its angle, in [0, pi/2]
-_DRILL_W = np.outer(0.5 * _GL_W * _DRILL_RHO, 0.25 * np.pi * _GL_W)
-"""Weights w_rho w_phi rho (Jacobian rho; times a b in the moment) of the 12 x 12 Gauss-Legendre rule
-on the quarter ellipse in elliptic polar coordinates, (rho, phi)."""
 
 
 # --------------------------------------------------------------------------- lubricant and geometry
@@ -33,20 +21,6 @@ def lubricant_dynamic_viscosity(lubricant, temperature_K):
     beta_nu = math.log(lubricant.kinematic_viscosity_20degC_mm2_s / lubricant.kinematic_viscosity_40degC_mm2_s) / 20.0
     nu = lubricant.kinematic_viscosity_20degC_mm2_s * 1e-6 * np.exp(-beta_nu * (temperature_K - 293.15))
     return lubricant.density_kg_m3 * nu
-
-
-def roelands_viscosity(eta0_Pa_s, pressure_Pa, alpha_p_1_Pa):
-    """Roelands pressure-viscosity law (Roelands 1966; Hamrock, Fundamentals of Fluid Film Lubr., Eq. 4.8) [Pa s]."""
-    lg = np.log(eta0_Pa_s) + 9.67
-    Z = alpha_p_1_Pa * ROELANDS_P0_PA / lg
-    return eta0_Pa_s * np.exp(lg * ((1 + pressure_Pa / ROELANDS_P0_PA) ** Z - 1))
-
-
-def thermal_reduction_factor(eta0_Pa_s, entrainment_speed_m_s, beta_1_K, oil_conductivity_W_mK):
-    """Phi_T = 3.94 / (3.94 + L^0.62), L = eta_0 beta u^2 / k (Murch & Wilson 1975; thesis Eq. 4, 19) [-]:
-    beta the temperature-viscosity coefficient, k the oil's thermal conductivity."""
-    L = eta0_Pa_s * beta_1_K * entrainment_speed_m_s ** 2 / oil_conductivity_W_mK
-    return 3.94 / (3.94 + L ** 0.62)
 
 
 def rolling_radii(ball_diameter_m, pitch_diameter_m, conformity, contact_angle_rad, helix_angle_rad):
@@ -110,15 +84,10 @@ def pure_rolling_distance(a_m, ball_diameter_m):
     (0, 1): Newton from the Heathcote value y = 0.347 (e -> 0) converges monotonically (g is concave
     there) to round-off in a few steps, all contacts at once. About 0.347 a.
     """
-    a = np.asarray(a_m, float)
-    e = (a / ball_diameter_m) ** 2
-    y = np.full_like(a, 0.3473)
-    for _ in range(_ROLLING_NEWTON_STEPS):
-        y2 = y * y
-        g = ((e * y2 - 5 / 3 * (1 + e)) * y2 + 5) * y - 5 / 3
-        dg = (5 * e * y2 - 5 * (1 + e)) * y2 + 5
-        y = y - g / dg
-    return y * a
+    a = np.ascontiguousarray(a_m, dtype=float)
+    d = np.empty_like(a)
+    friction_kernel.pure_rolling_distance(a.reshape(-1), float(ball_diameter_m), d.reshape(-1))
+    return d
 
 
 def lubricant_film_factor(composite_roughness_m):
@@ -132,26 +101,6 @@ def _per_speed(x, speed_shape, axes):
     a float for a single speed (``speed_shape`` ())."""
     total = np.broadcast_to(np.sum(x, axis=axes), speed_shape)
     return float(total) if total.ndim == 0 else total.copy()
-
-
-def _steinert_film(ch, Rx, eta0, u, *, E_eff, lubricant, params):
-    """Film thickness h [m] (Eq. 3, 4), film density Lambda (Eq. 5), mixing factor lambda (Eq. 6,
-    7, 9), thermal reduction Phi_T (Eq. 4) and the Hamrock-Dowson groups (U, W, G) of Steinert's
-    model, from ``eta0`` [Pa s] and the entrainment speed ``u`` (..., n) [m/s]; arrays (..., n, 2)."""
-    U, W, G = hamrock_dowson_groups(eta0, u[..., None], Rx, ch.normal_force_N, E_eff,
-                                    lubricant.pressure_viscosity_coefficient_1_Pa)      # U (..., n, 2)
-    phi_T = thermal_reduction_factor(eta0, u, lubricant.temperature_viscosity_coefficient_1_K,
-                                     lubricant.thermal_conductivity_W_mK)[..., None]
-    a, b = ch.semi_axis_a_m, ch.semi_axis_b_m
-    k = np.where(b > 0, a / np.where(b > 0, b, 1.0), ch.ellipticity)
-    H_iso = 4.3 * U ** 0.68 * W ** -0.073 * G ** 0.49 * (1 - np.exp(-1.28 * k))
-    h = phi_T * H_iso * Rx                                                            # Eq. 3, 4
-    rq = math.hypot(params.roughness_ball_um, params.roughness_groove_um) * 1e-6
-    film_density = h / rq                                                             # Eq. 5
-    factor = lubricant_film_factor(rq)                                                # Eq. 6
-    lam = np.where(film_density <= 0, 1.0,
-                   np.where(film_density > factor, 0.0, np.exp(-params.B * film_density ** params.C)))  # Eq. 7, 9
-    return h, film_density, lam, phi_T, (U, W, G)
 
 
 # --------------------------------------------------------------------------- Steinert
@@ -174,47 +123,46 @@ def steinert(ch, omega_rad_s, *, ball_diameter_m, pitch_diameter_m, conformity, 
     - Eq. 22 is used in the form (pi^2/8) mu p_max a^2 b = (3 pi/16) mu Q a, which is the printed one
       for a circular contact (a = b) and stays proportional to Q for an ellipse.
     """
-    Q = ch.normal_force_N
-    a, b, p = ch.semi_axis_a_m, ch.semi_axis_b_m, ch.max_pressure_Pa
-    D = ball_diameter_m
     speeds = np.abs(np.asarray(omega_rad_s, float))
-    Rx, _Ry = rolling_radii(D, pitch_diameter_m, conformity, ch.contact_angle_rad, helix_angle_rad)
-    u, roll_ratio, spin_ratio = kinematics(D, pitch_diameter_m, ch.contact_angle_rad, speeds)   # u (..., n)
-    eta0 = lubricant_dynamic_viscosity(lubricant, lubricant_temperature_K)
-    h, film_density, lam, phi_T, (U, W, G) = _steinert_film(ch, Rx, eta0, u, E_eff=E_eff, lubricant=lubricant,
-                                                            params=params)
-    mu_slide = params.slide_friction_adjusted if adjusted else params.slide_friction
-    mu_coulomb = params.coulomb_friction_adjusted if adjusted else params.coulomb_friction
-    loaded = Q > 0
-    M_A = 3 / 16 * params.damping_constant * b * Q                # irreversible deformation (Eq. 13-15)
-    # rolling friction (Eq. 16-21)
-    d = pure_rolling_distance(a, D)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        F_coulomb = np.where(loaded, np.abs(2 / 3 * np.pi * mu_slide * b * p / a ** 2 * (d ** 3 - 3 * d * a ** 2 + a ** 3)), 0.0)
-    mu_ehd = phi_T * 8.6 * (U * G / W) ** 0.8 / G                                     # Eq. 19
-    F_ehd = np.where(loaded, mu_ehd * Q, 0.0)                                         # Eq. 18
-    F_B = lam * F_coulomb + (1 - lam) * F_ehd                                         # Eq. 8
-    M_B = F_B * D / 2                                                                 # Eq. 20
-    # drilling friction (Eq. 22-25)
-    M_coulomb = 3 * np.pi / 16 * mu_coulomb * Q * a                                   # Eq. 22
-    M_ehd = drilling_ehd_moment(a, b, p, h, spin_ratio * speeds[..., None, None], eta0=eta0,   # Eq. 23
-                                alpha_p=lubricant.pressure_viscosity_coefficient_1_Pa,
-                                limiting_shear_coefficient=limiting_shear_coefficient)
-    M_C = lam * M_coulomb + (1 - lam) * M_ehd
-    ratio_roll = roll_ratio[:, None]
-    parts = {
-        "hysteresis": M_A * ratio_roll,
-        "rolling": M_B * ratio_roll,
-        "drilling": M_C * spin_ratio,
-        "rolling_coulomb": lam * F_coulomb * D / 2 * ratio_roll,
-        "rolling_ehd": (1 - lam) * F_ehd * D / 2 * ratio_roll,
-        "drilling_coulomb": lam * M_coulomb * spin_ratio,
-        "drilling_ehd": (1 - lam) * M_ehd * spin_ratio,
-    }
-    out = {name: _per_speed(x, speeds.shape, (-2, -1)) for name, x in parts.items()}
-    diagnostics = {"mixing_factor": lam, "film_thickness_m": h, "film_density": film_density,
-                   "thermal_reduction": phi_T[..., 0], "U": U, "W": W, "G": G}
+    flat = np.ascontiguousarray(speeds.reshape(-1))
+    contacts, constants, (U1, W, G) = _steinert_inputs(
+        ch, ball_diameter_m=ball_diameter_m, pitch_diameter_m=pitch_diameter_m, conformity=conformity,
+        helix_angle_rad=helix_angle_rad, E_eff=E_eff, lubricant=lubricant, eta0=lubricant_dynamic_viscosity(
+            lubricant, lubricant_temperature_K), params=params, adjusted=adjusted, c_L=limiting_shear_coefficient)
+    sums, (h, film_density, lam, phi_T) = friction_kernel.steinert_speeds(flat, contacts, constants)
+    out = {name: float(x[0]) if speeds.ndim == 0 else x.reshape(speeds.shape).copy()
+           for name, x in zip(friction_kernel.PARTS, sums)}
+    per_contact = speeds.shape + U1.shape
+    diagnostics = {"mixing_factor": lam.reshape(per_contact), "film_thickness_m": h.reshape(per_contact),
+                   "film_density": film_density.reshape(per_contact), "thermal_reduction": phi_T.reshape(per_contact[:-1]),
+                   "U": U1 * speeds[..., None, None], "W": W, "G": G}
     return out["hysteresis"] + out["rolling"] + out["drilling"], out, diagnostics
+
+
+def _steinert_inputs(ch, *, ball_diameter_m, pitch_diameter_m, conformity, helix_angle_rad, E_eff, lubricant, eta0,
+                     params, adjusted: bool, c_L: float):
+    """The contacts and constants of :func:`friction_kernel.steinert_speeds` for the contact state
+    ``ch`` and the Hamrock-Dowson groups (U_1 (n, 2) at unit spindle speed, W (n, 2), G): R_x
+    (:func:`rolling_radii`), the entrainment speed at unit speed and the transmission ratios
+    (:func:`kinematics`), d (Eq. 17), R_q and Lambda_Factor (Eq. 6)."""
+    D = ball_diameter_m
+    alpha_p = lubricant.pressure_viscosity_coefficient_1_Pa
+    Rx, _Ry = rolling_radii(D, pitch_diameter_m, conformity, ch.contact_angle_rad, helix_angle_rad)
+    u1, roll_ratio, spin_ratio = kinematics(D, pitch_diameter_m, ch.contact_angle_rad, 1.0)   # u = u1 |omega|
+    U1, W, G = hamrock_dowson_groups(eta0, u1[:, None], Rx, ch.normal_force_N, E_eff, alpha_p)
+    c = np.ascontiguousarray
+    contacts = friction_kernel.SteinertContacts(
+        c(ch.normal_force_N, float), c(ch.semi_axis_a_m, float), c(ch.semi_axis_b_m, float), c(ch.max_pressure_Pa, float),
+        c(ch.ellipticity, float), c(Rx), c(U1), c(W), c(u1), pure_rolling_distance(ch.semi_axis_a_m, D), c(roll_ratio),
+        c(spin_ratio))
+    rq = math.hypot(params.roughness_ball_um, params.roughness_groove_um) * 1e-6
+    constants = friction_kernel.SteinertConstants(
+        float(G), float(eta0), float(alpha_p), float(lubricant.temperature_viscosity_coefficient_1_K),
+        float(lubricant.thermal_conductivity_W_mK), rq, float(lubricant_film_factor(rq)), float(params.B), float(params.C),
+        float(D), float(params.slide_friction_adjusted if adjusted else params.slide_friction),
+        float(params.coulomb_friction_adjusted if adjusted else params.coulomb_friction), float(params.damping_constant),
+        float(c_L))
+    return contacts, constants, (U1, W, G)
 
 
 def drilling_ehd_moment(a, b, p_max, h, spin_speed, *, eta0, alpha_p, limiting_shear_coefficient):
@@ -233,52 +181,18 @@ def drilling_ehd_moment(a, b, p_max, h, spin_speed, *, eta0, alpha_p, limiting_s
     All speeds from one quadrature field per contact: with s = omega_B / h, the point j of weight w_j
     is capped where s >= t_j = c_L p_j / (eta_j r_j), so with the points ordered by t,
     M(s) = 4 a b [sum_{t_j <= s} c_L p_j r_j w_j + s sum_{t_j > s} eta_j r_j^2 w_j]
-    (h = 0: s = inf, all capped).
+    (h = 0: s = inf, all capped); compiled, :func:`friction_kernel.drilling_moments`.
     """
     a, b, p_max = np.broadcast_arrays(*(np.asarray(v, float) for v in (a, b, p_max)))
-    # the pressure and so the viscosity depend on rho only: 12 values per contact, not 144
-    p = p_max[..., None] * np.sqrt(np.clip(1 - _DRILL_RHO ** 2, 0, None))          # (..., 12) over rho
-    eta = roelands_viscosity(eta0, p, alpha_p)
-    q = np.sqrt((b[..., None] * np.cos(_DRILL_PHI)) ** 2 + (a[..., None] * np.sin(_DRILL_PHI)) ** 2)  # over phi
-    r = _DRILL_RHO[:, None] * q[..., None, :]                                         # (..., 12, 12)
-    rW = r * _DRILL_W
-    contacts = a.size
-    fluid = (eta[..., :, None] * r * rW).reshape(contacts, -1)                # fluid shear moment per unit s = omega_B / h
-    capped = (limiting_shear_coefficient * p[..., :, None] * rW).reshape(contacts, -1)   # capped shear moment
-    t = np.divide(capped, fluid, out=np.zeros_like(fluid), where=fluid > 0)   # r = 0: weight 0 either way
+    h, spin_speed = np.asarray(h, float), np.asarray(spin_speed, float)
     with np.errstate(divide="ignore", invalid="ignore"):
         s = np.where(h > 0, spin_speed / np.where(h > 0, h, 1.0), np.inf)
-    s_flat = np.broadcast_to(s, np.broadcast_shapes(s.shape, a.shape)).reshape(-1, contacts)   # (speeds, contacts)
-    fluid_k, capped_k = _split_at_cap(t, fluid, capped, s_flat.T)
     shape = np.broadcast_shapes(s.shape, a.shape)
-    s_b = s_flat.reshape(shape)
-    fluid_k, capped_k = fluid_k.T.reshape(shape), capped_k.T.reshape(shape)
-    with np.errstate(invalid="ignore"):   # s = inf only where fluid_k = 0
-        return 4 * a * b * (capped_k + np.where(fluid_k > 0, s_b * fluid_k, 0.0))
-
-
-def _split_at_cap(t, fluid, capped, s):
-    """Per contact (rows): sum of ``fluid`` over the points with t > s and of ``capped`` over those
-    with t <= s, for every s of the row [same units] (contacts, speeds).
-
-    One stable sort of each row's thresholds t (points) merged with its s (speeds), points first:
-    a speed's count of capped points (t <= s, ties included) is the number of points sorted before it.
-    """
-    contacts, points = t.shape
-    merged = np.concatenate([t, s], axis=1)
-    order = np.argsort(merged, axis=1, kind="stable")
-    is_speed = order >= points
-    before = np.cumsum(~is_speed, axis=1)                       # points sorted up to each position
-    speed_idx = order[is_speed].reshape(contacts, -1) - points
-    rows = np.arange(contacts)[:, None]
-    k = np.empty(s.shape, dtype=np.intp)
-    k[rows, speed_idx] = before[is_speed].reshape(contacts, -1)
-    flat = (order[~is_speed].reshape(contacts, points) + rows * points).ravel()   # the points by t
-    fluid, capped = fluid.ravel()[flat].reshape(contacts, points), capped.ravel()[flat].reshape(contacts, points)
-    zero = np.zeros((contacts, 1))
-    capped_below = np.concatenate([zero, np.cumsum(capped, axis=-1)], axis=-1)                  # sum over j < k
-    fluid_above = np.concatenate([np.cumsum(fluid[:, ::-1], axis=-1)[:, ::-1], zero], axis=-1)  # j >= k
-    return fluid_above[rows, k], capped_below[rows, k]
+    s_flat = np.ascontiguousarray(np.broadcast_to(s, shape).reshape(-1, a.size).T)   # (contacts, speeds)
+    flat = [np.ascontiguousarray(v).reshape(-1) for v in (a, b, p_max)]
+    M = friction_kernel.drilling_moments(*flat, s_flat, (float(eta0), float(alpha_p), float(limiting_shear_coefficient)),
+                                         a.shape[-1] if a.ndim else 1)
+    return M.T.reshape(shape)
 
 
 # --------------------------------------------------------------------------- Olaru

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 from ballscrew_mechanical import MechanicalModel, MechanicalOptions, friction, hertz, load_jobs, thermal_loads
 from ballscrew_mechanical.equilibrium import LoadStep, SolverCounts, TangentFactor, ball_tangent
+from ballscrew_mechanical.friction_kernel import split_at_cap
 
 
 @pytest.fixture(scope="module")
@@ -94,6 +95,6 @@ def test_capped_split_counts_a_tie_as_capped():
     t = np.array([[3.0, 0.0, 2.0, 1.0]])
     fluid = np.array([[30.0, 0.0, 20.0, 10.0]])
     capped = np.array([[300.0, 0.5, 200.0, 100.0]])
-    fluid_k, capped_k = friction._split_at_cap(t, fluid, capped, np.array([[2.0, -1.0, np.inf]]))
+    fluid_k, capped_k = split_at_cap(t, fluid, capped, np.array([[2.0, -1.0, np.inf]]), 1)
     np.testing.assert_array_equal(fluid_k, [[30.0, 60.0, 0.0]])
     np.testing.assert_array_equal(capped_k, [[300.5, 0.0, 600.5]])
