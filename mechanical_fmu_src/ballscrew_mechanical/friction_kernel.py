@@ -101,20 +101,21 @@ def _rings(a, b, p_max, lubricant, ring) -> None:
 
 
 @njit(cache=True)
-def _drilling_field(ring, c_L: float, order, field) -> None:
-    """The field of one contact at its 144 points (rho_i, phi_j), index 12 i + j, listed in ``order``
-    into ``field`` (3, 144): the threshold t = capped / fluid (0 where fluid = 0) above which (s >= t)
-    the point is capped, ``fluid`` = eta(p) r^2 w (fluid shear moment per unit s = omega_B / h) and
-    ``capped`` = c_L p r w (capped shear moment); ``ring`` of :func:`_rings`."""
-    for m in range(order.size):
-        i, j = divmod(order[m], 12)
-        r = DRILL_RHO[i] * ring[2, j]
-        rw = r * DRILL_W[i, j]
-        fluid = ring[1, i] * r * rw
-        capped = c_L * ring[0, i] * rw
-        field[0, m] = capped / fluid if fluid > 0 else 0.0
-        field[1, m] = fluid
-        field[2, m] = capped
+def _drilling_field(ring, c_L: float, points) -> None:
+    """The field of one contact at its 144 points (rho_i, phi_j), index 12 i + j, into ``points``
+    (3, 144): the threshold t = capped / fluid (0 where fluid = 0) above which (s >= t) the point is
+    capped, ``fluid`` = eta(p) r^2 w (fluid shear moment per unit s = omega_B / h) and ``capped`` =
+    c_L p r w (capped shear moment); ``ring`` of :func:`_rings`."""
+    for i in range(12):
+        eta, p = ring[1, i], ring[0, i]
+        for j in range(12):
+            r = DRILL_RHO[i] * ring[2, j]
+            rw = r * DRILL_W[i, j]
+            fluid = eta * r * rw
+            capped = c_L * p * rw
+            points[0, 12 * i + j] = capped / fluid if fluid > 0 else 0.0
+            points[1, 12 * i + j] = fluid
+            points[2, 12 * i + j] = capped
 
 
 @njit(cache=True)
@@ -128,30 +129,46 @@ def _finite_range(s_row):
 
 
 @njit(cache=True)
-def _partition(field, order, s_lo: float, s_hi: float, rest):
-    """Move the points with s_lo < t <= s_hi (capped at some of the speeds, fluid at others) to the
-    front of ``field`` and ``order``, in their order (the others after them); returns their number,
-    the sum of capped over the points with t <= s_lo (capped at every finite speed), of fluid over
-    those with t > s_hi (fluid at every finite speed) and of capped over all points."""
-    n = 0
-    n_rest = 0
+def _partition(points, order, s_lo: float, s_hi: float, work):
+    """The points (``points`` (3, P): t, fluid, capped) in ``order``: those with s_lo < t <= s_hi
+    (capped at some of the speeds, fluid at others) into the field ``work[2]`` and to the front of
+    ``order``, in their order; those with t <= s_lo (capped at every finite speed) and t > s_hi (fluid
+    at every finite speed) into the index scratch ``work[0]`` from its front and from its back.
+    Returns the three numbers, the sum of capped over the second group, of fluid over the third and
+    of capped over all points."""
+    rest, _sums, field = work
+    n, n_lo, n_hi = 0, 0, 0
     below, above, total = 0.0, 0.0, 0.0
     for m in range(order.size):
-        t, x = field[0, m], order[m]
-        total += field[2, m]
-        if t <= s_lo or t > s_hi:
-            if t <= s_lo:
-                below += field[2, m]
-            else:
-                above += field[1, m]
-            rest[n_rest] = x
-            n_rest += 1
+        x = order[m]
+        t, fluid, capped = points[0, x], points[1, x], points[2, x]
+        total += capped
+        if t <= s_lo:
+            below += capped
+            rest[n_lo] = x
+            n_lo += 1
+        elif t > s_hi:
+            above += fluid
+            n_hi += 1
+            rest[rest.size - n_hi] = x
         else:
-            field[0, n], field[1, n], field[2, n], order[n] = t, field[1, m], field[2, m], x
+            field[0, n], field[1, n], field[2, n], order[n] = t, fluid, capped, x
             n += 1
-    for m in range(n_rest):
-        order[n + m] = rest[m]
-    return n, below, above, total
+    return (n, n_lo, n_hi), below, above, total
+
+
+@njit(cache=True)
+def _next_order(order, counts, rest) -> None:
+    """``order`` <- the points capped at every speed, those sorted by t (the first n of ``order``),
+    those fluid at every speed, each group in its order: the start of the next contact's sort, with
+    its classification in runs (predictable branches)."""
+    n, n_lo, n_hi = counts
+    for m in range(n - 1, -1, -1):
+        order[n_lo + m] = order[m]
+    for m in range(n_lo):
+        order[m] = rest[m]
+    for m in range(n_hi):
+        order[n_lo + n + m] = rest[rest.size - 1 - m]
 
 
 @njit(cache=True)
@@ -185,15 +202,18 @@ def _capped_count(t_sorted, n: int, s: float, k: int) -> int:
 
 
 @njit(cache=True)
-def _split_field(field, work, s_row, out) -> None:
+def _split_field(points, order, work, s_row, out) -> None:
     """One contact: per s of ``s_row`` the sum of fluid over its points with t > s into ``out[0]``
     and of capped over those with t <= s into ``out[1]`` (ties capped; s inf or NaN: all capped),
-    from its ``field`` (3, P) listed in ``work[0]`` order (rewritten: a good start for the next
-    contact of the column). Only the points whose t lies between the row's finite s are sorted."""
-    order, rest, sums = work
+    from its ``points`` (3, P: t, fluid, capped), taken in ``order`` (rewritten: a good start for the
+    next contact of the column); ``work`` of :func:`_work`. Only the points whose t lies between the
+    row's finite s are sorted."""
+    rest, sums, field = work
     s_lo, s_hi = _finite_range(s_row)
-    n, below, above, total = _partition(field, order, s_lo, s_hi, rest)
+    counts, below, above, total = _partition(points, order, s_lo, s_hi, work)
+    n = counts[0]
     _sort_field(n, order, field, sums)
+    _next_order(order, counts, rest)
     k = 0
     for m in range(s_row.size):
         s = s_row[m]
@@ -206,13 +226,15 @@ def _split_field(field, work, s_row, out) -> None:
 
 @njit(cache=True)
 def _work(points: int, stride: int):
-    """Scratch of a split: per column of contacts the points' order (identity to start), an index
-    scratch and the sums (:func:`_sort_field`); a field (3, points)."""
+    """Scratch of a split: per column of contacts the points' order (identity to start); an index
+    scratch, the sums (2, points + 1) and a field (3, points) (:func:`_partition`, :func:`_sort_field`);
+    the points (3, points) of one contact."""
     orders = np.empty((stride, points), dtype=np.intp)
     for c in range(stride):
         for m in range(points):
             orders[c, m] = m
-    return orders, (np.empty(points, dtype=np.intp), np.empty((2, points + 1))), np.empty((3, points))
+    work = (np.empty(points, dtype=np.intp), np.empty((2, points + 1)), np.empty((3, points)))
+    return orders, work, np.empty((3, points))
 
 
 @njit(cache=True)
@@ -221,14 +243,13 @@ def split_at_cap(t, fluid, capped, s, stride: int):
     over the points with t > s and of ``capped`` over those with t <= s (ties capped), for every s of
     its row of ``s`` (contacts, speeds); returns (fluid_k, capped_k) (contacts, speeds). ``stride``:
     contacts c and c - stride are of one column (the sort of c starts from the order of c - stride)."""
-    contacts, points = t.shape
+    contacts, n = t.shape
     out = np.empty((2, contacts, s.shape[1]))
-    orders, (rest, sums), field = _work(points, stride)
+    orders, work, points = _work(n, stride)
     for c in range(contacts):
-        order = orders[c % stride]
-        for m in range(points):
-            field[0, m], field[1, m], field[2, m] = t[c, order[m]], fluid[c, order[m]], capped[c, order[m]]
-        _split_field(field, (order, rest, sums), s[c], out[:, c])
+        for m in range(n):
+            points[0, m], points[1, m], points[2, m] = t[c, m], fluid[c, m], capped[c, m]
+        _split_field(points, orders[c % stride], work, s[c], out[:, c])
     return out[0], out[1]
 
 
@@ -241,12 +262,11 @@ def drilling_moments(a, b, p_max, s, lubricant, stride: int):
     :func:`split_at_cap`."""
     M = np.empty(s.shape)
     ring, out = np.empty((3, 12)), np.empty((2, s.shape[1]))
-    orders, (rest, sums), field = _work(_POINTS, stride)
+    orders, work, points = _work(_POINTS, stride)
     for c in range(s.shape[0]):
-        order = orders[c % stride]
         _rings(a[c], b[c], p_max[c], lubricant, ring)
-        _drilling_field(ring, lubricant[2], order, field)
-        _split_field(field, (order, rest, sums), s[c], out)
+        _drilling_field(ring, lubricant[2], points)
+        _split_field(points, orders[c % stride], work, s[c], out)
         for m in range(s.shape[1]):
             ehd = s[c, m] * out[0, m] if out[0, m] > 0 else 0.0   # s = inf only where no point is fluid
             M[c, m] = 4 * a[c] * b[c] * (out[1, m] + ehd)
