@@ -132,9 +132,11 @@ def steinert(ch, omega_rad_s, *, ball_diameter_m, pitch_diameter_m, conformity, 
     sums, (h, film_density, lam, phi_T) = friction_kernel.steinert_speeds(flat, contacts, constants)
     out = {name: float(x[0]) if speeds.ndim == 0 else x.reshape(speeds.shape).copy()
            for name, x in zip(friction_kernel.PARTS, sums)}
-    per_contact = speeds.shape + U1.shape
-    diagnostics = {"mixing_factor": lam.reshape(per_contact), "film_thickness_m": h.reshape(per_contact),
-                   "film_density": film_density.reshape(per_contact), "thermal_reduction": phi_T.reshape(per_contact[:-1]),
+    def speeds_first(x):   # the kernel's film arrays have the speed axis last
+        return x.transpose((x.ndim - 1, *range(x.ndim - 1))).reshape(speeds.shape + x.shape[:-1])
+
+    diagnostics = {"mixing_factor": speeds_first(lam), "film_thickness_m": speeds_first(h),
+                   "film_density": speeds_first(film_density), "thermal_reduction": speeds_first(phi_T),
                    "U": U1 * speeds[..., None, None], "W": W, "G": G}
     return out["hysteresis"] + out["rolling"] + out["drilling"], out, diagnostics
 

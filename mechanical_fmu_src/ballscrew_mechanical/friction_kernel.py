@@ -58,7 +58,7 @@ PARTS = ("hysteresis", "rolling", "drilling", "rolling_coulomb", "rolling_ehd", 
 """Rows of the parts returned by :func:`steinert_speeds`."""
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def roelands_viscosity(eta0: float, p: float, alpha_p: float) -> float:
     """Roelands pressure-viscosity law (Roelands 1966; Hamrock, Fundamentals of Fluid Film Lubr.,
     Eq. 4.8) [Pa s]: eta_0 [Pa s] at pressure p [Pa], pressure-viscosity coefficient alpha_p [1/Pa]."""
@@ -67,7 +67,7 @@ def roelands_viscosity(eta0: float, p: float, alpha_p: float) -> float:
     return eta0 * math.exp(lg * ((1 + p / ROELANDS_P0_PA) ** Z - 1))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def pure_rolling_distance(a, ball_diameter_m: float, out) -> None:
     """Distance d [m] of the pure-rolling points from the contact centre, root of Eq. 17 in (0, a),
     for every semi-axis of the flat array ``a`` [m], into ``out`` (:func:`.friction.pure_rolling_distance`).
@@ -87,7 +87,7 @@ def pure_rolling_distance(a, ball_diameter_m: float, out) -> None:
 
 
 # --------------------------------------------------------------------------- drilling moment, Eq. 23
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _rings(a, b, p_max, lubricant, ring) -> None:
     """The quadrature's values of one contact (semi-axes ``a``, ``b`` [m], ``p_max`` [Pa];
     ``lubricant`` = (eta_0 [Pa s], alpha_p [1/Pa], c_L [-])) into ``ring`` (3, 12): the Hertz pressure
@@ -100,7 +100,7 @@ def _rings(a, b, p_max, lubricant, ring) -> None:
         ring[2, i] = math.sqrt((b * _COS_PHI[i]) ** 2 + (a * _SIN_PHI[i]) ** 2)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _drilling_field(ring, c_L: float, points) -> None:
     """The field of one contact at its 144 points (rho_i, phi_j), index 12 i + j, into ``points``
     (3, 144): the threshold t = capped / fluid (0 where fluid = 0) above which (s >= t) the point is
@@ -118,7 +118,7 @@ def _drilling_field(ring, c_L: float, points) -> None:
             points[2, 12 * i + j] = capped
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _finite_range(s_row):
     """Smallest and largest finite value of ``s_row`` (inf, -inf if none)."""
     lo, hi = np.inf, -np.inf
@@ -128,7 +128,7 @@ def _finite_range(s_row):
     return lo, hi
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _partition(points, order, s_lo: float, s_hi: float, work):
     """The points (``points`` (3, P): t, fluid, capped) in ``order``: those with s_lo < t <= s_hi
     (capped at some of the speeds, fluid at others) into the field ``work[2]`` and to the front of
@@ -157,7 +157,7 @@ def _partition(points, order, s_lo: float, s_hi: float, work):
     return (n, n_lo, n_hi), below, above, total
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _next_order(order, counts, rest) -> None:
     """``order`` <- the points capped at every speed, those sorted by t (the first n of ``order``),
     those fluid at every speed, each group in its order: the start of the next contact's sort, with
@@ -171,7 +171,7 @@ def _next_order(order, counts, rest) -> None:
         order[n_lo + n + m] = rest[rest.size - 1 - m]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _sort_field(n: int, order, field, sums) -> None:
     """Sort the first ``n`` points of ``field`` (3, P; row 0 the thresholds t) and ``order`` together
     by t (insertion sort, in place: little to do when the order is nearly right); then ``sums``
@@ -190,7 +190,7 @@ def _sort_field(n: int, order, field, sums) -> None:
         sums[1, n - 1 - m] = sums[1, n - m] + field[1, n - 1 - m]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _capped_count(t_sorted, n: int, s: float, k: int) -> int:
     """Number of the first ``n`` (sorted) thresholds with t <= s (a tie counts as capped), moving
     from ``k``."""
@@ -201,7 +201,7 @@ def _capped_count(t_sorted, n: int, s: float, k: int) -> int:
     return k
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _split_field(points, order, work, s_row, out) -> None:
     """One contact: per s of ``s_row`` the sum of fluid over its points with t > s into ``out[0]``
     and of capped over those with t <= s into ``out[1]`` (ties capped; s inf or NaN: all capped),
@@ -224,7 +224,7 @@ def _split_field(points, order, work, s_row, out) -> None:
             out[0, m], out[1, m] = above + sums[1, k], below + sums[0, k]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _work(points: int, stride: int):
     """Scratch of a split: per column of contacts the points' order (identity to start); an index
     scratch, the sums (2, points + 1) and a field (3, points) (:func:`_partition`, :func:`_sort_field`);
@@ -237,7 +237,7 @@ def _work(points: int, stride: int):
     return orders, work, np.empty((3, points))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def split_at_cap(t, fluid, capped, s, stride: int):
     """Per contact (rows of ``t``, ``fluid``, ``capped`` (contacts, points)): the sum of ``fluid``
     over the points with t > s and of ``capped`` over those with t <= s (ties capped), for every s of
@@ -253,7 +253,7 @@ def split_at_cap(t, fluid, capped, s, stride: int):
     return out[0], out[1]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def drilling_moments(a, b, p_max, s, lubricant, stride: int):
     """EHD drilling moment of Eq. 23 with the shear cap [N m] (contacts, speeds), for the contacts
     ``a``, ``b``, ``p_max`` (flat, [m, m, Pa]) at s = omega_B / h [1/(m s)] (contacts, speeds; inf
@@ -274,7 +274,7 @@ def drilling_moments(a, b, p_max, s, lubricant, stride: int):
 
 
 # --------------------------------------------------------------------------- Steinert at K speeds
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def mixing_factor(film_density: float, film_density_to_C: float, film_factor: float, B: float) -> float:
     """lambda of Eq. 8 from the film density Lambda (Eq. 5) and Lambda^C: 1 in the boundary regime
     (Lambda <= 0), 0 in the hydrodynamic regime (Lambda > Lambda_Factor, Eq. 6, 7), exp(-B Lambda^C)
@@ -286,7 +286,7 @@ def mixing_factor(film_density: float, film_density_to_C: float, film_factor: fl
     return math.exp(-B * film_density_to_C)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _contact_powers(c, k):
     """The speed-independent powers of the film and the EHD rolling friction: per contact
     H_1 = 4.3 U_1^0.68 W^-0.073 G^0.49 (1 - exp(-1.28 a/b)) (Eq. 3 at unit speed; a/b the Hertz
@@ -305,37 +305,37 @@ def _contact_powers(c, k):
     return (H1, H1_C, L1), mu1
 
 
-@njit(cache=True)
-def _steinert_film(speeds, c, k, powers, film) -> None:
+@njit(cache=True, error_model="numpy")
+def _steinert_film(c, k, powers, speed_powers, film) -> None:
     """Film thickness h [m] (Eq. 3, 4), film density Lambda (Eq. 5), mixing factor lambda (Eq. 6, 7,
-    9) into ``film`` = (h, Lambda, lambda) (K, n, 2) and the thermal reduction Phi_T = 3.94 / (3.94 +
-    L^0.62) (Murch & Wilson 1975; Eq. 4, 19) into ``film[3]`` (K, n); U = U_1 |omega|, L = L_1 omega^2,
-    ``powers`` of :func:`_contact_powers`. Lambda^C = Phi_T^C (H_1 R_x / R_q)^C |omega|^(0.68 C),
-    Phi_T^C only where a contact of the ball is in the mixed regime."""
+    9) into ``film`` = (h, Lambda, lambda) (n, 2, K) and the thermal reduction Phi_T = 3.94 / (3.94 +
+    L^0.62) (Murch & Wilson 1975; Eq. 4, 19) into ``film[3]`` (n, K); U = U_1 |omega|, L = L_1 omega^2;
+    ``powers`` of :func:`_contact_powers`, ``speed_powers`` = (|omega|^0.68, omega^1.24,
+    |omega|^(0.68 C)) (K,). Lambda^C = Phi_T^C (H_1 R_x / R_q)^C |omega|^(0.68 C), Phi_T^C only where
+    a contact of the ball is in the mixed regime."""
     h, density, lam, phi = film
     H1, H1_C, L1 = powers
-    rq, film_factor, C = k.rq, k.film_factor, k.C
-    for m in range(speeds.size):
-        w68 = speeds[m] ** 0.68
-        w68_C = w68 ** C
-        w124 = (speeds[m] * speeds[m]) ** 0.62
-        for i in range(c.Q.shape[0]):
-            phi_T = 3.94 / (3.94 + L1[i] * w124)
-            phi[m, i] = phi_T
+    w68, w124, w68_C = speed_powers
+    K = w68.size
+    for i in range(c.Q.shape[0]):
+        for m in range(K):   # no branch: vectorised
+            phi[i, m] = 3.94 / (3.94 + L1[i] * w124[m])
+        for j in range(2):
+            for m in range(K):
+                h[i, j, m] = phi[i, m] * (H1[i, j] * w68[m]) * c.Rx[i, j]
+                density[i, j, m] = h[i, j, m] / k.rq
+        for m in range(K):
             phi_C = -1.0   # Phi_T^C, once needed
             for j in range(2):
-                h_ = phi_T * (H1[i, j] * w68) * c.Rx[i, j]
-                density_ = h_ / rq
                 density_C = 0.0
-                if density_ > 0 and density_ <= film_factor:
+                if density[i, j, m] > 0 and density[i, j, m] <= k.film_factor:
                     if phi_C < 0:
-                        phi_C = phi_T ** C
-                    density_C = phi_C * H1_C[i, j] * w68_C
-                h[m, i, j], density[m, i, j] = h_, density_
-                lam[m, i, j] = mixing_factor(density_, density_C, film_factor, k.B)
+                        phi_C = phi[i, m] ** k.C
+                    density_C = phi_C * H1_C[i, j] * w68_C[m]
+                lam[i, j, m] = mixing_factor(density[i, j, m], density_C, k.film_factor, k.B)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _spin_over_film(speeds, c, h):
     """s = omega_B / h [1/(m s)] (contacts, speeds), inf where h = 0 (no film: all capped)."""
     n = c.Q.shape[0]
@@ -343,11 +343,11 @@ def _spin_over_film(speeds, c, h):
     for i in range(n):
         for j in range(2):
             for m in range(speeds.size):
-                s[2 * i + j, m] = c.spin[i, j] * speeds[m] / h[m, i, j] if h[m, i, j] > 0 else np.inf
+                s[2 * i + j, m] = c.spin[i, j] * speeds[m] / h[i, j, m] if h[i, j, m] > 0 else np.inf
     return s
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _coulomb_terms(c, k, i: int, j: int):
     """Speed-independent moments of one contact: M_A = 3/16 c b Q (Eq. 13-15), the Coulomb rolling
     force |2/3 pi mu b p / a^2 (d^3 - 3 d a^2 + a^3)| (Eq. 16) and the Coulomb drilling moment
@@ -360,7 +360,7 @@ def _coulomb_terms(c, k, i: int, j: int):
     return M_A, F_coulomb, 3 * np.pi / 16 * k.mu_coulomb * Q * a
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _steinert_parts(c, k, mu1, film, M_ehd, w80, parts) -> None:
     """Sum over the contacts of the spindle torque's parts (rows of :data:`PARTS`) per speed into
     ``parts`` (7, K): rolling F_B = lambda F_coulomb + (1 - lambda) F_ehd (Eq. 8), F_ehd = mu_ehd Q
@@ -372,10 +372,10 @@ def _steinert_parts(c, k, mu1, film, M_ehd, w80, parts) -> None:
         roll = c.roll[i]
         for j in range(2):
             M_A, F_c, M_coul = _coulomb_terms(c, k, i, j)
-            spin, loaded = c.spin[i, j], c.Q[i, j] > 0
+            spin, loaded = c.spin[i, j], 1.0 if c.Q[i, j] > 0 else 0.0   # no EHD force without load
             for m in range(w80.size):
-                l1 = lam[m, i, j]
-                F_ehd = phi[m, i] * mu1[i, j] * w80[m] * c.Q[i, j] if loaded else 0.0
+                l1 = lam[i, j, m]
+                F_ehd = phi[i, m] * mu1[i, j] * w80[m] * c.Q[i, j] * loaded
                 M_e = M_ehd[2 * i + j, m]
                 parts[0, m] += M_A * roll
                 parts[1, m] += (l1 * F_c + (1 - l1) * F_ehd) * half_D * roll
@@ -386,23 +386,27 @@ def _steinert_parts(c, k, mu1, film, M_ehd, w80, parts) -> None:
                 parts[6, m] += (1 - l1) * M_e * spin
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def steinert_speeds(speeds, c, k):
     """Steinert's friction at the spindle speeds ``speeds`` (K,) [rad/s, >= 0] for the contacts ``c``
     (:data:`SteinertContacts`) with the constants ``k`` (:data:`SteinertConstants`).
 
     Returns the parts of the spindle torque summed over the contacts [N m] (7, K) (rows
-    :data:`PARTS`) and the film: h [m], Lambda, lambda (K, n, 2) and Phi_T (K, n).
+    :data:`PARTS`) and the film: h [m], Lambda, lambda (n, 2, K) and Phi_T (n, K) (speeds last:
+    the loops over the speeds are the inner ones, vectorised where they have no branch).
     """
     K, n = speeds.size, c.Q.shape[0]
     powers, mu1 = _contact_powers(c, k)
-    film = (np.empty((K, n, 2)), np.empty((K, n, 2)), np.empty((K, n, 2)), np.empty((K, n)))
-    _steinert_film(speeds, c, k, powers, film)
+    w68, w124, w68_C, w80 = np.empty(K), np.empty(K), np.empty(K), np.empty(K)
+    for m in range(K):
+        w68[m] = speeds[m] ** 0.68
+        w124[m] = (speeds[m] * speeds[m]) ** 0.62
+        w68_C[m] = w68[m] ** k.C
+        w80[m] = speeds[m] ** 0.8
+    film = (np.empty((n, 2, K)), np.empty((n, 2, K)), np.empty((n, 2, K)), np.empty((n, K)))
+    _steinert_film(c, k, powers, (w68, w124, w68_C), film)
     s = _spin_over_film(speeds, c, film[0])
     M_ehd = drilling_moments(c.a.reshape(-1), c.b.reshape(-1), c.p.reshape(-1), s, (k.eta0, k.alpha_p, k.c_L), 2)
-    w80 = np.empty(K)
-    for m in range(K):
-        w80[m] = speeds[m] ** 0.8
     parts = np.zeros((7, K))
     _steinert_parts(c, k, mu1, film, M_ehd, w80, parts)
     return parts, film
