@@ -2,7 +2,8 @@
 
 Per ball and contact, arrays (n, 2) with columns SCREW, NUT; every model takes the spindle speed as a
 float or an array of speeds (K,), evaluated in one call with the speed axes in front, the
-speed-independent parts (contact geometry, Coulomb terms, the Roelands pressure field) once.
+speed-independent parts (contact geometry, Coulomb terms, the Roelands pressure field) once;
+Steinert's model and the pure-rolling distance by the compiled kernels of :mod:`.friction_kernel`.
 """
 from __future__ import annotations
 
@@ -122,6 +123,9 @@ def steinert(ch, omega_rad_s, *, ball_diameter_m, pitch_diameter_m, conformity, 
     - Eq. 16 gives the net Coulomb rolling force; its magnitude is used.
     - Eq. 22 is used in the form (pi^2/8) mu p_max a^2 b = (3 pi/16) mu Q a, which is the printed one
       for a circular contact (a = b) and stays proportional to Q for an ellipse.
+
+    The equations per contact and speed are evaluated by the compiled
+    :func:`friction_kernel.steinert_speeds`, all speeds in one call.
     """
     speeds = np.abs(np.asarray(omega_rad_s, float))
     flat = np.ascontiguousarray(speeds.reshape(-1))
@@ -132,13 +136,16 @@ def steinert(ch, omega_rad_s, *, ball_diameter_m, pitch_diameter_m, conformity, 
     sums, (h, film_density, lam, phi_T) = friction_kernel.steinert_speeds(flat, contacts, constants)
     out = {name: float(x[0]) if speeds.ndim == 0 else x.reshape(speeds.shape).copy()
            for name, x in zip(friction_kernel.PARTS, sums)}
-    def speeds_first(x):   # the kernel's film arrays have the speed axis last
-        return x.transpose((x.ndim - 1, *range(x.ndim - 1))).reshape(speeds.shape + x.shape[:-1])
-
-    diagnostics = {"mixing_factor": speeds_first(lam), "film_thickness_m": speeds_first(h),
-                   "film_density": speeds_first(film_density), "thermal_reduction": speeds_first(phi_T),
-                   "U": U1 * speeds[..., None, None], "W": W, "G": G}
+    diagnostics = {"mixing_factor": _speeds_first(lam, speeds.shape), "film_thickness_m": _speeds_first(h, speeds.shape),
+                   "film_density": _speeds_first(film_density, speeds.shape),
+                   "thermal_reduction": _speeds_first(phi_T, speeds.shape), "U": U1 * speeds[..., None, None], "W": W, "G": G}
     return out["hysteresis"] + out["rolling"] + out["drilling"], out, diagnostics
+
+
+def _speeds_first(x, speed_shape):
+    """A film array of :func:`friction_kernel.steinert_speeds` (speed axis last, (..., K)) with the
+    speed axes in front, ``speed_shape`` + (...) (a view)."""
+    return x.transpose((x.ndim - 1, *range(x.ndim - 1))).reshape(speed_shape + x.shape[:-1])
 
 
 def _steinert_inputs(ch, *, ball_diameter_m, pitch_diameter_m, conformity, helix_angle_rad, E_eff, lubricant, eta0,

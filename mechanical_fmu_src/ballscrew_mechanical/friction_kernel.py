@@ -11,11 +11,14 @@ explicit loops, nothing allocated per contact and speed:
   one ``pow`` per contact and one per speed, not one per contact and speed (the same numbers to a
   few units in the last place);
 - the drilling moment's quadrature field (pressure, Roelands viscosity, shear caps) is built once per
-  contact and its points sorted once by their cap threshold; each speed then finds its count of
-  capped points by moving a pointer from the previous speed's (O(1) per speed when the
-  spin-to-film ratio grows with the speed, exact in any order). A contact's sort starts from the
-  order of the previous contact of its column: neighbouring balls have nearly the same order, so
-  the insertion sort moves a few points.
+  contact; its points capped at every finite speed of the contact (cap threshold t below the
+  smallest spin-to-film ratio s) or at none (t above the largest) are summed, only the others
+  (about a third) sorted by t, and each speed finds its count of capped points by moving a pointer
+  from the previous speed's (O(1) per speed when s grows with the speed, exact in any order). A
+  contact's points are read in the order left by the previous contact of its column: neighbouring
+  balls have nearly the same order, so the insertion sort moves a few points;
+- inside, the speed axis is the last one, so the loops over the speeds are the inner ones
+  (vectorised where they have no branch).
 
 All functions are compiled with ``cache=True`` into the per-user cache of
 :mod:`ballscrew_mechanical.compile_cache`.
