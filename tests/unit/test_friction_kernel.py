@@ -5,13 +5,13 @@
 - the whole curve (56 speeds, every contact of a solved state) against a direct numpy evaluation
   of the thesis equations per contact and speed (the powers of U, U G / W, L and Lambda taken
   element by element, the drilling moment as the pointwise min(fluid, capped) on the 12 x 12 grid),
-  which is how the model was evaluated before it was compiled;
-- every file of the package with numba code is in the content key of the compiled-kernel cache.
+  which is how the model was evaluated before it was compiled.
+(That friction_kernel.py is in the compiled-kernel cache's content key is checked with the other
+compiled files of the package in test_ball_kernel.py.)
 """
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -129,13 +129,3 @@ def test_compiled_curve_is_the_direct_evaluation_of_the_equations(rig, load_N):
     np.testing.assert_allclose(torque, sum(direct.values()), rtol=1e-12, atol=0)
     np.testing.assert_allclose(diag["mixing_factor"], lam, rtol=1e-12, atol=1e-300)
     np.testing.assert_allclose(diag["film_thickness_m"], h, rtol=1e-12, atol=0)
-
-
-def test_every_compiled_source_is_in_the_cache_key():
-    """compile_cache keys the numba cache by the content of COMPILED_SOURCES together (a kernel embeds
-    the kernels it calls from other files): every file of the package with numba code is listed."""
-    from ballscrew_mechanical import compile_cache
-
-    package = Path(compile_cache.__file__).parent
-    compiled = {f.name for f in package.glob("*.py") if "@njit" in f.read_text()}
-    assert compiled == set(compile_cache.COMPILED_SOURCES)
