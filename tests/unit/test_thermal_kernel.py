@@ -2,7 +2,9 @@
 
 References: the performance contract (the factorised solve reused, the time step within 1.5x
 of one solve); LAPACK dpbtrf/dpbtrs (upper band storage). Tolerances: the banded solve agrees with
-scipy.linalg.solveh_banded to 1e-12 relative (round-off of a well-conditioned system); a run of the
+scipy.linalg.solveh_banded to 1e-12 relative (round-off of a well-conditioned system) and is bit for
+bit the substitution of the netlib reference DTBSV (BLAS 3.11, the two calls of LAPACK dpbtrs) on the
+full band; a run of the
 model agrees with a per-step NumPy + dpbtrs implementation of the same scheme to 1e-10 K at every
 node (round-off, accumulated over the run); the time-mean nut overlap agrees with a 4000-point
 quadrature of the box overlap to 1e-7 m (the quadrature's error) and sums to the nut length to
@@ -13,14 +15,18 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import scipy.linalg
-from scipy.linalg import lapack
-
 from ballscrew_rig import default_rig_path, load_rig
 from ballscrew_thermal import ThermalInputs, ThermalModel
 from ballscrew_thermal import convection as cv
-from ballscrew_thermal.state import ThermalState
 from ballscrew_thermal.heat_sources import fixed_bearing_heat_W, loose_bearing_heat_W
-from ballscrew_thermal.kernel import banded_solve, mean_overlap, repeat_banded_solve
+from ballscrew_thermal.kernel import (
+    banded_solve,
+    envelope_start,
+    mean_overlap,
+    repeat_banded_solve,
+)
+from ballscrew_thermal.state import ThermalState
+from scipy.linalg import lapack
 
 
 @pytest.fixture(scope="module")
@@ -53,6 +59,61 @@ def test_banded_solve_matches_solveh_banded_and_dpbtrs(n, kd):
     out = np.empty_like(b)
     repeat_banded_solve(np.asfortranarray(factor), b, out, 3)
     np.testing.assert_array_equal(out, x)
+
+
+def _netlib_dpbtrs(ab: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """LAPACK dpbtrs (uplo 'U') as the netlib reference does it: DTBSV('U', 'T', 'N') then
+    DTBSV('U', 'N', 'N'), transcribed loop for loop from the reference BLAS (0-based), over the whole
+    band, zeros included, in Python floats (IEEE double, no fused multiply-add)."""
+    kd, n = ab.shape[0] - 1, ab.shape[1]
+    x = [float(v) for v in b]
+    for j in range(n):                                   # U^T y = b
+        temp = x[j]
+        for i in range(max(0, j - kd), j):
+            temp = temp - float(ab[kd + i - j, j]) * x[i]
+        x[j] = temp / float(ab[kd, j])
+    for j in range(n - 1, -1, -1):                       # U x = y
+        if x[j] != 0.0:
+            x[j] = x[j] / float(ab[kd, j])
+            temp = x[j]
+            for i in range(j - 1, max(0, j - kd) - 1, -1):
+                x[i] = x[i] - temp * float(ab[kd + i - j, j])
+    return np.array(x)
+
+
+def _profile_spd_band(n: int, kd: int, seed: int) -> np.ndarray:
+    """Upper band storage of a random SPD matrix whose columns start at random rows within the band
+    (a variable envelope, as after reverse Cuthill-McKee)."""
+    ab = _random_spd_band(n, kd, seed)
+    first = np.random.default_rng(seed + 1).integers(0, kd + 1, n)    # leading zeros per column
+    for j in range(n):
+        ab[:min(first[j], kd), j] = 0.0
+    return ab
+
+
+def test_envelope_solve_is_the_reference_dtbsv_bit_for_bit(rig):
+    """The time loop's substitution skips the zeros above each column's first non-zero: the same
+    operations in the same order as the netlib reference (products with exact zeros add nothing),
+    hence the same bits, on the model's factor and on random profiles. Against OpenBLAS' dpbtrs it
+    agrees to round-off only (its ddot sums in blocks with fused multiply-adds): 1e-12 above."""
+    system = ThermalModel(rig, rig.thermal_parameters.calibrated, time_increment_s=6.0).system
+    factors = [system.factor(6.0).factor]
+    for n, kd in [(200, 9), (400, 30)]:
+        f, info = lapack.dpbtrf(np.asfortranarray(_profile_spd_band(n, kd, seed=n)), lower=0)
+        assert info == 0
+        factors.append(np.asfortranarray(f))
+    rng = np.random.default_rng(5)
+    for ab in factors:
+        kd, n = ab.shape[0] - 1, ab.shape[1]
+        start = envelope_start(ab)
+        for j in range(n):                # above the start only zeros, at the start a non-zero
+            assert not ab[max(0, kd - j):kd - (j - start[j]), j].any()
+            assert start[j] == j or ab[kd - (j - start[j]), j] != 0.0
+        assert (start > np.arange(n) - kd).mean() > 0.5       # most columns skip zeros: the test means something
+        b = rng.uniform(250.0, 350.0, n) * rng.uniform(1.0, 1e4, n)
+        x = b.copy()
+        banded_solve(ab, x)
+        np.testing.assert_array_equal(x, _netlib_dpbtrs(ab, b))
 
 
 def _box_overlap(centre: np.ndarray, half: float, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:

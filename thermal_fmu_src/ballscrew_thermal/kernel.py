@@ -2,67 +2,82 @@
 
 One call of :func:`run_increments` advances the temperatures over a run of increments of equal
 length: per increment the PIN means, the explicit moving-contact flux, the right-hand side and the
-banded Cholesky substitution; nothing is allocated and no Python runs between increments. The
-substitution is LAPACK ``dpbtrs`` itself (scipy's ``cython_lapack`` export) on the ``dpbtrf`` factor
-(``uplo='U'``, ``ab[kd + i - j, j] = U[i, j]``, Fortran order): the temperatures are bit for bit
-those of calling ``dpbtrs`` from Python per increment. (A hand-written substitution in numba was
-1.3-2x slower than OpenBLAS' ``dtbsv`` here: its inner loops are latency bound.)
+banded Cholesky substitution; nothing is allocated and no Python runs between increments.
+
+The substitution (:func:`envelope_solve`) runs on the LAPACK ``dpbtrf`` factor (``uplo='U'``,
+``ab[kd + i - j, j] = U[i, j]``, Fortran order) over its envelope only: column j of U is zero above
+its first structural non-zero (Cholesky fills in only below it, George and Liu 1981, ch. 4), and
+after the reverse Cuthill-McKee order the envelope holds about 8 of the 52 band entries per
+column of the thermal matrix. The operations are those of ``dpbtrs`` (``dtbsv`` transposed, then
+not transposed) without the zeros, summed sequentially: y_i = (b_i - sum_{j<i} U_ji y_j) / U_ii
+with the sum taken in ascending j, then x_i = y_i / U_ii and y_j -= U_ji x_i for the column's
+envelope, i descending. The result agrees with ``dpbtrs`` to round-off (about 6e-16 relative per
+solve), not bit for bit: OpenBLAS' ``ddot`` sums in blocks of 16 with fused multiply-adds. Plain
+IEEE arithmetic in a fixed order (no fastmath), so it gives the same bits on every CPU, which
+``dpbtrs`` does not (its kernels differ per CPU family).
 
 All functions are compiled with ``cache=True`` into the per-user cache of
-:mod:`ballscrew_thermal.compile_cache` (the LAPACK symbol is registered with LLVM at import, before
-cached code is linked); fixed argument types (float64, int64 CSR indices, the factor in Fortran
-order) make one specialisation serve every call.
+:mod:`ballscrew_thermal.compile_cache`; fixed argument types (float64, int64 CSR indices, the
+factor in Fortran order) make one specialisation serve every call.
 """
 from __future__ import annotations
 
 import math
 
-import llvmlite.binding as llvm
 import numpy as np
-from numba import njit, types
-from numba.extending import get_cython_function_address
+from numba import njit
 
 from . import compile_cache  # noqa: F401 - registers the per-user cache locator before the decorators run
 from .convection import FIRST_FORCED_CODE, h_case, h_gap
 
-_DPBTRS_SYMBOL = "ballscrew_thermal_dpbtrs"
-llvm.add_symbol(_DPBTRS_SYMBOL, get_cython_function_address("scipy.linalg.cython_lapack", "dpbtrs"))
-_dpbtrs = types.ExternalFunction(_DPBTRS_SYMBOL, types.void(*[types.voidptr] * 9))
-"""dpbtrs(uplo, n, kd, nrhs, ab, ldab, b, ldb, info), all arguments by pointer (Fortran)."""
-_UPLO_U = 85  # ord('U')
-
 
 @njit(cache=True, nogil=True)
-def _dpbtrs_args(ab: np.ndarray) -> np.ndarray:
-    """[uplo, n, kd, nrhs, ldab, ldb, info] as int32 for :func:`_solve` (one right-hand side)."""
+def envelope_start(ab: np.ndarray) -> np.ndarray:
+    """(n,) int64: the row of the first non-zero of every column of U in the upper band factor
+    ``ab`` ((kd + 1, n), ``ab[kd + i - j, j] = U[i, j]``), the diagonal's row for a diagonal column."""
     kd, n = ab.shape[0] - 1, ab.shape[1]
-    args = np.empty(7, dtype=np.int32)
-    args[0], args[1], args[2], args[3], args[4], args[5], args[6] = _UPLO_U, n, kd, 1, kd + 1, n, 0
-    return args
+    start = np.empty(n, dtype=np.int64)
+    for j in range(n):
+        i = max(0, j - kd)
+        while i < j and ab[kd + i - j, j] == 0.0:
+            i += 1
+        start[j] = i
+    return start
 
 
 @njit(cache=True, nogil=True)
-def _solve(ab: np.ndarray, b: np.ndarray, args: np.ndarray) -> None:
-    """b <- (U^T U)^-1 b by LAPACK dpbtrs with the arguments of :func:`_dpbtrs_args`."""
-    _dpbtrs(args[0:].ctypes, args[1:].ctypes, args[2:].ctypes, args[3:].ctypes, ab.ctypes,
-            args[4:].ctypes, b.ctypes, args[5:].ctypes, args[6:].ctypes)
+def envelope_solve(ab: np.ndarray, start: np.ndarray, b: np.ndarray) -> None:
+    """Solve U^T U x = b in place (b, (n,) contiguous, becomes x) with the upper band factor ``ab``
+    of LAPACK dpbtrf over the envelope ``start`` (:func:`envelope_start`); see the module notes."""
+    kd, n = ab.shape[0] - 1, ab.shape[1]
+    for i in range(n):                       # U^T y = b, row by row (a dot over column i of U)
+        t = b[i]
+        for j in range(start[i], i):
+            t -= ab[kd + j - i, i] * b[j]
+        b[i] = t / ab[kd, i]
+    for i in range(n - 1, -1, -1):           # U x = y, column by column (an axpy over column i)
+        x = b[i] / ab[kd, i]
+        b[i] = x
+        for j in range(start[i], i):
+            b[j] -= ab[kd + j - i, i] * x
 
 
 @njit(cache=True, nogil=True)
 def banded_solve(ab: np.ndarray, b: np.ndarray) -> None:
     """Solve U^T U x = b in place (b, (n,) contiguous, becomes x) with the upper band factor ``ab``
-    ((kd + 1, n), Fortran order, ``ab[kd + i - j, j] = U[i, j]``) of LAPACK dpbtrf."""
-    _solve(ab, b, _dpbtrs_args(ab))
+    ((kd + 1, n), Fortran order) of LAPACK dpbtrf, as the time loop does (:func:`envelope_solve`)."""
+    envelope_solve(ab, envelope_start(ab), b)
 
 
 @njit(cache=True, nogil=True)
 def repeat_banded_solve(ab: np.ndarray, b: np.ndarray, out: np.ndarray, count: int) -> None:
-    """``count`` solves of b into ``out`` exactly as in :func:`run_increments` (copy of b, dpbtrs),
-    in one compiled call: for timing one solve of the time loop without Python dispatch."""
-    args = _dpbtrs_args(ab)
+    """``count`` solves of b into ``out`` exactly as in :func:`run_increments` (copy of b, the
+    envelope substitution), in one compiled call: for timing one solve of the time loop without
+    Python dispatch."""
+    start = envelope_start(ab)
     for _ in range(count):
         _copy(b, out)
-        _solve(ab, out, args)
+        envelope_solve(ab, start, out)
 
 
 @njit(cache=True, nogil=True)
@@ -307,7 +322,7 @@ NUT_ROWS = ("offset", "half_length", "conductance_per_m", "heat_share_per_m")
 
 # over 60 lines: the whole increment in one compiled body, so that no Python runs between increments
 @njit(cache=True, nogil=True)
-def run_increments(ab, T, ambient, nodes, operators, inc, speed_power, moving, conv_kind, conv, paths, nuts,
+def run_increments(factor, T, ambient, nodes, operators, inc, speed_power, moving, conv_kind, conv, paths, nuts,
                    seg_grid, n_seg, losses, record_at, records) -> None:
     """Advance len(inc) implicit Euler increments of equal length dt (one factor), T in place.
 
@@ -318,16 +333,16 @@ def run_increments(ab, T, ambient, nodes, operators, inc, speed_power, moving, c
                                                                (_convection_correction)
         s = dt (Q_fix f + Q_loose l + Q_ns/2 u + base + d T_amb)
         rhs = (MB - dt d) T + s + P^T m(P T)                m: moving nut-screw contact, see
-        T <- (MB + dt K)^-1 rhs  (dpbtrs)                      _moving_contact_flux
+        T <- (MB + dt K)^-1 rhs  (envelope_solve)              _moving_contact_flux
 
     and the increment's convective and sink losses [W] (the same discrete fluxes as in the
     equations, so the energy balance closes to round-off) go to ``losses[k]``.
 
     Parameters
     ----------
-    ab, T, ambient
-        dpbtrf band factor of MB + dt K (see :func:`banded_solve`); (n,) temperatures [K], advanced
-        in place; air and ground temperature [K].
+    factor, T, ambient
+        (ab, start): dpbtrf band factor of MB + dt K and its envelope (see :func:`envelope_solve`);
+        (n,) temperatures [K], advanced in place; air and ground temperature [K].
     nodes
         (7, n) node vectors named by :data:`NODE_ROWS`: MB [J/K], unit source distributions of the
         fixed and loose bearings and the nut bores [1], constant sources [W] (reference
@@ -362,8 +377,8 @@ def run_increments(ab, T, ambient, nodes, operators, inc, speed_power, moving, c
     p_ptr, p_idx, p_val, w_ptr, w_idx, w_val = operators
     cap, fix, loose, nut, base, conv_ref, ground = nodes[0], nodes[1], nodes[2], nodes[3], nodes[4], nodes[5], nodes[6]
     offset, half, g_per_m, share_per_m = nuts[0], nuts[1], nuts[2], nuts[3]
+    ab, start = factor
     n, n_pins = T.size, p_ptr.size - 1
-    args = _dpbtrs_args(ab)
     pm, flux = np.empty(n_pins), np.zeros(n_pins)
     d = np.zeros(n)
     dh = np.empty(conv_kind.size)
@@ -397,7 +412,7 @@ def run_increments(ab, T, ambient, nodes, operators, inc, speed_power, moving, c
             s += d[i] * ambient
             T[i] = (cap[i] - dt * d[i]) * T[i] + s * dt
         _spread_moving_flux(p_ptr, p_idx, p_val, window, n_seg, flux, T)
-        _solve(ab, T, args)
+        envelope_solve(ab, start, T)
         losses[k, 0] = _dot(conv_ref, T) + explicit_conv - ambient * conv_ref_sum
         losses[k, 1] = _dot(ground, T) - ambient * ground_sum
         if record_at[k] >= 0:

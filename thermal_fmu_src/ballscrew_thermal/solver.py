@@ -1,15 +1,17 @@
 """Factorised symmetric positive definite solve for the implicit Euler matrix (MB + dt K).
 
 The matrix is reordered by reverse Cuthill-McKee (done by the caller) and factorised once by a banded
-Cholesky (LAPACK dpbtrf); each solve is one call of dpbtrs (forward and back substitution). The time
-loop calls dpbtrs on ``factor`` from compiled code (``kernel.run_increments``); ``solve`` is the
-plain SciPy call.
+Cholesky (LAPACK dpbtrf). The time loop substitutes on ``factor`` over its envelope from compiled
+code (``kernel.envelope_solve`` in ``kernel.run_increments``, with ``envelope``); ``solve`` is the
+plain SciPy dpbtrs call (the same solution to round-off).
 """
 from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
 from scipy.linalg import lapack
+
+from .kernel import envelope_start
 
 
 class BandedCholesky:
@@ -25,6 +27,10 @@ class BandedCholesky:
         if info != 0:
             raise np.linalg.LinAlgError(f"banded Cholesky failed (info {info}): matrix not positive definite")
         self.factor = np.asfortranarray(factor)     # the layout dpbtrs and the compiled loop read
+        start = envelope_start(self.factor)
+        start.flags.writeable = False
+        self.envelope = (self.factor, start)
+        """(factor, first non-zero row of every column): the ``factor`` argument of ``run_increments``."""
         self.bandwidth = kd
         self.n = n
         self._dpbtrs = lapack.dpbtrs

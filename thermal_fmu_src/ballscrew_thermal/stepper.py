@@ -152,7 +152,7 @@ class ThermalStepper:
         nodes[_BASE_ROW] = (s.convection.nodal_ref + s.ground) * ambient + state.gap_flux
         inc = sched.inc[k0:k1]
         for a, b in _equal_runs(inc[:, 0]):
-            run_increments(s.factor(inc[a, 0]).factor, state.temperatures_K, ambient, nodes, s.operators,
+            run_increments(s.factor(inc[a, 0]).envelope, state.temperatures_K, ambient, nodes, s.operators,
                            inc[a:b], sched.speed_power[k0 + a:k0 + b], sched.moving[k0 + a:k0 + b],
                            s.convection.kind, conv, sched.paths[k0 + a:k0 + b], s.nuts.kernel_rows,
                            s.nuts.segment_grid, s.nuts.n_segments, out.losses[k0 + a:k0 + b],
