@@ -27,8 +27,8 @@ and in the client process (which runs the scheduler too); the workers' excess ov
 the client's share are what Dask costs on the cores the tasks need.
 
 ``--profile N``: instead, the CPU milliseconds per particle (both speeds) of N random parameter sets
-in this process, split into model build, the cycle's heat integral, the stepper's compiled loop, the
-stepper's Python between blocks and the rest (one JSON line).
+in this process, split into model build, the cycle's heat integral, the stepper's compiled loop (the
+blocks and their convection refreshes), the stepper's Python around it and the rest (one JSON line).
 """
 from __future__ import annotations
 
@@ -104,7 +104,7 @@ def profile_evaluations(cal, particles: int, seed: int = 1) -> dict:
                 spent[part] = spent.get(part, 0.0) + time.process_time() - t0
         setattr(owner, name, wrapper)
 
-    timed(stepper, "run_increments", "stepper_compiled_loop")
+    timed(stepper, "run_blocks", "stepper_compiled_loop")
     timed(stepper.ThermalStepper, "run", "stepper")
     timed(thermal_model, "build_system", "model_build")
     timed(simulate, "cycle_plan", "cycle_heat")

@@ -264,6 +264,39 @@ def test_run_matches_a_per_step_scipy_reference(rig):
     assert np.ptp(T) > 1.0          # the run heated the rig unevenly: the comparison means something
 
 
+def test_long_held_steps_refresh_as_the_per_step_reference(rig):
+    """A step of many increments runs its convection refreshes inside the compiled loop
+    (kernel.run_blocks): every ``interval`` of model time, after an ambient change, and across a
+    shorter last increment (a second factor). The per-increment NumPy reference refreshes by the
+    rule itself (elapsed >= interval - 1e-9 s, or a new ambient): same temperatures to 1e-10 K
+    (round-off accumulated over the run; a refresh one increment early or late moves them by
+    about 1e-6 K)."""
+    interval = 20.0
+    model = ThermalModel(rig, rig.thermal_parameters.calibrated, convection_update_interval_s=interval)
+    system = model.system
+    ref = ThermalState.initial(system)
+    lo, hi = rig.nut_center_range_m()
+    T = ref.temperatures_K.copy()
+    steps = [(45.0, ThermalInputs(120.0, lo + 0.1, 0.6, 293.15)), (45.5, ThermalInputs(-80.0, hi - 0.1, 0.3, 293.15)),
+             (31.0, ThermalInputs(60.0, 0.5 * (lo + hi), 0.8, 296.15))]
+    for dt_s, inputs in steps:
+        model.step(dt_s, inputs)
+        dts = [1.0] * int(dt_s) + ([dt_s - int(dt_s)] if dt_s % 1 else [])
+        for dt in dts:
+            if ref.inputs is None or ref.inputs.ambient_temperature_K != inputs.ambient_temperature_K \
+                    or ref.time_s - ref.refreshed_at_s >= interval - 1e-9:
+                ref.temperatures_K, ref.inputs = T, inputs
+                _python_refresh(system, ref)
+            ref.inputs = inputs
+            T = _reference_increment(system, ref, T, inputs, dt)
+            ref.time_s += dt
+    assert model.state.time_s == ref.time_s == 121.5
+    assert model.state.refreshed_at_s == ref.refreshed_at_s
+    diff = np.abs(model.state.temperatures_K - T).max()
+    assert diff < 1e-10, diff
+    assert np.ptp(T) > 1.0
+
+
 def test_records_stored_by_the_loop_match_chunked_runs(rig):
     """simulate's records (temperatures stored by the compiled loop, rows assembled afterwards) equal
     the outputs after the same increments run as separate simulate calls (one record each): sensors

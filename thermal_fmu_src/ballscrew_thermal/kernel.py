@@ -463,3 +463,83 @@ def refresh_convection(T, ambient, operators, cases, lengths, gaps, gap_base, ta
         fg = gap_lag[g] * (ta - tb)
         _row_scatter(p_ptr, p_idx, p_val, ra, -fg, gap_flux)
         _row_scatter(p_ptr, p_idx, p_val, rb, fg, gap_flux)
+
+
+# --- the blocks between convection refreshes (ThermalStepper.run on a run of equal increments)
+_BASE_ROW = NODE_ROWS.index("base_source")
+
+
+@njit(cache=True, nogil=True)
+def _block_length(dts, k, x) -> int:
+    """Number of increments from k whose cumulative length (summed from k on) is <= x [s], at least 1."""
+    c, m = 0.0, 0
+    while k + m < dts.size and c + dts[k + m] <= x:
+        c += dts[k + m]
+        m += 1
+    return max(m, 1)
+
+
+# over 60 lines: the argument groups unpacked, then the block loop itself (about 25 lines)
+@njit(cache=True, nogil=True)
+def run_blocks(factor, T, ambient, clock, settings, model, sched, lagged, out) -> None:
+    """Advance the increments of ``sched`` (all of one length) in blocks between convection refreshes,
+    each block one :func:`run_increments` call, T in place.
+
+    Before a block, if the time since the last refresh is at least the interval (less 1e-9 s), the
+    coefficients are refreshed at the current temperatures (:func:`refresh_convection`); the block
+    then takes the increments that end within the interval since that refresh (plus 1e-9 of the
+    model's increment), at least one.
+
+    Parameters
+    ----------
+    factor, T, ambient
+        As for :func:`run_increments`.
+    clock
+        (2,) model time and time of the last refresh [s], advanced in place (a refresh time of
+        -inf refreshes before the first block).
+    settings
+        (refresh interval, the model's time increment) [s].
+    model
+        (nodes, operators, conv_kind, h_ref, area, nuts, seg_grid, n_seg, base_ref, cases, lengths, gaps,
+        gap_base, table): ``nodes`` as for :func:`run_increments` (its base-source row is rewritten
+        per block: ``base_ref`` ambient + gap_flux, ``base_ref`` the reference convection and sink
+        conductances per node [W/K]); h_ref and area the fixed rows of ``conv``; the rest as for
+        :func:`run_increments` and :func:`refresh_convection`.
+    sched
+        (inc, speed_power, moving, paths) of the increments, as for :func:`run_increments`.
+    lagged
+        (h_still, h_move_free, h_coef, gap_lag, gap_flux): the state's lagged coefficients, refreshed
+        in place.
+    out
+        (losses, record_at, records) as for :func:`run_increments`.
+    """
+    nodes, operators, conv_kind, h_ref, area, nuts, seg_grid, n_seg = model[:8]
+    base_ref, cases, lengths, gaps, gap_base, table = model[8:]
+    inc, speed_power, moving, paths = sched
+    h_still, h_move_free, h_coef, gap_lag, gap_flux = lagged
+    losses, record_at, records = out
+    interval, h = settings
+    conv = np.empty((5, conv_kind.size))
+    _copy(h_ref, conv[3])
+    _copy(area, conv[4])
+    dts = inc[:, 0]
+    k = 0
+    while k < dts.size:
+        if clock[0] - clock[1] >= interval - 1e-9:
+            refresh_convection(T, ambient, operators, cases, lengths, gaps, gap_base, table, h_still, h_move_free,
+                               h_coef, gap_lag, gap_flux)
+            clock[1] = clock[0]
+        m = _block_length(dts, k, interval - (clock[0] - clock[1]) + 1e-9 * h)
+        _copy(h_still, conv[0])
+        _copy(h_move_free, conv[1])
+        _copy(h_coef, conv[2])
+        for i in range(T.size):
+            nodes[_BASE_ROW, i] = base_ref[i] * ambient + gap_flux[i]
+        b = k + m
+        run_increments(factor, T, ambient, nodes, operators, inc[k:b], speed_power[k:b], moving[k:b], conv_kind,
+                       conv, paths[k:b], nuts, seg_grid, n_seg, losses[k:b], record_at[k:b], records)
+        duration = 0.0
+        for j in range(k, b):
+            duration += dts[j]
+        clock[0] += duration
+        k = b

@@ -5,9 +5,9 @@
 What changes during a run acts without refactorising (see :mod:`ballscrew_thermal.model`): the
 convection correction -(h - h_ref) A w (T_old - T_inf), the frozen gap fluxes and the moving
 nut-screw conductance, all explicit (lagged one increment), all moving heat between nodes in equal
-and opposite amounts. The increments between two convection refreshes (every
-``convection_update_interval_s`` of model time, and whenever the ambient changes) run in one call
-of the compiled loop per run of equal increment lengths (:func:`ballscrew_thermal.kernel.run_increments`).
+and opposite amounts. The convection refreshes (every ``convection_update_interval_s`` of model
+time, and whenever the ambient changes) and the increments between them run in one call of the
+compiled loop per run of equal increment lengths (:func:`ballscrew_thermal.kernel.run_blocks`).
 """
 from __future__ import annotations
 
@@ -20,13 +20,10 @@ from ballscrew_rig import UserInputError
 
 from .heat_sources import fixed_bearing_heat_W, loose_bearing_heat_W, nut_screw_heat_W
 from .inputs import ThermalInputs, check_positions, unchecked_inputs
-from .kernel import NODE_ROWS, refresh_convection, run_increments
+from .kernel import refresh_convection, run_blocks
 from .schedule import Schedule, build_schedule, held_sources_W
 from .state import ThermalState
 from .system import ThermalSystem
-
-_BASE_ROW = NODE_ROWS.index("base_source")
-
 
 @dataclass(frozen=True)
 class RunBuffers:
@@ -59,7 +56,12 @@ class ThermalStepper:
 
     def __init__(self, system: ThermalSystem) -> None:
         self.system = system
-        self._nodes = system.node_rows.copy()     # base_source row filled per block
+        s, c = system, system.convection
+        # the ``model`` argument of kernel.run_blocks (a scratch copy of the node rows: the base-source
+        # row is filled per block)
+        self._kernel_model = (s.node_rows.copy(), s.operators, c.kind, c.h_ref, c.area_m2, s.nuts.kernel_rows,
+                              s.nuts.segment_grid, s.nuts.n_segments, c.nodal_ref + s.ground, c.cases, c.lengths,
+                              s.gap_table, s.nuts.n_segments + s.nuts.n_nuts, s.air_rows)
 
     # ------------------------------------------------------------------------------------------
     # inputs -> sources, convection
@@ -119,50 +121,29 @@ class ThermalStepper:
 
     def run(self, state: ThermalState, sched: Schedule, ambient: float, k: int, stop: int, out: RunBuffers) -> None:
         """Increments k..stop-1 of a schedule, in blocks between convection refreshes (losses [W] of
-        every increment into ``out.losses``, the records of ``out.record_at`` into ``out.records``, see
-        :func:`ballscrew_thermal.kernel.run_increments`); the energy accounts are left to
-        :meth:`account`."""
-        interval = self.system.convection_update_interval_s
-        dts = sched.inc[:, 0]
-        # the cumulative sums below cover only the increments that can fit into a refresh interval
-        # (the same prefix of the cumulative sum: the same block lengths, without O(B^2) work)
-        d_min = float(dts[k:stop].min()) if stop > k else 1.0
-        while k < stop:
-            if state.inputs is None or state.inputs.ambient_temperature_K != ambient or \
-                    state.time_s - state.refreshed_at_s >= interval - 1e-9:
-                state.inputs = unchecked_inputs(float(sched.speed[k]), float(sched.position[k]),
-                                                float(sched.torque[k]), ambient)
-                self.refresh_convection(state)
-            m = 1
-            if stop - k > 1:
-                left = interval - (state.time_s - state.refreshed_at_s)
-                x = left + 1e-9 * self.system.time_increment_s
-                window = min(stop, max(k + 1, k + int(x / d_min) + 2)) if x < (stop - k) * d_min else stop
-                m = int(np.searchsorted(np.cumsum(dts[k:window]), x, side="right"))
-                m = max(1, min(m, stop - k))
-            self._block(state, sched, ambient, k, k + m, out)
-            k += m
-
-    def _block(self, state: ThermalState, sched: Schedule, ambient: float, k0: int, k1: int, out: RunBuffers) -> None:
-        """Advance increments k0..k1-1 of a schedule within one convection refresh: the compiled loop
-        (one call per run of equal increments)."""
+        every increment into ``out.losses``, the records of ``out.record_at`` into ``out.records``): one
+        compiled call (:func:`ballscrew_thermal.kernel.run_blocks`) per run of equal increment lengths
+        (one factor each; usually the whole schedule); the energy accounts are left to :meth:`account`.
+        The convection is refreshed before the first block if the ambient changed."""
+        if stop <= k:
+            return
         s = self.system
-        conv = np.array([state.h_still, state.h_move_free, state.h_coef, s.convection.h_ref, s.convection.area_m2])
-        nodes = self._nodes
-        nodes[_BASE_ROW] = (s.convection.nodal_ref + s.ground) * ambient + state.gap_flux
-        inc = sched.inc[k0:k1]
-        for a, b in _equal_runs(inc[:, 0]):
-            run_increments(s.factor(inc[a, 0]).envelope, state.temperatures_K, ambient, nodes, s.operators,
-                           inc[a:b], sched.speed_power[k0 + a:k0 + b], sched.moving[k0 + a:k0 + b],
-                           s.convection.kind, conv, sched.paths[k0 + a:k0 + b], s.nuts.kernel_rows,
-                           s.nuts.segment_grid, s.nuts.n_segments, out.losses[k0 + a:k0 + b],
-                           out.record_at[k0 + a:k0 + b], out.records)
-        last = k1 - 1
-        state.heat_flows_W.update(fixed_bearing_heat_W=float(inc[-1, 1]), loose_bearing_heat_W=float(inc[-1, 2]),
-                                  nut_screw_heat_W=float(sched.q_ns[last]))
+        clock = np.array([state.time_s, state.refreshed_at_s])
+        if state.inputs is None or state.inputs.ambient_temperature_K != ambient:
+            clock[1] = -np.inf
+        settings = (s.convection_update_interval_s, s.time_increment_s)
+        lagged = (state.h_still, state.h_move_free, state.h_coef, state.gap_lag, state.gap_flux)
+        for a, b in _equal_runs(sched.inc[k:stop, 0]):
+            a, b = k + a, k + b
+            run_blocks(s.factor(sched.inc[a, 0]).envelope, state.temperatures_K, ambient, clock, settings,
+                       self._kernel_model, (sched.inc[a:b], sched.speed_power[a:b], sched.moving[a:b], sched.paths[a:b]),
+                       lagged, (out.losses[a:b], out.record_at[a:b], out.records))
+        state.time_s, state.refreshed_at_s = float(clock[0]), float(clock[1])
+        last = stop - 1
+        state.heat_flows_W.update(fixed_bearing_heat_W=float(sched.inc[last, 1]),
+                                  loose_bearing_heat_W=float(sched.inc[last, 2]), nut_screw_heat_W=float(sched.q_ns[last]))
         state.inputs = unchecked_inputs(float(sched.speed[last]), float(sched.position[last]),
                                         float(sched.torque[last]), ambient)
-        state.time_s += float(inc[:, 0].sum())
 
     @staticmethod
     def account(state: ThermalState, sched: Schedule, losses: np.ndarray, a: int, b: int) -> None:
