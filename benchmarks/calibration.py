@@ -119,12 +119,12 @@ def profile_evaluations(cal, particles: int, seed: int = 1) -> dict:
     return {k: round(v, 1) for k, v in ms.items()}
 
 
-def _task_cpu(case, params, target):
-    """A calibration task, and the CPU seconds of the thread that ran it (on the worker)."""
-    from ballscrew_cosim.calibration.thermal.models import evaluate_case
+def _task_cpu(cases, params, targets):
+    """A calibration task (one particle, all speeds), and the CPU seconds of the thread that ran it (on the worker)."""
+    from ballscrew_cosim.calibration.thermal.models import evaluate_particle
 
     t0 = time.thread_time()
-    return evaluate_case(case, params, target), time.thread_time() - t0
+    return evaluate_particle(cases, params, targets), time.thread_time() - t0
 
 
 def _process_cpu_s() -> float:
@@ -150,8 +150,7 @@ def dask_cpu(cal, iterations: int, workers: int = 2, particles: int = 20, seed: 
         task_s = 0.0
         for _ in range(iterations):
             params = problem.parameters(rng.random((particles, len(problem.names))))
-            futures = [client.submit(_task_cpu, evaluator._cases[j], p, evaluator._targets[j], pure=False)
-                       for p in params for j in range(len(problem.cases))]
+            futures = [client.submit(_task_cpu, evaluator._cases, p, evaluator._targets, pure=False) for p in params]
             task_s += sum(cpu for _, cpu in client.gather(futures))
         c1, w1 = time.process_time(), client.run(_process_cpu_s)
     n = iterations * particles

@@ -31,6 +31,34 @@ def test_local_cluster_matches_serial_bit_for_bit(tmp_path):
     assert dist["best_parameters"] == serial["best_parameters"]
 
 
+def test_one_task_per_particle_with_the_serial_costs(tmp_path):
+    """A Dask evaluation submits one task per particle (both speeds in it, not one per particle and
+    speed) and returns the serial evaluator's per-sensor MSPE bit for bit, in the same layout
+    (particles, experiments, sensors)."""
+    import numpy as np
+    from ballscrew_cosim.calibration.dask_cluster import dask_client
+    from ballscrew_cosim.calibration.thermal.calibrate import build_problem
+    from ballscrew_cosim.calibration.thermal.executors import DaskEvaluator, SerialEvaluator
+    from ballscrew_cosim.calibration.thermal.models import evaluate_particle
+
+    problem = build_problem(load_calibration(write_small_calibration(tmp_path)))
+    params = problem.parameters(np.random.default_rng(2).random((5, len(problem.names))))
+    serial = SerialEvaluator(problem.cases, problem.targets)(params)
+    with dask_client(None, 2) as client:
+        evaluator = DaskEvaluator(client, problem.cases, problem.targets)
+        submitted, submit = [], client.submit
+
+        def counting_submit(function, *args, **kwargs):
+            submitted.append(function)
+            return submit(function, *args, **kwargs)
+
+        client.submit = counting_submit
+        dist = evaluator(params)
+    assert submitted == [evaluate_particle] * len(params)
+    assert len(problem.cases) == 2 and dist.shape == serial.shape == (5, 2, len(problem.cases[0].sensors))
+    assert np.array_equal(dist, serial)
+
+
 def _wait_for_workers(address: str, n: int, timeout: float = 60.0) -> None:
     from distributed import Client
 

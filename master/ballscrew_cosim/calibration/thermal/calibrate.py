@@ -188,7 +188,7 @@ def calibrate(cal: CalibrationFile, *, scheduler: str | None = None, out_dir: Pa
     post-processes the measured logs (:mod:`..measured_data`, thesis §3.2), minimises the cost of
     Eq. 49 (sum over sensors and speeds of the MSPE of Eq. 50, divided by the absolute temperature in K,
     see :mod:`.indices`) with the swarm of
-    :mod:`.pso`, evaluating one task per particle and speed (:mod:`.executors`), checkpoints
+    :mod:`.pso`, evaluating one task per particle, all speeds (:mod:`.executors`), checkpoints
     after every iteration (:mod:`.checkpoint`) and writes, in the output folder:
 
     - ``result.json``: best parameters, best and start cost, cost history, settings, wall time;

@@ -1,7 +1,11 @@
-"""Evaluating a swarm: in this process (serial) or on Dask distributed, one task per particle and speed.
+"""Evaluating a swarm: in this process (serial) or on Dask distributed, one task per particle (all speeds).
 
-Both evaluators call the same pure task :func:`ballscrew_cosim.calibration.thermal.models.evaluate_case`
-and return the same per-sensor MSPE array, so a Dask run gives bit-identical costs to a serial run.
+Both evaluators call the same pure task :func:`ballscrew_cosim.calibration.thermal.models.evaluate_particle`
+(:func:`~ballscrew_cosim.calibration.thermal.models.evaluate_case` per speed) and return the same
+per-sensor MSPE array, so a Dask run gives bit-identical costs to a serial run. One task per particle
+rather than per particle and speed halves what the client and the scheduler spend per iteration
+(about 8 ms of CPU per task on the cores the workers use); the tasks of a swarm cost about the same,
+so the workers still share an iteration evenly.
 Dask tasks are submitted with ``pure=True`` (key = hash of the inputs) and ``retries``; a task on
 a worker that dies is rescheduled by the scheduler on another worker. The experiments and the
 measured targets are scattered once to every worker (``broadcast=True``), so a task ships only
@@ -13,7 +17,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from .models import ExperimentCase, evaluate_case
+from .models import ExperimentCase, evaluate_particle
 
 POLL_S = 0.25
 """How often a Dask evaluation looks for a pending signal while its tasks run [s]."""
@@ -29,11 +33,11 @@ class SerialEvaluator:
 
     def __call__(self, params: Sequence[dict[str, float]]) -> np.ndarray:
         """Per-sensor MSPE, shape (particles, experiments, sensors)."""
-        return np.array([[evaluate_case(c, p, t) for c, t in zip(self.cases, self.targets)] for p in params])
+        return np.array([evaluate_particle(self.cases, p, self.targets) for p in params])
 
 
 class DaskEvaluator:
-    """Evaluate on a Dask cluster: one task per (particle, experiment).
+    """Evaluate on a Dask cluster: one task per particle.
 
     Parameters
     ----------
@@ -54,8 +58,6 @@ class DaskEvaluator:
         self.cases = list(cases)
         self._target_arrays = [np.asarray(t) for t in targets]
         self._scatter()
-        increments = [c.duration_s / c.time_increment_s for c in self.cases]
-        self._longest_first = sorted(range(len(self.cases)), key=lambda j: -increments[j])
 
     def _scatter(self) -> None:
         """The experiments and targets on every worker, once (not pickled into every task)."""
@@ -85,14 +87,8 @@ class DaskEvaluator:
     def _iteration(self, params: Sequence[dict[str, float]]) -> np.ndarray:
         from distributed import wait
 
-        # longest experiments first (most increments; the tasks of an experiment cost about the same):
-        # the iteration then ends on short tasks and the workers idle less while the last ones run
-        n_cases = len(self.cases)
-        futures = [None] * (len(params) * n_cases)
-        for j in self._longest_first:
-            for i, p in enumerate(params):
-                futures[i * n_cases + j] = self.client.submit(evaluate_case, self._cases[j], p, self._targets[j],
-                                                              pure=True, retries=self.retries)
+        futures = [self.client.submit(evaluate_particle, self._cases, p, self._targets, pure=True, retries=self.retries)
+                   for p in params]
         while True:
             signal_name = self.stop() if self.stop is not None else None
             if signal_name:
@@ -103,8 +99,7 @@ class DaskEvaluator:
                 break
             except TimeoutError:
                 continue
-        results = self.client.gather(futures)
-        return np.array([results[i * n_cases:(i + 1) * n_cases] for i in range(len(params))])
+        return np.array(self.client.gather(futures))
 
 
 LOST_ITERATION_RETRIES = 2

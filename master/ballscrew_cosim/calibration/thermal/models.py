@@ -257,3 +257,10 @@ def evaluate_case(case: ExperimentCase, params: dict[str, float], measured_degC:
         return np.full(len(case.sensors), np.inf)
     values = mspe(measured_degC, sim)
     return np.where(np.isfinite(values), values, np.inf)
+
+
+def evaluate_particle(cases: list[ExperimentCase], params: dict[str, float],
+                      measured_degC: list[np.ndarray]) -> list[np.ndarray]:
+    """One Dask task: :func:`evaluate_case` of one parameter set on every experiment, in order (the
+    per-sensor MSPE of each, see there)."""
+    return [evaluate_case(c, params, t) for c, t in zip(cases, measured_degC)]
