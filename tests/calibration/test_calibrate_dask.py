@@ -38,7 +38,10 @@ def test_one_task_per_particle_with_the_serial_costs(tmp_path):
     import numpy as np
     from ballscrew_cosim.calibration.dask_cluster import dask_client
     from ballscrew_cosim.calibration.thermal.calibrate import build_problem
-    from ballscrew_cosim.calibration.thermal.executors import DaskEvaluator, SerialEvaluator
+    from ballscrew_cosim.calibration.thermal.executors import (
+        DaskEvaluator,
+        SerialEvaluator,
+    )
     from ballscrew_cosim.calibration.thermal.models import evaluate_particle
 
     problem = build_problem(load_calibration(write_small_calibration(tmp_path)))
