@@ -24,10 +24,11 @@ fused multiply-adds); the time loop now substitutes over the factor's envelope i
 netlib reference DTBSV, bit for bit what dpbtrs gives on the reference BLAS (test_thermal_kernel.py).
 The two differ by about 6e-16 relative per solve, at most 1.8e-12 K after 3 h (measured on the
 thesis-size cases), and the swarm's positions and best stay bit for bit the recorded ones; an MSPE of
-1e-8..1e-7 K^2 (a sensor within 0.1-0.3 mK of the twin's log) moves by up to 1.54e-11 relative
-(measured: 107 of the 432 above 1e-12). The old code on the reference BLAS would have given exactly
-these values, and on any other BLAS or CPU kernel (OpenBLAS' AVX-512 ddot, MKL: other summation
-orders, not measured here) differences of the same kind; 3e-11 is the measured bound with a factor 2."""
+3e-8..1.7e-7 K^2 (a sensor within 0.2-0.4 mK of the twin's log) moves by up to 1.54e-11 relative
+(measured: 107 of the 432 above 1e-12, 5 above 1e-11). The old code's dpbtrs on the reference BLAS
+solves to exactly the new bits (measured per solve), and on any other BLAS or CPU kernel (OpenBLAS'
+AVX-512 ddot, MKL: other summation orders, not measured here) to differences of the same kind;
+3e-11 is the measured bound with a factor 2."""
 
 
 def _assert_same(got: dict, want: dict) -> None:

@@ -7,14 +7,14 @@ banded Cholesky substitution; nothing is allocated and no Python runs between in
 The substitution (:func:`envelope_solve`) runs on the LAPACK ``dpbtrf`` factor (``uplo='U'``,
 ``ab[kd + i - j, j] = U[i, j]``, Fortran order) over its envelope only: column j of U is zero above
 its first structural non-zero (Cholesky fills in only below it, George and Liu 1981, ch. 4), and
-after the reverse Cuthill-McKee order the envelope holds about 8 of the 52 band entries per
+after the reverse Cuthill-McKee order the envelope holds about 9 of the 52 band entries per
 column of the thermal matrix. The operations are those of ``dpbtrs`` (``dtbsv`` transposed, then
-not transposed) without the zeros, summed sequentially: y_i = (b_i - sum_{j<i} U_ji y_j) / U_ii
-with the sum taken in ascending j, then x_i = y_i / U_ii and y_j -= U_ji x_i for the column's
-envelope, i descending. The result agrees with ``dpbtrs`` to round-off (about 6e-16 relative per
-solve), not bit for bit: OpenBLAS' ``ddot`` sums in blocks of 16 with fused multiply-adds. Plain
-IEEE arithmetic in a fixed order (no fastmath), so it gives the same bits on every CPU, which
-``dpbtrs`` does not (its kernels differ per CPU family).
+not transposed) without the zeros, in order: t = b_i, t -= U_ji y_j for ascending j of the
+column's envelope, y_i = t / U_ii; then, i descending, x_i = y_i / U_ii and y_j -= U_ji x_i over
+the column's envelope. The result agrees with ``dpbtrs`` to round-off (about 6e-16 relative per
+solve), not bit for bit: OpenBLAS' ``ddot`` sums in blocks of 16 with fused multiply-adds; it is
+bit for bit the netlib reference ``dtbsv``. Plain IEEE arithmetic in a fixed order (no fastmath),
+so it does not depend on the BLAS build or its CPU kernels, as ``dpbtrs`` does.
 
 All functions are compiled with ``cache=True`` into the per-user cache of
 :mod:`ballscrew_thermal.compile_cache`; fixed argument types (float64, int64 CSR indices, the
