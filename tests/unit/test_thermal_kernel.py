@@ -22,9 +22,9 @@ from ballscrew_thermal.heat_sources import fixed_bearing_heat_W, loose_bearing_h
 from ballscrew_thermal.kernel import (
     banded_solve,
     envelope_start,
-    mean_overlap,
     repeat_banded_solve,
 )
+from ballscrew_thermal.moving_contact import mean_overlap
 from ballscrew_thermal.state import ThermalState
 from scipy.linalg import lapack
 

@@ -22,13 +22,19 @@ factor in Fortran order) make one specialisation serve every call.
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
 
 from . import compile_cache  # noqa: F401 - registers the per-user cache locator before the decorators run
 from .convection import FIRST_FORCED_CODE, h_case, h_gap
+from .moving_contact import (
+    moving_contact_flux,
+    moving_pin_means,
+    nut_overlap,
+    row_dot,
+    row_scatter,
+    spread_moving_flux,
+)
 
 
 @njit(cache=True, nogil=True)
@@ -95,22 +101,6 @@ def _copy(src, dst) -> None:
 
 
 @njit(cache=True, nogil=True)
-def _row_dot(indptr, indices, data, x, r) -> float:
-    """(A x)_r for a CSR matrix A."""
-    s = 0.0
-    for p in range(indptr[r], indptr[r + 1]):
-        s += data[p] * x[indices[p]]
-    return s
-
-
-@njit(cache=True, nogil=True)
-def _row_scatter(indptr, indices, data, r, value, y) -> None:
-    """y += A[r]^T value for a CSR matrix A."""
-    for p in range(indptr[r], indptr[r + 1]):
-        y[indices[p]] += data[p] * value
-
-
-@njit(cache=True, nogil=True)
 def _csr_rmatvec_add(indptr, indices, data, x, y) -> None:
     """y += A^T x for a CSR matrix A, scattered row by row (for each y_i the terms are added in row
     order, as a CSR product with A^T would add them)."""
@@ -127,155 +117,6 @@ def _dot(x, y) -> float:
     for i in range(x.size):
         s += x[i] * y[i]
     return s
-
-
-@njit(cache=True, nogil=True)
-def _ramp_sq(x: float) -> float:
-    """max(x, 0)^2 / 2 (antiderivative of the ramp max(x, 0))."""
-    r = max(x, 0.0)
-    return 0.5 * (r * r)
-
-
-@njit(cache=True, nogil=True)
-def _box_overlap(p: float, a: float, h: float, half: float) -> float:
-    """Overlap length of the nut [p - half, p + half] with the segment [a, a + h]."""
-    return max(min(p + half, a + h) - max(p - half, a), 0.0)
-
-
-# over 60 lines: one compiled loop nest (nuts, segments, samples) sharing each edge's ramps between segments
-@njit(cache=True, nogil=True)
-def nut_overlap(path, offset, half, z0, h_seg, out, window, ramps) -> None:
-    """Time-mean overlap [m] of every nut with every spindle segment over one increment.
-
-    The overlap of a nut of half length L/2 centred at p with the segment [a_k, a_k+1] is a
-    trapezoid in p, the sum of four ramps s_c max(p - c, 0) with corners c = a_k - L/2 (+),
-    a_k+1 - L/2 (-), a_k + L/2 (-), a_k+1 + L/2 (+). On each sub-interval of ``path`` the nut moves at
-    constant speed and the overlap is averaged exactly over the positions swept, (F(p_b) - F(p_a)) /
-    (p_b - p_a) with F the same sum of max(p - c, 0)^2 / 2; a sub-interval without motion
-    (|dp| <= 1e-10 m) takes the overlap at its midpoint. Adjacent segments share two corners, so
-    the ramps are evaluated once per edge. For every nut the overlaps sum to the nut length: the heat
-    put into the spindle is exactly the source's, whatever the segment partition. A single sample
-    (``path.size == 1``) is the nut at rest.
-
-    Parameters
-    ----------
-    path
-        (S + 1,) test-nut centre at equally spaced times of the increment [m].
-    offset, half
-        (nuts,) centre offset from the test nut and half length of every nut [m].
-    z0, h_seg
-        Start of the first segment and the (equal) segment length [m].
-    out
-        (nuts, segments) output, written in the window of each nut (the rest is left as it was).
-    window
-        (nuts, 2) output: first and last + 1 segment index written for each nut.
-    ramps
-        (4, S + 1) scratch.
-    """
-    n_seg = out.shape[1]
-    n_sub = path.size - 1
-    lo, hi = path[0], path[0]
-    for s in range(1, path.size):
-        lo, hi = min(lo, path[s]), max(hi, path[s])
-    for j in range(offset.size):
-        c, hj = offset[j], half[j]
-        k_lo = max(math.floor((lo + c - hj - z0) / h_seg) - 1, 0)
-        k_hi = min(math.floor((hi + c + hj - z0) / h_seg) + 2, n_seg)
-        window[j, 0], window[j, 1] = k_lo, max(k_lo, k_hi)
-        if n_sub == 0:
-            for k in range(k_lo, k_hi):
-                out[j, k] = _box_overlap(path[0] + c, z0 + k * h_seg, h_seg, hj)
-            continue
-        left_up, left_down, right_up, right_down = ramps[0], ramps[1], ramps[2], ramps[3]
-        a = z0 + k_lo * h_seg
-        for s in range(path.size):
-            left_up[s] = _ramp_sq(path[s] + c - (a - hj))
-            left_down[s] = _ramp_sq(path[s] + c - (a + hj))
-        for k in range(k_lo, k_hi):
-            b = z0 + (k + 1) * h_seg
-            total, f_prev, p_prev = 0.0, 0.0, 0.0
-            for s in range(path.size):
-                p = path[s] + c
-                right_up[s] = _ramp_sq(p - (b - hj))
-                right_down[s] = _ramp_sq(p - (b + hj))
-                f = left_up[s] - right_up[s] - left_down[s] + right_down[s]
-                if s > 0:
-                    dp = p - p_prev
-                    if abs(dp) > 1e-10:
-                        total += (f - f_prev) / dp
-                    else:
-                        total += _box_overlap(0.5 * (p + p_prev), a, h_seg, hj)
-                f_prev, p_prev = f, p
-            out[j, k] = max(total / n_sub, 0.0)
-            left_up, right_up = right_up, left_up
-            left_down, right_down = right_down, left_down
-            a = b
-
-
-@njit(cache=True, nogil=True)
-def mean_overlap(paths, offset, half, z0, h_seg, n_seg) -> np.ndarray:
-    """(B, nuts, segments) time-mean overlaps [m] of B increments (see :func:`nut_overlap`)."""
-    out = np.zeros((paths.shape[0], offset.size, n_seg))
-    window = np.empty((offset.size, 2), dtype=np.int64)
-    ramps = np.empty((4, paths.shape[1]))
-    for b in range(paths.shape[0]):
-        nut_overlap(paths[b], offset, half, z0, h_seg, out[b], window, ramps)
-    return out
-
-
-@njit(cache=True, nogil=True)
-def _seen(window, j, r) -> bool:
-    """Segment r lies in the window of a nut before nut j."""
-    for i in range(j):
-        if window[i, 0] <= r < window[i, 1]:
-            return True
-    return False
-
-
-@njit(cache=True, nogil=True)
-def _moving_pin_means(indptr, indices, data, T, window, n_seg, pm) -> None:
-    """pm = P T for the PINs the moving contact touches: the segments in the nuts' windows (each
-    once: the windows of neighbouring nuts overlap) and the nut bores (the other PINs carry no
-    explicit flux)."""
-    for j in range(window.shape[0]):
-        for r in range(window[j, 0], window[j, 1]):
-            if not _seen(window, j, r):
-                pm[r] = _row_dot(indptr, indices, data, T, r)
-        pm[n_seg + j] = _row_dot(indptr, indices, data, T, n_seg + j)
-
-
-@njit(cache=True, nogil=True)
-def _spread_moving_flux(indptr, indices, data, window, n_seg, flux, rhs) -> None:
-    """rhs += P^T flux over the PINs of :func:`_moving_pin_means`, and flux back to zero: nut by
-    nut, each segment at its first window (its flux is zero after it: spreading it again added
-    zeros), so every rhs entry gets its terms in the same order."""
-    for j in range(window.shape[0]):
-        for r in range(window[j, 0], window[j, 1]):
-            if not _seen(window, j, r):
-                _row_scatter(indptr, indices, data, r, flux[r], rhs)
-                flux[r] = 0.0
-        _row_scatter(indptr, indices, data, n_seg + j, flux[n_seg + j], rhs)
-        flux[n_seg + j] = 0.0
-
-
-@njit(cache=True, nogil=True)
-def _moving_contact_flux(pm, overlap, window, g_per_m, share_per_m, dt, heat_J, n_seg, flux) -> None:
-    """flux += the explicit nut-screw conduction and the spindle half of the nut-screw heat [J].
-
-    Segment k gets sum_j g_jk (T_nut_j - T_k) + overlap_jk share_j heat_J, nut j gets
-    sum_k g_jk (T_k - T_nut_j), with g_jk = overlap_jk G_j dt (equal and opposite: energy is
-    conserved). The overlap windows are zeroed after use (``overlap`` serves the next increment).
-    """
-    for j in range(window.shape[0]):
-        t_nut, g_dt, heat = pm[n_seg + j], g_per_m[j] * dt, heat_J * share_per_m[j]
-        into_nut = 0.0
-        for k in range(window[j, 0], window[j, 1]):
-            o = overlap[j, k]
-            q = (o * g_dt) * (t_nut - pm[k])
-            flux[k] += q + o * heat
-            into_nut -= q
-            overlap[j, k] = 0.0
-        flux[n_seg + j] += into_nut
 
 
 @njit(cache=True, nogil=True)
@@ -333,7 +174,7 @@ def run_increments(factor, T, ambient, nodes, operators, inc, speed_power, movin
                                                                (_convection_correction)
         s = dt (Q_fix f + Q_loose l + Q_ns/2 u + base + d T_amb)
         rhs = (MB - dt d) T + s + P^T m(P T)                m: moving nut-screw contact, see
-        T <- (MB + dt K)^-1 rhs  (envelope_solve)              _moving_contact_flux
+        T <- (MB + dt K)^-1 rhs  (envelope_solve)              moving_contact_flux
 
     and the increment's convective and sink losses [W] (the same discrete fluxes as in the
     equations, so the energy balance closes to round-off) go to ``losses[k]``.
@@ -361,7 +202,7 @@ def run_increments(factor, T, ambient, nodes, operators, inc, speed_power, movin
         :data:`CONVECTION_ROWS` (the last refresh's free parts).
     paths
         (B, S + 1) test-nut centre at equally spaced times of each increment [m] (see
-        :func:`nut_overlap`).
+        :func:`.moving_contact.nut_overlap`).
     nuts
         (4, nuts) named by :data:`NUT_ROWS`: offset and half length [m], nut-screw conductance per
         metre of overlap [W/(K m)], heat share per metre of nut [1/m].
@@ -400,8 +241,8 @@ def run_increments(factor, T, ambient, nodes, operators, inc, speed_power, movin
             _csr_rmatvec_add(w_ptr, w_idx, w_val, dh, d)
             d_sum = _dot(d, ones)
         nut_overlap(paths[k], offset, half, seg_grid[0], seg_grid[1], overlap, window, ramps)
-        _moving_pin_means(p_ptr, p_idx, p_val, T, window, n_seg, pm)
-        _moving_contact_flux(pm, overlap, window, g_per_m, share_per_m, dt, dt * q_nut, n_seg, flux)
+        moving_pin_means(p_ptr, p_idx, p_val, T, window, n_seg, pm)
+        moving_contact_flux(pm, overlap, window, g_per_m, share_per_m, dt, dt * q_nut, n_seg, flux)
         explicit_conv = _dot(d, T) - ambient * d_sum
         # the right-hand side overwrites T (T_old is not needed after it), then the solve in place
         for i in range(n):
@@ -411,7 +252,7 @@ def run_increments(factor, T, ambient, nodes, operators, inc, speed_power, movin
             s += base[i]
             s += d[i] * ambient
             T[i] = (cap[i] - dt * d[i]) * T[i] + s * dt
-        _spread_moving_flux(p_ptr, p_idx, p_val, window, n_seg, flux, T)
+        spread_moving_flux(p_ptr, p_idx, p_val, window, n_seg, flux, T)
         envelope_solve(ab, start, T)
         losses[k, 0] = _dot(conv_ref, T) + explicit_conv - ambient * conv_ref_sum
         losses[k, 1] = _dot(ground, T) - ambient * ground_sum
@@ -446,7 +287,7 @@ def refresh_convection(T, ambient, operators, cases, lengths, gaps, gap_base, ta
     p_ptr, p_idx, p_val, w_ptr, w_idx, w_val = operators
     air = np.empty(4)
     for i in range(cases.shape[1]):
-        ts = _row_dot(w_ptr, w_idx, w_val, T, i)
+        ts = row_dot(w_ptr, w_idx, w_val, T, i)
         h_still[i] = h_case(cases[0, i], lengths[0, i], 0.0, ts, ambient, table, air)
         c = cases[1, i]
         if c >= FIRST_FORCED_CODE:
@@ -458,11 +299,11 @@ def refresh_convection(T, ambient, operators, cases, lengths, gaps, gap_base, ta
     _fill(gap_flux, 0.0)
     for g in range(gaps.shape[1]):
         ra, rb = gap_base + 2 * g, gap_base + 2 * g + 1
-        ta, tb = _row_dot(p_ptr, p_idx, p_val, T, ra), _row_dot(p_ptr, p_idx, p_val, T, rb)
+        ta, tb = row_dot(p_ptr, p_idx, p_val, T, ra), row_dot(p_ptr, p_idx, p_val, T, rb)
         gap_lag[g] = h_gap(gaps[0, g], max(ta, tb), min(ta, tb), table, air) * gaps[1, g] - gaps[2, g]
         fg = gap_lag[g] * (ta - tb)
-        _row_scatter(p_ptr, p_idx, p_val, ra, -fg, gap_flux)
-        _row_scatter(p_ptr, p_idx, p_val, rb, fg, gap_flux)
+        row_scatter(p_ptr, p_idx, p_val, ra, -fg, gap_flux)
+        row_scatter(p_ptr, p_idx, p_val, rb, fg, gap_flux)
 
 
 # --- the blocks between convection refreshes (ThermalStepper.run on a run of equal increments)

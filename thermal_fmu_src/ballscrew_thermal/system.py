@@ -18,7 +18,8 @@ from ballscrew_rig import UserInputError
 from .air import air_property_rows
 from .convection import CASE_CODES, FORCED_EXPONENT, h_horizontal_gap, heat_transfer_coefficient
 from .geometry import COUPLING_BODIES
-from .kernel import NODE_ROWS, NUT_ROWS, mean_overlap
+from .kernel import NODE_ROWS, NUT_ROWS
+from .moving_contact import mean_overlap
 from .contacts import PARAMETER_FIELDS
 from .network import Network, network_of
 from .solver import BandedCholesky
@@ -181,7 +182,7 @@ class ThermalSystem:
     def mean_overlap(self, path: np.ndarray) -> np.ndarray:
         """Time-mean overlap length [m] of each nut with each spindle segment over each increment,
         (B, nuts, segments), from the test-nut centre ``path`` (B, S+1) at S+1 equally spaced times of
-        each increment (S = 0: at rest); see :func:`ballscrew_thermal.kernel.nut_overlap` (the
+        each increment (S = 0: at rest); see :func:`ballscrew_thermal.moving_contact.nut_overlap` (the
         function the time loop uses)."""
         nuts = self.nuts
         return mean_overlap(np.ascontiguousarray(path, dtype=float), nuts.offset_m, 0.5 * nuts.length_m,
