@@ -9,8 +9,8 @@ separately; the compiled time loop is compiled, or loaded from numba's cache, by
 best run is a later one). step_over_solve = (wall_s / steps) / (one solve), where wall_s / steps is the
 mean cost of a time step with everything ``simulate`` does (inputs, convection refreshes, records, the
 compiled loop), and one solve is the mean time of one forward and back substitution with the same
-factorised matrix by the time loop's own solve: ``kernel.repeat_banded_solve`` runs LAPACK dpbtrs
-20,000 times in one compiled call (best of one batch after each run and 3 at the end), so neither
+factorised matrix by the time loop's own solve: ``kernel.repeat_banded_solve`` runs the envelope
+substitution on the dpbtrf factor (``kernel.envelope_solve``) 20,000 times in one compiled call (best of one batch after each run and 3 at the end), so neither
 number contains Python dispatch per solve. The time of one dpbtrs call from Python (scipy.linalg.lapack) is printed for context.
 Targets: wall_s < 1, step_over_solve <= 1.5, energy_balance_rel <= 1e-6.
 
