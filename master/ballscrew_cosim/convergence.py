@@ -6,7 +6,10 @@ N: the value; from the three finest N (ratio r): the observed order
 p = log(|q_1 - q_2| / |q_2 - q_3|) / log r and the Richardson-extrapolated limit
 q_inf = q_3 + (q_3 - q_2) / (r^p - 1) (p limited to 0.5..4; with a vanishing difference the finest
 value is the limit). Then for each algorithm the exchanges it needs so that every displacement is
-within ``--tolerance-um`` and every sensor within ``--tolerance-K`` of the limit.
+within ``--tolerance-um`` and every sensor within ``--tolerance-K`` of the limit; none when a
+displacement or sensor has three finest values that turn back (``limit_unreliable``): then the
+steps are not yet in the asymptotic range (on a 3 h feedback scenario, UH 5..40 against UH at 1 s
+exchanges: the extrapolated limit 0.017 um / 0.16 K off, benchmarks/README.md).
 """
 from __future__ import annotations
 
@@ -58,7 +61,7 @@ def richardson(values: list[float], ratio: float) -> tuple[float | None, float]:
         return None, q3
     p = math.log(abs(d12) / abs(d23)) / math.log(ratio)
     p_used = min(max(p, 0.5), 4.0)
-    return p, q3 + d23 / (ratio ** p_used - 1.0)
+    return p, q3 - d23 / (ratio ** p_used - 1.0)   # q3 + (q3 - q2) / (r^p - 1): beyond the finest value
 
 
 def within(values: dict[str, float], limit: dict[str, float], tol_um: float, tol_K: float) -> bool:
@@ -91,12 +94,27 @@ def convergence_study(scenario, exchanges: list[int], backend: Backend = INPROCE
         table[key] = {"uh": {r["exchanges"]: r["values"][key] for r in uh}, "observed_order": order,
                       "richardson": limit, "nuh_error": runs[0]["values"][key] - limit}
     limit = {k: v["richardson"] for k, v in table.items()}
+    # a checked quantity whose three finest UH values turn back (no observed order, and not
+    # converged): its "limit" is only the finest value, which the finest run meets by construction,
+    # so no algorithm can be said to reach the tolerance from these runs
+    unreliable = [key for key, row in table.items() if _checked(key) and not _monotone(list(row["uh"].values()))]
     needed = {}
     for name in ("uh", "iterative", "adaptive", "nuh"):
         ok = [r for r in runs if r["algorithm"] == name and within(r["values"], limit, tol_um, tol_K)]
-        needed[name] = min((r["exchanges"] for r in ok), default=None)
+        needed[name] = None if unreliable else min((r["exchanges"] for r in ok), default=None)
     return {"scenario": scenario.name, "exchanges": exchanges, "tolerance_um": tol_um, "tolerance_K": tol_K,
-            "quantities": table, "exchanges_needed": needed, "runs": runs}
+            "quantities": table, "exchanges_needed": needed, "limit_unreliable": unreliable, "runs": runs}
+
+
+def _checked(key: str) -> bool:
+    """A quantity the tolerances apply to (displacements [um], sensors [degC])."""
+    return "_um" in key or key.endswith("_degC")
+
+
+def _monotone(values: list[float]) -> bool:
+    """The three finest values approach one limit: their differences keep one sign, or the last vanishes."""
+    q1, q2, q3 = values[-3:]
+    return abs(q2 - q3) < 1e-14 * max(1.0, abs(q3)) or (q1 - q2) * (q2 - q3) > 0
 
 
 def format_table(study: dict[str, Any]) -> str:
@@ -107,8 +125,13 @@ def format_table(study: dict[str, Any]) -> str:
         order = "-" if row["observed_order"] is None else f"{row['observed_order']:.2f}"
         lines.append(f"{key:<28}" + "".join(f"{row['uh'][n]:>12.5f}" for n in ex)
                      + f"{order:>8}{row['richardson']:>13.5f}{row['nuh_error']:>11.5f}")
-    lines.append("exchanges needed for %g um / %g K: " % (study["tolerance_um"], study["tolerance_K"])
-                 + ", ".join(f"{k} {v if v is not None else '>' + str(ex[-1])}" for k, v in study["exchanges_needed"].items()))
+    if study.get("limit_unreliable"):
+        lines.append("no limit: the three finest UH runs turn back for " + ", ".join(study["limit_unreliable"])
+                     + f"; the exchanges needed are unknown: refine further (more exchanges than {ex[-1]})")
+    else:
+        lines.append(f"exchanges needed for {study['tolerance_um']:g} um / {study['tolerance_K']:g} K: "
+                     + ", ".join(f"{k} {v if v is not None else '>' + str(ex[-1])}"
+                                 for k, v in study["exchanges_needed"].items()))
     for r in study["runs"]:
         lines.append(f"  {r['algorithm']:<10} exchanges {r['exchanges']:>5}  mechanical solves {r['mechanical_solves']:>5}  "
                      f"wall {r['wall_time_s']:.1f} s")
