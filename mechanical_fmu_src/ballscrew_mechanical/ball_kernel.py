@@ -208,8 +208,9 @@ def _contact_angle(A, e_a, e_r):
 
 
 @njit(cache=True, nogil=True)
-def _tangent(A, Q, dQ, t, e_r, c, T):
-    """d(Qe)/dDelta of one ball into T (3, 3) (:func:`.balls.evaluate_balls`)."""
+def _tangent(A, force, t, e_r, c, T):
+    """d(Qe)/dDelta of one ball into T (3, 3) (:func:`.balls.evaluate_balls`); ``force`` = (Q, dQ/ddelta)."""
+    Q, dQ = force
     L = math.sqrt(A[0] ** 2 + A[1] ** 2 + A[2] ** 2)
     q = Q / L
     for a in range(3):
@@ -263,7 +264,7 @@ def evaluate_ball_contacts(frame, groove, relative_displacement, out):
         out.contact_angle_rad[i] = alpha
         for a in range(3):
             out.direction[i, a] = A[a] / L
-        _tangent(A, Q, 1.5 * Kc * math.sqrt(dpos), t, e_r, c, out.tangent[i])
+        _tangent(A, (Q, 1.5 * Kc * math.sqrt(dpos)), t, e_r, c, out.tangent[i])
 
 
 @njit(cache=True, nogil=True)
