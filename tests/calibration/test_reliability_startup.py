@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -83,7 +84,8 @@ def test_varying_logs_still_give_finite_r_squared(tmp_path):
 
 START_DELAYS_S = (0.0, 0.4, 1.0, 2.0)
 """When the Ctrl-C comes, after the command's first child process appeared (the local cluster's
-start takes 2-5 s on this machine: every delay falls inside it or at its end)."""
+start takes 1-5 s on this machine: the delays fall inside it or at its end, the last one possibly
+after a small calibration's first iterations)."""
 
 
 def _children(pid: int) -> list[psutil.Process]:
@@ -137,8 +139,14 @@ def test_ctrl_c_while_the_cluster_of_a_calibration_starts_exits_130_leaving_noth
     out = tmp_path / "out"
     proc, stdout, err, seen = _ctrl_c_during_start(["calibrate", str(path), "--out", str(out)], delay_s)
     _assert_interrupted(proc, err, seen)
-    assert not out.exists()                       # created by this run, nothing in it: removed
-    assert "iteration 2/" not in stdout
+    assert "iteration 500/500" not in stdout     # stopped by the signal, not run to its end
+    if re.search(r"^iteration \d+/500", stdout, flags=re.MULTILINE):
+        # the cluster was up and iterations done before the signal (the later delays: a small
+        # calibration's iteration takes well under a second): the checkpoint of the last one stays
+        # for --resume (calibrate's docstring), no result file
+        assert (out / "checkpoint.json").exists() and not (out / "index_table.csv").exists()
+    else:
+        assert not out.exists()                   # created by this run, nothing in it: removed
 
 
 @pytest.mark.timeout(600)
