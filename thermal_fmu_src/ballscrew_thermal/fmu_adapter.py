@@ -221,8 +221,9 @@ class ThermalAdapter(FmuModelAdapter):
                 f"most {MAX_INCREMENTS_PER_STEP * increment:.6g} s; split it into smaller steps); the step was not made")
 
     def advance(self, current_time: float, step_size: float) -> bool:
-        """One communication step: ``simulate`` along the cycle (internal-cycle mode) or ``step``
-        with the inputs held (external-input mode); False with an error message if it cannot run."""
+        """One communication step: ``advance`` (``simulate`` without its table) along the cycle
+        (internal-cycle mode) or ``step`` with the inputs held (external-input mode); False with an
+        error message if it cannot run."""
         from .model import ThermalInputs
 
         if self._model is None:
@@ -236,8 +237,8 @@ class ThermalAdapter(FmuModelAdapter):
         try:
             if self._cycle is not None:
                 curve = FrictionCurve(self._curve_speeds, self._curve_torques)
-                self._model.simulate(self._cycle, float(step_size), curve, float(v[AMBIENT_TEMPERATURE]),
-                                     record_every_s=float(step_size), cycle_time_offset_s=float(current_time))
+                self._model.advance(self._cycle, float(step_size), curve, float(v[AMBIENT_TEMPERATURE]),
+                                    cycle_time_offset_s=float(current_time))
             else:
                 self._model.step(float(step_size), ThermalInputs(
                     **{key: float(v[name]) for name, key, _, _ in THERMAL_INPUTS}))

@@ -15,7 +15,7 @@ from ballscrew_rig import ThermalParameterSet
 
 from . import outputs as out
 from .inputs import ThermalInputs, check_parameters, check_settings
-from .simulate import simulate
+from .simulate import advance, simulate
 from .solver import BandedCholesky
 from .state import ThermalState
 from .stepper import ThermalStepper
@@ -239,6 +239,13 @@ class ThermalModel:
         return simulate(self.stepper, self.state, cycle, duration_s, nut_friction_torque_Nm=nut_friction_torque_Nm,
                         ambient_temperature_K=ambient_temperature_K, record_every_s=record_every_s,
                         cycle_time_offset_s=cycle_time_offset_s)
+
+    def advance(self, cycle, duration_s: float, nut_friction_torque_Nm: float | Callable = 0.0,
+                ambient_temperature_K: float = 293.15, cycle_time_offset_s: float = 0.0) -> None:
+        """:meth:`simulate` over ``duration_s`` [s] with ``record_every_s = duration_s``, without the
+        table: the state after it is the same to the bit (a coupled step reads only the state)."""
+        advance(self.stepper, self.state, cycle, duration_s, nut_friction_torque_Nm=nut_friction_torque_Nm,
+                ambient_temperature_K=ambient_temperature_K, cycle_time_offset_s=cycle_time_offset_s)
 
     # ------------------------------------------------------------------------------------------
     # outputs

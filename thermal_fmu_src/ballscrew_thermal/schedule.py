@@ -7,6 +7,7 @@ for the pendulum profile and a piecewise-linear torque curve); held inputs (``Th
 give each increment the sources at the held speed and torque (:func:`held_sources_W`)."""
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -58,6 +59,20 @@ def cycle_sources_W(system, pieces: SpeedPieces, nut_torque_Nm, torque_breaks_ra
     return CycleHeat.of(system.rig, pieces, nut_torque_Nm, torque_breaks_rad_s).sources_W(system.params)
 
 
+def nut_power_per_factor(nut_torque_Nm: Callable) -> Callable:
+    """P(|omega|) = M_rn(|omega|) |omega| [W] (Eq. 33 at nutScrewFactor 1) of the vectorised torque
+    ``nut_torque_Nm`` [N m], checking every torque it evaluates finite and >= 0."""
+    def nut_power(w):
+        m = np.asarray(nut_torque_Nm(w), dtype=float)
+        bad = ~(np.isfinite(m) & (m >= 0))
+        if bad.any():
+            raise UserInputError(f"simulate 'nut_friction_torque_Nm' = {float(m[bad].flat[0])!r} N m at |omega| "
+                                 f"= {np.broadcast_to(w, m.shape)[bad].flat[0]:.6g} rad/s; allowed: finite torques "
+                                 ">= 0")
+        return m * w
+    return nut_power
+
+
 @dataclass(frozen=True)
 class CycleHeat:
     """The sources of :func:`cycle_sources_W` per unit factor: for each of Q_fix, Q_loose, Q_ns its
@@ -72,15 +87,7 @@ class CycleHeat:
     @classmethod
     def of(cls, rig, pieces: SpeedPieces, nut_torque_Nm, torque_breaks_rad_s) -> "CycleHeat":
         """See :func:`cycle_sources_W` (``nut_torque_Nm`` checked here)."""
-        def nut_power(w):
-            m = np.asarray(nut_torque_Nm(w), dtype=float)
-            bad = ~(np.isfinite(m) & (m >= 0))
-            if bad.any():
-                raise UserInputError(f"simulate 'nut_friction_torque_Nm' = {float(m[bad].flat[0])!r} N m at |omega| "
-                                     f"= {np.broadcast_to(w, m.shape)[bad].flat[0]:.6g} rad/s; allowed: finite torques "
-                                     ">= 0")
-            return m * w                                                   # Eq. 33 without nutScrewFactor
-
+        nut_power = nut_power_per_factor(nut_torque_Nm)
         loose_breaks = geometric_breakpoints(loose_bearing_branch_speed_rad_s(rig), pieces.max_speed_rad_s)
         sources = ((lambda w: fixed_bearing_heat_per_factor_W(rig, w), ()),
                    (lambda w: loose_bearing_heat_per_factor_W(rig, w), loose_breaks),

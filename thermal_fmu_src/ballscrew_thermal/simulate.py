@@ -8,7 +8,7 @@ from collections.abc import Callable
 import numpy as np
 import pandas as pd
 
-from ballscrew_rig import UserInputError
+from ballscrew_rig import PendulumCycle, UserInputError
 from ballscrew_rig.friction_curve import FrictionCurve
 
 from .cycle_plan import cycle_plan
@@ -17,6 +17,7 @@ from .outputs import SENSOR_NAMES, balance_rel, outputs, stored_energy_J
 from .schedule import Schedule, build_schedule
 from .state import ThermalState
 from .stepper import RunBuffers, ThermalStepper
+from .window_plans import window_plan
 
 
 def nut_torque_function(nut_friction_torque_Nm) -> tuple[Callable, np.ndarray]:
@@ -49,21 +50,13 @@ def simulate(stepper: ThermalStepper, state: ThermalState, cycle, duration_s: fl
     |omega| with the sign of omega at the midpoint, the nut position at the midpoint and the
     torque Q_ns / (nutScrewFactor mean|omega|) (0 in a whole-increment dwell).
     """
-    system = stepper.system
-    _check_positive("duration_s", duration_s)
     _check_positive("record_every_s", record_every_s)
-    torque_at, breaks = nut_torque_function(nut_friction_torque_Nm)
-    plan = cycle_plan(system, cycle, duration_s, cycle_time_offset_s, nut_friction_torque_Nm, torque_at, breaks)
-    h, dts = system.time_increment_s, plan.dts
-    n_inc = dts.size
-    n_rec = max(1, int(round(record_every_s / h)))
-    sources = plan.heat.sources_W(system.params)
-    w = np.abs(plan.mean_speed)
-    torque = np.divide(sources[:, 2], system.params.nut_screw_factor * w, out=np.zeros(n_inc), where=w > 0)
-    ThermalInputs(0.0, float(plan.position[0]), 0.0, float(ambient_temperature_K))  # validates the ambient
+    system = stepper.system
+    sched, dts = _schedule(system, cycle, duration_s, nut_friction_torque_Nm, ambient_temperature_K,
+                           cycle_time_offset_s)
     amb = float(ambient_temperature_K)
-    sched = build_schedule(system, plan.speed, plan.position, torque, sources, dts, path=plan.path,
-                           speed_samples=plan.speed_samples, speed_factors=plan.speed_factors)
+    n_inc = dts.size
+    n_rec = max(1, int(round(record_every_s / system.time_increment_s)))
     first = {"time_s": state.time_s}
     first.update(outputs(system, state))
     # records after every n_rec increments and after the last: the compiled loop stores the
@@ -79,6 +72,43 @@ def simulate(stepper: ThermalStepper, state: ThermalState, cycle, duration_s: fl
     table = _record_table(stepper, state, sched, buffers, first=first, ends=ends, dts=dts, time0=time0, amb=amb)
     state.time_s = time_end
     return pd.DataFrame(table, columns=list(first))
+
+
+def advance(stepper: ThermalStepper, state: ThermalState, cycle, duration_s: float, *,
+            nut_friction_torque_Nm: float | Callable = 0.0, ambient_temperature_K: float = 293.15,
+            cycle_time_offset_s: float = 0.0) -> None:
+    """:func:`simulate` with one record at the end, without making the records: ``state`` advanced
+    through the same increments to the same bits (the energy accounts in one sum, as the one record
+    of ``simulate`` does), for a caller that reads the state afterwards (a coupled step)."""
+    sched, dts = _schedule(stepper.system, cycle, duration_s, nut_friction_torque_Nm, ambient_temperature_K,
+                           cycle_time_offset_s)
+    n_inc = dts.size
+    buffers = RunBuffers(np.empty((n_inc, 2)), np.full(n_inc, -1, dtype=np.int64),
+                         np.empty((0, state.temperatures_K.size)))
+    stepper.run(state, sched, float(ambient_temperature_K), 0, n_inc, buffers)
+    stepper.account(state, sched, buffers.losses, 0, n_inc)
+
+
+def _schedule(system, cycle, duration_s: float, nut_friction_torque_Nm, ambient_temperature_K: float,
+              cycle_time_offset_s: float) -> tuple[Schedule, np.ndarray]:
+    """The schedule of a run of ``cycle`` and its increments' lengths [s] (inputs checked). A short
+    window of a :class:`~ballscrew_rig.PendulumCycle` comes from a horizon of the cycle
+    (:mod:`.window_plans`), any other from :func:`.cycle_plan.cycle_plan`."""
+    _check_positive("duration_s", duration_s)
+    torque_at, breaks = nut_torque_function(nut_friction_torque_Nm)
+    plan = None
+    if type(cycle) is PendulumCycle:
+        plan = window_plan(system, cycle, duration_s, cycle_time_offset_s, torque_at, breaks)
+    if plan is None:
+        plan = cycle_plan(system, cycle, duration_s, cycle_time_offset_s, nut_friction_torque_Nm, torque_at, breaks)
+    n_inc = plan.dts.size
+    sources = plan.heat.sources_W(system.params)
+    w = np.abs(plan.mean_speed)
+    torque = np.divide(sources[:, 2], system.params.nut_screw_factor * w, out=np.zeros(n_inc), where=w > 0)
+    ThermalInputs(0.0, float(plan.position[0]), 0.0, float(ambient_temperature_K))  # validates the ambient
+    sched = build_schedule(system, plan.speed, plan.position, torque, sources, plan.dts, path=plan.path,
+                           speed_samples=plan.speed_samples, speed_factors=plan.speed_factors)
+    return sched, plan.dts
 
 
 def _check_positive(key: str, value: float) -> None:

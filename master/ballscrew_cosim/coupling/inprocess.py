@@ -16,8 +16,9 @@ from .protocol import COUPLING_COMPONENTS, MechanicalResult
 
 class InProcessThermal:
     """:class:`~ballscrew_cosim.coupling.protocol.ThermalSide` over a ``ballscrew_thermal.ThermalModel``:
-    each :meth:`step` is one ``ThermalModel.simulate`` along ``cycle`` from the cycle time of the
-    step (the discretisation of the calibration and of the thermal FMU's internal cycle)."""
+    each :meth:`step` is one ``ThermalModel.advance`` (``simulate`` without its table) along
+    ``cycle`` from the cycle time of the step (the discretisation of the calibration and of the
+    thermal FMU's internal cycle)."""
 
     def __init__(self, model: Any, cycle: PendulumCycle) -> None:
         self._model = model
@@ -40,9 +41,8 @@ class InProcessThermal:
         self._ambient_K = float(ambient_temperature_K)
 
     def step(self, time_s: float, step_s: float) -> None:
-        self._model.simulate(self._cycle, step_s, nut_friction_torque_Nm=self._curve,
-                             ambient_temperature_K=self._ambient_K, record_every_s=step_s,
-                             cycle_time_offset_s=time_s)
+        self._model.advance(self._cycle, step_s, nut_friction_torque_Nm=self._curve,
+                            ambient_temperature_K=self._ambient_K, cycle_time_offset_s=time_s)
 
     def outputs(self) -> dict[str, float]:
         return {k: float(v) for k, v in self._model.outputs().items()}
