@@ -50,20 +50,6 @@ class Configuration:
     ball_elements: tuple[np.ndarray, np.ndarray] | None = None
     """(n,) element of the spindle under each ball's screw centre and of its nut under its nut
     centre (:func:`.thermal_loads.set_radial_expansion`; a function of the configuration only)."""
-    _fortran: dict = field(default_factory=dict, repr=False)
-
-    def fortran_stiffness(self, stiffness: np.ndarray) -> np.ndarray:
-        """``S`` or ``S_spacer`` in Fortran order, copied once per configuration (read only): a
-        tangent assembled from it is in LAPACK's order, so its Cholesky factorisation needs no
-        transposed copy (0.15 of the 0.4 ms of ``scipy.linalg.cho_factor`` for the 256 x 256 tangent
-        of the WZL rig). Any other matrix: a Fortran-ordered copy each call."""
-        for name in ("S", "S_spacer"):
-            if stiffness is getattr(self, name):
-                if name not in self._fortran:
-                    self._fortran[name] = np.asfortranarray(stiffness)
-                    self._fortran[name].flags.writeable = False
-                return self._fortran[name]
-        return np.asfortranarray(stiffness)
 
 
 def ring_compliance_m_N(nut, thread, youngs_modulus_Pa: float, poisson_ratio: float) -> float:

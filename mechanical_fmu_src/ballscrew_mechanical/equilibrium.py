@@ -11,7 +11,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg as sla
-from scipy.linalg.lapack import dpotrs as _potrs
 
 from . import ball_kernel
 from .balls import evaluate_balls
@@ -58,7 +57,6 @@ class TangentFactor:
             J = T.T @ J @ T
         self._cho = None
         try:
-            # J Fortran-ordered (ball_tangent's): LAPACK's dpotrf on a plain copy, not a transposed one
             self._cho = sla.cho_factor(J, check_finite=False)
         except (np.linalg.LinAlgError, ValueError):
             self._J = J + np.eye(len(J)) * 1e-9 * np.max(np.abs(np.diag(J)))
@@ -66,9 +64,7 @@ class TangentFactor:
     def step(self, rq: np.ndarray) -> np.ndarray:
         """The displacement step du for the (reduced) residual ``rq``."""
         if self._cho is not None:
-            dq, info = _potrs(self._cho[0], rq, lower=self._cho[1])   # cho_solve's dpotrs, unchecked
-            if info != 0:
-                raise ValueError(f"dpotrs: illegal value in argument {-info}")
+            dq = sla.cho_solve(self._cho, rq, check_finite=False)
         else:
             dq = np.linalg.lstsq(self._J, rq, rcond=None)[0]
         return dq if self.T is None else self.T @ dq
@@ -90,9 +86,9 @@ def ball_forces(cfg, u: np.ndarray, tangent: bool):
 
 def ball_tangent(cfg, st, stiffness: np.ndarray | None = None) -> np.ndarray:
     """Sum over balls of coef^T (dQe/dDelta) coef on the R x R retained DOFs, added to a copy of
-    ``stiffness`` (R x R) when given; Fortran-ordered (LAPACK's order, :class:`TangentFactor`)."""
+    ``stiffness`` (R x R) when given."""
     nR = len(cfg.R)
-    J = np.zeros((nR, nR), order="F") if stiffness is None else np.array(cfg.fortran_stiffness(stiffness), order="F")
+    J = np.zeros((nR, nR)) if stiffness is None else np.array(stiffness, dtype=float, order="C")
     ball_kernel.add_ball_tangent(J, cfg.coef, cfg.idx, st.tangent)
     return J
 
