@@ -304,3 +304,30 @@ def add_ball_tangent(J, coef, idx, tangent):
             row, c0, c1, c2 = idx[b, p], coef[b, 0, p], coef[b, 1, p], coef[b, 2, p]
             for q in range(m):
                 J[row, idx[b, q]] += c0 * CT[0, q] + c1 * CT[1, q] + c2 * CT[2, q]
+
+
+
+@njit(cache=True, nogil=True)
+def add_ball_tangent_band(band, border, layout, coef, positions, tangent):
+    """:func:`add_ball_tangent` into a bordered band matrix (:class:`.banded_tangent.BandLayout`,
+    ``layout`` = (half-bandwidth kd, interior n_a)), in place: the entry (i, j) of ball b's
+    coef[b]^T tangent[b] coef[b] at positions i = positions[b, p], j = positions[b, q] goes to
+    band[kd + i - j, j] for i <= j < n_a (the interior's upper band) and to border[i, j - n_a]
+    for j >= n_a (the border's columns); the interior's lower triangle and the border's rows are
+    the same by symmetry and not stored."""
+    kd, na = layout
+    m = coef.shape[2]
+    CT = np.empty((3, m))
+    for b in range(coef.shape[0]):
+        for i in range(3):
+            for q in range(m):
+                CT[i, q] = tangent[b, i, 0] * coef[b, 0, q] + tangent[b, i, 1] * coef[b, 1, q] \
+                    + tangent[b, i, 2] * coef[b, 2, q]
+        for p in range(m):
+            row, c0, c1, c2 = positions[b, p], coef[b, 0, p], coef[b, 1, p], coef[b, 2, p]
+            for q in range(m):
+                col = positions[b, q]
+                if col >= na:
+                    border[row, col - na] += c0 * CT[0, q] + c1 * CT[1, q] + c2 * CT[2, q]
+                elif row <= col:
+                    band[kd + row - col, col] += c0 * CT[0, q] + c1 * CT[1, q] + c2 * CT[2, q]

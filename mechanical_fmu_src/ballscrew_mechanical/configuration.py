@@ -31,7 +31,7 @@ class Configuration:
     C: np.ndarray
     S: np.ndarray              # condensed stiffness without the axial spacer spring (dense)
     S_spacer: np.ndarray       # with it
-    X: np.ndarray              # K_CC^-1 K_CR (dense, len(C) x len(R))
+    X: object                  # K_CC^-1 K_CR (assembly.CondensedCoupling)
     lu_CC: object
     coef: np.ndarray           # (n, 3, 24) relative groove displacement operator (contiguous)
     idx: np.ndarray            # (n, 24) indices into R (int64, contiguous)
@@ -50,6 +50,9 @@ class Configuration:
     ball_elements: tuple[np.ndarray, np.ndarray] | None = None
     """(n,) element of the spindle under each ball's screw centre and of its nut under its nut
     centre (:func:`.thermal_loads.set_radial_expansion`; a function of the configuration only)."""
+    band_layout: object | None = None
+    """The band order of the retained DOFs (:func:`.banded_tangent.band_layout`; a function of the
+    configuration only)."""
 
 
 def ring_compliance_m_N(nut, thread, youngs_modulus_Pa: float, poisson_ratio: float) -> float:

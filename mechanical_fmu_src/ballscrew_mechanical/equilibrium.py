@@ -14,19 +14,17 @@ import scipy.linalg as sla
 
 from . import ball_kernel
 from .balls import evaluate_balls
+from .banded_tangent import BandedFactor, band_layout
 
 POLISH_STEPS = 3
-"""Accepted steps after the force criterion at most (:func:`solve_equilibrium`): with the last
-step's factor kept, each cuts the residual 1e2..1e4-fold, so three reach the round-off floor from the
-force tolerance."""
+"""Accepted steps after the force criterion at most (:func:`solve_equilibrium`): Newton converges
+quadratically there, so one or two reach the round-off floor from the force tolerance."""
 POLISH_FLOOR_N = 1e-9
 """Largest residual [N] below which polishing stops: the round-off floor of the residual is a few
 1e-10 N (forces of 1e3..1e5 N), and 1e-9 N through the softest retained path (the spindle's twist,
 ~5e-8 m/N as thread displacement) is 5e-17 m, 1e-10 of the displacements reported."""
 CONTRACTION = 0.1
 """Residual-norm ratio a polishing step must reach."""
-REUSE_CONTRACTION = 1e-3
-"""Residual-norm ratio of a step after which its tangent factor is kept for the next step."""
 
 
 class ConvergenceError(RuntimeError):
@@ -109,32 +107,46 @@ class LoadStep:
         r = self.f_const - self.K @ u - fb
         return (r if self.cfg.T is None else self.cfg.T.T @ r), st
 
-    def factor(self, st) -> TangentFactor:
+    def factor(self, st) -> TangentFactor | BandedFactor:
+        """The factor of the tangent at ball state ``st``: band Cholesky in the configuration's band
+        order (:mod:`.banded_tangent`), the dense :class:`TangentFactor` for a rigid-body map or a
+        tangent that is not positive definite."""
         self.counts.factorisations += 1
-        return TangentFactor(ball_tangent(self.cfg, st, self.K), self.cfg.T)
+        cfg = self.cfg
+        if cfg.T is None:
+            layout = band_layout(cfg)
+            band, border = layout.stiffness_parts(self.K)
+            ball_kernel.add_ball_tangent_band(band, border, (layout.half_bandwidth, layout.interior), cfg.coef,
+                                              layout.ball_positions, st.tangent)
+            try:
+                return BandedFactor(band, border, layout)
+            except np.linalg.LinAlgError:
+                pass
+        return TangentFactor(ball_tangent(cfg, st, self.K), cfg.T)
 
 
 def solve_equilibrium(problem: LoadStep, u0: np.ndarray, label: str, *, tolerance_N: float, max_iterations: int,
-                      factor: TangentFactor | None = None, polish: bool = True):
+                      factor: TangentFactor | BandedFactor | None = None, polish: bool = True):
     """Newton iteration of one load step from ``u0``, optionally with the factor of the previous
     load step; ``polish`` False for an intermediate load step (only a start vector for the next
     one, which is polished: its result does not depend on where it started).
 
     - Newton-Raphson with a backtracking line search on the residual norm until the force
-      criterion ``tolerance_N`` (largest residual component);
-    - the Cholesky factor of the tangent is kept for the next step (modified Newton) only after a
-      step that cut the residual norm by ``REUSE_CONTRACTION`` (a thousandfold): the iteration is
-      then deep in Newton's quadratic range, where the old factor converges as fast as a new one
-      (Dennis & Schnabel, Numerical Methods for Unconstrained Optimization, §5.4 and §6.1). After a
-      slower step the tangent is factorised again before the force criterion is reached;
+      criterion ``tolerance_N`` (largest residual component), the tangent factorised at every
+      iterate but the first of a load step that has the previous load step's factor (taken at its
+      converged state, this step's start). Full Newton rather than modified Newton (a factor kept
+      over several steps, Dennis & Schnabel, Numerical Methods for Unconstrained Optimization, §6.1):
+      a factorisation (tangent assembly and band Cholesky of the condensed tangent,
+      :mod:`.banded_tangent`, 0.25 ms for the WZL rig) costs less than a residual evaluation (the
+      compiled ball contacts, 0.36 ms), and a factor kept from the start of an exchange's solve
+      gains only 1e-2..1e-3 per step where a fresh one gains 1e-6;
     - past the force criterion, up to ``POLISH_STEPS`` more steps while each cuts the residual norm
       tenfold, until the largest residual is below ``POLISH_FLOOR_N``: converged to round-off, so a
-      solve after other solves and one on a fresh model agree (to about 1e-12 relative). The
-      polish starts with the last step's factor, however much that step gained, and factorises
-      again only when a step with it fails to cut the residual tenfold: a residual evaluation (the
-      compiled ball contacts, 0.4 ms for the 168 balls of the WZL rig) costs less than a new
-      factor (tangent assembly and Cholesky of the 256 x 256 condensed tangent, 0.7 ms), so a
-      modified-Newton step is the cheaper one there.
+      solve after other solves and one on a fresh model agree (to about 1e-12 relative). The polish
+      starts with the last step's factor, made one small step before (it gains as much as a fresh
+      one: the tangent leaves out the change of the Hertz constant with the contact angle, which
+      limits every step to about 1e-6), and factorises again only when a step with it fails to cut
+      the residual tenfold.
 
     The factor is passed from one load step to the next within a solve, never kept between
     solves: a solve is a function of the model's warm-start state, so a restored state reproduces
@@ -160,7 +172,7 @@ def solve_equilibrium(problem: LoadStep, u0: np.ndarray, label: str, *, toleranc
             factor = problem.factor(st)
         u, st, rq = _line_search(problem, u, factor.step(rq), norm0)
         problem.counts.iterations += 1
-        keep = np.linalg.norm(rq) <= REUSE_CONTRACTION * norm0
+        keep = False
     raise ConvergenceError(
         f"mechanical model: {label} did not converge: {max_iterations} Newton iterations, "
         f"residual {res:.4g} N > force tolerance {tolerance_N:g} N "
@@ -181,7 +193,8 @@ def _line_search(problem: LoadStep, u, du, norm0):
 def _polish(problem: LoadStep, u, st, rq, factor):
     """Steps past the force criterion (:func:`solve_equilibrium`): each must cut the residual norm
     tenfold or end below ``POLISH_FLOOR_N``; a kept factor (``factor`` not None) that does neither is
-    replaced by one at the current iterate and the step retried. Returns u, ball state, residual and the last factor."""
+    replaced by one at the current iterate and the step retried, a fresh one that does neither ends
+    the polish (round-off). Returns u, ball state, residual and the last factor."""
     accepted = 0
     fresh = False
     while accepted < POLISH_STEPS and float(np.max(np.abs(rq))) > POLISH_FLOOR_N:
@@ -204,7 +217,7 @@ def _polish(problem: LoadStep, u, st, rq, factor):
 
 
 def newton(cfg, K: np.ndarray, f_const: np.ndarray, u0: np.ndarray, label: str, *, options, counts: SolverCounts,
-           max_iterations: int | None = None, factor: TangentFactor | None = None, polish: bool = True):
+           max_iterations: int | None = None, factor: TangentFactor | BandedFactor | None = None, polish: bool = True):
     """:func:`solve_equilibrium` of one load step with the tolerance and iteration limit of the
     :class:`.options.MechanicalOptions` ``options`` (``max_iterations`` overrides the latter)."""
     return solve_equilibrium(LoadStep(cfg, K, f_const, counts), u0, label, tolerance_N=options.force_tolerance_N,
