@@ -32,13 +32,34 @@ class Structure:
 
 
 @dataclass
+class CondensedCoupling:
+    """X = K_CC^-1 K_CR (len(C) x len(R)) by its non-zero columns: only the retained DOFs next to
+    condensed ones (the ends of the retained spindle range, 12 of the WZL rig's 256) couple with the
+    condensed DOFs, so the products with X take 1/20 of the dense ones."""
+
+    columns: np.ndarray        # (k,) the retained DOFs with a non-zero column
+    values: np.ndarray         # (len(C), k) those columns of X
+    n_retained: int
+
+    def times(self, u_R: np.ndarray) -> np.ndarray:
+        """X u_R (len(C),)."""
+        return self.values @ u_R[self.columns]
+
+    def transpose_times(self, f_C: np.ndarray) -> np.ndarray:
+        """X^T f_C (len(R),)."""
+        out = np.zeros(self.n_retained)
+        out[self.columns] = self.values.T @ f_C
+        return out
+
+
+@dataclass
 class Condensation:
     """The structure condensed onto the retained DOFs ``R`` (the condensed ones ``C``)."""
 
     R: np.ndarray
     C: np.ndarray
     S: np.ndarray              # condensed stiffness K_RR - K_RC K_CC^-1 K_CR (dense)
-    X: np.ndarray              # K_CC^-1 K_CR (dense, len(C) x len(R))
+    X: CondensedCoupling       # K_CC^-1 K_CR
     lu_CC: object
 
 
@@ -142,7 +163,7 @@ def condense(structure: Structure, spindle_nodes: tuple[int, int]) -> Condensati
         X[:, nz] = lu.solve(K_CR[:, nz].toarray())
     S = K[R][:, R].toarray() - K_CR.T @ X
     S = 0.5 * (S + S.T)
-    return Condensation(R, C, S, X, lu)
+    return Condensation(R, C, S, CondensedCoupling(nz, np.ascontiguousarray(X[:, nz]), len(R)), lu)
 
 
 def spindle_field(structure: Structure, cfg, u_R: np.ndarray, f_global: np.ndarray) -> np.ndarray:
@@ -152,7 +173,7 @@ def spindle_field(structure: Structure, cfg, u_R: np.ndarray, f_global: np.ndarr
     """
     full = np.zeros(structure.n_dofs)
     full[cfg.R] = u_R
-    full[cfg.C] = cfg.lu_CC.solve(f_global[cfg.C]) - cfg.X @ u_R
+    full[cfg.C] = cfg.lu_CC.solve(f_global[cfg.C]) - cfg.X.times(u_R)
     return full[: structure.spindle.n_dofs].reshape(-1, DOF_PER_NODE)
 
 

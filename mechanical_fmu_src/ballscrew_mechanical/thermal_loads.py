@@ -108,7 +108,7 @@ def thermal_load(model, cfg, element_T: dict):
     f = np.zeros(n)
     for name, b in model.bodies.items():
         f += beams.thermal_load_vector(b, element_T[name], model.E, model.alpha_T, n, model.assembly_temperature_K)
-    fR = f[cfg.R] - cfg.X.T @ f[cfg.C]
+    fR = f[cfg.R] - cfg.X.transpose_times(f[cfg.C])
     T_sp = 0.5 * (element_T["nut"][-1] + element_T["counternut"][0])
     elong = model.alpha_T * (T_sp - model.assembly_temperature_K) * model.rig.preload.spacer_length_m
     return fR, f, elong
