@@ -142,10 +142,11 @@ def ellipticity(curvature_difference, k_start):
 
 
 @njit(cache=True, nogil=True)
-def hertz_stiffness(groove, sum_rho, k, K, E):
-    """K_c with Q = K_c delta^1.5 [N/m^1.5] of one contact: :attr:`.hertz.ContactGeometry.stiffness_N_m1_5`."""
+def approach_per_force_2_3(groove, sum_rho, k, K, E):
+    """delta / Q^(2/3) [m/N^(2/3)] of one contact: :func:`.hertz.approach_per_force_2_3` (its
+    Hertz constant K_c = this^-1.5, :attr:`.hertz.ContactGeometry.stiffness_N_m1_5`)."""
     delta_star = (2 * K / np.pi) * (np.pi / (2 * k ** 2 * E)) ** (1 / 3)
-    return (delta_star * (1.5 * groove[ETA] / sum_rho) ** (2 / 3) * sum_rho / 2) ** -1.5
+    return delta_star * (1.5 * groove[ETA] / sum_rho) ** (2 / 3) * sum_rho / 2
 
 
 @njit(cache=True, nogil=True)
@@ -159,7 +160,7 @@ def _contact_pair(groove, alpha, i, k_start, geometry):
         k, K, E = ellipticity(F, k_start[c, i])
         geometry[c, 0, i], geometry[c, 1, i], geometry[c, 2, i], geometry[c, 3, i] = sum_rho, k, K, E
         k_start[c, i] = k
-        total += hertz_stiffness(groove, sum_rho, k, K, E) ** (-2 / 3)
+        total += approach_per_force_2_3(groove, sum_rho, k, K, E)    # K_c^(-2/3) of the contact
     return total ** -1.5
 
 

@@ -72,11 +72,20 @@ class BallSet:
         return self.normal0.shape[0]
 
     def kernel_frame(self) -> ball_kernel.BallFrame:
-        """The per-ball arrays as :func:`.ball_kernel.evaluate_ball_contacts` reads them (float64, contiguous)."""
+        """The per-ball arrays as :func:`.ball_kernel.evaluate_ball_contacts` reads them (float64,
+        contiguous), made again only when one of the attributes they come from was replaced (the
+        equilibrium evaluates the balls several times per solve; ``centre_distance_scale`` is
+        replaced once per solve)."""
+        sources = (self.normal0, self.radial_dir, self.axial_dir, self.centre_distance_scale, self.ring_compliance_m_N)
+        cached = self.__dict__.get("_frame")
+        if cached is not None and all(a is b for a, b in zip(cached[0], sources)):
+            return cached[1]
         per_ball = lambda x: np.ascontiguousarray(np.broadcast_to(np.asarray(x, dtype=float), (self.n,)))
         vectors = lambda x: np.ascontiguousarray(x, dtype=float)
-        return ball_kernel.BallFrame(vectors(self.normal0), vectors(self.radial_dir), vectors(self.axial_dir),
-                                     per_ball(self.centre_distance_scale), per_ball(self.ring_compliance_m_N))
+        frame = ball_kernel.BallFrame(vectors(self.normal0), vectors(self.radial_dir), vectors(self.axial_dir),
+                                      per_ball(self.centre_distance_scale), per_ball(self.ring_compliance_m_N))
+        self.__dict__["_frame"] = (sources, frame)
+        return frame
 
     @property
     def centre_distance0_m(self) -> float:
@@ -159,7 +168,7 @@ def evaluate_balls(bs: BallSet, relative_displacement) -> BallState:
     ball_kernel.evaluate_ball_contacts(bs.kernel_frame(), ball_kernel.groove_constants(bs),
                                        np.ascontiguousarray(relative_displacement, dtype=float), out)
     g = out.geometry
-    bs._k_start = (*out.first_pass_k.copy(), *out.ring_pass_k.copy())
+    bs._k_start = (*out.first_pass_k, *out.ring_pass_k)     # rows of this call's own arrays (no one writes them)
     eta = bs.compliance_1_Pa
     g_s, g_n = (hertz.ContactGeometry(g[c, 0], g[c, 1], g[c, 2], g[c, 3], eta) for c in (SCREW, NUT))
     Q = out.normal_force_N

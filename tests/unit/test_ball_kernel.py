@@ -59,14 +59,17 @@ def test_ellipticity_is_hertz_ellipticity_exact(alpha, inner, start_factor):
         np.testing.assert_allclose(ball_kernel.ellipticity(float(F[0]), start), [k[0], K[0], E[0]], rtol=1e-12)
 
 
-def test_hertz_stiffness_is_contact_geometry_stiffness():
+def test_hertz_approach_is_contact_geometry_stiffness():
+    """The kernel's delta / Q^(2/3) is hertz.approach_per_force_2_3 and its ^-1.5 the geometry's
+    Hertz constant K_c (1e-14 relative: the same formulas per contact)."""
     groove = ball_kernel.groove_constants(_balls())
     for alpha in (0.6, 0.785, 1.0):
         for inner, f in ((True, F_S), (False, F_N)):
             sum_rho, F = hertz.groove_curvatures(D, DM, f, np.array([alpha]), inner, HELIX)
             g = hertz.contact_geometry(sum_rho, F, ETA)
-            got = ball_kernel.hertz_stiffness(groove, sum_rho[0], g.ellipticity[0], g.K[0], g.E[0])
-            assert got == pytest.approx(g.stiffness_N_m1_5[0], rel=1e-14)
+            got = ball_kernel.approach_per_force_2_3(groove, sum_rho[0], g.ellipticity[0], g.K[0], g.E[0])
+            assert got == pytest.approx(hertz.approach_per_force_2_3(g)[0], rel=1e-14)
+            assert got ** -1.5 == pytest.approx(g.stiffness_N_m1_5[0], rel=1e-14)
 
 
 @pytest.mark.parametrize("x0", [-1.0, 50.0])
