@@ -17,12 +17,13 @@ from .balls import evaluate_balls
 from .banded_tangent import BandedFactor, band_layout
 
 POLISH_STEPS = 3
-"""Accepted steps after the force criterion at most (:func:`solve_equilibrium`): Newton converges
-quadratically there, so one or two reach the round-off floor from the force tolerance."""
-POLISH_FLOOR_N = 1e-9
+"""Accepted steps after the force criterion at most (:func:`solve_equilibrium`): each gains about
+1e-6 there, so one or two reach the round-off floor from the force tolerance."""
+POLISH_FLOOR_N = 3e-9
 """Largest residual [N] below which polishing stops: the round-off floor of the residual is a few
-1e-10 N (forces of 1e3..1e5 N), and 1e-9 N through the softest retained path (the spindle's twist,
-~5e-8 m/N as thread displacement) is 5e-17 m, 1e-10 of the displacements reported."""
+1e-10 N cold and up to 2e-9 N warm (forces of 1e3..1e5 N; an exchange solve of the WZL rig after
+25 min at 500 rpm), and 3e-9 N through the softest retained path (the spindle's twist, ~5e-8 m/N
+as thread displacement) is 1.5e-16 m, 1e-10 of the displacements reported."""
 CONTRACTION = 0.1
 """Residual-norm ratio a polishing step must reach."""
 
@@ -142,11 +143,11 @@ def solve_equilibrium(problem: LoadStep, u0: np.ndarray, label: str, *, toleranc
       gains only 1e-2..1e-3 per step where a fresh one gains 1e-6;
     - past the force criterion, up to ``POLISH_STEPS`` more steps while each cuts the residual norm
       tenfold, until the largest residual is below ``POLISH_FLOOR_N``: converged to round-off, so a
-      solve after other solves and one on a fresh model agree (to about 1e-12 relative). The polish
-      starts with the last step's factor, made one small step before (it gains as much as a fresh
-      one: the tangent leaves out the change of the Hertz constant with the contact angle, which
-      limits every step to about 1e-6), and factorises again only when a step with it fails to cut
-      the residual tenfold.
+      solve after other solves and one on a fresh model agree (to about 1e-12 relative). Each
+      polish step factorises at its iterate too: from the force tolerance a fresh factor reaches the
+      floor in one step (the tangent leaves out the change of the Hertz constant with the contact
+      angle, which limits a step to about 1e-6), a factor kept from the solve's first step gains
+      only 1e-2..1e-3 per step.
 
     The factor is passed from one load step to the next within a solve, never kept between
     solves: a solve is a function of the model's warm-start state, so a restored state reproduces
@@ -191,15 +192,12 @@ def _line_search(problem: LoadStep, u, du, norm0):
 
 
 def _polish(problem: LoadStep, u, st, rq, factor):
-    """Steps past the force criterion (:func:`solve_equilibrium`): each must cut the residual norm
-    tenfold or end below ``POLISH_FLOOR_N``; a kept factor (``factor`` not None) that does neither is
-    replaced by one at the current iterate and the step retried, a fresh one that does neither ends
-    the polish (round-off). Returns u, ball state, residual and the last factor."""
+    """Newton steps past the force criterion (:func:`solve_equilibrium`), each with the factor at its
+    iterate: each must cut the residual norm tenfold or end below ``POLISH_FLOOR_N``, else the
+    polish stops (round-off). Returns u, ball state, residual and the last factor."""
     accepted = 0
-    fresh = False
     while accepted < POLISH_STEPS and float(np.max(np.abs(rq))) > POLISH_FLOOR_N:
-        if factor is None:
-            factor, fresh = problem.factor(st), True
+        factor = problem.factor(st)
         u_new = u + factor.step(rq)
         rq_new, st_new = problem.residual(u_new)
         norm, norm_new = np.linalg.norm(rq), np.linalg.norm(rq_new)
@@ -208,11 +206,8 @@ def _polish(problem: LoadStep, u, st, rq, factor):
             u, st, rq = u_new, st_new, rq_new
             accepted += 1
             problem.counts.polish_steps += 1
-            fresh = False
-        elif fresh:
-            break   # a new factor's Newton step no longer gains: round-off
         else:
-            factor = None
+            break   # a Newton step no longer gains: round-off
     return u, st, rq, factor
 
 
