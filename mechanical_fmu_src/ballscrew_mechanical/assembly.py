@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse.linalg as spla
+from scipy.linalg.lapack import dpbtrf, dpbtrs
 
 from . import beams
 from .beams import DOF_PER_NODE, RX, RY, RZ, UX, UY, UZ, BeamBody, Section
@@ -52,6 +53,39 @@ class CondensedCoupling:
         return out
 
 
+class CondensedFactor:
+    """Factor of K_CC with ``solve(b)`` (1-D or 2-D b): the band Cholesky (``dpbtrf``) when K_CC is
+    a band of half-bandwidth at most :data:`BAND_LIMIT` in its natural order (the condensed DOFs
+    are the spindle's nodes outside the retained range, two beam chains: half-bandwidth 11 for the
+    WZL rig, a solve 48 us against 115 us of SuperLU), else SuperLU's sparse LU."""
+
+    BAND_LIMIT = 32
+
+    def __init__(self, K_CC) -> None:
+        coo = K_CC.tocoo()
+        kd = int(np.max(np.abs(coo.row - coo.col), initial=0))
+        self._band = self._lu = None
+        if kd <= self.BAND_LIMIT:
+            csr = K_CC.tocsr()
+            ab = np.zeros((kd + 1, K_CC.shape[0]), order="F")
+            for d in range(kd + 1):
+                ab[kd - d, d:] = csr.diagonal(d)
+            factor, info = dpbtrf(ab, lower=0, overwrite_ab=1)
+            if info == 0:
+                self._band = factor
+        if self._band is None:
+            self._lu = spla.splu(K_CC.tocsc())
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        """K_CC^-1 b."""
+        if self._lu is not None:
+            return self._lu.solve(b)
+        x, info = dpbtrs(self._band, b, lower=0)
+        if info != 0:
+            raise ValueError(f"dpbtrs: illegal value in argument {-info}")
+        return x
+
+
 @dataclass
 class Condensation:
     """The structure condensed onto the retained DOFs ``R`` (the condensed ones ``C``)."""
@@ -60,7 +94,7 @@ class Condensation:
     C: np.ndarray
     S: np.ndarray              # condensed stiffness K_RR - K_RC K_CC^-1 K_CR (dense)
     X: CondensedCoupling       # K_CC^-1 K_CR
-    lu_CC: object
+    lu_CC: CondensedFactor
 
 
 def _spindle_body(rig, element_length_m: float) -> tuple[BeamBody, tuple, float, float]:
@@ -156,7 +190,7 @@ def condense(structure: Structure, spindle_nodes: tuple[int, int]) -> Condensati
     K = structure.K_base
     K_CC = K[C][:, C].tocsc()
     K_CR = K[C][:, R].tocsc()
-    lu = spla.splu(K_CC)
+    lu = CondensedFactor(K_CC)
     nz = np.flatnonzero(np.diff(K_CR.indptr))
     X = np.zeros((len(C), len(R)))
     if len(nz):

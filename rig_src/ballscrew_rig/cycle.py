@@ -102,8 +102,49 @@ class PendulumCycle:
         u = t - k * period
         return k, u, t
 
+    # -- one time as a float: the same operations as the array expressions above, on Python floats
+    # (a coupled run asks for one time at every exchange: the NumPy calls were 0.1 ms per value)
+    def _scalar_phase(self, t: float) -> tuple[float, float]:
+        if not (math.isfinite(t) and t >= 0):
+            raise ValueError("time must be finite and >= 0")
+        k = math.floor(t / self.period_s)
+        return float(k), t - k * self.period_s
+
+    def _scalar_stroke_speed(self, tau: float) -> float:
+        a, w, tr, tc = self.acceleration_rad_s2, self.peak_speed_rad_s, self.ramp_time_s, self.cruise_time_s
+        ts = 2 * tr + tc
+        return a * tau if tau < tr else (w if tau < tr + tc else max(a * (ts - tau), 0.0))
+
+    def _scalar_stroke_angle(self, tau: float) -> float:
+        a, w, tr, tc = self.acceleration_rad_s2, self.peak_speed_rad_s, self.ramp_time_s, self.cruise_time_s
+        ts = 2 * tr + tc
+        if tau < tr:
+            return 0.5 * a * tau * tau
+        if tau < tr + tc:
+            return 0.5 * a * tr * tr + w * (tau - tr)
+        rest = max(ts - tau, 0.0)
+        return self.stroke_angle_rad - 0.5 * a * rest * rest
+
+    def _scalar_signed_angle(self, u: float) -> float:
+        ts, dw, theta = self.stroke_time_s, self.dwell_s, self.stroke_angle_rad
+        if u < ts:
+            return self._scalar_stroke_angle(min(max(u, 0.0), ts))
+        if u < ts + dw:
+            return theta
+        if u < 2 * ts + dw:
+            return theta - self._scalar_stroke_angle(min(max(u - ts - dw, 0.0), ts))
+        return 0.0
+
     def spindle_speed(self, t: float | np.ndarray) -> float | np.ndarray:
         """Signed spindle speed omega(t) [rad/s]; positive moves the nut towards larger z."""
+        if isinstance(t, (float, int)):
+            _, u = self._scalar_phase(float(t))
+            ts, dw = self.stroke_time_s, self.dwell_s
+            if u < ts:
+                return self._scalar_stroke_speed(min(max(u, 0.0), ts))
+            if u < ts + dw or u >= 2 * ts + dw:
+                return 0.0
+            return -self._scalar_stroke_speed(min(max(u - ts - dw, 0.0), ts))
         _, u, t_arr = self._phase(t)
         ts, dw = self.stroke_time_s, self.dwell_s
         fwd = self._stroke_speed(np.clip(u, 0, ts))
@@ -119,6 +160,9 @@ class PendulumCycle:
 
     def nut_position(self, t: float | np.ndarray) -> float | np.ndarray:
         """Test-nut centre z(t) = z_0 + (P / 2 pi) * integral of omega dt [m]."""
+        if isinstance(t, (float, int)):
+            _, u = self._scalar_phase(float(t))
+            return self.start_position_m + self._scalar_signed_angle(u) * self.lead_m / (2.0 * math.pi)
         _, u, _ = self._phase(t)
         out = self.start_position_m + self._signed_angle(u) * self.lead_m / (2.0 * math.pi)
         return out if np.ndim(t) else float(out)

@@ -70,3 +70,25 @@ def test_bad_parameters_are_refused(field, value):
     args[field] = value
     with pytest.raises(ValueError, match=field):
         PendulumCycle(**args)
+
+
+@pytest.mark.parametrize("dwell_s", [0.0, 0.5])
+@pytest.mark.parametrize("max_speed_rpm", [500.0, 3000.0])      # trapezoidal and triangular strokes
+def test_one_time_as_a_float_is_the_array_value_bit_for_bit(dwell_s, max_speed_rpm):
+    """spindle_speed and nut_position of a float (the scalar path) equal the array expressions at
+    the same times to the bit: 4000 random times over 30 periods, every knot and its neighbours
+    one ulp away (the branches switch there), and t = 0."""
+    c = PendulumCycle(0.5, max_speed_rpm * math.pi / 30, 3000 * math.pi / 30, dwell_s, 0.1, 0.01)
+    rng = np.random.default_rng(7)
+    knots = c.speed_knots_s(0.0, 3 * c.period_s)
+    times = np.concatenate([[0.0], rng.uniform(0, 30 * c.period_s, 4000), knots,
+                            np.nextafter(knots, 0), np.nextafter(knots, np.inf)])
+    for f in (c.spindle_speed, c.nut_position):
+        vector = f(times)
+        scalar = np.array([f(float(t)) for t in times])
+        np.testing.assert_array_equal(scalar, vector)
+        assert all(isinstance(f(float(t)), float) for t in times[:5])
+    with pytest.raises(ValueError, match="finite and >= 0"):
+        c.nut_position(-1.0)
+    with pytest.raises(ValueError, match="finite and >= 0"):
+        c.spindle_speed(float("nan"))

@@ -124,3 +124,26 @@ def test_solution_with_the_band_factor_equals_the_dense_one(rig, monkeypatch):
     assert band.preload_force_N == pytest.approx(dense.preload_force_N, rel=1e-11)
     np.testing.assert_allclose(band.balls.normal_force_N, dense.balls.normal_force_N, rtol=1e-11, atol=1e-9)
     assert abs(band.displacement_m) > 1e-7           # a loaded, warm state: the comparison means something
+
+
+def test_condensed_factor_is_the_sparse_solve(model):
+    """K_CC's band Cholesky (the WZL rig's condensed DOFs: half-bandwidth 11) solves as SuperLU
+    does, to 1e-12 relative for one and for many right-hand sides; a matrix of wide band (a random
+    symmetric positive definite one) takes SuperLU's path and solves to 1e-12 too."""
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+    from ballscrew_mechanical.assembly import CondensedFactor
+
+    cfg = model._configuration(model.default_nut_position_m)
+    K_CC = model.structure.K_base[cfg.C][:, cfg.C].tocsc()
+    assert cfg.lu_CC._band is not None
+    rng = np.random.default_rng(5)
+    for b in (rng.standard_normal(len(cfg.C)), rng.standard_normal((len(cfg.C), 3))):
+        x, ref = cfg.lu_CC.solve(b), spla.splu(K_CC).solve(b)
+        np.testing.assert_allclose(x, ref, rtol=0, atol=1e-12 * np.abs(ref).max())
+    A = rng.standard_normal((60, 60))
+    wide = sp.csc_matrix(A @ A.T + 60 * np.eye(60))
+    factor = CondensedFactor(wide)
+    assert factor._band is None
+    b = rng.standard_normal(60)
+    np.testing.assert_allclose(wide @ factor.solve(b), b, rtol=0, atol=1e-12 * np.abs(b).max())

@@ -19,11 +19,13 @@ def test_unscaled_curve_is_the_measured_table_and_the_torque_is_read_from_it(rig
 @pytest.mark.parametrize("scaling", ["steinert", "olaru"])
 def test_scaling_ratio_is_one_at_the_reference_state(rig, scaling):
     """Reference = no external load, cold preload at the initial temperature: the scaled curve is
-    the measured one there (1e-12 relative: the same contact state solved twice)."""
+    the measured one there (1e-11 relative: the same contact state solved twice, each to the
+    equilibrium's round-off floor, equilibrium.POLISH_FLOOR_N = 3e-9 N; measured up to 1.1e-12 at
+    T0 + 5 K, where the cold solve stops at 2.9e-9 N)."""
     for T0 in (rig.assembly_temperature_K, rig.assembly_temperature_K + 5.0):
         m = MechanicalModel(rig, MechanicalOptions(friction_scaling=scaling))
         r = m.solve(None, 0.0, 0.0, initial_temperature_K=T0)
-        np.testing.assert_allclose(r.nut_friction_curve_Nm, FrictionCurve.measured(rig).torques_Nm, rtol=1e-12)
+        np.testing.assert_allclose(r.nut_friction_curve_Nm, FrictionCurve.measured(rig).torques_Nm, rtol=1e-11)
 
 
 def test_steinert_scaling_follows_the_boundary_regime_load_law(rig):
