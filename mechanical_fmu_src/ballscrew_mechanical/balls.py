@@ -192,12 +192,13 @@ class ContactCharacteristics:
 def contact_characteristics(state: BallState) -> ContactCharacteristics:
     """Semi-axes and maximum pressure of both contacts of every ball."""
     Q = state.normal_force_N
-    a_s, b_s, p_s, d_s = hertz.contact_ellipse(state.geometry_screw, Q)
-    a_n, b_n, p_n, d_n = hertz.contact_ellipse(state.geometry_nut, Q)
     two = lambda x, y: np.stack([x, y], axis=1)
-    return ContactCharacteristics(
-        two(Q, Q), two(state.contact_angle_rad, state.contact_angle_rad), two(a_s, a_n), two(b_s, b_n),
-        two(p_s, p_n), two(state.geometry_screw.ellipticity, state.geometry_nut.ellipticity), two(d_s, d_n))
+    g_s, g_n = state.geometry_screw, state.geometry_nut
+    both = hertz.ContactGeometry(two(g_s.sum_rho_1_m, g_n.sum_rho_1_m), two(g_s.ellipticity, g_n.ellipticity),
+                                 two(g_s.K, g_n.K), two(g_s.E, g_n.E), g_s.compliance_1_Pa)
+    a, b, p, d = hertz.contact_ellipse(both, Q[:, None])     # both contacts in one call (elementwise)
+    return ContactCharacteristics(two(Q, Q), two(state.contact_angle_rad, state.contact_angle_rad), a, b, p,
+                                  both.ellipticity, d)
 
 
 def helical_ball_set(z_m, angle_rad, flank_sign, *, ball_diameter_m, pitch_diameter_m, conformity_screw,

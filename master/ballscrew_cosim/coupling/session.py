@@ -58,12 +58,13 @@ class Session:
         self.position = plan.cycle.nut_position(0.0)
 
     # -- the mechanics ---------------------------------------------------------------------------
-    def sensor_holder_temperature_K(self) -> float:
+    def sensor_holder_temperature_K(self, outputs: dict[str, float] | None = None) -> float:
         """Temperature of the displacement sensor's holder [K]: the mean of the outer support-nut
-        sensors T3 and T4 (thesis §3.2); the initial temperature without a thermal model."""
+        sensors T3 and T4 (thesis §3.2) of the thermal side's ``outputs`` (default: read now); the
+        initial temperature without a thermal model."""
         if not self.plan.check_thermal:
             return self.plan.initial_K
-        out = self.thermal.outputs()
+        out = self.thermal.outputs() if outputs is None else outputs
         return 0.5 * (out["T3"] + out["T4"])
 
     def solve(self, temps: dict[str, np.ndarray], load_N: float, position_m: float, what: str,
@@ -128,7 +129,7 @@ class Session:
         self.position = plan.cycle.nut_position(t1_s)
         self.index += 1
         state = self.solve(temps, plan.friction_load_N, self.position, f"exchange {self.index}",
-                           self.sensor_holder_temperature_K(), balls=balls)
+                           self.sensor_holder_temperature_K(out), balls=balls)
         self.curve = plan.curve(state.nut_friction_curve_Nm)
         self.recorder.exchange(t1_s, self.index, self.position, state,
                                self.curve.torque_Nm_at(plan.mechanics_speed_rad_s))
