@@ -67,6 +67,12 @@ class FakeThermalModel:
             t += h
         assert abs(t - end) < 1e-6
 
+    def advance(self, cycle, duration_s, nut_friction_torque_Nm=0.0, ambient_temperature_K=293.15,
+                cycle_time_offset_s=0.0):
+        """As ``ThermalModel.advance``: :meth:`simulate` with one record (none kept here)."""
+        self.simulate(cycle, duration_s, nut_friction_torque_Nm, ambient_temperature_K, duration_s,
+                      cycle_time_offset_s)
+
     def outputs(self):
         out = {f"T{i}": float(self._T["nut"][i % 6] + 0.01 * i) for i in range(1, 19)}
         out.update(fixed_bearing_heat_W=1.0, loose_bearing_heat_W=0.5, nut_screw_heat_W=self._q,
