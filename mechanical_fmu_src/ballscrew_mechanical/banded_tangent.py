@@ -26,9 +26,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.linalg as sla
 import scipy.sparse as sp
-from scipy.linalg.lapack import dpbtrf, dtbtrs
+from scipy.linalg.lapack import dpbtrf, dpotrf, dpotrs, dtbtrs
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 BORDER_DEGREE_FACTOR = 2.0
@@ -120,8 +119,9 @@ class BandedFactor:
         self._W = None
         if border.shape[1]:
             self._W = _band_solve(self._U, border[:na], b"T")
-            schur = border[na:] - self._W.T @ self._W
-            self._L = sla.cho_factor(schur, lower=True, check_finite=False)    # LinAlgError if not positive definite
+            self._L, info = dpotrf(border[na:] - self._W.T @ self._W, lower=1, clean=0)
+            if info != 0:
+                raise np.linalg.LinAlgError(f"Schur complement of the border: leading minor {info} not positive definite")
 
     def step(self, rq: np.ndarray) -> np.ndarray:
         """The solution du of K_T du = ``rq`` (retained DOF order)."""
@@ -131,7 +131,7 @@ class BandedFactor:
         if self._W is None:
             x = _band_solve(self._U, z, b"N")
         else:
-            y = sla.cho_solve(self._L, r[na:] - self._W.T @ z, check_finite=False)
+            y, _ = dpotrs(self._L, r[na:] - self._W.T @ z, lower=1)
             x = np.concatenate([_band_solve(self._U, z - self._W @ y, b"N"), y])
         du = np.empty_like(x)
         du[order] = x
