@@ -130,10 +130,7 @@ class InProcessMechanical:
         temps, load, speed, position, holder_K = self._inputs
         res = self._model.solve(temps, load, speed, position, initial_temperature_K=self._initial_K,
                                 sensor_holder_temperature_K=holder_K)
-        result = result_from_model(res)
-        if not balls:
-            result.balls = {}
-        return result
+        return result_from_model(res, balls)
 
     def get_state(self) -> Any:
         """The inputs and what the model keeps between solves (its warm-start vectors): the next
@@ -151,9 +148,10 @@ class InProcessMechanical:
         self._model = None
 
 
-def result_from_model(res: Any) -> MechanicalResult:
-    """Copy a model result into the master's :class:`MechanicalResult`."""
-    balls = res.balls
+def result_from_model(res: Any, balls: bool = True) -> MechanicalResult:
+    """Copy a model result into the master's :class:`MechanicalResult` (``balls`` False: without
+    the per-ball values, which an exchange does not record)."""
+    balls = res.balls if balls else {}
     if not isinstance(balls, dict):
         balls = {k: getattr(balls, k) for k in dir(balls) if not k.startswith("_")
                  and isinstance(getattr(balls, k), (np.ndarray, list, tuple))}
