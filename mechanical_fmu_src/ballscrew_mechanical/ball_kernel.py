@@ -291,16 +291,22 @@ def scatter_ball_forces(coef, idx, force_on_ball_pair, out):
 
 
 @njit(cache=True, nogil=True)
+def _tangent_times_coef(tangent, coef, b, CT):
+    """CT = tangent[b] coef[b] (3, m): ball b's tangent applied to its DOF operator."""
+    for i in range(3):
+        for q in range(coef.shape[2]):
+            CT[i, q] = tangent[b, i, 0] * coef[b, 0, q] + tangent[b, i, 1] * coef[b, 1, q] \
+                + tangent[b, i, 2] * coef[b, 2, q]
+
+
+@njit(cache=True, nogil=True)
 def add_ball_tangent(J, coef, idx, tangent):
     """J[idx[b], idx[b]] += coef[b]^T tangent[b] coef[b] for every ball, in place: the balls' part of
     the condensed tangent (R x R) [N/m]."""
     m = coef.shape[2]
     CT = np.empty((3, m))
     for b in range(coef.shape[0]):
-        for i in range(3):
-            for q in range(m):
-                CT[i, q] = tangent[b, i, 0] * coef[b, 0, q] + tangent[b, i, 1] * coef[b, 1, q] \
-                    + tangent[b, i, 2] * coef[b, 2, q]
+        _tangent_times_coef(tangent, coef, b, CT)
         for p in range(m):
             row, c0, c1, c2 = idx[b, p], coef[b, 0, p], coef[b, 1, p], coef[b, 2, p]
             for q in range(m):
@@ -320,10 +326,7 @@ def add_ball_tangent_band(band, border, layout, coef, positions, tangent):
     m = coef.shape[2]
     CT = np.empty((3, m))
     for b in range(coef.shape[0]):
-        for i in range(3):
-            for q in range(m):
-                CT[i, q] = tangent[b, i, 0] * coef[b, 0, q] + tangent[b, i, 1] * coef[b, 1, q] \
-                    + tangent[b, i, 2] * coef[b, 2, q]
+        _tangent_times_coef(tangent, coef, b, CT)
         for p in range(m):
             row, c0, c1, c2 = positions[b, p], coef[b, 0, p], coef[b, 1, p], coef[b, 2, p]
             for q in range(m):
