@@ -1,11 +1,24 @@
 """Shared fixtures: paths of the project and the default rig."""
 from __future__ import annotations
 
+import signal
 from pathlib import Path
 
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(autouse=True)
+def _signal_handlers_restored():
+    """A test that runs the CLI in this process leaves its SIGINT / SIGTERM handlers installed
+    (``interrupts.install``, as ``ballscrew`` does for its whole life): put back those from before
+    the test, so that a later test (tests/api/test_api_interrupt.py) sees the interpreter's own
+    whatever the order the tests run in."""
+    before = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    yield
+    for s, handler in before.items():
+        signal.signal(s, handler)
 
 
 @pytest.fixture(scope="session")
