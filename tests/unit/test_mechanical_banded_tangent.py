@@ -4,7 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from ballscrew_mechanical import MechanicalModel, MechanicalOptions, ball_kernel, equilibrium
+from ballscrew_mechanical import (
+    MechanicalModel,
+    MechanicalOptions,
+    ball_kernel,
+    equilibrium,
+)
 from ballscrew_mechanical.banded_tangent import BandedFactor, band_layout
 
 

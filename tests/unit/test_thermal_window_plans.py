@@ -48,7 +48,7 @@ def test_every_short_window_equals_its_own_plan(rig, increment_s):
     window_plans._HORIZONS.clear()
     start = 3.0 * increment_s
     checked = 0
-    for k, (j, n) in enumerate([(0, 1), (1, 2), (3, 5), (40, 16), (window_plans.HORIZON_INCREMENTS - 1, 1)]):
+    for k, (j, n) in enumerate([(0, 1), (1, 2), (3, 5), (40, 16), (window_plans.MAX_HORIZON_INCREMENTS - 1, 1)]):
         offset, duration = start + j * increment_s, n * increment_s
         torque_at, breaks = nut_torque_function(stribeck(rig, 1.0 + 0.1 * k))
         sliced = window_plans.window_plan(system, cycle, duration, offset, torque_at, breaks)
@@ -62,7 +62,7 @@ def test_every_short_window_equals_its_own_plan(rig, increment_s):
             else:
                 np.testing.assert_allclose(got, expected, rtol=1e-13, atol=1e-300, err_msg=name)
         checked += 1
-    assert len(window_plans._HORIZONS) == 1        # all five from the one horizon made by the first
+    assert len(window_plans._HORIZONS) == 1        # one cycle, grid and curve: one horizon at a time
     assert checked == 5
 
 
@@ -102,3 +102,28 @@ def test_advance_is_simulate_without_the_table_bit_for_bit(rig):
     for key in ("heat_in_J", "heat_out_J", *SENSOR_NAMES):
         assert row[key] == tabled.outputs()[key], key
     assert tabled.outputs()["heat_in_J"] > 0 and max(tabled.outputs()[s] for s in SENSOR_NAMES) > 293.15
+
+
+def test_horizons_grow_along_a_run_and_start_short_elsewhere(rig, monkeypatch):
+    """Sequential one-increment windows over 200 s get horizons of 32, 64, 128 increments (each
+    made where the last one ends, twice as long, up to MAX_HORIZON_INCREMENTS); a window elsewhere
+    (a jump back, as after a rollback) starts a short one again. The builds cover at most twice the
+    increments the windows use."""
+    model = ThermalModel(rig, rig.thermal_parameters.calibrated, time_increment_s=1.0)
+    system, cycle = model.stepper.system, cycle_of(rig)
+    torque_at, breaks = nut_torque_function(stribeck(rig))
+    window_plans._HORIZONS.clear()
+    built = []
+    real = window_plans.Horizon.build.__func__
+
+    def build(cls, system, cycle, start_s, breaks, increments):
+        built.append((start_s, increments))
+        return real(cls, system, cycle, start_s, breaks, increments)
+
+    monkeypatch.setattr(window_plans.Horizon, "build", classmethod(build))
+    for t in range(200):
+        assert window_plans.window_plan(system, cycle, 1.0, float(t), torque_at, breaks) is not None
+    assert built == [(0.0, 32), (32.0, 64), (96.0, 128)]
+    assert sum(n for _, n in built) <= 2 * 200
+    window_plans.window_plan(system, cycle, 1.0, 50.0, torque_at, breaks)
+    assert built[-1] == (50.0, window_plans.FIRST_HORIZON_INCREMENTS)

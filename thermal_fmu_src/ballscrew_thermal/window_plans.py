@@ -2,9 +2,11 @@
 
 A coupled run advances the thermal model one exchange at a time, at fine coupling one increment per
 call; the plan of such a window (:func:`.cycle_plan.build_plan`) is about 0.7 ms of NumPy call
-overhead, half the thermal step, for a few numbers. A :class:`Horizon` is the plan of
-:data:`HORIZON_INCREMENTS` increments from the first window on, made once; every later window on
-its increment grid is a slice of it. The one part that depends on the nut friction torque (which the
+overhead, half the thermal step, for a few numbers. A :class:`Horizon` is the plan of many
+increments from a window on; every later window on its increment grid is a slice of it. A run that
+goes on past a horizon's end gets one twice as long (from :data:`FIRST_HORIZON_INCREMENTS` up to
+:data:`MAX_HORIZON_INCREMENTS`), a window elsewhere a short one again, so the horizons cost at most
+about twice the windows they serve, also where windows jump (a rollback, a new grid). The one part that depends on the nut friction torque (which the
 master changes at every exchange) is the nut-screw power at the window's quadrature speeds: it is
 evaluated per window, on the horizon's quadrature of the torque curve's breakpoints (the curve's
 speeds, the same at every exchange).
@@ -28,8 +30,10 @@ from .cycle_heat import PieceQuadrature
 from .cycle_plan import CyclePlan, build_plan
 from .schedule import CycleHeat, nut_power_per_factor
 
-HORIZON_INCREMENTS = 1024
-"""Increments of a horizon (its build, about 5 ms, is then a few us per one-increment window)."""
+FIRST_HORIZON_INCREMENTS = 32
+"""Increments of the first horizon of a grid."""
+MAX_HORIZON_INCREMENTS = 1024
+"""Increments of the longest horizon (its build, about 5 ms, is then a few us per one-increment window)."""
 SHORT_WINDOW_INCREMENTS = 16
 """Longest window served from a horizon; a longer one is planned on its own (its overhead is shared)."""
 MAX_HORIZONS = 4
@@ -79,10 +83,22 @@ class Horizon:
     index: tuple[_QuadratureIndex, ...]
 
     @classmethod
-    def build(cls, system, cycle, start_s: float, breaks: np.ndarray) -> Horizon:
+    def build(cls, system, cycle, start_s: float, breaks: np.ndarray, increments: int) -> Horizon:
         h = float(system.time_increment_s)
-        plan = build_plan(system, cycle, HORIZON_INCREMENTS * h, start_s, _no_torque, breaks)
+        plan = build_plan(system, cycle, increments * h, start_s, _no_torque, breaks)
         return cls(float(start_s), h, plan, tuple(_QuadratureIndex.of(q) for q in plan.heat.quadratures))
+
+    @property
+    def increments(self) -> int:
+        return int(self.plan.dts.size)
+
+    def continues(self, offset_s: float) -> bool:
+        """Whether a window starting at ``offset_s`` [s] starts on this horizon's grid, within it or
+        at its end (a run going on past the horizon)."""
+        h = self.increment_s
+        j = round((offset_s - self.start_s) / h)
+        return 0 <= j <= self.increments and \
+            abs(self.start_s + j * h - offset_s) <= GRID_TOLERANCE * max(abs(offset_s), h)
 
     def position_of(self, offset_s: float, duration_s: float) -> tuple[int, int] | None:
         """(first increment, increments) of the window [offset, offset + duration] [s] if it lies on
@@ -130,6 +146,7 @@ def window_plan(system, cycle, duration_s: float, cycle_time_offset_s: float, to
         return None
     key = (id(system.rig), cycle, h, int(system.nut_path_samples), int(system.speed_samples),
            np.asarray(breaks, dtype=float).tobytes())
+    increments = FIRST_HORIZON_INCREMENTS
     with _LOCK:
         entry = _HORIZONS.get(key)
         if entry is not None and entry[0] is system.rig:
@@ -137,10 +154,12 @@ def window_plan(system, cycle, duration_s: float, cycle_time_offset_s: float, to
             where = entry[1].position_of(cycle_time_offset_s, duration_s)
             if where is not None:
                 return entry[1].window(*where, torque_at)
+            if entry[1].continues(cycle_time_offset_s):
+                increments = min(2 * entry[1].increments, MAX_HORIZON_INCREMENTS)
     if not math.isfinite(cycle_time_offset_s):
         return None
     try:
-        horizon = Horizon.build(system, cycle, cycle_time_offset_s, np.asarray(breaks, dtype=float))
+        horizon = Horizon.build(system, cycle, cycle_time_offset_s, np.asarray(breaks, dtype=float), increments)
     except UserInputError:
         return None
     with _LOCK:
