@@ -231,11 +231,16 @@ class FrontEndRules:
         """"name = value" of the first Real output value that is not finite, else ""."""
         self.adapter.refresh()
         for spec in self._real_outputs:
-            value = np.asarray(spec.getter(), dtype=float)
-            bad = np.flatnonzero(~np.isfinite(value.ravel()))
-            if bad.size:
-                name = Entry(spec, None if spec.size is None else int(bad[0])).name
-                return f"{name} = {float(value.ravel()[bad[0]])!r}"
+            value = spec.getter()
+            if spec.size is None:
+                number = value if isinstance(value, float) else float(np.asarray(value, dtype=float))
+                if not math.isfinite(number):
+                    return f"{Entry(spec, None).name} = {number!r}"
+                continue
+            finite = np.isfinite(np.asarray(value, dtype=float).ravel())
+            if not finite.all():   # the position only when there is one (every step checks all outputs)
+                first = int(np.argmin(finite))
+                return f"{Entry(spec, first).name} = {float(np.ravel(value)[first])!r}"
         return ""
 
     # -- get / set ---------------------------------------------------------------------------
