@@ -26,6 +26,12 @@ sets on a LocalCluster of 2 workers: in the tasks' threads, in the worker proces
 and in the client process (which runs the scheduler too); the workers' excess over the tasks and
 the client's share are what Dask costs on the cores the tasks need.
 
+``--fixed-costs N``: instead, the twin calibration's first N iterations on 2 workers with time stamps
+from the start of ``calibrate`` (the benchmark's ``wall_s`` starts there): problem built, cluster up,
+inputs scattered, each iteration's end, outputs written; and per worker its first task against the
+median of its later ones (wall and thread CPU: the difference is that worker's imports, compiled-code
+loading and network build).
+
 ``--profile N``: instead, the CPU milliseconds per particle (both speeds) of N random parameter sets
 in this process, split into model build, the cycle's heat integral, the stepper's compiled loop (the
 blocks and their convection refreshes), the stepper's Python around it and the rest (one JSON line).
@@ -158,6 +164,101 @@ def dask_cpu(cal, iterations: int, workers: int = 2, particles: int = 20, seed: 
             "client": round(1000 * (c1 - c0) / n, 1)}
 
 
+def _timed_task(cases, params, targets):
+    """A calibration task that also records, on its worker, when it ran and the CPU its thread used."""
+    from distributed import get_worker
+
+    from ballscrew_cosim.calibration.thermal.models import evaluate_particle
+
+    t0, c0 = time.time(), time.thread_time()
+    result = evaluate_particle(cases, params, targets)
+    worker = get_worker()
+    spans = getattr(worker, "benchmark_spans", [])
+    spans.append((t0, time.time(), time.thread_time() - c0))
+    worker.benchmark_spans = spans
+    return result
+
+
+def _worker_spans(dask_worker=None):
+    return getattr(dask_worker, "benchmark_spans", [])
+
+
+def fixed_costs(cal_path: Path, iterations: int, out: Path) -> dict:
+    """Time stamps [s from the start of ``calibrate``] of a 2-worker twin calibration of ``iterations``
+    iterations, and each worker's first task against its later ones (see the module docstring)."""
+    import contextlib
+    import statistics
+
+    import ballscrew_cosim.calibration.thermal.calibrate as calibrate_module
+    from ballscrew_cosim.calibration.thermal import executors
+    from ballscrew_cosim.calibration.thermal.config import load_calibration
+    from ballscrew_cosim.calibration.thermal.twin import TwinDisturbance, make_twin_logs, truth_values, with_logs
+
+    cal = load_calibration(cal_path, check_logs=False)
+    logs = make_twin_logs(cal, truth_values(cal), out / "logs", disturbance=TwinDisturbance(seed=1))
+    twin = with_logs(cal, logs, pso={**cal.pso.model_dump(), "iterations": iterations})
+    stamps: dict[str, float] = {}
+    seen: dict = {}
+
+    def mark(name, function):
+        def wrapper(*args, **kwargs):
+            value = function(*args, **kwargs)
+            stamps.setdefault(name, time.time())
+            return value
+        return wrapper
+
+    original_client = calibrate_module.dask_client
+
+    @contextlib.contextmanager
+    def client_stamped(*args, **kwargs):
+        stamps.setdefault("cluster_start_called", time.time())
+        with original_client(*args, **kwargs) as client:
+            stamps.setdefault("cluster_up", time.time())
+            seen["client"] = client
+            yield client
+            seen["spans"] = client.run(_worker_spans)
+
+    def on_iteration(state):
+        stamps[f"iteration_{state.iteration}"] = time.time()
+
+    calibrate_module.build_problem = mark("problem_built", calibrate_module.build_problem)
+    calibrate_module.dask_client = client_stamped
+    calibrate_module.DaskEvaluator = mark("scattered", calibrate_module.DaskEvaluator)
+    calibrate_module.write_outputs = mark("outputs_written", calibrate_module.write_outputs)
+    executors.evaluate_particle = _timed_task
+    t0 = time.time()
+    result = calibrate_module.calibrate(twin, out_dir=out, resume=False, executor="dask", workers=2,
+                                        on_iteration=on_iteration, log=lambda s: None)
+    stamps["returned"] = time.time()
+    table = {k: round(v - t0, 3) for k, v in sorted(stamps.items(), key=lambda kv: kv[1])}
+    later = [table[f"iteration_{i}"] - table[f"iteration_{i - 1}"] for i in range(3, iterations + 1)]
+    workers = {}
+    for address, spans in seen["spans"].items():
+        spans = sorted(spans)
+        rest_wall = statistics.median(b - a for a, b, _ in spans[1:])
+        rest_cpu = statistics.median(c for _, _, c in spans[1:])
+        # the worker's idle time per later iteration: from the previous iteration's end (the client's
+        # PSO update, checkpoint and submission) to its first task, and from its last task to the
+        # iteration's end (waiting for the other worker's last task, gathering)
+        starts, ends = [], []
+        for i in range(2, iterations + 1):
+            lo, hi = stamps[f"iteration_{i - 1}"], stamps[f"iteration_{i}"]
+            inside = [(a, b) for a, b, _ in spans if lo <= a < hi]
+            starts.append(min(a for a, _ in inside) - lo)
+            ends.append(hi - max(b for _, b in inside))
+        workers[address] = {"idle_before_first_task_s": round(statistics.median(starts), 3),
+                            "idle_after_last_task_s": round(statistics.median(ends), 3),
+                            "first_task_start": round(spans[0][0] - t0, 3),
+                            "first_task_wall_s": round(spans[0][1] - spans[0][0], 3),
+                            "later_task_wall_s": round(rest_wall, 3),
+                            "first_task_cpu_s": round(spans[0][2], 3), "later_task_cpu_s": round(rest_cpu, 3),
+                            "tasks": len(spans)}
+    return {"stamps_s": table, "later_iteration_s": round(statistics.median(later), 3),
+            # what ``wall_s`` (cluster closed, before the outputs) holds beyond ``iterations`` steady iterations
+            "fixed_s": round(result["wall_s"] - statistics.median(later) * iterations, 3),
+            "wall_s": round(result["wall_s"], 3), "workers": workers}
+
+
 def load_average() -> float:
     return round(os.getloadavg()[0], 2)
 
@@ -179,8 +280,15 @@ def main() -> None:
                         help="only the CPU time per particle of a task's parts, over this many parameter sets")
     parser.add_argument("--dask-cpu", type=int, metavar="ITERATIONS", default=0,
                         help="only the CPU time per particle of tasks, workers and client on 2 workers")
+    parser.add_argument("--fixed-costs", type=int, metavar="ITERATIONS", default=0,
+                        help="only the time stamps of a twin calibration of this many iterations on 2 workers")
     args = parser.parse_args()
     out = Path(args.out)
+    if args.fixed_costs:
+        load_before = load_average()
+        print(json.dumps({**fixed_costs(Path(args.file), args.fixed_costs, out / "fixed_costs"),
+                          "load_average": [load_before, load_average()]}))
+        return
     cal = load_calibration(args.file)
     load_before = load_average()
     if args.profile:
