@@ -32,9 +32,10 @@ def test_local_cluster_matches_serial_bit_for_bit(tmp_path):
 
 
 def test_one_task_per_particle_with_the_serial_costs(tmp_path):
-    """A Dask evaluation submits one task per particle (both speeds in it, not one per particle and
-    speed) and returns the serial evaluator's per-sensor MSPE bit for bit, in the same layout
-    (particles, experiments, sensors)."""
+    """A Dask evaluation sends the swarm as one graph (one ``client.map``, no per-particle
+    ``client.submit``) of one task per particle (both speeds in it, not one per particle and speed)
+    and returns the serial evaluator's per-sensor MSPE bit for bit, in the same layout (particles,
+    experiments, sensors)."""
     import numpy as np
     from ballscrew_cosim.calibration.dask_cluster import dask_client
     from ballscrew_cosim.calibration.thermal.calibrate import build_problem
@@ -49,15 +50,20 @@ def test_one_task_per_particle_with_the_serial_costs(tmp_path):
     serial = SerialEvaluator(problem.cases, problem.targets)(params)
     with dask_client(None, 2) as client:
         evaluator = DaskEvaluator(client, problem.cases, problem.targets)
-        submitted, submit = [], client.submit
+        sent, submit, map_ = [], client.submit, client.map
 
         def counting_submit(function, *args, **kwargs):
-            submitted.append(function)
+            sent.append(("submit", function, 1))
             return submit(function, *args, **kwargs)
 
-        client.submit = counting_submit
+        def counting_map(function, *iterables, **kwargs):
+            iterables = [list(it) for it in iterables]
+            sent.append(("map", function, len(iterables[0])))
+            return map_(function, *iterables, **kwargs)
+
+        client.submit, client.map = counting_submit, counting_map
         dist = evaluator(params)
-    assert submitted == [evaluate_particle] * len(params)
+    assert sent == [("map", evaluate_particle, len(params))]
     assert len(problem.cases) == 2 and dist.shape == serial.shape == (5, 2, len(problem.cases[0].sensors))
     assert np.array_equal(dist, serial)
 
