@@ -21,6 +21,21 @@ QUIET_LOGS = logging.CRITICAL + 1
 """Log level of the local cluster's loggers: above CRITICAL, i.e. none."""
 SINGLE_THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 """Worker environment: one core per worker, no hidden BLAS threads competing for it."""
+LOCAL_CLUSTER_CONFIG = {
+    # no statistical profiler in the workers (it samples the task thread's stack every 10 ms, for a
+    # dashboard this cluster does not have): an idle worker used 30 ms CPU per second with it, 18 without
+    "distributed.worker.profile.enabled": False,
+    # the event-loop watchdog of the scheduler, the nannies and the workers (it only logs a blocked
+    # loop, and this cluster logs nothing) every 1 s instead of 20 ms, the memory monitors (pause, spill,
+    # terminate: the tasks hold a few MB) every 1 s instead of 100 ms and the dashboard's system
+    # metrics every 5 s instead of 0.5 s: an idle 2-worker cluster used 9.2 % of one core with the
+    # defaults (5.0 in this process, which runs the scheduler and the nannies, 2.1 per worker) and
+    # 1.6 % so, taken from the cores the tasks run on
+    "distributed.admin.tick.interval": "1s",
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+}
+"""Dask settings of the local cluster (set while it starts; its processes read them then)."""
 CONNECT_TIMEOUT_S = 10.0
 """Bound on reaching a scheduler and getting its identity [s] (connect plus one request-reply)."""
 
@@ -182,10 +197,7 @@ def dask_client(scheduler: str | None = None, workers: int | None = None) -> Ite
     cluster = None
     with _workers_ignore_sigint():
         try:
-            # no statistical profiler in the workers (it samples the task thread's stack every 10 ms,
-            # for a dashboard this cluster does not have): an idle worker used 30 ms CPU per second
-            # with it, 18 without, taken from the cores the tasks run on
-            with _signals_held(), dask.config.set({"distributed.worker.profile.enabled": False}):
+            with _signals_held(), dask.config.set(LOCAL_CLUSTER_CONFIG):
                 cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
                                        host="127.0.0.1", env=dict(SINGLE_THREAD_ENV), silence_logs=QUIET_LOGS)
             # a signal that came during the start is raised here, with the cluster in ``cluster``
