@@ -206,7 +206,7 @@ def build_system(rig, params, time_increment_s: float, initial_temperature_K: fl
     contact_terms, ground, contact_conductance = _contact_terms(net, params)
     gap_reference, gap_terms = _gap_terms(net, t0)
     contact_matrix = _sum_of_terms(contact_terms + gap_terms, n)
-    reference = _reference_convection(net, t0)
+    reference = _shared(("reference", t0), net, lambda: _reference_convection(net, t0))
     stiffness = (params.internal_conduction * net.conductance + contact_matrix + sp.diags(reference[3])).tocsr()
 
     # band-reducing order; everything below lives in this order
@@ -214,8 +214,8 @@ def build_system(rig, params, time_increment_s: float, initial_temperature_K: fl
     inv = np.empty_like(perm)
     inv[perm] = np.arange(n)
     capacity = net.capacity_J_K[perm].copy()
-    convection = _convection(rig, net, reference, perm)
-    seg, pins, operators = _pin_operators(net, perm, inv, convection.weights)
+    convection, (seg, pins, pins_T, operators) = _shared(("operators", t0, perm.tobytes()), net,
+                                                         lambda: _ordered_operators(rig, net, reference, perm, inv))
     nuts = _nut_contacts(rig, params, net, perm)
     node = {"capacity": capacity, "fixed_source": net.fixed_source[perm], "loose_source": net.loose_source[perm],
             "nut_source": nuts.source, "base_source": np.zeros(n), "conv_ref": convection.nodal_ref,
@@ -228,7 +228,7 @@ def build_system(rig, params, time_increment_s: float, initial_temperature_K: fl
         capacity=_frozen(capacity), contact_matrix=_frozen(contact_matrix[perm][:, perm].tocsr()),
         contact_conductance_W_K=contact_conductance, ground=_frozen(node["ground"]),
         fixed_source=_frozen(node["fixed_source"]), loose_source=_frozen(node["loose_source"]),
-        pins=_frozen(pins), pins_T=_frozen(pins.T.tocsr()), operators=operators,
+        pins=pins, pins_T=pins_T, operators=operators,
         node_rows=_frozen(np.array([node[name] for name in NODE_ROWS])),
         gap_reference_W_K=_frozen(gap_reference), gap_table=_frozen(_gap_table(net, gap_reference)),
         sensor_matrix=_frozen(net.sensor_matrix[:, perm].tocsr()), sensor_is_ambient=_frozen(net.sensor_is_ambient),
@@ -237,6 +237,42 @@ def build_system(rig, params, time_increment_s: float, initial_temperature_K: fl
         convection=convection, nuts=nuts)
     system.factor(system.time_increment_s)
     return system
+
+
+MAX_SHARED = 16
+"""Entries of :func:`_shared` kept per process (the oldest is dropped first)."""
+_SHARED: dict[tuple, tuple] = {}
+
+
+def _shared(key: tuple, net: Network, build):
+    """``build()``, made once per (network, ``key``) in a process and shared by the systems built on it.
+
+    What depends only on the network, the initial temperature and the node order (the reference
+    convection, the reordered PIN and convection operators) is the same for every parameter set of a
+    calibration whose contacts give the stiffness the same pattern (the order is a function of the
+    pattern only): about 3.5 ms of a 2 x 6 ms model build. The order itself is part of the key, so a
+    different pattern builds its own. The entry keeps the network alive, so its ``id`` is not reused
+    while cached; the shared arrays are read-only.
+    """
+    full = (id(net), *key)
+    entry = _SHARED.get(full)
+    if entry is not None and entry[0] is net:
+        return entry[1]
+    value = build()
+    if len(_SHARED) >= MAX_SHARED:
+        _SHARED.pop(next(iter(_SHARED)))
+    _SHARED[full] = (net, value)
+    return value
+
+
+def _ordered_operators(rig, net: Network, reference: tuple, perm: np.ndarray, inv: np.ndarray) -> tuple:
+    """The :class:`Convection` and the (read-only) segment rows, P, P^T and compiled-loop operators
+    of :func:`_pin_operators` in the order ``perm`` (``inv`` its inverse)."""
+    convection = _convection(rig, net, reference, perm)
+    seg, pins, operators = _pin_operators(net, perm, inv, convection.weights)
+    # the segment rows with sorted indices (a copy, after P is built from them): the stability
+    # check's abs() would otherwise sort the shared matrix in place
+    return convection, (_frozen(seg.sorted_indices()), _frozen(pins), _frozen(pins.T.tocsr()), operators)
 
 
 def _rank_one(idx: np.ndarray, vec: np.ndarray, g: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
