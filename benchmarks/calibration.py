@@ -183,6 +183,28 @@ def _worker_spans(dask_worker=None):
     return getattr(dask_worker, "benchmark_spans", [])
 
 
+def _worker_summary(spans: list, stamps: dict, iterations: int, t0: float) -> dict:
+    """One worker's tasks (start, end, thread CPU) against the iteration stamps: its first task
+    against the median later one, and its idle time per later iteration, from the previous
+    iteration's end (the client's PSO update, checkpoint and submission) to its first task and
+    from its last task to the iteration's end (the other worker's last task, gathering) [s]."""
+    import statistics
+
+    spans = sorted(spans)
+    starts, ends = [], []
+    for i in range(2, iterations + 1):
+        lo, hi = stamps[f"iteration_{i - 1}"], stamps[f"iteration_{i}"]
+        inside = [(a, b) for a, b, _ in spans if lo <= a < hi]
+        starts.append(min(a for a, _ in inside) - lo)
+        ends.append(hi - max(b for _, b in inside))
+    return {"idle_before_first_task_s": round(statistics.median(starts), 3),
+            "idle_after_last_task_s": round(statistics.median(ends), 3),
+            "first_task_start": round(spans[0][0] - t0, 3), "first_task_wall_s": round(spans[0][1] - spans[0][0], 3),
+            "later_task_wall_s": round(statistics.median(b - a for a, b, _ in spans[1:]), 3),
+            "first_task_cpu_s": round(spans[0][2], 3),
+            "later_task_cpu_s": round(statistics.median(c for _, _, c in spans[1:]), 3), "tasks": len(spans)}
+
+
 def fixed_costs(cal_path: Path, iterations: int, out: Path) -> dict:
     """Time stamps [s from the start of ``calibrate``] of a 2-worker twin calibration of ``iterations``
     iterations, and each worker's first task against its later ones (see the module docstring)."""
@@ -214,7 +236,6 @@ def fixed_costs(cal_path: Path, iterations: int, out: Path) -> dict:
         stamps.setdefault("cluster_start_called", time.time())
         with original_client(*args, **kwargs) as client:
             stamps.setdefault("cluster_up", time.time())
-            seen["client"] = client
             yield client
             seen["spans"] = client.run(_worker_spans)
 
@@ -232,27 +253,7 @@ def fixed_costs(cal_path: Path, iterations: int, out: Path) -> dict:
     stamps["returned"] = time.time()
     table = {k: round(v - t0, 3) for k, v in sorted(stamps.items(), key=lambda kv: kv[1])}
     later = [table[f"iteration_{i}"] - table[f"iteration_{i - 1}"] for i in range(3, iterations + 1)]
-    workers = {}
-    for address, spans in seen["spans"].items():
-        spans = sorted(spans)
-        rest_wall = statistics.median(b - a for a, b, _ in spans[1:])
-        rest_cpu = statistics.median(c for _, _, c in spans[1:])
-        # the worker's idle time per later iteration: from the previous iteration's end (the client's
-        # PSO update, checkpoint and submission) to its first task, and from its last task to the
-        # iteration's end (waiting for the other worker's last task, gathering)
-        starts, ends = [], []
-        for i in range(2, iterations + 1):
-            lo, hi = stamps[f"iteration_{i - 1}"], stamps[f"iteration_{i}"]
-            inside = [(a, b) for a, b, _ in spans if lo <= a < hi]
-            starts.append(min(a for a, _ in inside) - lo)
-            ends.append(hi - max(b for _, b in inside))
-        workers[address] = {"idle_before_first_task_s": round(statistics.median(starts), 3),
-                            "idle_after_last_task_s": round(statistics.median(ends), 3),
-                            "first_task_start": round(spans[0][0] - t0, 3),
-                            "first_task_wall_s": round(spans[0][1] - spans[0][0], 3),
-                            "later_task_wall_s": round(rest_wall, 3),
-                            "first_task_cpu_s": round(spans[0][2], 3), "later_task_cpu_s": round(rest_cpu, 3),
-                            "tasks": len(spans)}
+    workers = {address: _worker_summary(spans, stamps, iterations, t0) for address, spans in seen["spans"].items()}
     return {"stamps_s": table, "later_iteration_s": round(statistics.median(later), 3),
             # what ``wall_s`` (cluster closed, before the outputs) holds beyond ``iterations`` steady iterations
             "fixed_s": round(result["wall_s"] - statistics.median(later) * iterations, 3),
