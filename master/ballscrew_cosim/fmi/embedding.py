@@ -28,8 +28,11 @@ class EmbeddingError(RuntimeError):
     """The slave's imports cannot be embedded (a plain ``import`` of an own package, a missing module)."""
 
 
+@functools.lru_cache(maxsize=None)
 def package_folder(package: str) -> Path:
-    """Folder of an importable package (a checkout, an editable or a wheel install alike)."""
+    """Folder of an importable package (a checkout, an editable or a wheel install alike); looked
+    up once per process (``ballscrew run`` checks the FMUs' content hash, and so walks the embedded
+    modules, every run: 490 lookups)."""
     spec = importlib.util.find_spec(package)
     if spec is None or not spec.submodule_search_locations:
         raise EmbeddingError(f"package {package} is not importable")
