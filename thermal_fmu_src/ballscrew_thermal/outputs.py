@@ -21,18 +21,20 @@ def sensor_temperatures(system: ThermalSystem, state: ThermalState) -> np.ndarra
     return t
 
 
-def stored_energy_J(system: ThermalSystem, temperatures_K: np.ndarray) -> float:
-    """sum(MB_i (T_i - T_initial)) [J]."""
-    return float(system.capacity @ (temperatures_K - system.initial_temperature_K))
+def stored_energy_J(system: ThermalSystem, temperatures_K: np.ndarray) -> float | np.ndarray:
+    """sum(MB_i (T_i - T_initial)) [J] of one temperature vector (a float), or of every row of an
+    (R, n) array of them (an (R,) array)."""
+    stored = (np.asarray(temperatures_K) - system.initial_temperature_K) @ system.capacity
+    return float(stored) if np.ndim(stored) == 0 else stored
 
 
-def balance_rel(stored: float, heat_in: float, heat_out: float) -> float:
+def balance_rel(stored, heat_in, heat_out):
     """|stored - (heat in - heat out)| relative to the largest of heat in, |heat out|, |stored| (0 if
-    all are 0)."""
-    scale = max(heat_in, abs(heat_out), abs(stored))
-    if scale <= 0:
-        return 0.0
-    return abs(stored - (heat_in - heat_out)) / scale
+    all are 0); floats or arrays of them (elementwise)."""
+    scale = np.maximum(np.maximum(heat_in, np.abs(heat_out)), np.abs(stored))
+    rel = np.divide(np.abs(stored - (heat_in - heat_out)), scale, out=np.zeros_like(scale, dtype=float),
+                    where=scale > 0)
+    return float(rel) if np.ndim(rel) == 0 else rel
 
 
 def outputs(system: ThermalSystem, state: ThermalState) -> dict[str, float]:

@@ -86,7 +86,7 @@ def advance(stepper: ThermalStepper, state: ThermalState, cycle, duration_s: flo
     buffers = RunBuffers(np.empty((n_inc, 2)), np.full(n_inc, -1, dtype=np.int64),
                          np.empty((0, state.temperatures_K.size)))
     stepper.run(state, sched, float(ambient_temperature_K), 0, n_inc, buffers)
-    stepper.account(state, sched, buffers.losses, 0, n_inc)
+    stepper.account(state, sched, buffers.losses, np.array([n_inc]))
 
 
 def _schedule(system, cycle, duration_s: float, nut_friction_torque_Nm, ambient_temperature_K: float,
@@ -138,12 +138,10 @@ def _record_table(stepper: ThermalStepper, state: ThermalState, sched: Schedule,
                          ("sink_loss_W", losses[last, 1])):
         table[1:, col[name]] = values
     accounts = [col[k] for k in ("time_s", "stored_energy_J", "heat_in_J", "heat_out_J", "energy_balance_rel")]
-    t, a = time0, 0
-    for r, b in enumerate(ends.tolist(), start=1):
-        t += float(dts[a:b].sum())
-        stepper.account(state, sched, losses, a, b)
-        stored = stored_energy_J(system, records[r - 1])
-        out = state.convective_out_J + state.sink_out_J
-        table[r, accounts] = (t, stored, state.heat_in_J, out, balance_rel(stored, state.heat_in_J, out))
-        a = b
+    totals = stepper.account(state, sched, losses, ends)
+    stored = stored_energy_J(system, records)
+    stored[-1] = stored_energy_J(system, records[-1])   # the last row is outputs() of the final state, to the bit
+    heat_in, heat_out = totals[:, 0], totals[:, 1] + totals[:, 2]
+    table[1:, accounts] = np.column_stack([time0 + np.cumsum(dts)[ends - 1], stored, heat_in, heat_out,
+                                           balance_rel(stored, heat_in, heat_out)])
     return table

@@ -117,7 +117,7 @@ class ThermalStepper:
         losses = np.empty((n, 2))
         self.run(state, sched, float(inputs.ambient_temperature_K), 0, n,
                  RunBuffers(losses, np.full(n, -1, dtype=np.int64), np.empty((0, state.temperatures_K.size))))
-        self.account(state, sched, losses, 0, n)
+        self.account(state, sched, losses, np.array([n]))
 
     def run(self, state: ThermalState, sched: Schedule, ambient: float, k: int, stop: int, out: RunBuffers) -> None:
         """Increments k..stop-1 of a schedule, in blocks between convection refreshes (losses [W] of
@@ -146,14 +146,19 @@ class ThermalStepper:
                                         float(sched.torque[last]), ambient)
 
     @staticmethod
-    def account(state: ThermalState, sched: Schedule, losses: np.ndarray, a: int, b: int) -> None:
-        """Energy accounts [J] and the loss rates [W] of increments a..b-1 (after they ran)."""
-        inc = sched.inc[a:b]
-        dts = inc[:, 0]
-        state.heat_in_J += float(dts @ (inc[:, 1] + inc[:, 2] + sched.q_ns[a:b]))
-        state.convective_out_J += float(dts @ losses[a:b, 0])
-        state.sink_out_J += float(dts @ losses[a:b, 1])
-        state.heat_flows_W.update(convective_loss_W=float(losses[b - 1, 0]), sink_loss_W=float(losses[b - 1, 1]))
+    def account(state: ThermalState, sched: Schedule, losses: np.ndarray, ends: np.ndarray) -> np.ndarray:
+        """Energy accounts [J] after the increments 0..e-1 of a schedule that ran, for every e of
+        ``ends`` (increasing, the last the schedule's length): (len(ends), 3) heat in, convective and
+        sink loss, the running sums of the increments' energies (one cumulative sum each, not a loop
+        over the records). ``state``'s accounts and loss rates [W] become those after the last."""
+        dts = sched.inc[:, 0]
+        energies = np.column_stack([dts * (sched.inc[:, 1] + sched.inc[:, 2] + sched.q_ns), dts * losses[:, 0],
+                                    dts * losses[:, 1]])
+        totals = np.cumsum(energies, axis=0)[np.asarray(ends) - 1]
+        totals += (state.heat_in_J, state.convective_out_J, state.sink_out_J)
+        state.heat_in_J, state.convective_out_J, state.sink_out_J = map(float, totals[-1])
+        state.heat_flows_W.update(convective_loss_W=float(losses[-1, 0]), sink_loss_W=float(losses[-1, 1]))
+        return totals
 
 
 def _equal_runs(dts: np.ndarray) -> list[tuple[int, int]]:
