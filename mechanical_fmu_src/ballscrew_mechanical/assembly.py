@@ -13,7 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse.linalg as spla
-from scipy.linalg.lapack import dpbtrf, dpbtrs
+from scipy.linalg.lapack import dpbtrs
+
+from ballscrew_rig.band_matrix import band_cholesky, upper_band
 
 from . import beams
 from .beams import DOF_PER_NODE, RX, RY, RZ, UX, UY, UZ, BeamBody, Section
@@ -62,17 +64,13 @@ class CondensedFactor:
     BAND_LIMIT = 32
 
     def __init__(self, K_CC) -> None:
-        coo = K_CC.tocoo()
-        kd = int(np.max(np.abs(coo.row - coo.col), initial=0))
+        band = upper_band(K_CC)
         self._band = self._lu = None
-        if kd <= self.BAND_LIMIT:
-            csr = K_CC.tocsr()
-            ab = np.zeros((kd + 1, K_CC.shape[0]), order="F")
-            for d in range(kd + 1):
-                ab[kd - d, d:] = csr.diagonal(d)
-            factor, info = dpbtrf(ab, lower=0, overwrite_ab=1)
-            if info == 0:
-                self._band = factor
+        if band.shape[0] - 1 <= self.BAND_LIMIT:
+            try:
+                self._band = band_cholesky(band)
+            except np.linalg.LinAlgError:
+                pass
         if self._band is None:
             self._lu = spla.splu(K_CC.tocsc())
 

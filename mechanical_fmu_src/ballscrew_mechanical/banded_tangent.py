@@ -27,8 +27,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.linalg.lapack import dpbtrf, dpotrf, dpotrs, dtbtrs
+from scipy.linalg.lapack import dpotrf, dpotrs, dtbtrs
 from scipy.sparse.csgraph import reverse_cuthill_mckee
+
+from ballscrew_rig.band_matrix import band_cholesky, upper_band
 
 BORDER_DEGREE_FACTOR = 2.0
 """A DOF coupled with more than this many times the median number of DOFs goes to the border."""
@@ -91,12 +93,9 @@ class BandLayout:
             kd, na = self.half_bandwidth, self.interior
             permuted = stiffness[np.ix_(self.order, self.order)]
             inner = permuted[:na, :na]
-            if np.any(np.triu(inner, kd + 1) != 0) or np.any(np.tril(inner, -kd - 1) != 0):
+            if np.any(np.tril(inner, -kd - 1) != 0):   # the upper triangle: checked by upper_band
                 raise ValueError(f"stiffness matrix has non-zeros outside the band of half-bandwidth {kd}")
-            band = np.zeros((kd + 1, na), order="F")
-            for d in range(kd + 1):
-                band[kd - d, d:] = np.diagonal(inner, d)
-            entry = (stiffness, band, np.asfortranarray(permuted[:, na:]))
+            entry = (stiffness, upper_band(inner, kd), np.asfortranarray(permuted[:, na:]))
             self._parts[id(stiffness)] = entry      # keeps the matrix alive: its id is not reused meanwhile
         return entry[1].copy(order="F"), entry[2].copy(order="F")
 
@@ -113,9 +112,7 @@ class BandedFactor:
     def __init__(self, band: np.ndarray, border: np.ndarray, layout: BandLayout) -> None:
         self.layout = layout
         na = layout.interior
-        self._U, info = dpbtrf(band, lower=0, overwrite_ab=1)
-        if info != 0:
-            raise np.linalg.LinAlgError(f"band Cholesky: leading minor {info} not positive definite")
+        self._U = band_cholesky(band)
         self._W = None
         if border.shape[1]:
             self._W = _band_solve(self._U, border[:na], b"T")

@@ -156,7 +156,6 @@ def solve_equilibrium(problem: LoadStep, u0: np.ndarray, label: str, *, toleranc
     """
     u = u0.copy()
     rq, st = problem.residual(u)
-    keep = factor is not None   # the previous load step's factor: as good as a new one for its first step
     for it in range(max_iterations + 1):
         res = float(np.max(np.abs(rq)))
         if res <= tolerance_N:
@@ -169,11 +168,10 @@ def solve_equilibrium(problem: LoadStep, u0: np.ndarray, label: str, *, toleranc
         if it == max_iterations:
             break
         norm0 = np.linalg.norm(rq)
-        if not keep:
+        if it > 0 or factor is None:   # the first step may use the previous load step's factor
             factor = problem.factor(st)
         u, st, rq = _line_search(problem, u, factor.step(rq), norm0)
         problem.counts.iterations += 1
-        keep = False
     raise ConvergenceError(
         f"mechanical model: {label} did not converge: {max_iterations} Newton iterations, "
         f"residual {res:.4g} N > force tolerance {tolerance_N:g} N "

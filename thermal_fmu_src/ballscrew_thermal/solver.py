@@ -11,6 +11,8 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.linalg import lapack
 
+from ballscrew_rig.band_matrix import band_cholesky, upper_band
+
 from .kernel import envelope_start
 
 
@@ -18,15 +20,9 @@ class BandedCholesky:
     """Banded Cholesky factor of a sparse SPD matrix (already in a band-reducing order)."""
 
     def __init__(self, matrix: sp.spmatrix) -> None:
-        coo = sp.triu(sp.coo_matrix(matrix)).tocoo()
-        n = matrix.shape[0]
-        kd = int(np.max(coo.col - coo.row)) if coo.nnz else 0
-        ab = np.zeros((kd + 1, n), order="F")
-        ab[kd + coo.row - coo.col, coo.col] = coo.data
-        factor, info = lapack.dpbtrf(ab, lower=0, overwrite_ab=1)
-        if info != 0:
-            raise np.linalg.LinAlgError(f"banded Cholesky failed (info {info}): matrix not positive definite")
-        self.factor = np.asfortranarray(factor)     # the layout dpbtrs and the compiled loop read
+        band = upper_band(matrix)
+        kd, n = band.shape[0] - 1, band.shape[1]
+        self.factor = np.asfortranarray(band_cholesky(band))     # the layout dpbtrs and the compiled loop read
         start = envelope_start(self.factor)
         start.flags.writeable = False
         self.envelope = (self.factor, start)
