@@ -33,7 +33,7 @@ def stribeck(rig, scale: float = 1.0) -> FrictionCurve:
 
 def _arrays(plan, params) -> dict[str, np.ndarray]:
     return {"dts": plan.dts, "mean_speed": plan.mean_speed, "speed": plan.speed, "position": plan.position,
-            "path": plan.path, "speed_samples": plan.speed_samples, "speed_power": plan.speed_factors[0],
+            "path": plan.path.rows, "speed_samples": plan.speed_samples, "speed_power": plan.speed_factors[0],
             "moving": plan.speed_factors[1], "sources_W": plan.heat.sources_W(params)}
 
 

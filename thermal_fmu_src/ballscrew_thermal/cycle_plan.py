@@ -24,6 +24,7 @@ from ballscrew_rig.friction_curve import FrictionCurve
 
 from .cycle_heat import SpeedPieces
 from .inputs import check_positions
+from .nut_paths import NutPaths
 from .schedule import CycleHeat, convection_speed_factors
 
 MAX_CACHED_PLANS = 4
@@ -43,7 +44,7 @@ class CyclePlan:
         (B,) exact mean |omega| [rad/s] (rounded to 1e-9), with the sign of omega at the midpoint,
         and the nut position at the midpoint [m].
     path, speed_samples
-        (B, S + 1) nut path [m] and (B, R) omega samples [rad/s] of each increment.
+        The nut path of each increment (S + 1 samples [m]) and (B, R) omega samples [rad/s].
     heat
         The per-factor sources of the increments.
     speed_factors
@@ -54,7 +55,7 @@ class CyclePlan:
     mean_speed: np.ndarray
     speed: np.ndarray
     position: np.ndarray
-    path: np.ndarray
+    path: NutPaths
     speed_samples: np.ndarray
     heat: CycleHeat
     speed_factors: tuple[np.ndarray, np.ndarray]
@@ -94,7 +95,7 @@ def build_plan(system, cycle, duration_s: float, cycle_time_offset_s: float, tor
     speed_samples = speeds[n_inc:].reshape(n_inc, sub.size)
     check_positions(path.ravel(), system.nuts.position_range_m)
     heat = CycleHeat.of(system.rig, SpeedPieces.of_cycle(cycle, tc), torque_at, breaks)
-    return CyclePlan(dts, mean_speed, speed, position, np.ascontiguousarray(path, dtype=float), speed_samples, heat,
+    return CyclePlan(dts, mean_speed, speed, position, NutPaths.of(path), speed_samples, heat,
                      convection_speed_factors(system, speed, speed_samples))
 
 

@@ -161,10 +161,20 @@ NUT_ROWS = ("offset", "half_length", "conductance_per_m", "heat_share_per_m")
 """Rows of the ``nuts`` argument of :func:`run_increments` (all (nuts,))."""
 
 
+@njit(cache=True, nogil=True)
+def new_overlap_cache(slots: int, nuts: int, n_seg: int):
+    """The ``overlaps`` argument of :func:`run_increments` with ``slots`` (>= 1) empty slots."""
+    slots = max(slots, 1)
+    tags = np.empty(slots, dtype=np.int64)
+    for i in range(slots):
+        tags[i] = -1
+    return np.empty((slots, nuts, n_seg)), np.empty((slots, nuts, 2), dtype=np.int64), tags
+
+
 # over 60 lines: the whole increment in one compiled body, so that no Python runs between increments
 @njit(cache=True, nogil=True)
 def run_increments(factor, T, ambient, nodes, operators, inc, speed_power, moving, conv_kind, conv, paths, nuts,
-                   seg_grid, n_seg, losses, record_at, records) -> None:
+                   seg_grid, n_seg, overlaps, losses, record_at, records) -> None:
     """Advance len(inc) implicit Euler increments of equal length dt (one factor), T in place.
 
     Per increment k (dt and heats Q from ``inc[k]``; P the PIN operator, W the convection-surface
@@ -201,13 +211,20 @@ def run_increments(factor, T, ambient, nodes, operators, inc, speed_power, movin
         (surfaces,) kind of every convection surface; (5, surfaces) coefficients named by
         :data:`CONVECTION_ROWS` (the last refresh's free parts).
     paths
-        (B, S + 1) test-nut centre at equally spaced times of each increment [m] (see
-        :func:`.moving_contact.nut_overlap`).
+        (ids, table): (B,) int64 row of ``table`` (U, S + 1) with the test-nut centre at equally
+        spaced times of each increment [m] (see :func:`.moving_contact.nut_overlap`,
+        :class:`ballscrew_thermal.nut_paths.NutPaths`).
     nuts
         (4, nuts) named by :data:`NUT_ROWS`: offset and half length [m], nut-screw conductance per
         metre of overlap [W/(K m)], heat share per metre of nut [1/m].
     seg_grid, n_seg
         (2,) start of the first segment and segment length [m]; number of spindle segments.
+    overlaps
+        (values, windows, tags): the overlaps of the paths met so far, kept across calls
+        (:func:`new_overlap_cache`): path u is in slot u mod C, values (C, nuts, segments) [m] and
+        windows (C, nuts, 2) as :func:`.moving_contact.nut_overlap` writes them, tags (C,) the path
+        in each slot (-1: none). A slot is computed when its path is not the one in it: the same
+        numbers as computing every increment's overlap.
     losses
         (B, 2) output: convective and sink loss [W] of each increment.
     record_at, records
@@ -219,13 +236,13 @@ def run_increments(factor, T, ambient, nodes, operators, inc, speed_power, movin
     cap, fix, loose, nut, base, conv_ref, ground = nodes[0], nodes[1], nodes[2], nodes[3], nodes[4], nodes[5], nodes[6]
     offset, half, g_per_m, share_per_m = nuts[0], nuts[1], nuts[2], nuts[3]
     ab, start = factor
-    n, n_pins = T.size, p_ptr.size - 1
+    path_ids, path_table = paths
+    slot_values, slot_windows, slot_tags = overlaps
+    n, n_pins, n_slots = T.size, p_ptr.size - 1, slot_tags.size
     pm, flux = np.empty(n_pins), np.zeros(n_pins)
     d = np.zeros(n)
     dh = np.empty(conv_kind.size)
-    overlap = np.zeros((offset.size, n_seg))
-    window = np.empty((offset.size, 2), dtype=np.int64)
-    ramps = np.empty((4, paths.shape[1]))
+    ramps = np.empty((4, path_table.shape[1]))
     ones = np.empty(n)
     _fill(ones, 1.0)
     conv_ref_sum, ground_sum = _dot(conv_ref, ones), _dot(ground, ones)
@@ -240,7 +257,12 @@ def run_increments(factor, T, ambient, nodes, operators, inc, speed_power, movin
                 d[w_idx[p]] = 0.0
             _csr_rmatvec_add(w_ptr, w_idx, w_val, dh, d)
             d_sum = _dot(d, ones)
-        nut_overlap(paths[k], offset, half, seg_grid[0], seg_grid[1], overlap, window, ramps)
+        u = path_ids[k]
+        slot = u % n_slots
+        overlap, window = slot_values[slot], slot_windows[slot]
+        if slot_tags[slot] != u:
+            nut_overlap(path_table[u], offset, half, seg_grid[0], seg_grid[1], overlap, window, ramps)
+            slot_tags[slot] = u
         moving_pin_means(p_ptr, p_idx, p_val, T, window, n_seg, pm)
         moving_contact_flux(pm, overlap, window, g_per_m, share_per_m, dt, dt * q_nut, n_seg, flux)
         explicit_conv = _dot(d, T) - ambient * d_sum
@@ -347,7 +369,8 @@ def run_blocks(factor, T, ambient, clock, settings, model, sched, lagged, out) -
         conductances per node [W/K]); h_ref and area the fixed rows of ``conv``; the rest as for
         :func:`run_increments` and :func:`refresh_convection`.
     sched
-        (inc, speed_power, moving, paths) of the increments, as for :func:`run_increments`.
+        (inc, speed_power, moving, path ids, path table) of the increments, as for
+        :func:`run_increments` (one overlap cache of min(U, B) slots serves all blocks).
     lagged
         (h_still, h_move_free, h_coef, gap_lag, gap_flux): the state's lagged coefficients, refreshed
         in place.
@@ -356,11 +379,12 @@ def run_blocks(factor, T, ambient, clock, settings, model, sched, lagged, out) -
     """
     nodes, operators, conv_kind, h_ref, area, nuts, seg_grid, n_seg = model[:8]
     base_ref, cases, lengths, gaps, gap_base, table = model[8:]
-    inc, speed_power, moving, paths = sched
+    inc, speed_power, moving, path_ids, path_table = sched
     h_still, h_move_free, h_coef, gap_lag, gap_flux = lagged
     losses, record_at, records = out
     interval, h = settings
     conv = np.empty((5, conv_kind.size))
+    overlaps = new_overlap_cache(min(path_table.shape[0], inc.shape[0]), nuts.shape[1], n_seg)
     _copy(h_ref, conv[3])
     _copy(area, conv[4])
     dts = inc[:, 0]
@@ -378,7 +402,8 @@ def run_blocks(factor, T, ambient, clock, settings, model, sched, lagged, out) -
             nodes[_BASE_ROW, i] = base_ref[i] * ambient + gap_flux[i]
         b = k + m
         run_increments(factor, T, ambient, nodes, operators, inc[k:b], speed_power[k:b], moving[k:b], conv_kind,
-                       conv, paths[k:b], nuts, seg_grid, n_seg, losses[k:b], record_at[k:b], records)
+                       conv, (path_ids[k:b], path_table), nuts, seg_grid, n_seg, overlaps, losses[k:b], record_at[k:b],
+                       records)
         duration = 0.0
         for j in range(k, b):
             duration += dts[j]

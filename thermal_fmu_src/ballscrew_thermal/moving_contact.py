@@ -166,7 +166,8 @@ def moving_contact_flux(pm, overlap, window, g_per_m, share_per_m, dt, heat_J, n
 
     Segment k gets sum_j g_jk (T_nut_j - T_k) + overlap_jk share_j heat_J, nut j gets
     sum_k g_jk (T_k - T_nut_j), with g_jk = overlap_jk G_j dt (equal and opposite: energy is
-    conserved). The overlap windows are zeroed after use (``overlap`` serves the next increment).
+    conserved). ``overlap`` is read only (the time loop keeps it for the next increment on the same
+    path).
     """
     for j in range(window.shape[0]):
         t_nut, g_dt, heat = pm[n_seg + j], g_per_m[j] * dt, heat_J * share_per_m[j]
@@ -176,5 +177,4 @@ def moving_contact_flux(pm, overlap, window, g_per_m, share_per_m, dt, heat_J, n
             q = (o * g_dt) * (t_nut - pm[k])
             flux[k] += q + o * heat
             into_nut -= q
-            overlap[j, k] = 0.0
         flux[n_seg + j] += into_nut

@@ -17,6 +17,7 @@ from ballscrew_rig import UserInputError
 from .cycle_heat import PieceQuadrature, SpeedPieces, geometric_breakpoints
 from .heat_sources import (fixed_bearing_heat_per_factor_W, fixed_bearing_heat_W, loose_bearing_branch_speed_rad_s,
                            loose_bearing_heat_per_factor_W, loose_bearing_heat_W)
+from .nut_paths import NutPaths
 
 
 @dataclass(frozen=True)
@@ -30,7 +31,7 @@ class Schedule:
     inc: np.ndarray             # (B, 4) kernel.INCREMENT_COLUMNS: dt [s], Q_fix, Q_loose, Q_ns / 2 [W]
     speed_power: np.ndarray     # (B, R, K) surface speed ** forced exponent
     moving: np.ndarray          # (B, R, K) surface speed > 0
-    paths: np.ndarray           # (B, S+1) test-nut centre along each increment [m]
+    paths: NutPaths             # test-nut centre along each increment (S+1 samples) [m]
 
 
 def held_sources_W(system, speed: np.ndarray, torque: np.ndarray) -> np.ndarray:
@@ -130,8 +131,8 @@ def build_schedule(system, speed, position, torque, sources_W, dts, *, path=None
         (B, 3) Q_fix, Q_loose, Q_ns [W] of each increment (:func:`held_sources_W`,
         :func:`cycle_sources_W`).
     path
-        (B, S+1) nut positions along each increment (see ``ThermalSystem.mean_overlap``); None: at
-        rest at ``position``.
+        Nut positions along each increment (see ``ThermalSystem.mean_overlap``); None: at rest at
+        ``position``.
     speed_samples
         (B, R) omega at equally spaced times of each increment; convection uses the time mean of h
         over them (an increment half dwell, half motion gets half the still, half the moving h).
@@ -144,6 +145,6 @@ def build_schedule(system, speed, position, torque, sources_W, dts, *, path=None
     # forced convection: speed^exponent of each (motion, exponent) kind of surface
     speed_power, moving = speed_factors or convection_speed_factors(system, speed, speed_samples)
     # the moving nut's overlaps with the segments are taken from its path in the compiled loop
-    paths = np.ascontiguousarray(position[:, None] if path is None else path, dtype=float)
+    paths = NutPaths.of(position[:, None]) if path is None else path
     return Schedule(speed=speed, position=position, torque=torque, q_ns=np.ascontiguousarray(q_ns), inc=inc,
                     speed_power=speed_power, moving=moving, paths=paths)

@@ -21,6 +21,7 @@ from ballscrew_rig import UserInputError
 from .heat_sources import fixed_bearing_heat_W, loose_bearing_heat_W, nut_screw_heat_W
 from .inputs import ThermalInputs, check_positions, unchecked_inputs
 from .kernel import refresh_convection, run_blocks
+from .nut_paths import NutPaths
 from .schedule import Schedule, build_schedule, held_sources_W
 from .state import ThermalState
 from .system import ThermalSystem
@@ -112,8 +113,9 @@ class ThermalStepper:
         if n == 0:
             return
         speed, torque = np.full(n, float(inputs.spindle_speed_rad_s)), np.full(n, float(inputs.nut_friction_torque_Nm))
-        sched = build_schedule(self.system, speed, np.full(n, float(inputs.nut_position_m)), torque,
-                               held_sources_W(self.system, speed, torque), np.array(dts))
+        position = float(inputs.nut_position_m)
+        sched = build_schedule(self.system, speed, np.full(n, position), torque, held_sources_W(self.system, speed, torque),
+                               np.array(dts), path=NutPaths.at_rest(position, n))
         losses = np.empty((n, 2))
         self.run(state, sched, float(inputs.ambient_temperature_K), 0, n,
                  RunBuffers(losses, np.full(n, -1, dtype=np.int64), np.empty((0, state.temperatures_K.size))))
@@ -136,7 +138,8 @@ class ThermalStepper:
         for a, b in _equal_runs(sched.inc[k:stop, 0]):
             a, b = k + a, k + b
             run_blocks(s.factor(sched.inc[a, 0]).envelope, state.temperatures_K, ambient, clock, settings,
-                       self._kernel_model, (sched.inc[a:b], sched.speed_power[a:b], sched.moving[a:b], sched.paths[a:b]),
+                       self._kernel_model, (sched.inc[a:b], sched.speed_power[a:b], sched.moving[a:b],
+                                            sched.paths.ids[a:b], sched.paths.table),
                        lagged, (out.losses[a:b], out.record_at[a:b], out.records))
         state.time_s, state.refreshed_at_s = float(clock[0]), float(clock[1])
         last = stop - 1
