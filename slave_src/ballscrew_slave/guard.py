@@ -1,10 +1,10 @@
 """The FMI front end of both FMUs, one definition for FMI 2.0 (pythonfmu 0.7) and FMI 3.0 (pythonfmu3 0.3).
 
 ``class BallScrewThermal(guarded_slave(2)): ADAPTER = ThermalAdapter`` is a whole co-simulation slave:
-it registers ``fmi_call_refused`` (value reference 0), in FMI 3 the independent variable ``time``
-(value reference 1), then every :class:`~ballscrew_slave.spec.VariableSpec` of the adapter in order:
-in FMI 2 an array spec as one scalar per element (``spindle.T[1]`` ...), in FMI 3 as one Float64
-with a fixed dimension. The call rules are :class:`ballscrew_slave.rules.FrontEndRules`.
+its value references are ``fmi_call_refused`` (0), in FMI 3 the independent variable ``time`` (1),
+then every :class:`~ballscrew_slave.spec.VariableSpec` of the adapter in order: in FMI 2 an array
+spec as one scalar per element (``spindle.T[1]`` ...), in FMI 3 as one Float64 with a fixed
+dimension. The call rules are :class:`ballscrew_slave.rules.FrontEndRules`.
 """
 from __future__ import annotations
 
@@ -44,26 +44,47 @@ class GuardedFrontEnd(FrontEndRules):
         super().__init__(**kwargs)
         self.adapter = self._make_adapter(self.resources)
         self._started = False
-        self._register(Entry(self._refusal_spec()))
-        assert self.vars[REFUSAL_VALUE_REFERENCE].name == REFUSAL_VARIABLE
+        entries = [Entry(self._refusal_spec())]
         if not self.ELEMENTS:
-            self._register(Entry(VariableSpec(TIME_VARIABLE, "Real", "independent", "continuous",
+            entries.append(Entry(VariableSpec(TIME_VARIABLE, "Real", "independent", "continuous",
                                               "simulation time", getter=lambda: self._fmu_time_s, unit="s")))
-            assert self.vars[TIME_VALUE_REFERENCE].name == TIME_VARIABLE
         for spec in self.adapter.variables():
             if self.ELEMENTS and spec.size is not None:
-                for i in range(spec.size):
-                    self._register(Entry(spec, i))
+                entries.extend(Entry(spec, i) for i in range(spec.size))
             else:
-                self._register(Entry(spec))
+                entries.append(Entry(spec))
+        for vr, entry in enumerate(entries):
+            self._add_entry(vr, entry)
+        assert entries[REFUSAL_VALUE_REFERENCE].name == REFUSAL_VARIABLE
+        assert self.ELEMENTS or entries[TIME_VALUE_REFERENCE].name == TIME_VARIABLE
         self._start_rules()
+
+    def library_variables(self) -> dict:
+        """The library's variable objects (``self.vars``, value reference -> ScalarVariable / Float64 ...),
+        made on first use: only the modelDescription needs them (``to_xml``, when the FMU is built).
+        At run time every get/set goes through the front end's own table (``_entries``), and the
+        library's C++ wrapper calls only the slave's methods; the FMI 2.0 FMU's 3,000 scalar
+        variables with their accessors were 40-60 ms of every instantiation and the garbage
+        collections their objects set off."""
+        if not self.vars:
+            for vr in range(len(self._entries)):
+                self._register(vr)
+        return self.vars
+
+    def to_xml(self, *args, **kwargs):
+        self.library_variables()
+        return super().to_xml(*args, **kwargs)
 
     def _enum(self, name: str):
         """The library's enum ``Fmi<version><name>`` (Causality, Variability, Initial, Status)."""
         return getattr(self.LIBRARY_MODULE.enums, f"{self.FUNCTION_PREFIX.capitalize()}{name}")
 
-    def _register(self, entry: Entry) -> None:
-        spec, kind, vr = entry.spec, entry.spec.kind, len(self.vars)
+    def _register(self, vr: int) -> None:
+        """The library's variable object of value reference ``vr`` (registered in order: pythonfmu
+        numbers them by registration)."""
+        entry = self._entries[vr]
+        spec, kind = entry.spec, entry.spec.kind
+        assert len(self.vars) == vr
         whole_array = entry.element is None and spec.size is not None
         options = {"initial": self._enum("Initial")[spec.fmi_initial]} if spec.fmi_initial else {}
         if not self.ELEMENTS:
@@ -79,7 +100,6 @@ class GuardedFrontEnd(FrontEndRules):
             entry.name, causality=self._enum("Causality")[spec.causality],
             variability=self._enum("Variability")[spec.variability], description=entry.description,
             getter=getter, setter=setter, **options), nested=False)
-        self._add_entry(vr, entry)
 
     def _fmi3_options(self, spec: VariableSpec) -> dict:
         """The unit of a Float64 and the fixed dimension of an array (pythonfmu3's keywords)."""

@@ -94,8 +94,10 @@ def refused(slave) -> int:
 
 def test_fmi2_names_are_the_elements_and_fmi3_the_arrays(resources):
     s2, s3 = Lag2(instance_name="a", resources=str(resources)), Lag3(instance_name="b", resources=str(resources))
-    names2 = [v.name for v in s2.vars.values()]
-    names3 = [v.name for v in s3.vars.values()]
+    # the library's variable objects are made for the modelDescription only, not per instance
+    assert not s2.vars and not s3.vars and refused(s2) == refused(s3) == 0
+    names2 = [v.name for v in s2.library_variables().values()]
+    names3 = [v.name for v in s3.library_variables().values()]
     # the spec table: 1 refusal variable, N + 1 + 1 + N + 1 FMI 2 scalars; FMI 3 adds `time`, one per spec
     assert names2 == ["fmi_call_refused", *[f"u[{i}]" for i in range(1, N + 1)], "tau", "mode",
                       *[f"cell[{i}].y" for i in range(1, N + 1)], "steps"]
