@@ -9,6 +9,7 @@ build runs in a child Python process, so the builders' imports never stay in the
 from __future__ import annotations
 
 import ast
+import fcntl
 import hashlib
 import json
 import os
@@ -136,12 +137,29 @@ def build_fmus(out_dir: Path, force: bool = False, rig_path: Path | None = None,
     paths = {name: out_dir / f"{name}.fmu" for name in FMU_NAMES}
     digest = sources_hash(rig_path, fmi_version)
     stamp = out_dir / HASH_FILE
-    if not force and stamp.is_file() and all(p.is_file() for p in paths.values()):
-        try:
-            if json.loads(stamp.read_text()).get("sha256") == digest:
-                return paths
-        except (OSError, ValueError):
-            pass
+    if not force and _current(stamp, digest, paths):
+        return paths
+    # one build at a time per folder (two CLI runs, two test workers, the workers of a sweep): the
+    # second waits for the first and then finds its FMUs current
+    with open(out_dir / ".build.lock", "a") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if force or not _current(stamp, digest, paths):
+            _build(rig_path, digest, fmi_version, paths, stamp)
+    return paths
+
+
+def _current(stamp: Path, digest: str, paths: dict[str, Path]) -> bool:
+    """The FMUs in ``paths`` exist and the stamp beside them holds ``digest``."""
+    if not (stamp.is_file() and all(p.is_file() for p in paths.values())):
+        return False
+    try:
+        return json.loads(stamp.read_text()).get("sha256") == digest
+    except (OSError, ValueError):
+        return False
+
+
+def _build(rig_path: Path, digest: str, fmi_version: int, paths: dict[str, Path], stamp: Path) -> None:
+    """Build the FMUs in a subprocess and move them into place, the stamp last."""
     stamp.unlink(missing_ok=True)
     with tempfile.TemporaryDirectory(prefix="ballscrew_fmu_build_") as tmp:
         cmd = [sys.executable, "-m", "ballscrew_cosim.fmi.build", str(tmp), str(rig_path), digest, str(fmi_version)]
@@ -152,13 +170,12 @@ def build_fmus(out_dir: Path, force: bool = False, rig_path: Path | None = None,
         for name, target in paths.items():
             _copy_whole(Path(tmp) / "out" / f"{name}.fmu", target)
     write_text_umask(stamp, json.dumps({"sha256": digest, "fmus": {n: p.name for n, p in paths.items()}}, indent=2))
-    return paths
 
 
 def _copy_whole(source: Path, target: Path) -> None:
     """Copy ``source`` to ``target`` through a file beside it: ``target`` is the old FMU or the whole new
-    one, and a failed copy (a full disk) leaves no ``.fmu.part``."""
-    part = target.with_suffix(".fmu.part")
+    one, and a failed copy (a full disk) leaves no ``.part`` file."""
+    part = target.with_name(f".{target.name}.{os.getpid()}-{os.urandom(4).hex()}.part")
     try:
         shutil.copyfile(source, part)
         os.replace(part, target)
