@@ -198,8 +198,12 @@ def dask_client(scheduler: str | None = None, workers: int | None = None) -> Ite
     with _workers_ignore_sigint():
         try:
             with _signals_held(), dask.config.set(LOCAL_CLUSTER_CONFIG):
+                # no dashboard; the scheduler's HTTP server (health, metrics) on a free port: on its
+                # default 8787 a second cluster on the machine (two runs at once) printed a 4-line
+                # "Port 8787 is already in use" warning
                 cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                                       host="127.0.0.1", env=dict(SINGLE_THREAD_ENV), silence_logs=QUIET_LOGS)
+                                       scheduler_kwargs={"dashboard_address": "127.0.0.1:0"}, host="127.0.0.1",
+                                       env=dict(SINGLE_THREAD_ENV), silence_logs=QUIET_LOGS)
             # a signal that came during the start is raised here, with the cluster in ``cluster``
             with Client(cluster) as client:
                 yield client
