@@ -8,10 +8,11 @@ from __future__ import annotations
 
 import os
 
-# One scenario runs on one core (sweeps and calibrations scale by processes): the mechanical model's small dense solves only
-# lose time to BLAS threads (measured: 7.9 s single-threaded against 17.2 s with two threads for
-# the reference scenario). Set before NumPy loads; a user's own setting wins.
-for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+from .blas_threads import BLAS_THREAD_VARIABLES
+
+# One scenario runs on one BLAS thread (.blas_threads says why): set before NumPy loads; a user's
+# own setting wins.
+for _var in BLAS_THREAD_VARIABLES:
     os.environ.setdefault(_var, "1")
 
 import argparse  # noqa: E402

@@ -23,6 +23,7 @@ from ballscrew_rig.units import KELVIN_OFFSET_K
 from ballscrew_rig.vocabulary import BACKENDS, DEFAULT_BACKEND, Backend
 
 from . import interrupts
+from .blas_threads import one_blas_thread
 from .version import __version__
 from .coupling.master import CouplingResult, run_coupling
 from .coupling.protocol import HEAT_FLOW_NAMES, SENSOR_NAMES, SolverFailure
@@ -68,6 +69,10 @@ def simulate(scenario: Scenario, backend: Backend = DEFAULT_BACKEND, *, algorith
     report
         Write ``report.html`` into ``out`` (:func:`ballscrew_cosim.results.report.write_report`).
 
+    The run uses one BLAS thread (threadpoolctl, :mod:`ballscrew_cosim.blas_threads`: its small
+    factorisations only lose time to threads) unless ``OPENBLAS_NUM_THREADS``, ``OMP_NUM_THREADS``
+    or ``MKL_NUM_THREADS`` is set; the session's own limit afterwards.
+
     Raises
     ------
     SolverFailure
@@ -85,7 +90,7 @@ def simulate(scenario: Scenario, backend: Backend = DEFAULT_BACKEND, *, algorith
         raise UserInputError(f"backend '{backend}'; allowed: {' or '.join(map(repr, BACKENDS))}")
     check_before_run(scenario)
     calibration = _calibration(scenario, calibration_result)  # checked before the run: a mistake costs no time
-    with _interrupts_between_model_calls():
+    with _interrupts_between_model_calls(), one_blas_thread():
         if out is None:
             return _execute(scenario, backend, progress, calibration, spool=None)
         with OutputFolder(out) as folder:  # locked, checked and staged before the simulation

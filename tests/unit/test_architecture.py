@@ -29,6 +29,7 @@ LAYERS: dict[str, int] = {
     "ballscrew_cosim.fmi": 3,
     "ballscrew_cosim.files": 3,
     "ballscrew_cosim.interrupts": 3,
+    "ballscrew_cosim.blas_threads": 3,
     "ballscrew_cosim.version": 3,
     "ballscrew_cosim.scenario": 4,
     "ballscrew_cosim.coupling": 5,

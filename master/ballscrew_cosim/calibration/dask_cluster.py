@@ -17,9 +17,11 @@ from pathlib import Path
 
 from ballscrew_rig import UserInputError
 
+from ..blas_threads import BLAS_THREAD_VARIABLES
+
 QUIET_LOGS = logging.CRITICAL + 1
 """Log level of the local cluster's loggers: above CRITICAL, i.e. none."""
-SINGLE_THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+SINGLE_THREAD_ENV = dict.fromkeys(BLAS_THREAD_VARIABLES, "1")
 """Worker environment: one core per worker, no hidden BLAS threads competing for it."""
 LOCAL_CLUSTER_CONFIG = {
     # no statistical profiler in the workers (it samples the task thread's stack every 10 ms, for a
