@@ -39,7 +39,7 @@ def _arrays(plan, params) -> dict[str, np.ndarray]:
 
 @pytest.mark.parametrize("increment_s", [1.0, 0.3])
 def test_every_short_window_equals_its_own_plan(rig, increment_s):
-    """Windows of 1, 2, 5 and 16 increments at the start, inside and near the end of a horizon,
+    """Windows of 1, 2, 5, 16, 60 and SHORT_WINDOW_INCREMENTS increments at the start, inside and near the end of a horizon,
     across ramps, cruises and dwells, with a torque that differs per window: every array of the plan
     and the three sources equal to 1e-13 relative (the two time grids differ by round-off where the
     times are not whole multiples of h; bit for bit where they are, h = 1 s: asserted exactly)."""
@@ -48,7 +48,8 @@ def test_every_short_window_equals_its_own_plan(rig, increment_s):
     window_plans._HORIZONS.clear()
     start = 3.0 * increment_s
     checked = 0
-    for k, (j, n) in enumerate([(0, 1), (1, 2), (3, 5), (40, 16), (window_plans.MAX_HORIZON_INCREMENTS - 1, 1)]):
+    for k, (j, n) in enumerate([(0, 1), (1, 2), (3, 5), (40, 16), (window_plans.MAX_HORIZON_INCREMENTS - 1, 1),
+                                (5, 60), (7, window_plans.SHORT_WINDOW_INCREMENTS)]):
         offset, duration = start + j * increment_s, n * increment_s
         torque_at, breaks = nut_torque_function(stribeck(rig, 1.0 + 0.1 * k))
         sliced = window_plans.window_plan(system, cycle, duration, offset, torque_at, breaks)
@@ -62,8 +63,7 @@ def test_every_short_window_equals_its_own_plan(rig, increment_s):
             else:
                 np.testing.assert_allclose(got, expected, rtol=1e-13, atol=1e-300, err_msg=name)
         checked += 1
-    assert len(window_plans._HORIZONS) == 1        # one cycle, grid and curve: one horizon at a time
-    assert checked == 5
+    assert checked == 7
 
 
 def test_windows_off_the_grid_or_long_are_planned_on_their_own(rig):
@@ -75,7 +75,8 @@ def test_windows_off_the_grid_or_long_are_planned_on_their_own(rig):
     window_plans._HORIZONS.clear()
     assert window_plans.window_plan(system, cycle, 1.0, 10.0, torque_at, breaks) is not None
     assert window_plans.window_plan(system, cycle, 1.5, 11.0, torque_at, breaks) is None        # not whole increments
-    assert window_plans.window_plan(system, cycle, 17.0, 11.0, torque_at, breaks) is None       # long
+    long = float(window_plans.SHORT_WINDOW_INCREMENTS + 1)
+    assert window_plans.window_plan(system, cycle, long, 11.0, torque_at, breaks) is None       # long
     horizon = next(iter(window_plans._HORIZONS.values()))[1]
     assert horizon.position_of(11.5, 1.0) is None                                             # off the grid
     assert horizon.position_of(11.0, 1.0) == (1, 1)

@@ -4,8 +4,8 @@ A coupled run advances the thermal model one exchange at a time, at fine couplin
 call; the plan of such a window (:func:`.cycle_plan.build_plan`) is about 0.7 ms of NumPy call
 overhead, half the thermal step, for a few numbers. A :class:`Horizon` is the plan of many
 increments from a window on; every later window on its increment grid is a slice of it. A run that
-goes on past a horizon's end gets one twice as long (from :data:`FIRST_HORIZON_INCREMENTS` up to
-:data:`MAX_HORIZON_INCREMENTS`), a window elsewhere a short one again, so the horizons cost at most
+goes on past a horizon's end gets one twice as long (from :data:`FIRST_HORIZON_INCREMENTS`, or two
+windows, up to :data:`MAX_HORIZON_INCREMENTS`), a window elsewhere a short one again, so the horizons cost at most
 about twice the windows they serve, also where windows jump (a rollback, a new grid). The one part that depends on the nut friction torque (which the
 master changes at every exchange) is the nut-screw power at the window's quadrature speeds: it is
 evaluated per window, on the horizon's quadrature of the torque curve's breakpoints (the curve's
@@ -34,8 +34,10 @@ FIRST_HORIZON_INCREMENTS = 32
 """Increments of the first horizon of a grid."""
 MAX_HORIZON_INCREMENTS = 1024
 """Increments of the longest horizon (its build, about 5 ms, is then a few us per one-increment window)."""
-SHORT_WINDOW_INCREMENTS = 16
-"""Longest window served from a horizon; a longer one is planned on its own (its overhead is shared)."""
+SHORT_WINDOW_INCREMENTS = MAX_HORIZON_INCREMENTS // 4
+"""Longest window served from a horizon (a horizon holds at least two windows); a longer one is
+planned on its own, its overhead shared by its many increments. UH with 180 exchanges over 3 h
+(60 increments each) planned every window on its own: 1.6 ms each, a fifth of the run."""
 MAX_HORIZONS = 4
 """Horizons kept per process (least recently used dropped first)."""
 GRID_TOLERANCE = 8 * np.finfo(float).eps
@@ -146,7 +148,8 @@ def window_plan(system, cycle, duration_s: float, cycle_time_offset_s: float, to
         return None
     key = (id(system.rig), cycle, h, int(system.nut_path_samples), int(system.speed_samples),
            np.asarray(breaks, dtype=float).tobytes())
-    increments = FIRST_HORIZON_INCREMENTS
+    least = 2 * int(round(n))                   # a horizon serves at least two windows
+    increments = max(FIRST_HORIZON_INCREMENTS, least)
     with _LOCK:
         entry = _HORIZONS.get(key)
         if entry is not None and entry[0] is system.rig:
@@ -155,7 +158,7 @@ def window_plan(system, cycle, duration_s: float, cycle_time_offset_s: float, to
             if where is not None:
                 return entry[1].window(*where, torque_at)
             if entry[1].continues(cycle_time_offset_s):
-                increments = min(2 * entry[1].increments, MAX_HORIZON_INCREMENTS)
+                increments = max(min(2 * entry[1].increments, MAX_HORIZON_INCREMENTS), least)
     if not math.isfinite(cycle_time_offset_s):
         return None
     try:
