@@ -36,6 +36,10 @@ LOCAL_CLUSTER_CONFIG = {
     "distributed.admin.tick.interval": "1s",
     "distributed.worker.memory.monitor-interval": "1s",
     "distributed.admin.system-monitor.interval": "5s",
+    # the workers' environment before they start: one BLAS thread, and without the nanny's default
+    # MALLOC_TRIM_THRESHOLD_=65536: set at all, it fixes glibc's mmap threshold at 128 KB, so every
+    # larger array of a run (a time loop's buffers, the records) was mapped and page-faulted afresh
+    "distributed.nanny.pre-spawn-environ": dict.fromkeys(BLAS_THREAD_VARIABLES, 1),
 }
 """Dask settings of the local cluster (set while it starts; its processes read them then)."""
 CONNECT_TIMEOUT_S = 10.0
