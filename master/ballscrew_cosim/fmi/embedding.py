@@ -12,6 +12,7 @@ import ast
 import functools
 import importlib.metadata as metadata
 import importlib.util
+import os
 import re
 import sys
 from pathlib import Path
@@ -40,13 +41,27 @@ def package_folder(package: str) -> Path:
 
 
 def module_file(module: str) -> Path | None:
-    """Source file of an own module (``pkg/sub.py`` or ``pkg/sub/__init__.py``), None if there is none."""
-    top, *rest = module.split(".")
-    base = package_folder(top).joinpath(*rest)
-    for candidate in (base.with_suffix(".py"), base / "__init__.py"):
-        if candidate.is_file():
-            return candidate
+    """Source file of an own module (``pkg/sub.py`` or ``pkg/sub/__init__.py``), None if there is none.
+
+    Looked for afresh on every call (a file may come or go between two runs of one process), with
+    plain ``os.path`` strings: the walk asks for some 500 candidates per content hash, and building
+    them as ``pathlib`` objects was 15 ms of every ``ballscrew run``."""
+    for candidate in _candidates(module):
+        if os.path.isfile(candidate):
+            return _path(candidate)
     return None
+
+
+@functools.lru_cache(maxsize=4096)
+def _candidates(module: str) -> tuple[str, str]:
+    top, *rest = module.split(".")
+    base = os.path.join(str(package_folder(top)), *rest)
+    return base + ".py", os.path.join(base, "__init__.py")
+
+
+@functools.lru_cache(maxsize=4096)
+def _path(file: str) -> Path:
+    return Path(file)
 
 
 def _imports(path: Path, module: str) -> list[tuple[str, tuple[str, ...]]]:
