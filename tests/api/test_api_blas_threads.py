@@ -7,7 +7,7 @@ import ballscrew_cosim.run as run_module
 import pytest
 from ballscrew_cosim.blas_threads import BLAS_THREAD_VARIABLES
 from helpers import ROOT
-from threadpoolctl import threadpool_info
+from threadpoolctl import threadpool_info, threadpool_limits
 
 
 def _blas_threads() -> set[int]:
@@ -22,18 +22,21 @@ def seen(monkeypatch):
     return during
 
 
-@pytest.mark.skipif(not _blas_threads(), reason="no BLAS that threadpoolctl can see")
+pytestmark = pytest.mark.skipif(not _blas_threads(), reason="no BLAS that threadpoolctl can see")
+
+
 def test_a_run_from_python_has_one_blas_thread_and_gives_the_sessions_back(monkeypatch, seen):
     for name in BLAS_THREAD_VARIABLES:
         monkeypatch.delenv(name, raising=False)
-    before = _blas_threads()
-    assert bc.simulate(bc.load_scenario(ROOT / "scenarios" / "quick.yaml"), "inprocess") == "ran"
-    assert seen == [{1}]
-    assert _blas_threads() == before
+    with threadpool_limits(limits=2, user_api="blas"):          # a notebook's BLAS with two threads
+        assert _blas_threads() == {2}
+        assert bc.simulate(bc.load_scenario(ROOT / "scenarios" / "quick.yaml"), "inprocess") == "ran"
+        assert seen == [{1}]
+        assert _blas_threads() == {2}
 
 
 def test_a_users_thread_setting_wins(monkeypatch, seen):
     monkeypatch.setenv("OPENBLAS_NUM_THREADS", "2")
-    before = _blas_threads()
-    bc.simulate(bc.load_scenario(ROOT / "scenarios" / "quick.yaml"), "inprocess")
-    assert seen == [before]
+    with threadpool_limits(limits=2, user_api="blas"):
+        bc.simulate(bc.load_scenario(ROOT / "scenarios" / "quick.yaml"), "inprocess")
+        assert seen == [{2}]
