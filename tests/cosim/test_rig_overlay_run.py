@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import pytest
 from helpers import ROOT
+from helpers.cache import private_cache
 
 from ballscrew_cosim.coupling.sides import FMU, INPROCESS
 from ballscrew_cosim.run import run_scenario
@@ -12,12 +13,14 @@ from ballscrew_cosim.scenario import load_scenario
 
 pytestmark = [pytest.mark.slow, pytest.mark.fmu]
 
-PRELOAD_N = 2900.0
+PRELOAD_N = 3100.0
+"""The overlay of tests/reliability/test_sweep_reliability.py, byte for byte: the same merged rig,
+so the same FMU build (its sources hash) and one compilation of its kernels for both tests."""
 
 
 def _scenario(tmp_path):
     (tmp_path / "overlay.yaml").write_text(
-        "overlay: {rig: wzl_test_rig, data: twin}\n"
+        "overlay: {rig: wzl_test_rig, data: test}\n"
         f"values:\n  preload.force_N: {{value: {PRELOAD_N}, source: 'calibrated: test'}}\n", encoding="utf-8")
     text = (ROOT / "scenarios" / "quick.yaml").read_text(encoding="utf-8")
     text = text.replace("rig: wzl_test_rig", "rig: wzl_test_rig\nrig_overlay: overlay.yaml")
@@ -27,7 +30,8 @@ def _scenario(tmp_path):
 
 
 def test_overlay_scenario_same_numbers_on_both_backends(tmp_path, monkeypatch):
-    monkeypatch.setenv("BALLSCREW_CACHE_DIR", str(tmp_path / "cache"))
+    # its own cache, to see which FMUs the run builds there; the compiled kernels are the session's
+    monkeypatch.setenv("BALLSCREW_CACHE_DIR", str(private_cache(tmp_path / "cache")))
     scenario = _scenario(tmp_path)
     assert scenario.rig_data.preload.force_N == PRELOAD_N
     assert scenario.rig_data.sources["preload.force_N"] == "calibrated: test"

@@ -6,7 +6,8 @@
    states: fmi3GetFMUState / fmi3SetFMUState), each once with ``--fmi-version 2`` and once with
    ``--fmi-version 3``: every number of summary.json, timeseries.csv and exchanges.csv. The FMI 2.0 run is the reference (tests/fmu/test_fmu_equality.py
    holds it equal to the in-process models). Each run is its own ``ballscrew`` process (pythonfmu and
-   pythonfmu3 are never loaded together), both with one private user cache, where they build the FMUs.
+   pythonfmu3 are never loaded together), both with one private user cache, where they build the FMUs
+   (its compiled kernels linked to the session's, tests/helpers/cache.py).
 2. FMPy's own simulation (``fmpy.simulate_fmu``) of each FMU alone, each version in its own process:
    the thermal FMU's internal cycle for 600 s, the mechanical FMU under an axial load; outputs and
    the arrays (FMI 3: one array variable; FMI 2: its element scalars).
@@ -28,6 +29,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
+from helpers.cache import private_cache
 from helpers.golden import VOLATILE, flatten
 from helpers.scenarios import MINIMAL_SCENARIO_YAML
 
@@ -63,8 +65,9 @@ def _assert_same(actual, reference, what: str) -> None:
 
 @pytest.fixture(scope="module")
 def cache_dir(tmp_path_factory) -> Path:
-    """One private user cache for every child process of this module (FMUs, compiled kernels)."""
-    return tmp_path_factory.mktemp("cache")
+    """One private user cache for every child process of this module, where ``ballscrew run`` builds
+    the FMUs of each version; its compiled kernels are the session's (helpers.cache)."""
+    return private_cache(tmp_path_factory.mktemp("cache"))
 
 
 def _child_env(cache_dir: Path) -> dict:

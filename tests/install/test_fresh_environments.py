@@ -2,7 +2,8 @@
 a fresh venv made from only FMPy plus an FMU's generated requirements.txt runs that FMU.
 
 Both venvs install from the package index (pip's cache makes a second run quick); they take a
-minute or two each, which is why they share one module-scoped wheel and run once per session.
+minute or two each, which is why they share one module-scoped wheel, run once per session, and one
+venv serves both FMUs (grown from the mechanical FMU's list to the thermal one's, see that test).
 """
 from __future__ import annotations
 
@@ -124,14 +125,35 @@ def _run_fmu(python: Path, fmu: Path, name: str, env: dict) -> list[float]:
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
-@pytest.mark.parametrize("name", list(CASES))
-def test_fresh_venv_from_fmpy_and_the_generated_requirements_runs_the_fmu(built_fmus, tmp_path, name):
-    fmu = built_fmus[name]
-    requirements = tmp_path / "requirements.txt"
-    requirements.write_bytes(zipfile.ZipFile(fmu).read("resources/requirements.txt"))
+def _names(requirements: str) -> set[str]:
+    """The distribution names of a requirements.txt (lower case, without their version bounds)."""
+    from packaging.requirements import Requirement
+
+    lines = (line.split("#")[0].strip() for line in requirements.splitlines())
+    return {Requirement(line).name.lower() for line in lines if line}
+
+
+def test_fresh_venv_from_fmpy_and_each_fmus_generated_requirements_runs_it(built_fmus, tmp_path):
+    """One venv for both FMUs, grown in the order that keeps each check a fresh-venv check: FMPy and
+    the mechanical FMU's requirements only, run it; then the thermal FMU's requirements added, run
+    that. The thermal run's venv holds more than its own list only by what the mechanical list names
+    and the thermal one does not, which must be nothing but llvmlite, a requirement of numba itself
+    (asserted from the venv's numba metadata), so pip installs it for the thermal list alone too."""
+    requirements = {name: zipfile.ZipFile(built_fmus[name]).read("resources/requirements.txt").decode()
+                    for name in CASES}
+    extra = _names(requirements["BallScrewMechanical"]) - _names(requirements["BallScrewThermal"])
+    assert extra <= {"llvmlite"}, extra
     python = _venv(tmp_path / "venv")
-    _pip(python, "fmpy", "-r", str(requirements))
     env = _clean_env(tmp_path)
-    fresh = _run_fmu(python, fmu, name, env)
-    ours = _run_fmu(Path(sys.executable), fmu, name, env)
-    assert fresh == pytest.approx(ours, rel=1e-12)  # same FMU code; only the package versions may differ
+    for i, name in enumerate(("BallScrewMechanical", "BallScrewThermal")):
+        listed = tmp_path / f"requirements_{name}.txt"
+        listed.write_text(requirements[name], encoding="utf-8")
+        _pip(python, *(["fmpy"] if i == 0 else []), "-r", str(listed))
+        fresh = _run_fmu(python, built_fmus[name], name, env)
+        ours = _run_fmu(Path(sys.executable), built_fmus[name], name, env)
+        assert fresh == pytest.approx(ours, rel=1e-12), name  # same FMU code; only the package versions may differ
+    numba_requires = subprocess.run(
+        [str(python), "-c", "import importlib.metadata as m; print(*m.requires('numba'))"],
+        env=env, capture_output=True, text=True, timeout=300, check=False)
+    assert numba_requires.returncode == 0, numba_requires.stderr[-3000:]
+    assert "llvmlite" in numba_requires.stdout.lower()

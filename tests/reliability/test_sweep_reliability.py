@@ -19,6 +19,7 @@ import pandas as pd
 import pytest
 import yaml
 
+from helpers.cache import private_cache
 from helpers.sweep import write_base, write_sweep
 
 pytestmark = [pytest.mark.slow, pytest.mark.subprocess, pytest.mark.fmu]
@@ -66,7 +67,7 @@ def overlay_sweep(folder: Path, backend: str) -> Path:
 
 @pytest.mark.parametrize("backend", ["inprocess", "fmu"])
 def test_sweep_of_an_overlay_scenario_equals_its_direct_run(tmp_path, backend, monkeypatch):
-    monkeypatch.setenv("BALLSCREW_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.setenv("BALLSCREW_CACHE_DIR", str(private_cache(tmp_path / "cache")))  # kernels: the session's
     path = overlay_sweep(tmp_path, backend)
     proc = sweep_cli(path, tmp_path / "sweep")
     assert proc.returncode == 0, proc.stderr
