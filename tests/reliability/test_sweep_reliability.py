@@ -87,11 +87,16 @@ def test_sweep_of_an_overlay_scenario_equals_its_direct_run(tmp_path, backend, m
 
 # -- resume --------------------------------------------------------------------------------------------
 
+DAMAGES = ("empty", "other_run", "nan", "edited", "no_load_cases")
+"""What a resume must not take for a run's result: each in a run of its own, so one resume checks all."""
+
+
 @pytest.fixture(scope="module")
-def two_runs(tmp_path_factory):
-    """A finished sweep of two combinations (ambient 20 and 30 degC) and its table."""
-    folder = tmp_path_factory.mktemp("two")
-    path = write_sweep(folder, {"grid": {"ambient_degC": [20.0, 30.0]}})
+def finished(tmp_path_factory):
+    """A finished sweep of one combination per damage and one more (ambient 20, 22 ... 30 degC), and
+    its table."""
+    folder = tmp_path_factory.mktemp("finished")
+    path = write_sweep(folder, {"grid": {"ambient_degC": [20.0 + 2.0 * i for i in range(len(DAMAGES) + 1)]}})
     proc = sweep_cli(path, folder / "sweep")
     assert proc.returncode == 0, proc.stderr
     return path, folder / "sweep", pd.read_csv(folder / "sweep" / "results.csv")
@@ -117,27 +122,30 @@ def _damage(run_a: Path, run_b: Path, how: str) -> None:
         summary.write_text(json.dumps(doc))
 
 
-@pytest.mark.parametrize("how", ["empty", "other_run", "nan", "edited", "no_load_cases"])
-def test_resume_reruns_a_summary_that_is_not_that_runs(two_runs, tmp_path, how):
-    path, done, before = two_runs
+def test_resume_reruns_each_summary_that_is_not_that_runs(finished, tmp_path):
+    """One resume of a sweep whose runs 1 to 5 each hold one kind of damaged summary (run 0 intact, the
+    source of ``other_run``): the five run again, run 0 is reused. The runs are independent (each
+    its own folder and summary), so this checks each damage as a resume with only it would."""
+    path, done, before = finished
     out = tmp_path / "sweep"
     shutil.copytree(done, out)
-    plan = pd.read_csv(out / "plan.csv")
-    run_a, run_b = (out / "runs" / rid for rid in plan["run_id"])
-    _damage(run_a, run_b, how)
+    ids = list(pd.read_csv(out / "plan.csv")["run_id"])
+    for rid, how in zip(ids[1:], DAMAGES, strict=True):
+        _damage(out / "runs" / rid, out / "runs" / ids[0], how)
     proc = sweep_cli(path, out)
     assert proc.returncode == 0, proc.stderr
-    assert "2 runs: 1 ran, 1 reused, 0 failed" in proc.stdout  # the damaged one ran again
+    assert f"{len(ids)} runs: {len(DAMAGES)} ran, 1 reused, 0 failed" in proc.stdout  # every damaged one ran again
     after = pd.read_csv(out / "results.csv")
     assert list(after["run_id"]) == list(before["run_id"]) and (after["status"] == "ok").all()
-    for key in KEYS:  # the rerun gives the first run's numbers (same scenario, same code: 1e-9)
+    for key in KEYS:  # the reruns give the first runs' numbers (same scenario, same code: 1e-9), row by
+        # row: a damaged summary taken as a result would show here (another run's ambient, +100 N, nan)
         assert after[key].tolist() == pytest.approx(before[key].tolist(), rel=1e-9, abs=1e-9), key
 
 
 # -- one sweep per folder ------------------------------------------------------------------------------
 
-def test_a_second_different_sweep_into_the_folder_is_refused(two_runs, tmp_path):
-    _, done, before = two_runs
+def test_a_second_different_sweep_into_the_folder_is_refused(finished, tmp_path):
+    _, done, before = finished
     out = tmp_path / "sweep"
     shutil.copytree(done, out)
     other = write_sweep(tmp_path / "other", {"grid": {"ambient_degC": [25.0]}}, name="other")
@@ -157,8 +165,8 @@ def test_a_sweep_into_a_run_folder_is_refused(tmp_path):
 
 
 @pytest.mark.parametrize("entry", ["runs/<id>", "runs/<id>/summary.json", "results.csv", "sweep_summary.json"])
-def test_a_damaged_sweep_folder_entry_is_named(two_runs, tmp_path, entry):
-    path, done, _ = two_runs
+def test_a_damaged_sweep_folder_entry_is_named(finished, tmp_path, entry):
+    path, done, _ = finished
     out = tmp_path / "sweep"
     shutil.copytree(done, out)
     rid = pd.read_csv(out / "plan.csv")["run_id"][0]
