@@ -1,8 +1,21 @@
 """Shared fixtures: paths of the project and the default rig."""
 from __future__ import annotations
 
+import os
 import signal
 from pathlib import Path
+
+# One BLAS / OpenMP thread per process of the test session (this process, its xdist workers and every
+# child they start inherit it; set before any test imports numpy). With N workers on N cores, each
+# process running OpenBLAS with one thread per core oversubscribes the cores, and OpenBLAS's idle
+# threads spin: measured on this 2-core machine beside two busy processes, the libcosim run of
+# tests/fmu/test_ssp_nuh.py took 42.5 s with the default 2 threads and 19.7 s with 1 (11 s alone).
+# The models' matrices are small band systems; their numbers do not depend on the thread count
+# (the Dask workers of tests/helpers/dask_processes.py already run with 1 thread and their results
+# equal the serial ones bit for bit, tests/calibration/test_calibrate_dask.py). A variable the user
+# set is kept.
+for _variable in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_variable, "1")
 
 import pytest
 
