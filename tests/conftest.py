@@ -14,7 +14,9 @@ from pathlib import Path
 # (the Dask workers of tests/helpers/dask_processes.py already run with 1 thread and their results
 # equal the serial ones bit for bit, tests/calibration/test_calibrate_dask.py). A variable the user
 # set is kept.
-for _variable in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+from ballscrew_cosim.blas_threads import BLAS_THREAD_VARIABLES  # noqa: E402 - no NumPy in it
+
+for _variable in BLAS_THREAD_VARIABLES:
     os.environ.setdefault(_variable, "1")
 
 import pytest
