@@ -186,15 +186,16 @@ def exchange_io_s(way: str, path: Path, repeats: int = 300) -> float:
         get_results = mechanical.instance.real_getter(
             [curve_variable("torque", len(curve.torques_Nm))] + ball_variables(scenario.rig_data.balls_total))
         mechanical.solve()
-        start = time.perf_counter()
+        position_m, ambient_K = scenario.load_case_nut_positions_m[1], scenario.ambient_K  # not per call:
+        start = time.perf_counter()                    # the scenario's properties are no FMI I/O
         for _ in range(repeats):
             temperatures = thermal.coupling_temperatures()
             get_results()
-            thermal.set_inputs(curve, scenario.ambient_K)
+            thermal.set_inputs(curve, ambient_K)
         reads = time.perf_counter() - start
         start = time.perf_counter()
         for _ in range(repeats):
-            mechanical.set_inputs(temperatures, 0.0, 0.0, scenario.load_case_nut_positions_m[1], scenario.ambient_K)
+            mechanical.set_inputs(temperatures, 0.0, 0.0, position_m, ambient_K)
         return (reads + time.perf_counter() - start) / repeats
     finally:
         thermal.close()

@@ -1,12 +1,17 @@
-"""Files written whole or not at all, with the umask's mode, and one message for a full disk."""
+"""Files written whole or not at all, with the umask's mode, and one message for a full disk; what is
+read from a file once per process for each version of it."""
 from __future__ import annotations
 
 import errno
+import functools
+import hashlib
 import os
 import secrets
-from collections.abc import Iterator
+import time
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import TypeVar
 
 from ballscrew_rig import UserInputError
 
@@ -69,3 +74,59 @@ def atomic_path(path: Path) -> Iterator[Path]:
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
+
+
+T = TypeVar("T")
+
+RECENT_CHANGE_NS = 2_000_000_000
+"""A file changed less than this long ago [ns] is read afresh, not from the cache: file systems stamp
+the modification time from a clock of a few milliseconds' resolution, so a second change within the
+same tick, of the same size and in place, would keep the key (git's "racily clean" index entries)."""
+
+
+def cached_per_file_version(maxsize: int) -> Callable[[Callable[[str], T]], Callable[[Path | str], T]]:
+    """Decorate ``read(path: str)`` to run once per process for each version of the file, keyed by
+    its absolute path and the inode, size and modification time it has (``os.stat`` follows links; a
+    file moved into place, ``os.replace``, has a new inode). What it returns is shared between
+    callers: treat it as read only."""
+
+    def decorate(read: Callable[[str], T]) -> Callable[[Path | str], T]:
+        @functools.lru_cache(maxsize=maxsize)
+        def cached(path: str, inode: int, size: int, mtime_ns: int) -> T:
+            return read(path)
+
+        @functools.wraps(read)
+        def get(path: Path | str) -> T:
+            st = os.stat(path)
+            absolute = os.path.abspath(path)
+            if time.time_ns() - st.st_mtime_ns < RECENT_CHANGE_NS:
+                return read(absolute)
+            return cached(absolute, st.st_ino, st.st_size, st.st_mtime_ns)
+
+        get.cache_clear = cached.cache_clear  # type: ignore[attr-defined]
+        return get
+
+    return decorate
+
+
+@cached_per_file_version(maxsize=1024)
+def file_sha256(path: str) -> str:
+    """SHA-256 (hex) of a file's content."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def stat_signature(paths) -> tuple | None:
+    """(inode, size, modification time) of each file of ``paths`` and of each folder holding one (a
+    file added to or removed from a folder changes the folder's time), or None when one of them
+    changed in the last :data:`RECENT_CHANGE_NS` or is gone: what was derived from the files may be
+    reused while their signature stays the same."""
+    now, out = time.time_ns(), []
+    for path in sorted({str(p) for p in paths} | {os.path.dirname(str(p)) for p in paths}):
+        try:
+            st = os.stat(path)
+        except OSError:
+            return None
+        if now - st.st_mtime_ns < RECENT_CHANGE_NS:
+            return None
+        out.append((path, st.st_ino, st.st_size, st.st_mtime_ns))
+    return tuple(out)

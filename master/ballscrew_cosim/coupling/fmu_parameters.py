@@ -14,6 +14,7 @@ from ballscrew_slave.variables import (AMBIENT_TEMPERATURE, INITIAL_TEMPERATURE,
 from ballscrew_rig.overlay import write_rig_with_overlay
 from ballscrew_rig.paths import user_cache_dir
 
+from ..files import file_sha256
 from ..fmi.backend import read_coupling_table
 from ..fmi.variables import THERMAL_PARAMETERS
 from ..scenario import Scenario
@@ -68,7 +69,7 @@ def scenario_rig_file(scenario: Scenario) -> Path:
 def check_embedded_rig(scenario: Scenario, fmu_path: Path, rig_file: Path) -> None:
     """The FMUs must embed the scenario's rig (a folder of FMUs given by hand may not)."""
     table = read_coupling_table(fmu_path)
-    if table.get("rig_sha256") != hashlib.sha256(rig_file.read_bytes()).hexdigest():
+    if table.get("rig_sha256") != file_sha256(rig_file):
         raise UserInputError(
             f"scenario '{scenario.name}': key 'rig' is '{scenario.rig}', which differs from the rig embedded in "
             f"{fmu_path}; allowed: FMUs built for this rig (ballscrew build-fmus --rig), or the default FMU folder")

@@ -80,7 +80,7 @@ class FmuMechanical(FmuSide):
         self._set = instance.real_setter(coupling_variables(node_counts)
                                          + [fmi for fmi, _, _, _ in MECHANICAL_OPERATING_INPUTS])
         self._get_scalars = instance.real_getter([fmi for fmi, _, _, _ in MECHANICAL_SCALAR_OUTPUTS])
-        self._solver_outputs = [fmi for fmi, _, _, _ in MECHANICAL_SOLVER_OUTPUTS]
+        self._get_solver = instance.integer_getter([fmi for fmi, _, _, _ in MECHANICAL_SOLVER_OUTPUTS])
         self._get_curve = instance.real_getter([curve_variable("torque", curve_points)])
         self._n_balls = n_balls
         self._get_balls = instance.real_getter(ball_variables(n_balls, BALL_QUANTITIES))
@@ -95,7 +95,7 @@ class FmuMechanical(FmuSide):
 
     def solve(self, balls: bool = True) -> MechanicalResult:
         scalars = dict(zip(MECHANICAL_RESULT_FIELDS, self._get_scalars().tolist()))
-        iterations, status = self.instance.get_integer(self._solver_outputs)
+        iterations, status = self._get_solver()
         if status != 0:
             raise SolverFailure(f"mechanical model failed: {self.instance.log.last_error()}")
         per_ball = {}

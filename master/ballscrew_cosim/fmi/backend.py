@@ -6,8 +6,6 @@ The version-specific calls are :mod:`ballscrew_cosim.fmi.calls`; the variables a
 """
 from __future__ import annotations
 
-import functools
-import hashlib
 import json
 import os
 import shutil
@@ -20,22 +18,18 @@ import numpy as np
 from ballscrew_rig import default_rig_path
 from ballscrew_rig.paths import user_cache_dir
 
+from ..files import cached_per_file_version, file_sha256
 from .calls import FMI_CALLS, STATUS, FloatVariable, FmuCallError, LogCollector, as_variables
 
 
-def model_description(fmu_path: Path) -> Any:
+@cached_per_file_version(maxsize=8)
+def model_description(fmu_path: str) -> Any:
     """FMPy's parsed modelDescription of an .fmu file, read once per process for each version of the
-    file (keyed by path, size and modification time; treated as read only). The two FMI 2.0 FMUs
-    declare 3,083 scalar variables: parsing them took 60 ms of every run's instantiation."""
-    st = os.stat(fmu_path)
-    return _parsed_model_description(str(Path(fmu_path).resolve()), st.st_size, st.st_mtime_ns)
-
-
-@functools.lru_cache(maxsize=8)
-def _parsed_model_description(path: str, size: int, mtime_ns: int) -> Any:
+    file (treated as read only). The two FMI 2.0 FMUs declare 3,083 scalar variables: parsing them
+    took 60 ms of every run's instantiation."""
     from fmpy import read_model_description
 
-    return read_model_description(path)
+    return read_model_description(fmu_path)
 
 
 class FmuInstance:
@@ -162,6 +156,18 @@ class FmuInstance:
         """Integer (FMI 2) / Int32 (FMI 3) variables by name."""
         return self._call("get_integer", names)
 
+    def integer_getter(self, names: list[str]) -> Callable[[], list[int]]:
+        """A fast getter of these scalar Integer (FMI 2) / Int32 (FMI 3) variables: ``getter() -> list``."""
+        raw, what = self.calls.integer_getter(names), self.calls.NAMES["get_integer"]
+
+        def getter() -> list[int]:
+            self.usable(what)
+            status, values = raw()
+            self.check(status, what)
+            return values
+
+        return getter
+
     def do_step(self, time_s: float, step_s: float) -> None:
         what = self.calls.NAMES["do_step"]
         self.usable(what)
@@ -204,8 +210,10 @@ class FmuInstance:
             shutil.rmtree(self.unzip_dir, ignore_errors=True)
 
 
-def read_coupling_table(fmu_path: Path) -> dict[str, Any]:
-    """The coupling-node table embedded in an FMU."""
+@cached_per_file_version(maxsize=8)
+def read_coupling_table(fmu_path: str) -> dict[str, Any]:
+    """The coupling-node table embedded in an FMU, read once per process for each version of the file
+    (treated as read only)."""
     with zipfile.ZipFile(fmu_path) as zf:
         return json.loads(zf.read("resources/coupling_nodes.json"))
 
@@ -220,9 +228,10 @@ def default_fmu_dir() -> Path:
 
 def fmu_dir_for(rig_file: Path) -> Path:
     """FMUs of the shipped rig in ``<user cache>/fmus``, of any other rig in ``<user cache>/fmus/rig-<sha12>``."""
-    if rig_file.read_bytes() == default_rig_path().read_bytes():
+    digest = file_sha256(rig_file)
+    if digest == file_sha256(default_rig_path()):
         return default_fmu_dir()
-    return default_fmu_dir() / f"rig-{hashlib.sha256(rig_file.read_bytes()).hexdigest()[:12]}"
+    return default_fmu_dir() / f"rig-{digest[:12]}"
 
 
 
@@ -234,7 +243,7 @@ def unpacked_dir(fmu_path: Path) -> Path:
     next to the embedded sources, so a new process does not compile them again.
     """
     fmu_path = Path(fmu_path)
-    digest = hashlib.sha256(fmu_path.read_bytes()).hexdigest()[:12]
+    digest = file_sha256(fmu_path)[:12]
     target = fmu_path.parent / ".unpacked" / f"{fmu_path.stem}-{digest}"
     if (target / ".complete").is_file():
         return target

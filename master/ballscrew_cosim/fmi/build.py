@@ -22,7 +22,7 @@ from pathlib import Path
 
 from ballscrew_rig.vocabulary import FMI_VERSIONS
 
-from ..files import write_text_umask
+from ..files import file_sha256, stat_signature, write_text_umask
 from .model_description import postprocess_model_description
 from .variables import MECHANICAL_FMU, THERMAL_FMU
 from .embedding import (
@@ -91,22 +91,41 @@ def sources_hash(rig_path: Path | None = None, fmi_version: int = 2) -> str:
     the FMUs will use.
 
     The coupling-node table depends on the thermal package, which is why one hash covers both FMUs.
+    Every ``ballscrew run`` on FMUs checks it; within one process it is worked out again only when a
+    file it covers, or a folder holding one, changed (:func:`ballscrew_cosim.files.stat_signature`):
+    finding the embedded modules alone takes some 4 ms of file lookups.
     """
-    import importlib
-
     from ballscrew_rig import default_rig_path
 
-    builder = importlib.import_module(FMU_BUILDER_PACKAGE[check_fmi_version(fmi_version)])
+    key = (str(Path(rig_path or default_rig_path()).absolute()), check_fmi_version(fmi_version))
+    known = _SOURCES_HASHES.get(key)
+    if known is not None and stat_signature(known[1]) == known[2]:
+        return known[0]
+    digest, files = _sources_hash(Path(key[0]), fmi_version)
+    signature = stat_signature(files)
+    if signature is not None:
+        _SOURCES_HASHES[key] = (digest, files, signature)
+    return digest
+
+
+_SOURCES_HASHES: dict[tuple[str, int], tuple[str, tuple[Path, ...], tuple]] = {}
+"""(rig file, FMI version) -> (content hash, the files it covers, their stat signature)."""
+
+
+def _sources_hash(rig_path: Path, fmi_version: int) -> tuple[str, tuple[Path, ...]]:
+    import importlib
+
+    builder = importlib.import_module(FMU_BUILDER_PACKAGE[fmi_version])
     h = hashlib.sha256()
     items = {f"builder/{p.name}": p for p in BUILDER_FILES[fmi_version]}
-    items["rig.yaml"] = Path(rig_path or default_rig_path())
+    items["rig.yaml"] = rig_path
     for modules in embedded_files(fmi_version).values():
         items.update(modules)
     for key in sorted(items):
-        h.update(key.encode() + b"\0" + items[key].read_bytes() + b"\0")
+        h.update(key.encode() + b"\0" + file_sha256(items[key]).encode() + b"\0")
     h.update(f"FMI {fmi_version}; {builder.__name__} {builder.__version__}; python {sys.version}; "
              f"prefix {sys.prefix}".encode())
-    return h.hexdigest()
+    return h.hexdigest(), tuple(items.values())
 
 
 def build_fmus(out_dir: Path, force: bool = False, rig_path: Path | None = None,

@@ -8,6 +8,7 @@ layout) is a table per version and two small subclasses (FMI 2.0 and FMI 3.0 sta
 from __future__ import annotations
 
 import ctypes
+import functools
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -71,8 +72,38 @@ class LogCollector:
 
 Getter = Callable[[], "tuple[int, np.ndarray]"]
 """A prepared read: ``() -> (status, values)``."""
+IntegerGetter = Callable[[], "tuple[int, list[int]]"]
+"""A prepared read of integers: ``() -> (status, values)``."""
 Setter = Callable[[Any], int]
 """A prepared write: ``(values) -> status``."""
+
+
+class SignaturesOnce:
+    """Mixed into FMPy's slave classes: the ctypes signatures of the FMI functions read once per class.
+
+    FMPy's ``_FMU._loadFunctions`` derives each function's ``argtypes`` / ``restype`` from the
+    annotations of its Python wrapper with ``inspect`` at every instantiation: about 150 functions,
+    6 ms per FMI 3.0 instance and 3 ms per FMI 2.0 instance, where a run instantiates two. The
+    signatures belong to the class, not to the library: the first instance reads them through
+    FMPy's own code, later ones set them on the functions of their newly loaded library."""
+
+    def _loadFunctions(self) -> None:
+        cls = type(self)
+        known = cls.__dict__.get("_signatures")
+        if known is None:
+            super()._loadFunctions()
+            cls._signatures = {name: (f.argnames, f.argtypes, f.restype) for name, f in self._functions.items()}
+            return
+        for name, (argnames, argtypes, restype) in known.items():
+            function = getattr(self.dll, name)
+            function.argnames, function.argtypes, function.restype = argnames, argtypes, restype
+            self._functions[name] = function
+
+
+@functools.cache
+def signatures_once(slave_class: type) -> type:
+    """``slave_class`` (FMPy's FMU2Slave / FMU3Slave) with :class:`SignaturesOnce` mixed in."""
+    return type(slave_class.__name__, (SignaturesOnce, slave_class), {"__module__": __name__})
 
 
 class FmiCalls:
@@ -129,6 +160,22 @@ class FmiCalls:
 
         return getter
 
+    def integer_getter(self, names: list[str]) -> IntegerGetter:
+        """A prepared read of scalar Integer (FMI 2) / Int32 (FMI 3) variables, like :meth:`float_getter`."""
+        refs = [self.variables[n].valueReference for n in names]
+        vr, buf = (ctypes.c_uint * len(refs))(*refs), (ctypes.c_int32 * len(refs))()
+        fn, args = self._fn[self.NAMES["get_integer"]], (self._component, vr, len(refs), buf,
+                                                       *self._value_counts(len(refs)))
+
+        def getter() -> tuple[int, list[int]]:
+            return fn(*args), buf[:]
+
+        return getter
+
+    def _value_counts(self, n: int) -> tuple[int, ...]:
+        """The arguments after the values array of a get/set of ``n`` scalars (FMI 3: ``nValues``)."""
+        raise NotImplementedError
+
     def get_integer(self, names: list[str]) -> list[int]:
         return self._method("get_integer")([self.variables[n].valueReference for n in names])
 
@@ -178,7 +225,7 @@ class Fmi2Calls(FmiCalls):
         callbacks.allocateMemory = defaultCallbacks.allocateMemory
         callbacks.freeMemory = defaultCallbacks.freeMemory
         self._callbacks = callbacks
-        fmu = FMU2Slave(guid=md.guid, unzipDirectory=str(unzip_dir),
+        fmu = signatures_once(FMU2Slave)(guid=md.guid, unzipDirectory=str(unzip_dir),
                         modelIdentifier=md.coSimulation.modelIdentifier, instanceName=instance_name)
         fmu.instantiate(callbacks=callbacks, loggingOn=True)
         super().__init__(md, fmu)
@@ -192,6 +239,9 @@ class Fmi2Calls(FmiCalls):
         names = [n for v in variables for n in v.fmi2_names]
         return (ctypes.c_uint * len(names))(*[self.variables[n].valueReference for n in names]), (len(names),), \
             len(names)
+
+    def _value_counts(self, n: int) -> tuple[int, ...]:
+        return ()
 
     def do_step(self, time_s: float, step_s: float) -> int:
         return self._fn["fmi2DoStep"](self._component, time_s, step_s, 1)
@@ -211,7 +261,7 @@ class Fmi3Calls(FmiCalls):
     def __init__(self, md: Any, unzip_dir: Path, instance_name: str, log: LogCollector) -> None:
         from fmpy.fmi3 import FMU3Slave
 
-        fmu = FMU3Slave(guid=md.guid, unzipDirectory=str(unzip_dir),
+        fmu = signatures_once(FMU3Slave)(guid=md.guid, unzipDirectory=str(unzip_dir),
                         modelIdentifier=md.coSimulation.modelIdentifier, instanceName=instance_name)
         fmu.instantiate(loggingOn=True, logMessage=lambda env, status, category, message: log.record(status, message))
         super().__init__(md, fmu)
@@ -240,6 +290,9 @@ class Fmi3Calls(FmiCalls):
                                    "coupling table embedded in it)")
         n = sum(v.size for v in variables)
         return (ctypes.c_uint * len(found))(*[var.valueReference for var in found]), (len(found), n), n
+
+    def _value_counts(self, n: int) -> tuple[int, ...]:
+        return (n,)
 
     def do_step(self, time_s: float, step_s: float) -> int:
         event, terminate, early = (ctypes.byref(f) for f in self._step_flags)
