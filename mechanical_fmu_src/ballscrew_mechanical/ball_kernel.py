@@ -229,23 +229,38 @@ def _tangent(A, force, t, e_r, c, T):
                 T[a, b] -= f * Te[a] * Te[b]
 
 
+def evaluate_ball_contacts(frame: BallFrame, groove: np.ndarray, relative_displacement: np.ndarray,
+                           out: BallContacts) -> None:
+    """Every ball's contacts for the relative displacements (n, 3) [m] into ``out``
+    (:class:`BallContacts`, with the start values of k in ``first_pass_k`` and ``ring_pass_k``).
+
+    The compiled loop gets the two named tuples as plain tuples. numba's dispatcher recognises a
+    named tuple by its class name and field names only (numba ``_typeof.cpp``, ``compute_fingerprint``):
+    the vendored copy of this module inside an FMU defines classes of the same names, and whichever
+    copy was called first in a process sent every call of the other down numba's pure-Python typing
+    path (the in-process mechanics 40 % slower after an FMU run in the same process)."""
+    _evaluate_ball_contacts(tuple(frame), groove, relative_displacement, tuple(out))
+
+
 # numba kernel: one loop over the balls, each step the short per-ball sequence of BallSet's docstring
 @njit(cache=True, nogil=True)
-def evaluate_ball_contacts(frame, groove, relative_displacement, out):
-    """Every ball's contacts for the relative displacements (n, 3) [m] into ``out``
-    (:class:`BallContacts`, with the start values of k in ``first_pass_k`` and ``ring_pass_k``)."""
+def _evaluate_ball_contacts(frame, groove, relative_displacement, out):
+    """:func:`evaluate_ball_contacts` on the fields of a :class:`BallFrame` and a :class:`BallContacts`, in order."""
+    normal0, radial_dir, axial_dir, centre_distance_scale, ring_compliance_m_N = frame
+    (deformation_m, normal_force_N, contact_angle_rad, ring_deflection_m, direction, tangent, geometry,
+     first_pass_k, ring_pass_k) = out
     A, A_lin, t = np.empty(3), np.empty(3), np.empty(3)
     for i in range(relative_displacement.shape[0]):
-        e_r, e_a, n0, u = frame.radial_dir[i], frame.axial_dir[i], frame.normal0[i], relative_displacement[i]
+        e_r, e_a, n0, u = radial_dir[i], axial_dir[i], normal0[i], relative_displacement[i]
         # t = e_a x e_r: a displacement along the groove leaves the contact unchanged
         t[0], t[1], t[2] = e_a[1] * e_r[2] - e_a[2] * e_r[1], e_a[2] * e_r[0] - e_a[0] * e_r[2], e_a[0] * e_r[1] - e_a[1] * e_r[0]
         ut = u[0] * t[0] + u[1] * t[1] + u[2] * t[2]
         for a in range(3):
             A[a] = (groove[A0] - 0.5 * groove[CLEARANCE]) * n0[a] + (u[a] - ut * t[a])
-        s = groove[A0] * frame.centre_distance_scale[i]
-        c = frame.ring_compliance_m_N[i]
+        s = groove[A0] * centre_distance_scale[i]
+        c = ring_compliance_m_N[i]
         alpha = _contact_angle(A, e_a, e_r)
-        Kc = _contact_pair(groove, alpha, i, out.first_pass_k, out.geometry)
+        Kc = _contact_pair(groove, alpha, i, first_pass_k, geometry)
         x = 0.0
         if c > 0:
             # two passes: K at the angle of the rigid-ring geometry, then at the angle with the ring give
@@ -254,18 +269,18 @@ def evaluate_ball_contacts(frame, groove, relative_displacement, out):
             for a in range(3):
                 A[a] = A_lin[a] - c * x * e_r[a]
             alpha = _contact_angle(A, e_a, e_r)
-            Kc = _contact_pair(groove, alpha, i, out.ring_pass_k, out.geometry)
+            Kc = _contact_pair(groove, alpha, i, ring_pass_k, geometry)
             x = ring_radial_force(A_lin, e_r, c, Kc, s, x)
             for a in range(3):
                 A[a] = A_lin[a] - c * x * e_r[a]
         L = math.sqrt(A[0] ** 2 + A[1] ** 2 + A[2] ** 2)
         dpos = max(L - s, 0.0)
         Q = Kc * dpos * math.sqrt(dpos)
-        out.deformation_m[i], out.normal_force_N[i], out.ring_deflection_m[i] = L - s, Q, c * x
-        out.contact_angle_rad[i] = alpha
+        deformation_m[i], normal_force_N[i], ring_deflection_m[i] = L - s, Q, c * x
+        contact_angle_rad[i] = alpha
         for a in range(3):
-            out.direction[i, a] = A[a] / L
-        _tangent(A, (Q, 1.5 * Kc * math.sqrt(dpos)), t, e_r, c, out.tangent[i])
+            direction[i, a] = A[a] / L
+        _tangent(A, (Q, 1.5 * Kc * math.sqrt(dpos)), t, e_r, c, tangent[i])
 
 
 @njit(cache=True, nogil=True)

@@ -120,3 +120,58 @@ def test_every_compiled_source_of_the_package_is_in_the_cache_key():
     package = Path(compile_cache.__file__).parent
     compiled = {f.name for f in package.glob("*.py") if "@njit" in f.read_text()}
     assert compiled == set(compile_cache.COMPILED_SOURCES)
+
+
+COLLIDING_COPY = '''
+import sys
+from typing import NamedTuple
+
+import numba
+import numpy as np
+from numba.core.dispatcher import Dispatcher
+
+
+class BallFrame(NamedTuple):        # the same class name and fields as ball_kernel.BallFrame (an FMU's copy)
+    normal0: np.ndarray
+    radial_dir: np.ndarray
+    axial_dir: np.ndarray
+    centre_distance_scale: np.ndarray
+    ring_compliance_m_N: np.ndarray
+
+
+a = np.zeros((2, 3))
+numba.njit(lambda f: f.normal0.shape[0])(BallFrame(a, a, a, np.zeros(2), np.zeros(2)))  # called first
+
+sys.path[:0] = [{tests!r}]
+from unit.test_ball_kernel import _balls
+from ballscrew_mechanical.balls import evaluate_balls
+
+bs = _balls(ring_m_N=1e-9)
+u = np.zeros((bs.n, 3))
+u[:, 2] = 2e-6
+evaluate_balls(bs, u)                # compiles or loads the kernel
+typed_in_python = []
+original = Dispatcher.typeof_pyval
+Dispatcher.typeof_pyval = lambda self, val: typed_in_python.append(type(val).__name__) or original(self, val)
+for _ in range(5):
+    evaluate_balls(bs, u)
+print(len(typed_in_python), sorted(set(typed_in_python)))
+'''
+
+
+@pytest.mark.subprocess
+def test_a_named_tuple_copy_called_first_leaves_the_kernel_on_the_fast_dispatch(tmp_path):
+    """numba's dispatcher knows a named tuple by its class name and field names only (_typeof.cpp,
+    compute_fingerprint). In a process where a copy of the classes was called first (the vendored
+    modules of an FMU run), an argument of the package's own class got the copy's typecode and every
+    call went through numba's Python-level typing. Oracle: no argument of the ball evaluation is
+    typed in Python once the kernel is loaded (0 calls of Dispatcher.typeof_pyval)."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = tmp_path / "copy_first.py"
+    script.write_text(COLLIDING_COPY.replace("{tests!r}", repr(str(Path(__file__).resolve().parents[1]))))
+    proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=600, check=False)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert proc.stdout.split()[0] == "0", proc.stdout
