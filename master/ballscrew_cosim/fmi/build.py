@@ -104,12 +104,15 @@ def sources_hash(rig_path: Path | None = None, fmi_version: int = 2) -> str:
     digest, files = _sources_hash(Path(key[0]), fmi_version)
     signature = stat_signature(files)
     if signature is not None:
+        if len(_SOURCES_HASHES) >= MAX_SOURCES_HASHES:  # a sweep over rig values: a rig file per point
+            _SOURCES_HASHES.clear()
         _SOURCES_HASHES[key] = (digest, files, signature)
     return digest
 
 
 _SOURCES_HASHES: dict[tuple[str, int], tuple[str, tuple[Path, ...], tuple]] = {}
 """(rig file, FMI version) -> (content hash, the files it covers, their stat signature)."""
+MAX_SOURCES_HASHES = 64
 
 
 def _sources_hash(rig_path: Path, fmi_version: int) -> tuple[str, tuple[Path, ...]]:
