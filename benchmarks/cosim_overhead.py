@@ -24,8 +24,11 @@ warm-up run in that process (imports, compiled kernels); the time covers buildin
 (instantiation) and the whole run; with ``--repeats n`` each way runs n times (fresh processes,
 alternating) and the best is kept. Prints, last, one JSON line
 ``{"uh_fmu_s", "uh_fmu3_s", "uh_inprocess_s", "ratio", "ratio_fmu3_fmu2", "libcosim_s"}`` with
-ratio = fmu / in-process and ratio_fmu3_fmu2 = fmu3 / fmu (targets: ratio <= 1.2; FMI 3.0 no slower
-than FMI 2.0, ratio_fmu3_fmu2 <= 1; our master no slower than libcosim), and
+ratio = fmu / in-process and ratio_fmu3_fmu2 = fmu3 / fmu of the best runs (targets: ratio <= 1.2; FMI 3.0 no slower
+than FMI 2.0, ratio_fmu3_fmu2 <= 1; our master no slower than libcosim), ``ratio_fmu_median`` /
+``ratio_fmu3_median``: the median over the rounds of each round's FMU run over its in-process run
+(the ways of a round run one right after the other, so a drift of the machine's speed between rounds
+cancels), and
 ``exchange_io_fmu_us`` / ``exchange_io_fmu3_us``: the data one exchange moves through the FMI calls
 alone (coupling temperatures thermal -> master -> mechanical, friction curve and per-ball results
 mechanical -> master -> thermal; no step, no solve), mean of 300 [us].
@@ -41,6 +44,7 @@ import argparse
 import itertools
 import json
 import os
+import statistics
 import subprocess
 import sys
 import time
@@ -277,10 +281,14 @@ def main() -> int:
     for line in failures:
         print("FAIL: " + line, file=sys.stderr)
     best = {way: min(t) for way, t in times.items()}
+    # the machine's speed drifts between minutes (+-20 % on this shared host): the ratio of each
+    # round's runs, made one right after the other, and the median of the rounds' ratios
+    paired = {f"ratio_{way}_median": round(statistics.median(f / i for f, i in zip(times[way], times["inprocess"])), 3)
+              for way in FMI_VERSION}
     print(json.dumps({"uh_fmu_s": round(best["fmu"], 3), "uh_fmu3_s": round(best["fmu3"], 3),
                       "uh_inprocess_s": round(best["inprocess"], 3),
                       "ratio": round(best["fmu"] / best["inprocess"], 3),
-                      "ratio_fmu3_fmu2": round(best["fmu3"] / best["fmu"], 3),
+                      "ratio_fmu3_fmu2": round(best["fmu3"] / best["fmu"], 3), **paired,
                       "libcosim_s": round(best["libcosim"], 3),
                       "exchange_io_fmu_us": round(min(io["fmu"]) * 1e6), "exchange_io_fmu3_us": round(min(io["fmu3"]) * 1e6),
                       "mechanical_solves": {w: r["solves"] for w, r in work.items()},
