@@ -153,13 +153,37 @@ def test_simulate_in_memory_then_to_folder_is_simulate_into_out(tmp_path):
     assert json.loads((tmp_path / "direct" / "summary.json").read_text()) == direct.summary.to_dict()
 
 
-def test_a_rerun_replaces_a_folder_that_holds_a_report(cli_folder, tmp_path):
+@pytest.fixture(scope="module")
+def rerun_folder(cli_folder, tmp_path_factory) -> Path:
+    """quick.yaml as shipped (``outputs.plots: false``) run by ``ballscrew run`` into a copy of
+    :func:`cli_folder` (a previous run's folder, with a report and plots)."""
     import shutil
 
-    out = shutil.copytree(cli_folder, tmp_path / "out")
+    out = shutil.copytree(cli_folder, tmp_path_factory.mktemp("rerun") / "out")
     proc = cli("run", str(QUICK), "--backend", "inprocess", "--no-progress", "--out", str(out))
     assert proc.returncode == 0, proc.stderr
-    assert not (out / "plots").exists() and (out / "report.html").is_file()   # quick.yaml: no plots
+    return out
+
+
+def test_a_rerun_replaces_a_folder_that_holds_a_report(rerun_folder):
+    assert not (rerun_folder / "plots").exists() and (rerun_folder / "report.html").is_file()   # quick.yaml: no plots
+
+
+def test_a_run_without_plots_has_a_page_without_figures(rerun_folder, tmp_path):
+    """``outputs.plots: false``: no figure drawn for the page either (half the time of a short run),
+    and the page says so; it is still the page ``ballscrew report`` writes from the folder."""
+    import shutil
+
+    page = (rerun_folder / "report.html").read_text()
+    assert "<img" not in page and 'id="no-figures"' in page
+    for cls in ("scenario", "load-cases", "sensors", "heat-flows", "energy", "friction", "run", "versions"):
+        assert f'<table class="{cls}">' in page, cls
+    summary = json.loads((rerun_folder / "summary.json").read_text())
+    assert f'data-value="{summary["wall_time_s"]!r}"' in page
+    copy = shutil.copytree(rerun_folder, tmp_path / "copy")
+    (copy / "report.html").unlink()
+    assert cli("report", str(copy)).returncode == 0
+    assert (copy / "report.html").read_bytes() == (rerun_folder / "report.html").read_bytes()
 
 
 def test_simulate_restores_the_callers_sigint_handler():

@@ -5,13 +5,13 @@ from __future__ import annotations
 
 import contextlib
 import io
+import json
 import math
 import os
 import re
 
-from helpers import ROOT
-
 import pytest
+from helpers import ROOT
 
 pytestmark = [pytest.mark.slow, pytest.mark.subprocess]
 
@@ -73,5 +73,12 @@ def test_every_python_block_of_the_page_runs_and_prints_what_it_shows(tmp_path):
             assert same_output(buf.getvalue(), expected), f"{code}\nprinted:\n{buf.getvalue()}\npage:\n{expected}"
     finally:
         os.chdir(cwd)
-    # the folder the page wrote is a run folder the CLI's readers accept
-    assert (tmp_path / "results" / "quick_api" / "report.html").stat().st_size > 10_000
+    # the folder the page wrote holds the run's page: every load case's numbers exactly (data-value is
+    # the repr of the float, results/html.table); quick.yaml has outputs.plots: false, so no figures
+    folder = tmp_path / "results" / "quick_api"
+    page = (folder / "report.html").read_text()
+    cases = json.loads((folder / "summary.json").read_text())["load_cases"]
+    assert cases and 'id="no-figures"' in page
+    for case in cases:
+        for key in ("axial_load_N", "displacement_cold_um", "displacement_warm_um"):
+            assert f'data-value="{case[key]!r}"' in page, (key, case[key])

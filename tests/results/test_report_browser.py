@@ -55,8 +55,9 @@ def _check_mapping_table(rows, values: dict, unit_key: str) -> None:
         _shown_number(row[1]["text"], unit_key, value)
 
 
-def _check_page(state: dict, summary: dict) -> None:
-    assert state["images"], "no image on the page"
+def _check_page(state: dict, summary: dict, figures: bool = True) -> None:
+    """``figures``: the page has images (else it has none: a run with ``outputs.plots: false``)."""
+    assert bool(state["images"]) == figures, state["images"]
     for img in state["images"]:   # loaded, decoded, non-zero size, inline (data: URI)
         assert img["complete"] and img["w"] > 0 and img["h"] > 0 and img["shown"] > 0, img
         assert img["scheme"] == "data:", img
@@ -107,7 +108,7 @@ def test_report_of_a_run_in_chromium(run_folder, browser, tmp_path):
 @needs_chromium
 def test_report_with_warnings_and_a_band(run_folder, browser, tmp_path):
     folder = shutil.copytree(run_folder, tmp_path / "run")
-    shutil.rmtree(folder / "plots")                 # a run with outputs.plots: false
+    shutil.rmtree(folder / "plots")                 # a run with plots whose PNGs are not in its folder
     path = folder / "summary.json"
     summary = json.loads(path.read_text())
     summary["warnings"] = ["test warning: the band is wide <b>here</b>"]
@@ -129,6 +130,27 @@ def test_report_with_warnings_and_a_band(run_folder, browser, tmp_path):
     assert "1 warning(s)" in state["warnings"] and "<b>here</b>" in state["warnings"]   # escaped, shown as text
     assert len(state["images"]) == 3   # no plots/: the report draws sensors, displacement (with the band), energy
     assert not math.isnan(float(state["tables"]["load-cases"][-2][1]["value"]))
+
+
+@needs_chromium
+def test_report_of_a_run_without_plots(run_folder, browser, tmp_path):
+    """``outputs.plots: false``: the page has its tables and no figure (none drawn, none embedded),
+    says so above the first section, and still fits the window without errors."""
+    import yaml
+
+    folder = shutil.copytree(run_folder, tmp_path / "run")
+    shutil.rmtree(folder / "plots")
+    resolved = yaml.safe_load((folder / "scenario.resolved.yaml").read_text())
+    resolved["outputs"]["plots"] = False
+    (folder / "scenario.resolved.yaml").write_text(yaml.safe_dump(resolved, sort_keys=False))
+    proc = ballscrew("report", str(folder))
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads((folder / "summary.json").read_text())
+    result = browser.open(folder / "report.html", PAGE_STATE)
+    assert result["errors"] == [] and result["exception"] is None
+    _check_page(result["value"], summary, figures=False)
+    page = (folder / "report.html").read_text()
+    assert page.index('id="no-figures"') < page.index("<h2>") and "<svg" not in page
 
 
 def test_report_of_a_folder_without_summary_exits_2(tmp_path):

@@ -22,8 +22,18 @@ REPORT = "report.html"
 AXIS_PLOT, SENSORS_PLOT, DISPLACEMENT_PLOT = "temperature_along_axis.png", "sensors.png", "displacement_vs_load.png"
 SHOWN_IN_SECTIONS = (SENSORS_PLOT, DISPLACEMENT_PLOT, AXIS_PLOT)
 """The run's PNGs shown in their own sections; the others go under "More figures". A run with
-plots has drawn them already, so the report embeds them; without plots it draws sensors and
-displacement itself (from timeseries.csv and summary.json)."""
+plots has drawn them already, so the report embeds them; if they are missing it draws sensors and
+displacement itself (from timeseries.csv and summary.json). A run with ``outputs.plots: false``
+gets no figures at all (:func:`draws_figures`)."""
+
+
+def draws_figures(resolved: dict[str, Any]) -> bool:
+    """Whether the page of a run shows figures: not for a scenario with ``outputs.plots: false``
+    (its ``scenario.resolved.yaml``). Drawing the three figures of the page costs about 3 s, half of
+    a short run; a user who asked for no plots asked for none here either. A folder without a
+    resolved scenario (made by hand) gets them."""
+    outputs = resolved.get("outputs")
+    return not (isinstance(outputs, dict) and outputs.get("plots") is False)
 
 
 def number_text(key: str, value: float) -> str:
@@ -96,10 +106,19 @@ def mapping_table(values: dict[str, Any], cls: str, unit_key: str = "") -> str:
     return table(("name", "value"), [[k, _num(unit_key or k, v)] for k, v in values.items()], cls)
 
 
+NO_FIGURES = ('<p class="muted" id="no-figures">No figures: this run was set to draw none '
+              "(<code>outputs.plots: false</code>); with <code>outputs.plots: true</code> the page shows "
+              "displacement against load, the sensors over time, the temperature along the axis and the "
+              "energy balance.</p>")
+
+
 def _run_plot_or(folder: Path, name: str, alt: str, draw) -> str:
-    """The run's ``plots/<name>`` inline if it is there, else what ``draw()`` returns."""
+    """The run's ``plots/<name>`` inline if it is there, else what ``draw()`` returns (``draw`` is
+    None: nothing, :func:`draws_figures`)."""
     png = folder / "plots" / name
-    return png_file_image(png, alt) if png.is_file() else draw()
+    if png.is_file():
+        return png_file_image(png, alt)
+    return draw() if draw is not None else ""
 
 
 def _axis_section(folder: Path) -> str:
@@ -138,25 +157,26 @@ def _nut_positions_text(summary: dict[str, Any]) -> str:
 def report_body(folder: Path, data: dict[str, Any]) -> str:
     summary, ts = data["summary"], data["timeseries"]
     name = summary.get("scenario") or data["resolved"].get("name") or folder.name
+    draw = draws_figures(data["resolved"])
     parts = [f"<h1>{esc(name)}</h1>", f"<p>{esc(data['resolved'].get('description', ''))}</p>",
-             _warnings_box(summary),
+             _warnings_box(summary), "" if draw else NO_FIGURES,
              "<h2>Scenario</h2>", table(("what", "setting"), scenario_rows(data["resolved"], summary), "scenario"),
              "<h2>Load cases</h2>",
              _nut_positions_text(summary),
              load_case_table(summary),
              _run_plot_or(folder, DISPLACEMENT_PLOT, "displacement against load, cold and warm",
-                          lambda: (figure_image(figures.displacement_figure(summary),
-                                                "displacement against load, cold and warm")
-                                   if summary.get("load_cases") else ""))]
+                          (lambda: (figure_image(figures.displacement_figure(summary),
+                                                 "displacement against load, cold and warm")
+                                    if summary.get("load_cases") else "")) if draw else None)]
     parts += ["<h2>Sensors over time</h2>",
               _run_plot_or(folder, SENSORS_PLOT, "sensor temperatures over time",
-                           lambda: (figure_image(figures.sensors_figure(ts), "sensor temperatures over time")
-                                    if ts is not None else "<p>no timeseries.csv</p>")),
+                           (lambda: (figure_image(figures.sensors_figure(ts), "sensor temperatures over time")
+                                     if ts is not None else "<p>no timeseries.csv</p>")) if draw else None),
               "<h3>Final sensors [degC]</h3>", mapping_table(summary.get("sensors_degC") or {}, "sensors", "_degC"),
               "<h2>Temperature along the axis</h2>", _axis_section(folder),
               "<h2>Heat flows of the last increment [W]</h2>", mapping_table(summary.get("heat_flows_W") or {}, "heat-flows", "_W"),
               "<h2>Energy balance</h2>", table(("quantity", "value"), _energy_rows(summary, ts), "energy")]
-    if ts is not None and {"stored_energy_J", "heat_in_J", "heat_out_J", "energy_balance_rel"} <= set(ts.columns):
+    if draw and ts is not None and {"stored_energy_J", "heat_in_J", "heat_out_J", "energy_balance_rel"} <= set(ts.columns):
         parts.append(figure_image(figures.energy_figure(ts), "energy balance over time"))
     friction = dict(summary.get("nut_friction_torque_Nm") or {})
     parts += ["<h2>Nut friction torque</h2>", mapping_table(friction, "friction", "_Nm"),
