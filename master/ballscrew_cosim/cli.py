@@ -63,8 +63,7 @@ def _positive(option: str, value: float) -> float:
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
-    from .run import check_before_run
-    from .scenario import load_scenario
+    from .scenario import check_before_run, load_scenario
 
     for path in args.files:
         scenario = load_scenario(path)
@@ -153,7 +152,6 @@ def _cmd_build_fmus(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from .run import default_output_folder, simulate, summary_text
     from .scenario import Scenario
 
     scenario = Scenario.from_file(args.scenario)
@@ -163,6 +161,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
             raise UserInputError(f"--fmi-version {version} with --backend {args.backend}; allowed: "
                                  "--fmi-version only with --backend fmu (the in-process backend has no FMUs)")
         scenario = scenario.with_fmi_version(version)
+    # the co-simulation (pandas, the FMI layer) loaded only for a scenario that will run: a mistake
+    # in the file is reported without it
+    from .run import default_output_folder, simulate, summary_text
+
     out = Path(args.out) if args.out else default_output_folder(scenario.name)
     result = simulate(scenario, args.backend, out=out, progress=not args.no_progress,
                       calibration_result=args.calibration_result)

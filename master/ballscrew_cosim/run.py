@@ -33,7 +33,7 @@ from .interrupts import guard_calls
 from .output_folder import OutputFolder
 from .files import write_text_umask
 from .results.run_result import LiveRun, RunResult, RunSummary
-from .scenario import Scenario
+from .scenario import Scenario, check_before_run
 
 __all__ = ["SolverFailure", "check_before_run", "default_output_folder", "run_scenario", "simulate", "summary_dict"]
 
@@ -285,13 +285,6 @@ def default_output_folder(scenario_name: str) -> Path:
         raise UserInputError(f"name '{scenario_name}': the default output folder results/{scenario_name} is not "
                              "a folder inside results/; allowed: a name other than '.' and '..', or --out")
     return Path("results") / scenario_name
-
-
-def check_before_run(scenario: Scenario) -> None:
-    """Mistakes that would otherwise show only after the simulation (raises UserInputError)."""
-    rng = scenario.outputs.gif.temperature_range_degC
-    if rng is not None and not rng[0] < rng[1]:
-        raise UserInputError(f"outputs.gif.temperature_range_degC {list(rng)}; allowed: [low, high] with low < high")
 
 
 def _finite(value: float) -> float | None:

@@ -200,6 +200,30 @@ def _one_line_error(code: int, err: str, *words: str) -> None:
         assert word in err, (word, err)
 
 
+CO_SIMULATION_MODULES = ("ballscrew_cosim.run", "ballscrew_cosim.coupling.master", "ballscrew_cosim.fmi.build")
+
+
+@pytest.mark.slow
+@pytest.mark.subprocess
+def test_validate_and_a_refused_run_load_no_co_simulation(tmp_path, rig_path):
+    """``ballscrew validate`` and a ``ballscrew run`` whose scenario is refused need the scenario
+    schema only: the co-simulation (:data:`CO_SIMULATION_MODULES`, with the FMI layer and the
+    recorder's pandas) is not imported for them, and they say what they said before (exit 0 / 2)."""
+    bad = _write(tmp_path, _good(rig_path).replace("duration_s: 600", "duration_s: -1"), "bad.yaml")
+    good = _write(tmp_path, _good(rig_path), "good.yaml")
+    probe = ("import sys; from ballscrew_cosim.cli import main; code = main(sys.argv[1:]); "
+             f"print(code, [m for m in {CO_SIMULATION_MODULES!r} if m in sys.modules])")
+    for args, code, stream in ((["validate", str(good)], 0, "stdout"),
+                               (["run", str(bad), "--out", str(tmp_path / "o")], 2, "stderr")):
+        proc = subprocess.run([sys.executable, "-c", probe, *args], capture_output=True, text=True, timeout=120)
+        assert proc.stdout.splitlines()[-1] == f"{code} []", (args, proc.stdout, proc.stderr)
+        if stream == "stdout":
+            assert proc.stdout.startswith(f"{good}: OK  scenario 't', 600 s"), proc.stdout
+        else:
+            _one_line_error(2, proc.stderr, "'duration_s'", "-1")
+    assert not (tmp_path / "o").exists()
+
+
 @pytest.mark.slow
 @pytest.mark.subprocess
 @pytest.mark.parametrize("extra, words", [

@@ -253,6 +253,15 @@ def load_scenario(path: Path | str) -> Scenario:
     return scenario
 
 
+def check_before_run(scenario: Scenario) -> None:
+    """Mistakes that would otherwise show only after the simulation (raises UserInputError); here,
+    not in :mod:`ballscrew_cosim.run`, so that ``ballscrew validate`` runs it without loading the
+    co-simulation (pandas, the FMI layer)."""
+    rng = scenario.outputs.gif.temperature_range_degC
+    if rng is not None and not rng[0] < rng[1]:
+        raise UserInputError(f"outputs.gif.temperature_range_degC {list(rng)}; allowed: [low, high] with low < high")
+
+
 def check_travel(scenario: Scenario, rig: Rig, what: str) -> None:
     """The nuts stay in the rig's travel region over the whole operating cycle.
 
