@@ -79,3 +79,13 @@ def pytest_configure(config):
     from helpers.fuzz import register_profiles
 
     register_profiles(long=config.getoption("--fuzz-long"))
+
+
+def pytest_collection_modifyitems(session, config, items):
+    """On a pytest-xdist worker: the modules longest first (tests/helpers/module_seconds.py), the
+    order in which ``--dist loadscope --no-loadscope-reorder`` (the README's test command) hands them
+    out, so that the workers finish together. ``pytest`` alone keeps the order of the files."""
+    if hasattr(config, "workerinput"):
+        from helpers.module_seconds import longest_first
+
+        items[:] = longest_first(items, ROOT)

@@ -5,7 +5,8 @@
 - :mod:`helpers.golden`: the golden co-simulation cases and their comparison;
 - :mod:`helpers.fake_models`: tiny models keeping the contract, for the master's plumbing;
 - :mod:`helpers.thermal`: small FE meshes and the pendulum cycle of the thermal verification tests;
-- :mod:`helpers.fmu`: loading an unpacked FMU with FMPy, logging every message.
+- :mod:`helpers.fmu`: loading an unpacked FMU with FMPy, logging every message;
+- :mod:`helpers.module_seconds`: the order of the modules on the xdist workers, longest first.
 """
 from pathlib import Path
 
