@@ -200,15 +200,17 @@ def _one_line_error(code: int, err: str, *words: str) -> None:
         assert word in err, (word, err)
 
 
-CO_SIMULATION_MODULES = ("ballscrew_cosim.run", "ballscrew_cosim.coupling.master", "ballscrew_cosim.fmi.build")
+CO_SIMULATION_MODULES = ("ballscrew_cosim.run", "ballscrew_cosim.coupling.master", "ballscrew_cosim.fmi.build",
+                         "ballscrew_thermal", "numba", "pandas")
 
 
 @pytest.mark.slow
 @pytest.mark.subprocess
 def test_validate_and_a_refused_run_load_no_co_simulation(tmp_path, rig_path):
     """``ballscrew validate`` and a ``ballscrew run`` whose scenario is refused need the scenario
-    schema only: the co-simulation (:data:`CO_SIMULATION_MODULES`, with the FMI layer and the
-    recorder's pandas) is not imported for them, and they say what they said before (exit 0 / 2)."""
+    schema only: the co-simulation and the models (:data:`CO_SIMULATION_MODULES`: the FMI layer, the
+    thermal model with numba, pandas) are not imported for them (1.9 -> 0.6 s a call), and they say
+    what they said before (exit 0 / 2)."""
     bad = _write(tmp_path, _good(rig_path).replace("duration_s: 600", "duration_s: -1"), "bad.yaml")
     good = _write(tmp_path, _good(rig_path), "good.yaml")
     probe = ("import sys; from ballscrew_cosim.cli import main; code = main(sys.argv[1:]); "
@@ -373,7 +375,7 @@ def test_scenario_bounds_are_the_thermal_models():
     from ballscrew_cosim import scenario as sc
     from ballscrew_rig import UserInputError
     from ballscrew_rig.units import KELVIN_OFFSET_K
-    from ballscrew_thermal.air import TABLE_T_MIN_K, air_property_rows
+    from ballscrew_thermal.air import TABLE_T_MAX_K, TABLE_T_MIN_K, air_property_rows
     from ballscrew_thermal.convection import film_air
     from ballscrew_thermal.inputs import check_settings
 
@@ -382,9 +384,13 @@ def test_scenario_bounds_are_the_thermal_models():
         check_settings(sc.MIN_TIME_INCREMENT_S * 0.99, 293.15, 1.0, 4)
     with pytest.raises(UserInputError, match="initial_temperature_K"):
         check_settings(1.0, sc.MAX_INITIAL_TEMPERATURE_DEGC + KELVIN_OFFSET_K + 1e-9, 1.0, 4)
+    from ballscrew_cosim.scenario.limits import AIR_TABLE_MAX_K, AIR_TABLE_MIN_K
+
+    assert (AIR_TABLE_MIN_K, AIR_TABLE_MAX_K) == (TABLE_T_MIN_K, TABLE_T_MAX_K)   # written twice, held equal
     lowest_K = sc.MIN_TEMPERATURE_DEGC + KELVIN_OFFSET_K
     assert TABLE_T_MIN_K <= lowest_K <= TABLE_T_MIN_K + 1.0  # the table's start, rounded up to whole degC
     film_air(lowest_K, air_property_rows(), np.zeros(4))  # air and bodies at the lowest: inside the table
+    assert sc.MAX_INITIAL_TEMPERATURE_DEGC + KELVIN_OFFSET_K <= TABLE_T_MAX_K   # the highest: inside it too
 
 
 @pytest.mark.slow
