@@ -52,11 +52,31 @@ def shared_cache():
     shutil.rmtree(base, ignore_errors=True)
 
 
-def test_validate_with_an_unwritable_cache_runs_and_warns_once_naming_the_folder(shared_cache):
-    command = _as_unprivileged([sys.executable, "-c", CLI, "validate", str(ROOT / "scenarios" / "quick.yaml")])
+def _run_unprivileged(command: list[str], shared_cache: Path) -> subprocess.CompletedProcess:
+    command = _as_unprivileged(command)
     env = {"PATH": os.environ.get("PATH", ""), "HOME": "/nonexistent", "BALLSCREW_CACHE_DIR": str(shared_cache)}
-    proc = subprocess.run(command, env=env, capture_output=True, text=True, cwd="/", timeout=600, check=False)
+    return subprocess.run(command, env=env, capture_output=True, text=True, cwd="/", timeout=600, check=False)
+
+
+def test_validate_with_an_unwritable_cache_runs_without_the_kernels(shared_cache):
+    """``ballscrew validate`` loads no model (tests/unit/test_scenario_errors.py), so no kernel cache
+    either: it runs, warns of nothing and writes nothing."""
+    proc = _run_unprivileged([sys.executable, "-c", CLI, "validate", str(ROOT / "scenarios" / "quick.yaml")],
+                             shared_cache)
     # before the fix: exit 1, "cannot cache function 'film_air': no locator available" (issue report)
+    assert proc.returncode == 0, proc.stderr
+    assert "OK" in proc.stdout
+    assert not [line for line in proc.stderr.splitlines() if line.startswith("warning:")], proc.stderr
+    assert not any(shared_cache.iterdir())  # nothing was written into the shared folder
+
+
+def test_the_models_with_an_unwritable_cache_load_and_warn_once_naming_the_folder(shared_cache):
+    """The model packages, as ``ballscrew run`` imports them before its first step (their compiled
+    kernels are declared, with their cache, when the package is imported): they load, and one
+    warning names the folder and the variable to set."""
+    proc = _run_unprivileged([sys.executable, "-c", "import ballscrew_thermal, ballscrew_mechanical; print('OK')"],
+                             shared_cache)
+    # before the fix: "cannot cache function 'film_air': no locator available" at import (issue report)
     assert proc.returncode == 0, proc.stderr
     assert "OK" in proc.stdout
     warnings = [line for line in proc.stderr.splitlines() if line.startswith("warning:")]
