@@ -151,6 +151,8 @@ class FrontEndRules:
         specs = list({id(e.spec): e.spec for e in self._entries.values()}.values())
         self._real_outputs = [spec for spec in specs
                               if spec.causality == "output" and spec.kind == "Real" and spec.variability != "constant"]
+        self._real_scalar_outputs = [spec for spec in self._real_outputs if spec.size is None]
+        self._real_array_outputs = [spec for spec in self._real_outputs if spec.size is not None]
         self._settable_specs = [spec for spec in specs if spec.settable]
         self._real_parameters = [spec for spec in specs if spec.causality == "parameter" and spec.kind == "Real"]
 
@@ -228,8 +230,21 @@ class FrontEndRules:
         return True
 
     def _non_finite_output(self) -> str:
-        """"name = value" of the first Real output value that is not finite, else ""."""
+        """"name = value" of the first Real output value that is not finite, else "".
+
+        Every step checks every output (the thermal FMU's 27 scalars and its coupling arrays): all
+        values at once first, the one to name only when one is not finite."""
         self.adapter.refresh()
+        try:
+            if (all(map(math.isfinite, [spec.getter() for spec in self._real_scalar_outputs]))
+                    and all(np.isfinite(np.asarray(spec.getter(), dtype=float)).all()
+                            for spec in self._real_array_outputs)):
+                return ""
+        except TypeError:  # a getter gave no number: the pass below names it
+            pass
+        return self._first_non_finite_output()
+
+    def _first_non_finite_output(self) -> str:
         for spec in self._real_outputs:
             value = spec.getter()
             if spec.size is None:

@@ -56,7 +56,8 @@ class FmuThermal(FmuSide):
         self._keys = list(THERMAL_FMI_OUTPUTS)
         self._get_outputs = instance.real_getter([THERMAL_FMI_OUTPUTS[k] for k in self._keys])
         self._get_coupling = instance.real_getter(coupling_variables(node_counts))
-        self._split = np.cumsum([node_counts[c] for c in COUPLING_COMPONENTS])[:-1]
+        ends = np.cumsum([node_counts[c] for c in COUPLING_COMPONENTS]).tolist()
+        self._slices = [(c, slice(start, end)) for c, start, end in zip(COUPLING_COMPONENTS, [0, *ends], ends)]
 
     def set_inputs(self, nut_friction_curve: FrictionCurve, ambient_temperature_K: float) -> None:
         self._set(np.append(nut_friction_curve.torques_Nm, ambient_temperature_K))
@@ -68,8 +69,8 @@ class FmuThermal(FmuSide):
         return dict(zip(self._keys, self._get_outputs().tolist()))
 
     def coupling_temperatures(self) -> dict[str, np.ndarray]:
-        parts = np.split(self._get_coupling(), self._split)
-        return dict(zip(COUPLING_COMPONENTS, parts))
+        values = self._get_coupling()
+        return {c: values[part] for c, part in self._slices}
 
 
 class FmuMechanical(FmuSide):
