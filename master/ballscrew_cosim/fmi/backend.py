@@ -133,9 +133,13 @@ class FmuInstance:
 
     def real_getter(self, variables: Sequence[str | FloatVariable]) -> Callable[[], np.ndarray]:
         """A fast getter of these real variables (a name: one scalar): ``getter() -> ndarray``."""
-        raw, what = self.calls.float_getter(as_variables(variables)), self.calls.NAMES["get_real"]
+        return self._checked_getter(self.calls.float_getter(as_variables(variables)), self.calls.NAMES["get_real"])
 
-        def getter() -> np.ndarray:
+    def _checked_getter(self, raw: Callable[[], tuple[int, Any]], what: str) -> Callable[[], Any]:
+        """``raw`` (a prepared read: ``() -> (status, values)``) refused on an unusable instance and
+        with its status checked."""
+
+        def getter() -> Any:
             self.usable(what)
             status, values = raw()
             self.check(status, what)
@@ -158,15 +162,7 @@ class FmuInstance:
 
     def integer_getter(self, names: list[str]) -> Callable[[], list[int]]:
         """A fast getter of these scalar Integer (FMI 2) / Int32 (FMI 3) variables: ``getter() -> list``."""
-        raw, what = self.calls.integer_getter(names), self.calls.NAMES["get_integer"]
-
-        def getter() -> list[int]:
-            self.usable(what)
-            status, values = raw()
-            self.check(status, what)
-            return values
-
-        return getter
+        return self._checked_getter(self.calls.integer_getter(names), self.calls.NAMES["get_integer"])
 
     def do_step(self, time_s: float, step_s: float) -> None:
         what = self.calls.NAMES["do_step"]

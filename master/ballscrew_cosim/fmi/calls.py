@@ -162,19 +162,14 @@ class FmiCalls:
 
     def integer_getter(self, names: list[str]) -> IntegerGetter:
         """A prepared read of scalar Integer (FMI 2) / Int32 (FMI 3) variables, like :meth:`float_getter`."""
-        refs = [self.variables[n].valueReference for n in names]
-        vr, buf = (ctypes.c_uint * len(refs))(*refs), (ctypes.c_int32 * len(refs))()
-        fn, args = self._fn[self.NAMES["get_integer"]], (self._component, vr, len(refs), buf,
-                                                       *self._value_counts(len(refs)))
+        vr, counts, n = self._refs(as_variables(names))
+        buf = (ctypes.c_int32 * n)()
+        fn, args = self._fn[self.NAMES["get_integer"]], (self._component, vr, counts[0], buf, *counts[1:])
 
         def getter() -> tuple[int, list[int]]:
             return fn(*args), buf[:]
 
         return getter
-
-    def _value_counts(self, n: int) -> tuple[int, ...]:
-        """The arguments after the values array of a get/set of ``n`` scalars (FMI 3: ``nValues``)."""
-        raise NotImplementedError
 
     def get_integer(self, names: list[str]) -> list[int]:
         return self._method("get_integer")([self.variables[n].valueReference for n in names])
@@ -240,9 +235,6 @@ class Fmi2Calls(FmiCalls):
         return (ctypes.c_uint * len(names))(*[self.variables[n].valueReference for n in names]), (len(names),), \
             len(names)
 
-    def _value_counts(self, n: int) -> tuple[int, ...]:
-        return ()
-
     def do_step(self, time_s: float, step_s: float) -> int:
         return self._fn["fmi2DoStep"](self._component, time_s, step_s, 1)
 
@@ -290,9 +282,6 @@ class Fmi3Calls(FmiCalls):
                                    "coupling table embedded in it)")
         n = sum(v.size for v in variables)
         return (ctypes.c_uint * len(found))(*[var.valueReference for var in found]), (len(found), n), n
-
-    def _value_counts(self, n: int) -> tuple[int, ...]:
-        return (n,)
 
     def do_step(self, time_s: float, step_s: float) -> int:
         event, terminate, early = (ctypes.byref(f) for f in self._step_flags)
