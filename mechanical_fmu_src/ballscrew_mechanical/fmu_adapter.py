@@ -167,8 +167,13 @@ class MechanicalAdapter(FmuModelAdapter):
         self._dirty = True
 
     def _non_finite_input(self) -> str:
+        """"input name = value; allowed: ..." of the first input that is not finite, else "" (every
+        step and solve asks: all values at once first, the one to name only when there is one)."""
+        if (all(np.isfinite(arr).all() for arr in self._temps.values())
+                and all(map(math.isfinite, self._inputs.values()))):
+            return ""
         for comp, arr in self._temps.items():
-            if not np.all(np.isfinite(arr)):
+            if not np.isfinite(arr).all():
                 i = int(np.flatnonzero(~np.isfinite(arr))[0])
                 return f"input {comp}.T[{i + 1}] = {float(arr[i])!r}; allowed: a finite temperature"
         for name, value in self._inputs.items():
@@ -181,7 +186,7 @@ class MechanicalAdapter(FmuModelAdapter):
         if bad:
             return bad
         for comp, arr in self._temps.items():
-            if np.any(arr <= 0):
+            if arr.size and arr.min() <= 0:
                 i = int(np.flatnonzero(arr <= 0)[0])
                 return f"input {comp}.T[{i + 1}] = {float(arr[i])!r} K; allowed: a temperature > 0 K"
         return ""

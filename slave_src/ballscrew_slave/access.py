@@ -55,6 +55,8 @@ class AccessPlan:
             while j < len(items) and items[j].spec is spec and items[j].element is not None:
                 j += 1
             elements = np.array([item.element for item in items[i:j]], dtype=np.intp)
+            if elements.size == spec.size and np.array_equal(elements, np.arange(spec.size)):
+                elements = None  # every element in order (an FMI 2 host moving a whole array): as one
             segments.append(Segment(spec, elements, position, position + j - i))
             position, i = position + j - i, j
         return cls(tuple(segments), position, any(s.spec.variability == "fixed" for s in segments))
@@ -79,15 +81,19 @@ class AccessPlan:
         """Set the values: scalars at once in order; each array spec once, after the scalars, with
         its elements not in the call taken from its getter."""
         pending: dict[int, tuple[VariableSpec, np.ndarray]] = {}
+        reals = None  # the call's values as one array, converted once (its parts: views of it, held by no one else)
         for seg in self.segments:
             spec = seg.spec
             if spec.size is None:
                 spec.setter(convert(values[seg.start]))
-            elif seg.elements is None:
-                pending[id(spec)] = (spec, np.array(values[seg.start:seg.stop], dtype=float))
+                continue
+            if reals is None:
+                reals = np.array(values, dtype=float)
+            if seg.elements is None:
+                pending[id(spec)] = (spec, reals[seg.start:seg.stop])
             else:
                 if id(spec) not in pending:
                     pending[id(spec)] = (spec, np.array(spec.getter(), dtype=float))
-                pending[id(spec)][1][seg.elements] = np.asarray(values[seg.start:seg.stop], dtype=float)
+                pending[id(spec)][1][seg.elements] = reals[seg.start:seg.stop]
         for spec, array in pending.values():
             spec.setter(array)

@@ -284,7 +284,8 @@ class FrontEndRules:
         return sum(self._entries[vr].count if vr in self._entries else 1 for vr in vrs)
 
     def _guarded_get(self, vrs, kind: str) -> list:
-        vrs = list(vrs)
+        if type(vrs) is not list:  # the libraries pass lists (FMI 2: a whole array's element references)
+            vrs = list(vrs)
         if kind == "Integer" and vrs == [REFUSAL_VALUE_REFERENCE]:
             pending = getattr(_PENDING_REFUSAL, "message", None)
             if pending:  # right after a refused deserialisation (module docstring)
@@ -332,7 +333,10 @@ class FrontEndRules:
         AccessPlan.of(self._entries, vrs).write(values, CONVERT[kind])
 
     def _guarded_set(self, vrs, values, kind: str) -> None:
-        vrs, values = list(vrs), list(values)
+        if type(vrs) is not list:
+            vrs = list(vrs)
+        if type(values) is not list:
+            values = list(values)
         self._refused = 0
         function = f"{self.FUNCTION_PREFIX}Set{self.TYPE_NAME[kind]}"
         plan, message = self._plan(function, vrs, kind)

@@ -103,3 +103,11 @@ def test_consecutive_elements_of_an_array_make_one_segment():
     store = Store()
     plan = AccessPlan.of(store.entries, [2, 3, 4, 7, 8, 9, 10, 11])
     assert len(plan.segments) == 2 and plan.count == 8
+    # every element in order (an FMI 2.0 host moving whole arrays): the segments take the whole arrays
+    assert all(seg.elements is None for seg in plan.segments)
+    assert plan.read(float) == _walk_read(store, [2, 3, 4, 7, 8, 9, 10, 11])
+    values = [float(v) for v in range(8)]
+    expected = _walk_write(store, [2, 3, 4, 7, 8, 9, 10, 11], values)
+    plan.write(values, float)
+    for name in ("T", "Q"):
+        np.testing.assert_array_equal(store.values[name], expected[name])

@@ -202,6 +202,8 @@ class ThermalAdapter(FmuModelAdapter):
         allowed = np.isfinite(self._curve_torques)
         if self._cycle is not None:
             allowed &= self._curve_torques >= 0
+        if allowed.all():  # every step asks: the position only when there is one
+            return ""
         bad = np.flatnonzero(~allowed)
         if bad.size:
             what = "a finite torque >= 0" if self._cycle is not None else "a finite torque"
@@ -224,8 +226,6 @@ class ThermalAdapter(FmuModelAdapter):
         """One communication step: ``advance`` (``simulate`` without its table) along the cycle
         (internal-cycle mode) or ``step`` with the inputs held (external-input mode); False with an
         error message if it cannot run."""
-        from .model import ThermalInputs
-
         if self._model is None:
             self.log("step after terminate: the model was released; allowed: reset and initialise again", True)
             return False
@@ -240,6 +240,8 @@ class ThermalAdapter(FmuModelAdapter):
                 self._model.advance(self._cycle, float(step_size), curve, float(v[AMBIENT_TEMPERATURE]),
                                     cycle_time_offset_s=float(current_time))
             else:
+                from .model import ThermalInputs
+
                 self._model.step(float(step_size), ThermalInputs(
                     **{key: float(v[name]) for name, key, _, _ in THERMAL_INPUTS}))
         except Exception as exc:  # noqa: BLE001 - reported as a failed step, never raised to the FMI boundary

@@ -167,7 +167,9 @@ class FmuInstance:
     def do_step(self, time_s: float, step_s: float) -> None:
         what = self.calls.NAMES["do_step"]
         self.usable(what)
-        self.check(self.calls.do_step(time_s, step_s), f"{what}(t = {time_s:g}, h = {step_s:g})")
+        status = self.calls.do_step(time_s, step_s)
+        if status > 1:  # the message only then (every exchange steps)
+            self.check(status, f"{what}(t = {time_s:g}, h = {step_s:g})")
         self.time_s = time_s + step_s
 
     def get_state(self) -> Any:
