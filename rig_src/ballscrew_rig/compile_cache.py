@@ -72,10 +72,10 @@ class ContentKeyedCacheLocator(_SourceFileBackedLocatorMixin, _CacheLocator):
     ``<user cache>/numba/<stem>-<sources sha256[:16]>-<top-level package>``.
 
     The top-level package (``ballscrew_thermal``, or an FMU build's vendor package
-    ``BallScrewThermal_<build>_src``) is part of the key because a cached kernel that calls another
+    ``BallScrewThermal_<code>_src``, named by the code it vendors: ``ballscrew_cosim.fmi.build.code_tag``) is part of the key because a cached kernel that calls another
     (``h_case`` calls the ``nu_*`` correlations) refers to its callees by module name: an entry
     written by one FMU build imported that build's vendor package in every other process (the
-    in-process models, a rebuilt FMU, the FMI 3.0 FMU: ``No module named BallScrewThermal_<build>_src``).
+    in-process models, an FMU of other code, the FMI 3.0 FMU: ``No module named BallScrewThermal_<code>_src``); FMUs of the same code (another rig, another venv) share one cache.
     """
 
     def __init__(self, py_func, py_file):

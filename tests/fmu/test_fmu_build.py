@@ -261,10 +261,10 @@ def test_cli_fmi_version(tmp_path, capsys):
     assert not (tmp_path / "fmus").exists()  # refused before anything was written
 
 
-def test_two_builds_in_one_process_run_their_own_code(fmi3_fmus, tmp_path, rig_path):
-    """Build B differs from A only by a rig comment (another content hash, so other module names):
-    loaded together in one FMPy process, each instance runs the vendored modules of its own unpacked
-    folder, and both give the same displacement (same rig, same code: exactly equal)."""
+def test_two_builds_of_the_same_code_share_one_vendor_package_in_one_process(fmi3_fmus, tmp_path, rig_path):
+    """Build B differs from A only by a rig comment (another FMU, the same code, so the same module
+    names, ``build.code_tag``): loaded together in one FMPy process, B's instance runs the modules A's
+    loaded (from A's folder), and both give the same displacement (same rig, same code: exactly equal)."""
     from ballscrew_cosim.fmi.build import build_fmus
 
     variant = tmp_path / "rig_variant.yaml"
@@ -296,7 +296,7 @@ def test_two_builds_in_one_process_run_their_own_code(fmi3_fmus, tmp_path, rig_p
                           check=False)
     assert proc.returncode == 0, proc.stderr[-2000:]
     results = {line.split()[1]: line.split()[2:] for line in proc.stdout.splitlines() if line.startswith("RESULT")}
-    assert results["a"][0] == results["b"][0] == "True"  # each ran the modules of its own folder
+    assert results["a"][0] == "True" and results["b"][0] == "False"  # B ran the modules A loaded
     assert math.isfinite(float(results["a"][1])) and results["a"][1] == results["b"][1]
     entries = {k: (tmp_path / k / "resources" / "slavemodule.txt").read_text() for k in dirs}
-    assert entries["a"] != entries["b"]
+    assert entries["a"] == entries["b"]

@@ -1,9 +1,10 @@
-"""What an FMU embeds and how it fails: generated requirements, one set of module names per build,
+"""What an FMU embeds and how it fails: generated requirements, one set of module names per code,
 honest FMI status for a bad environment, bad parameters and fixed parameters set too late."""
 from __future__ import annotations
 
 import ast
 import json
+import os
 import re
 import subprocess
 import sys
@@ -153,28 +154,12 @@ print("LOG", *[m for s, m in log], sep=chr(10))
     assert "python -m pip install 'not-a-real-package-xyz>=1.0'" in proc.stdout, proc.stdout
 
 
-def test_two_builds_in_one_process_run_their_own_code(tmp_path, rig_path):
-    """Build B differs from A (a rig comment changes its hash) and its vendored slave is patched to
-    add 1000 N to preload_force; both in one FMPy process: B must show the patch, A must not."""
-    from ballscrew_cosim.fmi.build import build_fmus
-
-    a = build_fmus(tmp_path / "a")["BallScrewMechanical"]
-    variant = tmp_path / "rig_variant.yaml"
-    variant.write_text(rig_path.read_text() + "\n# same rig, another build\n")
-    b = build_fmus(tmp_path / "b", rig_path=variant)["BallScrewMechanical"]
-    dirs = {}
-    for key, fmu in (("a", a), ("b", b)):
-        dirs[key] = _extract(fmu, tmp_path / f"x_{key}")
-    entry_a = (dirs["a"] / "resources" / "slavemodule.txt").read_text().strip()
-    entry_b = (dirs["b"] / "resources" / "slavemodule.txt").read_text().strip()
-    assert entry_a != entry_b
-    slave_b = dirs["b"] / "resources" / f"{entry_b}_src" / "ballscrew_mechanical" / "fmu_adapter.py"
-    text = slave_b.read_text()
-    assert "return float(self._result[name])" in text
-    slave_b.write_text(text.replace("return float(self._result[name])", "return float(self._result[name]) + 1000.0"))
+def _preload_forces(folders: dict[str, Path]) -> dict[str, float]:
+    """preload_force of the mechanical FMU in each unpacked folder, all loaded in one FMPy child
+    process in this order (no load: the preload state)."""
     proc = _run_in_child(CHILD_HELPERS + f"""
 values = {{}}
-for key, folder in (("a", {str(dirs["a"])!r}), ("b", {str(dirs["b"])!r})):
+for key, folder in {[(k, str(v)) for k, v in folders.items()]!r}:
     log = []
     slave, refs, logger = fmu_slave(folder, "BallScrewMechanical", log, instance=key)
     instantiate(slave, logger)
@@ -185,11 +170,62 @@ for key, folder in (("a", {str(dirs["a"])!r}), ("b", {str(dirs["b"])!r})):
     values[key] = slave.getReal([refs["preload_force"]])[0]
     slave.terminate()
     slave.freeInstance()
-print("DIFF", values["b"] - values["a"])
+print("VALUES", values)
 """)
     assert proc.returncode == 0, proc.stderr[-2000:]
-    diff = float(proc.stdout.split("DIFF")[1])
-    assert diff == pytest.approx(1000.0, abs=1e-6)  # the patched build ran its own code, A its own
+    return ast.literal_eval(proc.stdout.split("VALUES", 1)[1].strip())
+
+
+def _entry(folder: Path) -> str:
+    return (folder / "resources" / "slavemodule.txt").read_text().strip()
+
+
+def test_builds_of_the_same_code_share_their_module_names_and_each_uses_its_own_rig(tmp_path, rig_path):
+    """Another rig (a preload of 3000 N instead of the rig's) changes the FMU, not its code: both
+    builds vendor the code under one name (so its compiled kernels are cached once for both), and
+    in one process each still reads its own rig (the preload state's force is the rig's preload)."""
+    from ballscrew_cosim.fmi.build import build_fmus
+    from ballscrew_rig import load_rig
+
+    preload = float(load_rig(rig_path).preload.force_N)
+    variant = tmp_path / "rig_variant.yaml"
+    text = rig_path.read_text()
+    assert text.count(f"force_N: {{value: {preload!r}") == 1
+    variant.write_text(text.replace(f"force_N: {{value: {preload!r}", "force_N: {value: 3000.0"))
+    dirs = {"a": _extract(build_fmus(tmp_path / "a")["BallScrewMechanical"], tmp_path / "x_a"),
+            "b": _extract(build_fmus(tmp_path / "b", rig_path=variant)["BallScrewMechanical"], tmp_path / "x_b")}
+    assert _entry(dirs["a"]) == _entry(dirs["b"])
+    forces = _preload_forces(dirs)
+    assert forces["a"] == pytest.approx(preload, rel=1e-6) and forces["b"] == pytest.approx(3000.0, rel=1e-6)
+
+
+def test_two_builds_of_other_code_in_one_process_run_their_own_code(tmp_path):
+    """Build B is built from a copy of the mechanical package whose adapter adds 1000 N to
+    preload_force (first on the build's path); both in one FMPy process: B must show the patch, A
+    must not, and their module names differ."""
+    import shutil
+
+    from ballscrew_cosim.fmi.build import build_fmus
+
+    a = build_fmus(tmp_path / "a")["BallScrewMechanical"]
+    patched = tmp_path / "patched_src"
+    shutil.copytree(ROOT / "mechanical_fmu_src" / "ballscrew_mechanical", patched / "ballscrew_mechanical",
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    adapter = patched / "ballscrew_mechanical" / "fmu_adapter.py"
+    text = adapter.read_text()
+    assert "return float(self._result[name])" in text
+    adapter.write_text(text.replace("return float(self._result[name])", "return float(self._result[name]) + 1000.0"))
+    proc = subprocess.run([sys.executable, "-c", "import sys; from pathlib import Path; "
+                           "from ballscrew_cosim.fmi.build import build_fmus; build_fmus(Path(sys.argv[1]))",
+                           str(tmp_path / "b")], capture_output=True, text=True, timeout=600, check=False,
+                          env={**os.environ, "PYTHONPATH": os.pathsep.join(
+                              [str(patched), *filter(None, [os.environ.get("PYTHONPATH")])])})
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    dirs = {"a": _extract(a, tmp_path / "x_a"),
+            "b": _extract(tmp_path / "b" / "BallScrewMechanical.fmu", tmp_path / "x_b")}
+    assert _entry(dirs["a"]) != _entry(dirs["b"])
+    forces = _preload_forces(dirs)
+    assert forces["b"] - forces["a"] == pytest.approx(1000.0, abs=1e-6)  # the patched build ran its own code
 
 
 def test_bytes_that_are_no_state_give_fmi2error_and_the_instance_stays_usable(built_fmus, tmp_path):

@@ -58,8 +58,9 @@ resources/ but not modelDescription.xml)."""
 BUILD_TAG_LENGTH = 12
 _HERE = Path(__file__).resolve().parent
 _NATIVE = _HERE / "native"
-_COMMON_BUILDER_FILES = (_HERE / "build.py", _HERE / "model_description.py", _HERE / "embedding.py",
-                         _HERE / "runtime.py", _NATIVE / "__init__.py",
+VENDORING_FILES = (_HERE / "build.py", _HERE / "embedding.py", _HERE / "runtime.py")
+"""The files that decide what a vendor package holds (the module walk, the import rewriting, its ``__init__``)."""
+_COMMON_BUILDER_FILES = (*VENDORING_FILES, _HERE / "model_description.py", _NATIVE / "__init__.py",
                          *sorted(_NATIVE.glob("*.h")))
 BUILDER_FILES = {version: (*_COMMON_BUILDER_FILES, _NATIVE / f"fmi{version}_loader.c") for version in FMI_VERSIONS}
 """FMI version -> files of the builder itself (the native loader's source of that version, and the
@@ -184,7 +185,7 @@ def _build(rig_path: Path, digest: str, fmi_version: int, paths: dict[str, Path]
     """Build the FMUs in a subprocess and move them into place, the stamp last."""
     stamp.unlink(missing_ok=True)
     with tempfile.TemporaryDirectory(prefix="ballscrew_fmu_build_") as tmp:
-        cmd = [sys.executable, "-m", "ballscrew_cosim.fmi.build", str(tmp), str(rig_path), digest, str(fmi_version)]
+        cmd = [sys.executable, "-m", "ballscrew_cosim.fmi.build", str(tmp), str(rig_path), str(fmi_version)]
         proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
         if proc.returncode != 0:
             raise RuntimeError(f"building the FMI {fmi_version} FMUs failed: {proc.stderr.strip().splitlines()[-1:]}\n"
@@ -253,14 +254,29 @@ def vendor_source(text: str, vendor: str, where: str) -> str:
     return "".join(lines)
 
 
-def build_tag(digest: str) -> str:
-    """The per-build part of the embedded module names."""
-    return digest[:BUILD_TAG_LENGTH]
+def code_tag(fmi_version: int, modules: dict[str, Path], requirements_json: str) -> str:
+    """The part of an FMU's embedded module names that names its code: sha256[:12] of the FMI version,
+    the vendored modules (names and contents), their requirements and the files that write the vendor
+    package (:data:`VENDORING_FILES`).
+
+    Not the rig, the coupling table or the Python environment: every build of the same code (another
+    rig, another venv, a rebuild) vendors byte for byte the same package under the same name, so
+    its numba kernels, cached per package name (:mod:`ballscrew_rig.compile_cache`), are compiled
+    once for all of them, and two such FMUs in one process share the imported modules, which are
+    the same code. Builds of other code get other names and run their own code side by side.
+    """
+    h = hashlib.sha256(f"FMI {check_fmi_version(fmi_version)}\0".encode())
+    for path in VENDORING_FILES:
+        h.update(path.name.encode() + b"\0" + file_sha256(path).encode() + b"\0")
+    for module in sorted(modules):
+        h.update(module.encode() + b"\0" + file_sha256(modules[module]).encode() + b"\0")
+    h.update(requirements_json.encode())
+    return h.hexdigest()[:BUILD_TAG_LENGTH]
 
 
-def vendor_package(name: str, digest: str) -> str:
-    """Name of one FMU's vendor package in one build (unique per FMU and build)."""
-    return f"{name}_{build_tag(digest)}_src"
+def vendor_package(name: str, tag: str) -> str:
+    """Name of one FMU's vendor package (``tag``: :func:`code_tag`)."""
+    return f"{name}_{tag}_src"
 
 
 def _entry_module_text(name: str, slave_module: str, vendor: str, fmi_version: int) -> str:
@@ -296,23 +312,25 @@ __all__ = ["{name}"]
 ''')
 
 
-def _stage(name: str, stage: Path, rig_path: Path, table_json: str, digest: str,
-           fmi_version: int) -> tuple[Path, list[Path]]:
+def _stage(name: str, stage: Path, rig_path: Path, table_json: str, fmi_version: int) -> tuple[Path, list[Path]]:
     """Write one FMU's resources into ``stage``; return the entry script and the builder's project files.
 
-    ``resources/`` holds the entry module ``<FMU>_<build>.py`` (``slavemodule.txt`` names it; it checks
+    ``resources/`` holds the entry module ``<FMU>_<code>.py`` (``slavemodule.txt`` names it; it checks
     the Python environment and imports the slave class, FMI 3.0: declares it as a subclass of the
     front end's slave class, where pythonfmu3's class finder looks); the vendor package
-    ``<FMU>_<build>_src/``, this build's copy of the modules the slave reaches (:mod:`.embedding`) with
-    their imports of our packages rewritten to ``<FMU>_<build>_src.…`` (two builds in one process run
-    their own code), its ``__init__`` :mod:`.runtime` and ``requirements.json``; ``requirements.txt``,
+    ``<FMU>_<code>_src/``, the copy of the modules the slave reaches (:mod:`.embedding`) with their
+    imports of our packages rewritten to ``<FMU>_<code>_src.…`` (``<code>``: :func:`code_tag`, so
+    builds of other code run their own code in one process, and builds of the same code share it),
+    its ``__init__`` :mod:`.runtime` and ``requirements.json``; ``requirements.txt``,
     ``rig.yaml`` and ``coupling_nodes.json`` (computed here, so the mechanical FMU never imports
     thermal code).
     """
-    tag = build_tag(digest)
-    vendor = vendor_package(name, digest)
     slave_module = FMU_SLAVES[fmi_version][name]
     modules = embedded_modules(slave_module)
+    reqs = requirements(third_party_imports(list(modules.values())))
+    requirements_json = json.dumps(reqs, indent=1, sort_keys=True) + "\n"
+    tag = code_tag(fmi_version, modules, requirements_json)
+    vendor = vendor_package(name, tag)
     root = stage / vendor
     root.mkdir(parents=True)
     for module, src in modules.items():
@@ -322,8 +340,7 @@ def _stage(name: str, stage: Path, rig_path: Path, table_json: str, digest: str,
         target.parent.mkdir(parents=True, exist_ok=True)
         target.write_text(vendor_source(src.read_text(encoding="utf-8"), vendor, module), encoding="utf-8")
     shutil.copyfile(_HERE / "runtime.py", root / "__init__.py")
-    reqs = requirements(third_party_imports(list(modules.values())))
-    (root / "requirements.json").write_text(json.dumps(reqs, indent=1, sort_keys=True) + "\n", encoding="utf-8")
+    (root / "requirements.json").write_text(requirements_json, encoding="utf-8")
     (stage / "requirements.txt").write_text(
         f"# Python packages {name}.fmu imports (generated by ballscrew build-fmus from its code)\n"
         + "".join(f"{req}\n" for req in sorted(set(reqs.values()), key=str.lower)), encoding="utf-8")
@@ -334,7 +351,7 @@ def _stage(name: str, stage: Path, rig_path: Path, table_json: str, digest: str,
     return entry, [root, stage / "rig.yaml", stage / "coupling_nodes.json", stage / "requirements.txt"]
 
 
-def _build_one(name: str, work: Path, rig_path: Path, table_json: str, digest: str, fmi_version: int) -> Path:
+def _build_one(name: str, work: Path, rig_path: Path, table_json: str, fmi_version: int) -> Path:
     import importlib
 
     from ballscrew_slave.spec import unit_of
@@ -342,7 +359,7 @@ def _build_one(name: str, work: Path, rig_path: Path, table_json: str, digest: s
     from .native import install_native_loader
 
     stage = work / "stage" / name
-    entry, project_files = _stage(name, stage, rig_path, table_json, digest, fmi_version)
+    entry, project_files = _stage(name, stage, rig_path, table_json, fmi_version)
     out = work / "out"
     out.mkdir(exist_ok=True)
     builder = importlib.import_module(FMU_BUILDER_PACKAGE[fmi_version]).FmuBuilder
@@ -356,10 +373,10 @@ def _build_one(name: str, work: Path, rig_path: Path, table_json: str, digest: s
 
 
 def _main(argv: list[str]) -> int:
-    work, rig_path, digest, fmi_version = Path(argv[0]), Path(argv[1]), argv[2], int(argv[3])
+    work, rig_path, fmi_version = Path(argv[0]), Path(argv[1]), int(argv[2])
     table_json = coupling_table_json(rig_path)
     for name in FMU_NAMES:
-        _build_one(name, work, rig_path, table_json, digest, fmi_version)
+        _build_one(name, work, rig_path, table_json, fmi_version)
     return 0
 
 

@@ -1,7 +1,7 @@
 """The first code an FMU runs: is its Python environment complete?
 
 ``ballscrew build-fmus`` copies this file into every FMU as the ``__init__.py`` of the build's own
-vendor package (``resources/<FMU>_<build>_src/``), next to ``requirements.json`` (import name -> pip
+vendor package (``resources/<FMU>_<code>_src/``, named by the code it holds), next to ``requirements.json`` (import name -> pip
 requirement, generated from the embedded code's imports). The FMU's entry module calls
 :func:`check_requirements` before it imports anything else, so a missing package is reported at
 ``fmi2Instantiate`` (FMI 3.0: ``fmi3InstantiateCoSimulation``) by name, with the pip command that
