@@ -24,11 +24,13 @@ warm-up run in that process (imports, compiled kernels); the time covers buildin
 (instantiation) and the whole run; with ``--repeats n`` each way runs n times (fresh processes,
 alternating) and the best is kept. Prints, last, one JSON line
 ``{"uh_fmu_s", "uh_fmu3_s", "uh_inprocess_s", "ratio", "ratio_fmu3_fmu2", "libcosim_s"}`` with
-ratio = fmu / in-process and ratio_fmu3_fmu2 = fmu3 / fmu of the best runs (targets: ratio <= 1.2; FMI 3.0 no slower
+ratio = fmu / in-process and ratio_fmu3_fmu2 = fmu3 / fmu of the best runs (targets: ratio <= 1.1 for both FMI versions; FMI 3.0 no slower
 than FMI 2.0, ratio_fmu3_fmu2 <= 1; our master no slower than libcosim), ``ratio_fmu_median`` /
 ``ratio_fmu3_median``: the median over the rounds of each round's FMU run over its in-process run
 (the ways of a round run one right after the other, so a drift of the machine's speed between rounds
-cancels), and
+cancels); with ``--interleave N`` also ``ratio_fmu_interleaved`` / ``ratio_fmu3_interleaved``: the median of
+N rounds' ratios with the three ways alternating in one process (:func:`interleaved`; the tightest
+pairing on a machine whose speed drifts), and
 ``exchange_io_fmu_us`` / ``exchange_io_fmu3_us``: the data one exchange moves through the FMI calls
 alone (coupling temperatures thermal -> master -> mechanical, friction curve and per-ball results
 mechanical -> master -> thermal; no step, no solve), mean of 300 [us].
@@ -36,7 +38,7 @@ mechanical -> master -> thermal; no step, no solve), mean of 300 [us].
 Usage::
 
     python benchmarks/cosim_overhead.py [--scenario scenarios/wzl_500rpm_nuh.yaml] [--steps 180]
-                                        [--repeats 1] [--fmus fmus]
+                                        [--repeats 1] [--interleave 0] [--fmus fmus]
 """
 from __future__ import annotations
 
@@ -219,11 +221,7 @@ def one(way: str, path: Path, steps: int, fmu_dir: Path, duration_s: float | Non
     fmus = build_fmus(fmu_dir)
     warm = uh_scenario(path, 2, duration_s=120.0)
     _run(way, warm, fmus)
-    pools = {".ballscrew_thermal.fmu_adapter": "_MODEL_POOL", ".ballscrew_mechanical.fmu_adapter": "_PRISTINE_MODELS"}
-    for name, module in list(sys.modules.items()):  # the FMUs' vendored adapter modules (unique per build)
-        for suffix, pool in pools.items():
-            if name.endswith(suffix) and "_src." in name:
-                getattr(module, pool).clear()
+    _empty_model_pools()
     scenario = uh_scenario(path, steps, duration_s)
     scenario._rig = warm.rig_data  # the same rig object, as the FMUs reuse theirs (per-rig caches alike)
     counts = instrument()
@@ -235,15 +233,59 @@ def one(way: str, path: Path, steps: int, fmu_dir: Path, duration_s: float | Non
             "kept": kept}
 
 
+INTERLEAVED_WAYS = ("inprocess", "fmu", "fmu3")
+
+
+def interleaved(path: Path, steps: int, fmu_dir: Path, rounds: int) -> dict[str, list[float]]:
+    """Wall times [s] of ``rounds`` runs of each of :data:`INTERLEAVED_WAYS`, all in this process and
+    alternating (one run of each way per round, the order reversed every other round), after one
+    warm-up run of each; the pools of built models emptied before every run as in :func:`one`.
+
+    The ways of a round run within about 4 s of each other, so a drift of the machine's speed
+    between minutes cancels in each round's ratio (the fresh-process rounds are 40 s apart)."""
+    from ballscrew_cosim.fmi.build import build_fmus
+
+    fmus = build_fmus(fmu_dir)
+    warm = uh_scenario(path, 2, duration_s=120.0)
+    for way in INTERLEAVED_WAYS:
+        _run(way, warm, fmus)
+    scenario = uh_scenario(path, steps)
+    scenario._rig = warm.rig_data
+    times: dict[str, list[float]] = {way: [] for way in INTERLEAVED_WAYS}
+    for r in range(rounds):
+        for way in (INTERLEAVED_WAYS if r % 2 == 0 else INTERLEAVED_WAYS[::-1]):
+            _empty_model_pools()
+            start = time.perf_counter()
+            _run(way, scenario, fmus)
+            times[way].append(time.perf_counter() - start)
+    return times
+
+
+def _empty_model_pools() -> None:
+    """Empty the FMUs' pools of built models (vendored adapter modules), so a run builds its models
+    like the in-process one does."""
+    pools = {".ballscrew_thermal.fmu_adapter": "_MODEL_POOL", ".ballscrew_mechanical.fmu_adapter": "_PRISTINE_MODELS"}
+    for name, module in list(sys.modules.items()):
+        for suffix, pool in pools.items():
+            if name.endswith(suffix) and "_src." in name:
+                getattr(module, pool).clear()
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default=str(ROOT / "scenarios" / "wzl_500rpm_nuh.yaml"))
     parser.add_argument("--steps", type=int, default=180)
     parser.add_argument("--repeats", type=int, default=1, help="runs of each way; the best is kept (default 1)")
     parser.add_argument("--fmus", default=str(ROOT / "fmus"), help="FMU folder of the libcosim way (default: fmus)")
+    parser.add_argument("--interleave", type=int, default=0, metavar="N",
+                        help="also N rounds of the in-process and FMU ways alternating in one process (default 0)")
     parser.add_argument("--one", choices=WAYS, help=argparse.SUPPRESS)
+    parser.add_argument("--interleaved-only", type=int, help=argparse.SUPPRESS)
     parser.add_argument("--duration", type=float, default=None, help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.interleaved_only:
+        print(json.dumps(interleaved(Path(args.scenario), args.steps, Path(args.fmus), args.interleaved_only)))
+        return 0
     if args.one:
         out = one(args.one, Path(args.scenario), args.steps, Path(args.fmus), args.duration)
         if args.one in FMI_VERSION:
@@ -277,6 +319,21 @@ def main() -> int:
                 io[way].append(result["exchange_io_s"])
             print(f"{way}: {times[way][-1]:.2f} s, {result['solves']} mechanical solves, FMI calls "
                   f"{result['fmi_calls'] or 'none'}", file=sys.stderr)
+    if args.interleave:
+        proc = subprocess.run([sys.executable, __file__, "--interleaved-only", str(args.interleave), "--scenario",
+                               args.scenario, "--steps", str(args.steps), "--fmus", args.fmus], capture_output=True,
+                              text=True, env=env, check=False)
+        if proc.returncode != 0:
+            print(proc.stderr[-3000:], file=sys.stderr)
+            return 1
+        together = json.loads(proc.stdout.strip().splitlines()[-1])
+        for way in FMI_VERSION:
+            print(f"{way} / inprocess, interleaved in one process: "
+                  f"{', '.join(f'{f / i:.3f}' for f, i in zip(together[way], together['inprocess']))}", file=sys.stderr)
+        paired_together = {f"ratio_{way}_interleaved": round(statistics.median(
+            f / i for f, i in zip(together[way], together["inprocess"])), 3) for way in FMI_VERSION}
+    else:
+        paired_together = {}
     failures = _unequal_work(work)
     for line in failures:
         print("FAIL: " + line, file=sys.stderr)
@@ -288,7 +345,7 @@ def main() -> int:
     print(json.dumps({"uh_fmu_s": round(best["fmu"], 3), "uh_fmu3_s": round(best["fmu3"], 3),
                       "uh_inprocess_s": round(best["inprocess"], 3),
                       "ratio": round(best["fmu"] / best["inprocess"], 3),
-                      "ratio_fmu3_fmu2": round(best["fmu3"] / best["fmu"], 3), **paired,
+                      "ratio_fmu3_fmu2": round(best["fmu3"] / best["fmu"], 3), **paired, **paired_together,
                       "libcosim_s": round(best["libcosim"], 3),
                       "exchange_io_fmu_us": round(min(io["fmu"]) * 1e6), "exchange_io_fmu3_us": round(min(io["fmu3"]) * 1e6),
                       "mechanical_solves": {w: r["solves"] for w, r in work.items()},

@@ -47,30 +47,49 @@ class FmuSide:
 
 class FmuThermal(FmuSide):
     """:class:`~ballscrew_cosim.coupling.protocol.ThermalSide` over the BallScrewThermal FMU in its
-    internal-cycle mode (it follows the scenario's cycle itself: ``thermal_cycle_parameters``)."""
+    internal-cycle mode (it follows the scenario's cycle itself: ``thermal_cycle_parameters``).
+
+    The outputs and the coupling temperatures are states of the FMU (no direct feedthrough): one
+    read takes both, and they are read again only after a step, a restored state or new inputs (an
+    exchange asks for the outputs twice, recorder and sensor holder, and for the temperatures once)."""
 
     def __init__(self, instance: FmuInstance, node_counts: dict[str, int], curve_points: int) -> None:
         super().__init__(instance)
         self._counts = node_counts
         self._set = instance.real_setter([curve_variable("torque", curve_points), AMBIENT_TEMPERATURE])
         self._keys = list(THERMAL_FMI_OUTPUTS)
-        self._get_outputs = instance.real_getter([THERMAL_FMI_OUTPUTS[k] for k in self._keys])
-        self._get_coupling = instance.real_getter(coupling_variables(node_counts))
-        ends = np.cumsum([node_counts[c] for c in COUPLING_COMPONENTS]).tolist()
-        self._slices = [(c, slice(start, end)) for c, start, end in zip(COUPLING_COMPONENTS, [0, *ends], ends)]
+        self._get_all = instance.real_getter([THERMAL_FMI_OUTPUTS[k] for k in self._keys]
+                                             + coupling_variables(node_counts))
+        n = len(self._keys)
+        ends = (n + np.cumsum([node_counts[c] for c in COUPLING_COMPONENTS])).tolist()
+        self._slices = [(c, slice(start, end)) for c, start, end in zip(COUPLING_COMPONENTS, [n, *ends], ends)]
+        self._read: tuple[dict[str, float], dict[str, np.ndarray]] | None = None
+
+    def _values(self) -> tuple[dict[str, float], dict[str, np.ndarray]]:
+        if self._read is None:
+            values = self._get_all()
+            values.flags.writeable = False  # handed out as views until the next step
+            self._read = (dict(zip(self._keys, values[:len(self._keys)].tolist())),
+                          {c: values[part] for c, part in self._slices})
+        return self._read
 
     def set_inputs(self, nut_friction_curve: FrictionCurve, ambient_temperature_K: float) -> None:
+        self._read = None
         self._set(np.append(nut_friction_curve.torques_Nm, ambient_temperature_K))
 
     def step(self, time_s: float, step_s: float) -> None:
+        self._read = None
         self.instance.do_step(time_s, step_s)
 
+    def set_state(self, state: Any) -> None:
+        self._read = None
+        super().set_state(state)
+
     def outputs(self) -> dict[str, float]:
-        return dict(zip(self._keys, self._get_outputs().tolist()))
+        return dict(self._values()[0])
 
     def coupling_temperatures(self) -> dict[str, np.ndarray]:
-        values = self._get_coupling()
-        return {c: values[part] for c, part in self._slices}
+        return dict(self._values()[1])
 
 
 class FmuMechanical(FmuSide):
@@ -80,9 +99,10 @@ class FmuMechanical(FmuSide):
         super().__init__(instance)
         self._set = instance.real_setter(coupling_variables(node_counts)
                                          + [fmi for fmi, _, _, _ in MECHANICAL_OPERATING_INPUTS])
-        self._get_scalars = instance.real_getter([fmi for fmi, _, _, _ in MECHANICAL_SCALAR_OUTPUTS])
+        # the scalars and the friction curve in one read
+        self._get_results = instance.real_getter([fmi for fmi, _, _, _ in MECHANICAL_SCALAR_OUTPUTS]
+                                                 + [curve_variable("torque", curve_points)])
         self._get_solver = instance.integer_getter([fmi for fmi, _, _, _ in MECHANICAL_SOLVER_OUTPUTS])
-        self._get_curve = instance.real_getter([curve_variable("torque", curve_points)])
         self._n_balls = n_balls
         self._get_balls = instance.real_getter(ball_variables(n_balls, BALL_QUANTITIES))
 
@@ -95,7 +115,9 @@ class FmuMechanical(FmuSide):
         self._set(values)
 
     def solve(self, balls: bool = True) -> MechanicalResult:
-        scalars = dict(zip(MECHANICAL_RESULT_FIELDS, self._get_scalars().tolist()))
+        results = self._get_results()
+        n = len(MECHANICAL_RESULT_FIELDS)
+        scalars = dict(zip(MECHANICAL_RESULT_FIELDS, results[:n].tolist()))
         iterations, status = self._get_solver()
         if status != 0:
             raise SolverFailure(f"mechanical model failed: {self.instance.log.last_error()}")
@@ -103,7 +125,7 @@ class FmuMechanical(FmuSide):
         if balls:  # 6 x 168 outputs: read only when the master keeps them
             values = self._get_balls().reshape(len(BALL_QUANTITIES), self._n_balls)
             per_ball = {q: values[i].copy() for i, q in enumerate(BALL_QUANTITIES)}
-        return MechanicalResult(**scalars, iterations=int(iterations), nut_friction_curve_Nm=self._get_curve(),
+        return MechanicalResult(**scalars, iterations=int(iterations), nut_friction_curve_Nm=results[n:],
                                 balls=per_ball)
 
 
