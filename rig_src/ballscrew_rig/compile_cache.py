@@ -75,7 +75,7 @@ class ContentKeyedCacheLocator(_SourceFileBackedLocatorMixin, _CacheLocator):
     ``BallScrewThermal_<code>_src``, named by the code it vendors: ``ballscrew_cosim.fmi.build.code_tag``) is part of the key because a cached kernel that calls another
     (``h_case`` calls the ``nu_*`` correlations) refers to its callees by module name: an entry
     written by one FMU build imported that build's vendor package in every other process (the
-    in-process models, an FMU of other code, the FMI 3.0 FMU: ``No module named BallScrewThermal_<code>_src``); FMUs of the same code (another rig, another venv) share one cache.
+    in-process models, an FMU of other code: ``No module named BallScrewThermal_<code>_src``); FMUs of the same code (either FMI version, another rig, another venv) share one cache.
     """
 
     def __init__(self, py_func, py_file):

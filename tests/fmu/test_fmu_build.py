@@ -108,8 +108,9 @@ def test_embedded_files_and_requirements(fmus, version, rig_path, tmp_path):
             assert set(table) >= {"spindle", "nut", "counternut", "balls", "rig_sha256"}
             entry = zf.read("resources/slavemodule.txt").decode().strip()
             text = zf.read(f"resources/{entry}.py").decode()
-        assert entry.startswith(f"{name}_")
-        assert {f"resources/{entry}_src/ballscrew_rig/rig.py", f"resources/{entry}_src/ballscrew_slave/guard.py",
+        assert entry.startswith(f"{name}_") and entry.endswith(f"_fmi{version}")
+        vendor = entry.rpartition("_fmi")[0] + "_src"  # build.vendor_package / build.entry_module
+        assert {f"resources/{vendor}/ballscrew_rig/rig.py", f"resources/{vendor}/ballscrew_slave/guard.py",
                 f"resources/{LIBRARY[version]}/fmi{version}slave.py"} <= names
         assert not any(n.startswith(f"resources/{LIBRARY[5 - version]}/") for n in names)  # not the other library
         if version == 3:
@@ -169,11 +170,11 @@ def test_rebuilt_only_when_stale_and_versions_independent(fmus, version, tmp_pat
     changed = tmp_path / "rig.yaml"
     changed.write_text(rig_path.read_text() + "\n# changed\n")
     assert fmu_build.sources_hash(changed, version) != fmu_build.sources_hash(rig_path, version)
-    # each version's hash covers the front end and its own slave modules
+    # each version's hash covers the front end and the slave modules of both versions, which every
+    # FMU vendors (one vendor package, and so one compiled-kernel cache, for both versions)
     modules = set().union(*fmu_build.embedded_files(version).values())
-    assert {"ballscrew_slave.guard", f"ballscrew_thermal.fmi{version}_slave",
-            f"ballscrew_mechanical.fmi{version}_slave"} <= modules
-    assert not modules & {f"ballscrew_thermal.fmi{5 - version}_slave", f"ballscrew_mechanical.fmi{5 - version}_slave"}
+    assert {"ballscrew_slave.guard", "ballscrew_thermal.fmi2_slave", "ballscrew_thermal.fmi3_slave",
+            "ballscrew_mechanical.fmi2_slave", "ballscrew_mechanical.fmi3_slave"} <= modules
 
 
 def _expected_arrays(rig) -> dict[str, dict[str, tuple[int, str]]]:
@@ -286,7 +287,7 @@ def test_two_builds_of_the_same_code_share_one_vendor_package_in_one_process(fmi
             slave.enterInitializationMode(startTime=0.0)
             slave.exitInitializationMode()
             slave.doStep(0.0, 300.0)
-            vendor = (Path(folder) / "resources" / "slavemodule.txt").read_text().strip() + "_src"
+            vendor = (Path(folder) / "resources" / "slavemodule.txt").read_text().strip().rpartition("_fmi")[0] + "_src"
             adapter = sys.modules[vendor + ".ballscrew_mechanical.fmu_adapter"].__file__
             print("RESULT", key, Path(adapter).is_relative_to(folder), repr(slave.getFloat64([refs["displacement"]])[0]))
             slave.terminate()

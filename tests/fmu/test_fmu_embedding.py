@@ -137,7 +137,7 @@ def test_missing_package_fails_instantiate_naming_it_and_the_pip_command(built_f
     folder = _extract(built_fmus["BallScrewMechanical"], tmp_path / "mech")
     resources = folder / "resources"
     entry = (resources / "slavemodule.txt").read_text().strip()
-    req_file = resources / f"{entry}_src" / "requirements.json"
+    req_file = resources / (entry.rpartition("_fmi")[0] + "_src") / "requirements.json"  # build.vendor_package
     reqs = json.loads(req_file.read_text())
     reqs["not_a_real_package_xyz"] = "not-a-real-package-xyz>=1.0"
     req_file.write_text(json.dumps(reqs))

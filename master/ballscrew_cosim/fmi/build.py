@@ -82,8 +82,19 @@ def fmu_folder(out_dir: Path, fmi_version: int = 2) -> Path:
 
 
 def embedded_files(fmi_version: int = 2) -> dict[str, dict[str, Path]]:
-    """Per FMU: module name -> source file of every own module its slave (of that FMI version) reaches."""
-    return {name: embedded_modules(module) for name, module in FMU_SLAVES[check_fmi_version(fmi_version)].items()}
+    """Per FMU: module name -> source file of every own module its slaves reach, those of both FMI
+    versions (:func:`code_tag`: an FMU of either version vendors the same package)."""
+    check_fmi_version(fmi_version)
+    return {name: vendored_modules(name) for name in FMU_NAMES}
+
+
+def vendored_modules(name: str) -> dict[str, Path]:
+    """Module name -> source file of every own module the slave of FMU ``name`` reaches, in either FMI
+    version (the two front ends differ by one class line each, ``fmi2_slave`` / ``fmi3_slave``)."""
+    modules: dict[str, Path] = {}
+    for version in FMI_VERSIONS:
+        modules.update(embedded_modules(FMU_SLAVES[version][name]))
+    return dict(sorted(modules.items()))
 
 
 def sources_hash(rig_path: Path | None = None, fmi_version: int = 2) -> str:
@@ -254,18 +265,20 @@ def vendor_source(text: str, vendor: str, where: str) -> str:
     return "".join(lines)
 
 
-def code_tag(fmi_version: int, modules: dict[str, Path], requirements_json: str) -> str:
-    """The part of an FMU's embedded module names that names its code: sha256[:12] of the FMI version,
-    the vendored modules (names and contents), their requirements and the files that write the vendor
-    package (:data:`VENDORING_FILES`).
+def code_tag(modules: dict[str, Path], requirements_json: str) -> str:
+    """The part of an FMU's embedded module names that names its code: sha256[:12] of the vendored
+    modules (names and contents, :func:`vendored_modules`), their requirements and the files that
+    write the vendor package (:data:`VENDORING_FILES`).
 
-    Not the rig, the coupling table or the Python environment: every build of the same code (another
-    rig, another venv, a rebuild) vendors byte for byte the same package under the same name, so
-    its numba kernels, cached per package name (:mod:`ballscrew_rig.compile_cache`), are compiled
-    once for all of them, and two such FMUs in one process share the imported modules, which are
-    the same code. Builds of other code get other names and run their own code side by side.
+    Not the FMI version, the rig, the coupling table or the Python environment: every build of the
+    same code (FMI 2.0 or 3.0, another rig, another venv, a rebuild) vendors byte for byte the same
+    package under the same name, so its numba kernels, cached per package name
+    (:mod:`ballscrew_rig.compile_cache`), are compiled once for all of them, and two such FMUs in one
+    process share the imported modules, which are the same code. Builds of other code get other
+    names and run their own code side by side. The entry module (:func:`entry_module`) is the one
+    file per FMI version.
     """
-    h = hashlib.sha256(f"FMI {check_fmi_version(fmi_version)}\0".encode())
+    h = hashlib.sha256()
     for path in VENDORING_FILES:
         h.update(path.name.encode() + b"\0" + file_sha256(path).encode() + b"\0")
     for module in sorted(modules):
@@ -277,6 +290,12 @@ def code_tag(fmi_version: int, modules: dict[str, Path], requirements_json: str)
 def vendor_package(name: str, tag: str) -> str:
     """Name of one FMU's vendor package (``tag``: :func:`code_tag`)."""
     return f"{name}_{tag}_src"
+
+
+def entry_module(name: str, tag: str, fmi_version: int) -> str:
+    """Name of one FMU's entry module (``slavemodule.txt``): one per FMI version of the same code,
+    as its text differs (pythonfmu re-executes it, pythonfmu3 looks for the class line in it)."""
+    return f"{name}_{tag}_fmi{fmi_version}"
 
 
 def _entry_module_text(name: str, slave_module: str, vendor: str, fmi_version: int) -> str:
@@ -315,10 +334,10 @@ __all__ = ["{name}"]
 def _stage(name: str, stage: Path, rig_path: Path, table_json: str, fmi_version: int) -> tuple[Path, list[Path]]:
     """Write one FMU's resources into ``stage``; return the entry script and the builder's project files.
 
-    ``resources/`` holds the entry module ``<FMU>_<code>.py`` (``slavemodule.txt`` names it; it checks
+    ``resources/`` holds the entry module ``<FMU>_<code>_fmi<version>.py`` (``slavemodule.txt`` names it; it checks
     the Python environment and imports the slave class, FMI 3.0: declares it as a subclass of the
     front end's slave class, where pythonfmu3's class finder looks); the vendor package
-    ``<FMU>_<code>_src/``, the copy of the modules the slave reaches (:mod:`.embedding`) with their
+    ``<FMU>_<code>_src/``, the copy of the modules the slaves of both FMI versions reach (:mod:`.embedding`) with their
     imports of our packages rewritten to ``<FMU>_<code>_src.…`` (``<code>``: :func:`code_tag`, so
     builds of other code run their own code in one process, and builds of the same code share it),
     its ``__init__`` :mod:`.runtime` and ``requirements.json``; ``requirements.txt``,
@@ -326,10 +345,10 @@ def _stage(name: str, stage: Path, rig_path: Path, table_json: str, fmi_version:
     thermal code).
     """
     slave_module = FMU_SLAVES[fmi_version][name]
-    modules = embedded_modules(slave_module)
+    modules = vendored_modules(name)
     reqs = requirements(third_party_imports(list(modules.values())))
     requirements_json = json.dumps(reqs, indent=1, sort_keys=True) + "\n"
-    tag = code_tag(fmi_version, modules, requirements_json)
+    tag = code_tag(modules, requirements_json)
     vendor = vendor_package(name, tag)
     root = stage / vendor
     root.mkdir(parents=True)
@@ -346,7 +365,7 @@ def _stage(name: str, stage: Path, rig_path: Path, table_json: str, fmi_version:
         + "".join(f"{req}\n" for req in sorted(set(reqs.values()), key=str.lower)), encoding="utf-8")
     (stage / "rig.yaml").write_bytes(rig_path.read_bytes())
     (stage / "coupling_nodes.json").write_text(table_json, encoding="utf-8")
-    entry = stage / f"{name}_{tag}.py"
+    entry = stage / f"{entry_module(name, tag, fmi_version)}.py"
     entry.write_text(_entry_module_text(name, slave_module, vendor, fmi_version), encoding="utf-8")
     return entry, [root, stage / "rig.yaml", stage / "coupling_nodes.json", stage / "requirements.txt"]
 

@@ -1,7 +1,8 @@
 """What an FMU embeds: the modules its slave reaches, and the requirements those modules import.
 
 The builder follows every ``import`` (module level and inside functions) from the slave module
-through our own packages, so an FMU carries only the modules it can run (not, say, the mechanical
+through our own packages, so an FMU carries only the modules its slaves (both FMI versions' front
+ends, :func:`ballscrew_cosim.fmi.build.vendored_modules`) can run (not, say, the mechanical
 package's plotting helpers) and its ``requirements.txt`` lists exactly the third-party
 distributions those modules import, mapped from import names to distributions by
 ``importlib.metadata`` and pinned with this project's own lower bounds.
