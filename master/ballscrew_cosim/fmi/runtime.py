@@ -9,8 +9,10 @@ installs it, instead of as an ImportError somewhere in the model. Standard libra
 """
 from __future__ import annotations
 
+import importlib.abc
 import importlib.util
 import json
+import sys
 from pathlib import Path
 
 REQUIREMENTS_FILE = "requirements.json"
@@ -65,3 +67,48 @@ def check_requirements(fmu_name: str) -> None:
             f"{fmu_name}.fmu cannot start: its Python environment lacks {', '.join(missing)}; install with "
             f"`python -m pip install {quoted}` (all of the FMU's requirements: `python -m pip install -r "
             f"{here.parent / 'requirements.txt'}`)")
+
+
+class OtherCopies(importlib.abc.MetaPathFinder):
+    """Finds a module of the vendor package ``vendor`` that is not imported yet in another unpacked
+    copy of the same code, when the folder it was first imported from is gone.
+
+    FMUs of the same code share their vendor package in a process (``ballscrew_cosim.fmi.build.code_tag``):
+    the first FMU loaded imports it from its own unpacked folder, and the packages' ``__path__`` stay
+    there. A host that unpacks every FMU into a temporary folder and deletes it afterwards (FMPy's
+    ``simulate_fmu``, libcosim) leaves a later FMU of the same code with modules not imported yet
+    (the other FMI version's front end, an adapter's lazy import) unfindable. pythonfmu and pythonfmu3
+    put every FMU's ``resources`` folder first on ``sys.path`` when they instantiate it: this finder,
+    last on ``sys.meta_path`` (only what the regular import did not find reaches it), looks for the
+    module under each ``sys.path`` entry's ``<vendor>/`` folder.
+    """
+
+    def __init__(self, vendor: str) -> None:
+        self.vendor = vendor
+
+    def find_spec(self, fullname, path=None, target=None):
+        if not fullname.startswith(self.vendor + "."):
+            return None
+        parts = fullname.split(".")
+        for entry in sys.path:
+            if not isinstance(entry, str) or not entry:
+                continue
+            base = Path(entry, *parts)
+            if (base / "__init__.py").is_file():
+                return importlib.util.spec_from_file_location(fullname, base / "__init__.py",
+                                                              submodule_search_locations=[str(base)])
+            module = base.parent / f"{parts[-1]}.py"
+            if module.is_file():
+                return importlib.util.spec_from_file_location(fullname, module)
+        return None
+
+
+def install_other_copies_finder(vendor: str) -> None:
+    """Put one :class:`OtherCopies` finder for ``vendor`` last on ``sys.meta_path`` (once)."""
+    if not any(isinstance(f, OtherCopies) and f.vendor == vendor for f in sys.meta_path):
+        sys.meta_path.append(OtherCopies(vendor))
+
+
+if __name__.endswith("_src"):  # imported as an FMU's vendor package (its __init__), not from the checkout
+    install_other_copies_finder(__name__)
+
