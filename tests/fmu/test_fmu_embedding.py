@@ -215,9 +215,9 @@ def test_two_builds_of_other_code_in_one_process_run_their_own_code(tmp_path):
     text = adapter.read_text()
     assert "return float(self._result[name])" in text
     adapter.write_text(text.replace("return float(self._result[name])", "return float(self._result[name]) + 1000.0"))
-    proc = subprocess.run([sys.executable, "-c", "import sys; from pathlib import Path; "
-                           "from ballscrew_cosim.fmi.build import build_fmus; build_fmus(Path(sys.argv[1]))",
-                           str(tmp_path / "b")], capture_output=True, text=True, timeout=600, check=False,
+    build_b = ("import sys; from pathlib import Path; "
+               "from ballscrew_cosim.fmi.build import build_fmus; build_fmus(Path(sys.argv[1]))")
+    proc = subprocess.run([sys.executable, "-c", build_b, str(tmp_path / "b")], capture_output=True, text=True, timeout=600, check=False,
                           env={**os.environ, "PYTHONPATH": os.pathsep.join(
                               [str(patched), *filter(None, [os.environ.get("PYTHONPATH")])])})
     assert proc.returncode == 0, proc.stderr[-3000:]

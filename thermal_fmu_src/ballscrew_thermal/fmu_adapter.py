@@ -204,12 +204,10 @@ class ThermalAdapter(FmuModelAdapter):
             allowed &= self._curve_torques >= 0
         if allowed.all():  # every step asks: the position only when there is one
             return ""
-        bad = np.flatnonzero(~allowed)
-        if bad.size:
-            what = "a finite torque >= 0" if self._cycle is not None else "a finite torque"
-            return (f"input {FRICTION_CURVE_VARIABLE}.torque[{bad[0] + 1}] = {float(self._curve_torques[bad[0]])!r} at "
-                    f"t = {current_time}; allowed: {what}")
-        return ""
+        first = int(np.flatnonzero(~allowed)[0])
+        what = "a finite torque >= 0" if self._cycle is not None else "a finite torque"
+        return (f"input {FRICTION_CURVE_VARIABLE}.torque[{first + 1}] = {float(self._curve_torques[first])!r} at "
+                f"t = {current_time}; allowed: {what}")
 
     def _too_many_increments(self, step_size: float) -> str:
         """Error message if the step needs more than :data:`MAX_INCREMENTS_PER_STEP` internal

@@ -55,7 +55,6 @@ class FmuThermal(FmuSide):
 
     def __init__(self, instance: FmuInstance, node_counts: dict[str, int], curve_points: int) -> None:
         super().__init__(instance)
-        self._counts = node_counts
         self._set = instance.real_setter([curve_variable("torque", curve_points), AMBIENT_TEMPERATURE])
         self._keys = list(THERMAL_FMI_OUTPUTS)
         self._get_all = instance.real_getter([THERMAL_FMI_OUTPUTS[k] for k in self._keys]

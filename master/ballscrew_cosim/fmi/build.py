@@ -136,11 +136,16 @@ def _sources_hash(rig_path: Path, fmi_version: int) -> tuple[str, tuple[Path, ..
     items["rig.yaml"] = rig_path
     for modules in embedded_files(fmi_version).values():
         items.update(modules)
-    for key in sorted(items):
-        h.update(key.encode() + b"\0" + file_sha256(items[key]).encode() + b"\0")
+    _hash_files(h, items)
     h.update(f"FMI {fmi_version}; {builder.__name__} {builder.__version__}; python {sys.version}; "
              f"prefix {sys.prefix}".encode())
     return h.hexdigest(), tuple(items.values())
+
+
+def _hash_files(h: hashlib._Hash, files: dict[str, Path]) -> None:
+    """Feed ``h`` each key and the SHA-256 of its file, in key order."""
+    for key in sorted(files):
+        h.update(key.encode() + b"\0" + file_sha256(files[key]).encode() + b"\0")
 
 
 def build_fmus(out_dir: Path, force: bool = False, rig_path: Path | None = None,
@@ -279,10 +284,7 @@ def code_tag(modules: dict[str, Path], requirements_json: str) -> str:
     file per FMI version.
     """
     h = hashlib.sha256()
-    for path in VENDORING_FILES:
-        h.update(path.name.encode() + b"\0" + file_sha256(path).encode() + b"\0")
-    for module in sorted(modules):
-        h.update(module.encode() + b"\0" + file_sha256(modules[module]).encode() + b"\0")
+    _hash_files(h, {**{f"vendoring/{p.name}": p for p in VENDORING_FILES}, **modules})
     h.update(requirements_json.encode())
     return h.hexdigest()[:BUILD_TAG_LENGTH]
 
