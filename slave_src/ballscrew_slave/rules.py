@@ -87,8 +87,10 @@ class FrontEndRules:
     freeing it, works on freed memory and can crash the host. So a front-end method never raises. It
     *refuses* a call instead: it logs one error message naming the variable, the value and what is
     allowed, leaves its state unchanged, and sets the variable ``fmi_call_refused`` (value reference 0,
-    registered first). The FMU's native loader (:mod:`ballscrew_cosim.fmi.native`) reads it after the
-    calls that can be refused and returns fmiError from that call.
+    registered first). The FMU's native loader (:mod:`ballscrew_cosim.fmi.native`) reads it after a
+    call that can be refused and logged an error (a refusal always logs one, in its own call: the
+    libraries pass a call's messages on before it returns), and after every deserialisation (below),
+    and returns fmiError from that call.
 
     Refused (fmiError, one message):
 
@@ -143,8 +145,9 @@ class FrontEndRules:
         """The variable the native loader reads after every call a slave can refuse (value reference 0)."""
         return VariableSpec(
             REFUSAL_VARIABLE, "Integer", "local", "discrete",
-            "1 if the last call was refused (the log says why; the native loader reads this after every call a "
-            "slave can refuse and returns an error status for it; reading it resets it), else 0",
+            "1 if the last call was refused (the log says why; the native loader reads this after a call a "
+            "slave can refuse that logged an error, and returns an error status for it; reading it resets it), "
+            "else 0",
             getter=lambda: self._refused, initial="calculated")
 
     def _start_rules(self) -> None:

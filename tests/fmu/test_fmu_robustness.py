@@ -10,6 +10,7 @@ FMPy raises as FMICallException.
 """
 from __future__ import annotations
 
+import gc
 import math
 
 import numpy as np
@@ -192,6 +193,39 @@ def test_step_must_start_at_the_fmu_time(opened, name):
     assert step(inst, 1.0, 1.0)[0] == OK
     assert math.isfinite(probe(inst, name))
 
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_the_loader_reads_the_refusal_only_after_a_call_that_logged_an_error(opened, name, monkeypatch):
+    """The native loader asks the slave for ``fmi_call_refused`` (a second call into Python) only
+    after a call that logged an error: every refusal logs one in its own call (rules.refuse), so a
+    call that logged none was not refused. Counted at the slave: valid gets, sets and steps make no
+    refusal read; a step at the wrong time is still fmiError (it is refused, not discarded), read
+    once; the next valid calls again none."""
+    inst = opened(name)
+    inst.initialize()
+    version = _version(inst)
+    method = "get_integer" if version == 2 else "get_int32"
+    reads = []
+    for slave in [o for o in gc.get_objects() if type(o).__name__ == name and hasattr(o, "_guarded_get")]:
+        original = getattr(slave, method)
+
+        def counted(vrs, _original=original):
+            if list(vrs) == [0]:  # value reference 0: fmi_call_refused (rules.REFUSAL_VALUE_REFERENCE)
+                reads.append(vrs)
+            return _original(vrs)
+
+        monkeypatch.setattr(slave, method, counted)   # pythonfmu(3) call the method by name on the object
+    probe(inst, name)
+    assert step(inst, 0.0, 1.0)[0] == OK and math.isfinite(probe(inst, name))
+    if name == "BallScrewThermal":
+        _set_thermal_inputs(inst)
+    assert reads == [], "a valid call made the loader read the refusal variable"
+    status, _, errors = step(inst, 5.0, 1.0)
+    assert status == ERROR and any("currentCommunicationPoint = 5.0" in text for text in errors), (status, errors)
+    assert len(reads) == 1
+    assert step(inst, 1.0, 1.0)[0] == OK and math.isfinite(probe(inst, name))
+    assert len(reads) == 1, "a valid call after a refusal made the loader read the refusal variable"
 
 def test_bad_parameter_fails_initialisation_with_message(fmus):
     inst = FmuInstance(fmus["BallScrewMechanical"], "mechanical")

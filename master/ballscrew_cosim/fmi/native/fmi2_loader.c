@@ -25,7 +25,8 @@
  *   - A refused call (the slave sets the Integer REFUSAL_VALUE_REFERENCE, see
  *     ballscrew_slave/guard.py) returns fmi2Error: read after fmi2ExitInitializationMode,
  *     fmi2Set*, fmi2Get* and fmi2DoStep, the calls a slave can refuse (an unknown value reference
- *     or a variable of another type, a step at the wrong time, a step with non-finite outputs...).
+ *     or a variable of another type, a step at the wrong time, a step with non-finite outputs...),
+ *     when the call logged an error (every refusal does), and after every fmi2DeSerializeFMUstate.
  *   - fmi2Instantiate checks the GUID against the FMU's (read once from resources/model_guid.txt,
  *     which the build writes from modelDescription.xml): another GUID, or NULL, is logged with
  *     both GUIDs and returns NULL.
@@ -210,6 +211,7 @@ typedef struct {
     fmi2CallbackFunctions ours;  /* given to pythonfmu: our logger, componentEnvironment = this */
     int logging_on;              /* the host's loggingOn / last fmi2SetDebugLogging */
     int unusable;                /* pythonfmu reported fmi2Fatal: its instance must not be called */
+    int error_logged;            /* pythonfmu logged an error since the refusal was last read */
     char name[256];
 } instance;
 
@@ -238,6 +240,7 @@ static void emit(const fmi2CallbackFunctions *host, fmi2String name, fmi2Status 
 static void filter_logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status,
                           fmi2String category, fmi2String message, ...) {
     instance *w = (instance *)env;
+    if (status >= fmi2Error) w->error_logged = 1; /* before the filter: refusal() needs it without a logger */
     if (!w->host.logger || (status < fmi2Warning && !w->logging_on)) return;
     if (status == fmi2Fatal) status = fmi2Error; /* see the top: one instance failed, not the FMU */
     emit(&w->host, name, status, category ? category : "", message ? message : "");
@@ -256,13 +259,25 @@ static fmi2Status checked(instance *w, fmi2Status s) {
 }
 
 /* After a refusable call returned OK, Warning or Discard (pythonfmu's status of a step the slave
- * did not make): fmi2Error if the slave refused it (it logged why). */
+ * did not make): fmi2Error if the slave refused it, read from the slave's refusal variable
+ * (read_refusal). */
+static fmi2Status read_refusal(instance *w, fmi2Status s);
 static fmi2Status refusal(instance *w, fmi2Status s) {
+    /* A refusal always logs an error in its own call (ballscrew_slave.rules: refuse), and pythonfmu
+     * passes a call's messages on before it returns: without one the slave refused nothing, and the
+     * read, a second call into Python, is skipped (it was one in three of the calls per exchange). */
+    return w->error_logged ? read_refusal(w, s) : checked(w, s);
+}
+
+/* refusal() with the variable read whatever was logged: after fmi2DeSerializeFMUstate, whose
+ * refusal the slave makes (and logs) in this read (ballscrew_slave.rules, _PENDING_REFUSAL). */
+static fmi2Status read_refusal(instance *w, fmi2Status s) {
     s = checked(w, s);
     if (s > fmi2Discard) return s;
     const fmi2ValueReference vr = REFUSAL_VALUE_REFERENCE;
     fmi2Integer refused = 0;
     fmi2Status read = checked(w, p_fmi2GetInteger(w->inner, &vr, 1, &refused));
+    w->error_logged = 0; /* after the read: a refusal it made logged too */
     return read != fmi2OK ? read : refused ? fmi2Error : s;
 }
 
@@ -369,7 +384,7 @@ EXPORT fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte b[], s
     if (w->unusable) return refuse_unusable(w, "fmi2DeSerializeFMUstate");
     if (!b || !s) return refuse_arguments(w, "fmi2DeSerializeFMUstate", "a NULL byte buffer or FMU-state pointer");
     fmi2FMUstate made = NULL;
-    fmi2Status status = refusal(w, p_fmi2DeSerializeFMUstate(w->inner, b, size, &made));
+    fmi2Status status = read_refusal(w, p_fmi2DeSerializeFMUstate(w->inner, b, size, &made));
     if (status <= fmi2Warning) {
         *s = made;
         return status;

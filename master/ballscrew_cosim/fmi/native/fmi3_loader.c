@@ -66,7 +66,8 @@
  *     was, so a state saved before can still be restored.
  *   - A refused call (the slave sets its Int32 variable REFUSAL_VARIABLE, see
  *     ballscrew_slave/guard.py) returns fmi3Error: read after fmi3EnterInitializationMode,
- *     fmi3ExitInitializationMode, fmi3Get* / fmi3Set*, fmi3DoStep and the FMU-state calls.
+ *     fmi3ExitInitializationMode, fmi3Get* / fmi3Set*, fmi3DoStep and the FMU-state calls when the
+ *     call logged an error (every refusal does), and after every fmi3DeserializeFMUState.
  * Any failure to load makes fmi3InstantiateCoSimulation log the reason and return NULL.
  */
 #define _GNU_SOURCE
@@ -286,6 +287,7 @@ typedef struct {
     bool first_step;    /* initialised, no step made yet: the step must start at start_time */
     double start_time;  /* fmi3EnterInitializationMode's startTime */
     bool unusable;      /* pythonfmu3 reported fmi3Fatal: its instance must not be called */
+    bool error_logged;  /* pythonfmu3 logged an error since the refusal was last read */
 } instance;
 
 static bool category_on(const instance *w, fmi3String category) {
@@ -299,6 +301,7 @@ static bool category_on(const instance *w, fmi3String category) {
 static void filter_logger(fmi3InstanceEnvironment environment, fmi3Status status, fmi3String category,
                           fmi3String message) {
     instance *w = (instance *)environment;
+    if (status >= fmi3Error) w->error_logged = true; /* before the filter: refusal() needs it without a logger */
     if (!w->host_logger || (status < fmi3Warning && (!w->logging_on || !category_on(w, category)))) return;
     if (status == fmi3Fatal) status = fmi3Error; /* see the top: one instance failed, not the FMU */
     w->host_logger(w->host_environment, status, category ? category : "", message ? message : "");
@@ -336,13 +339,24 @@ static fmi3Status checked(instance *w, fmi3Status s) {
     return fmi3Error;
 }
 
-/* After a call the slave can refuse returned OK, Warning or Discard: fmi3Error if it refused it
- * (the slave logged why). */
+/* After a call the slave can refuse returned OK, Warning or Discard: fmi3Error if it refused it,
+ * read from the slave's refusal variable (read_refusal). */
+static fmi3Status read_refusal(instance *w, fmi3Status s);
 static fmi3Status refusal(instance *w, fmi3Status s) {
+    /* A refusal always logs an error in its own call (ballscrew_slave.rules: refuse), and pythonfmu3
+     * passes a call's messages on before it returns: without one the slave refused nothing, and the
+     * read, a second call into Python, is skipped (it was one in three of the calls per exchange). */
+    return w->error_logged ? read_refusal(w, s) : checked(w, s);
+}
+
+/* refusal() with the variable read whatever was logged: after fmi3DeserializeFMUState, whose
+ * refusal the slave makes (and logs) in this read (ballscrew_slave.rules, _PENDING_REFUSAL). */
+static fmi3Status read_refusal(instance *w, fmi3Status s) {
     s = checked(w, s);
     if (s > fmi3Discard) return s;
     fmi3Int32 refused = 0;
     fmi3Status read = checked(w, p_fmi3GetInt32(w->inner, &refusal_vr, 1, &refused, 1));
+    w->error_logged = false; /* after the read: a refusal it made logged too */
     return read != fmi3OK ? read : refused ? fmi3Error : s;
 }
 
@@ -741,7 +755,7 @@ fmi3Status fmi3DeserializeFMUState(fmi3Instance c, const fmi3Byte bytes[], size_
     if (!w) return fmi3Error;
     if (!bytes || !state) return refuse(w, "fmi3DeserializeFMUState", "a NULL byte buffer or FMUState pointer");
     fmi3FMUState made = NULL;
-    fmi3Status s = refusal(w, p_fmi3DeserializeFMUState(w->inner, bytes, size, &made));
+    fmi3Status s = read_refusal(w, p_fmi3DeserializeFMUState(w->inner, bytes, size, &made));
     if (s > fmi3Warning) { /* refused: the slave's placeholder is not the host's (see the top) */
         if (made && !w->unusable) p_fmi3FreeFMUState(w->inner, &made);
         return s;
