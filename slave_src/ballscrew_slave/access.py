@@ -77,6 +77,19 @@ class AccessPlan:
             out.extend((values if seg.elements is None else values[seg.elements]).tolist())
         return out
 
+    def read_into(self, out: np.ndarray) -> None:
+        """:meth:`read` of Real variables into ``out`` (``count`` float64 values)."""
+        arrays: dict[int, np.ndarray] = {}
+        for seg in self.segments:
+            spec = seg.spec
+            if spec.size is None:
+                out[seg.start] = spec.getter()
+                continue
+            values = arrays.get(id(spec))
+            if values is None:
+                values = arrays[id(spec)] = np.asarray(spec.getter(), dtype=float)
+            out[seg.start:seg.stop] = values if seg.elements is None else values[seg.elements]
+
     def write(self, values, convert) -> None:
         """Set the values: scalars at once in order; each array spec once, after the scalars, with
         its elements not in the call taken from its getter."""

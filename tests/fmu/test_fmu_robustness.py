@@ -207,7 +207,7 @@ def test_the_loader_reads_the_refusal_only_after_a_call_that_logged_an_error(ope
     version = _version(inst)
     method = "get_integer" if version == 2 else "get_int32"
     reads = []
-    for slave in [o for o in gc.get_objects() if type(o).__name__ == name and hasattr(o, "_guarded_get")]:
+    for slave in [o for o in gc.get_objects() if type(o).__name__ == name and hasattr(o, "_guarded_get") and hasattr(o, method)]:
         original = getattr(slave, method)
 
         def counted(vrs, _original=original):

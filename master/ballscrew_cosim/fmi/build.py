@@ -309,8 +309,9 @@ hold_entry_namespace(globals())  # pythonfmu's findClass releases one reference 
 check_requirements("{name}")
 
 from {vendor}.{slave_module} import {name}  # noqa: E402
+from {vendor}.ballscrew_slave.rules import take_created_slave  # noqa: E402 - for the native loader
 
-__all__ = ["{name}"]
+__all__ = ["{name}", "take_created_slave"]
 ''')
     # pythonfmu3 takes the slave class from the first line of the entry file that matches
     # "class <name>(... Fmi3Slave ...):" (its builder and its C++ loader alike), so the class is
@@ -323,13 +324,14 @@ check_requirements("{name}")
 from pythonfmu3 import Fmi3Slave  # noqa: E402
 
 from {vendor}.{slave_module} import {name} as FrontEndSlave  # noqa: E402
+from {vendor}.ballscrew_slave.rules import take_created_slave  # noqa: E402 - for the native loader
 
 
 class {name}(FrontEndSlave, Fmi3Slave):
     """The FMI 3.0 slave class of {name}.fmu: the front end's, declared here for pythonfmu3 to find."""
 
 
-__all__ = ["{name}"]
+__all__ = ["{name}", "take_created_slave"]
 ''')
 
 

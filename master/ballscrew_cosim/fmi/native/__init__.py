@@ -1,5 +1,5 @@
 """Native-host loader of the FMUs: a C shim (``fmi2_loader.c`` / ``fmi3_loader.c`` over the shared
-``python_embedding.h`` and ``loader_common.h``) that makes a pythonfmu (FMI 2.0) or pythonfmu3 (FMI 3.0)
+``python_embedding.h``, ``loader_common.h`` and ``direct_calls.h``) that makes a pythonfmu (FMI 2.0) or pythonfmu3 (FMI 3.0)
 FMU loadable by any FMI tool. pythonfmu's binary calls the Python C API but is not linked to libpython;
 :func:`install_native_loader` compiles the shim with ``cc`` into ``<BINARY_FOLDER>/<id>.so`` and keeps the
 library's own binary beside it. On the first instantiation the shim starts Python with the environment

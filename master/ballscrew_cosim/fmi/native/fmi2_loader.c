@@ -52,6 +52,7 @@
 #define _GNU_SOURCE
 #include "python_embedding.h" /* load_python(), fail(), own_folder(), read_first_line() */
 #include "loader_common.h"    /* open_fmi_library(), load_once(), live_*(), token_mismatch(), utf8_prefix() */
+#include "direct_calls.h"     /* direct_attach(), direct_call(): the Real gets and sets without pythonfmu */
 
 #include <pthread.h>
 
@@ -95,8 +96,6 @@ typedef struct {
 /* The fmi2* functions of FMI 2.0 CS a slave can refuse: (name, parameters, arguments, check). */
 #define FMI2_REFUSABLE_FUNCTIONS(X)                                                                 \
     X(fmi2ExitInitializationMode, (fmi2Component c), (c), NO_CHECK)                                \
-    X(fmi2SetReal, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real v[]), \
-      (c, vr, n, v), ARRAYS(n, vr, v))                                                              \
     X(fmi2SetInteger,                                                                               \
       (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer v[]),            \
       (c, vr, n, v), ARRAYS(n, vr, v))                                                              \
@@ -106,8 +105,6 @@ typedef struct {
     X(fmi2SetString,                                                                                \
       (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String v[]),             \
       (c, vr, n, v), null_string(n, vr, v))                                                         \
-    X(fmi2GetReal, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]),      \
-      (c, vr, n, v), ARRAYS(n, vr, v))                                                              \
     X(fmi2GetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[]), \
       (c, vr, n, v), ARRAYS(n, vr, v))                                                              \
     X(fmi2GetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[]), \
@@ -117,6 +114,13 @@ typedef struct {
     X(fmi2DoStep, (fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior), (c, t, h, noSetPrior), \
       NO_CHECK)                                                                                     \
     X(fmi2SetFMUstate, (fmi2Component c, fmi2FMUstate s), (c, s), POINTERS(s, s))
+
+/* The refusable ones the loader may make directly (direct_calls.h): fmi2GetReal, fmi2SetReal. */
+#define FMI2_DIRECT_FUNCTIONS(X)                                                                    \
+    X(fmi2GetReal, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]),      \
+      (c, vr, n, v), ARRAYS(n, vr, v))                                                              \
+    X(fmi2SetReal, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real v[]), \
+      (c, vr, n, v), ARRAYS(n, vr, v))
 
 /* The other fmi2* functions that take an instance (fmi2SetDebugLogging, fmi2FreeFMUstate and
  * fmi2DeSerializeFMUstate are handled on their own). */
@@ -157,6 +161,7 @@ typedef struct {
 /* pythonfmu's functions, resolved once by load_pythonfmu(). */
 #define DECLARE_POINTER(name, params, args, check) static fmi2Status (*p_##name) params;
 FMI2_REFUSABLE_FUNCTIONS(DECLARE_POINTER)
+FMI2_DIRECT_FUNCTIONS(DECLARE_POINTER)
 FMI2_PLAIN_FUNCTIONS(DECLARE_POINTER)
 static fmi2Component (*p_fmi2Instantiate)(fmi2String, fmi2Type, fmi2String, fmi2String,
                                           const fmi2CallbackFunctions *, fmi2Boolean, fmi2Boolean);
@@ -173,6 +178,7 @@ static const char *null_string(size_t n, const fmi2ValueReference vr[], const fm
 }
 
 static char model_guid[256];       /* the guid attribute of this FMU's modelDescription.xml */
+static char slave_module[256];     /* pythonfmu's entry module (resources/slavemodule.txt) */
 static char guid_file[PATH_MAX + 32]; /* the file it was read from (resources/GUID_FILE) */
 
 /* Open pythonfmu's library next to this one and resolve every forwarded function. */
@@ -183,6 +189,7 @@ static int load_pythonfmu(const char *folder) {
 #define RESOLVE(name, params, args, check) \
     if (!(p_##name = (fmi2Status(*) params)dlsym(lib, #name))) return fail("%s lacks " #name, file);
     FMI2_REFUSABLE_FUNCTIONS(RESOLVE)
+    FMI2_DIRECT_FUNCTIONS(RESOLVE)
     FMI2_PLAIN_FUNCTIONS(RESOLVE)
     if (!(p_fmi2Instantiate = dlsym(lib, "fmi2Instantiate")) ||
         !(p_fmi2FreeInstance = dlsym(lib, "fmi2FreeInstance")) ||
@@ -195,9 +202,14 @@ static int load_pythonfmu(const char *folder) {
 
 /* What load_once() does the first time. */
 static int load_steps(const char *folder) {
-    return read_first_line(folder, GUID_FILE, model_guid, sizeof model_guid, guid_file,
-                           "the FMU's GUID, to check the one given to fmi2Instantiate") ||
-           load_python(folder) || load_pythonfmu(folder);
+    char file[PATH_MAX + 32];
+    int failed = read_first_line(folder, GUID_FILE, model_guid, sizeof model_guid, guid_file,
+                                 "the FMU's GUID, to check the one given to fmi2Instantiate") ||
+                 read_first_line(folder, "slavemodule.txt", slave_module, sizeof slave_module, file,
+                                 "the name of the FMU's Python slave module") ||
+                 load_python(folder) || load_pythonfmu(folder);
+    if (!failed) resolve_direct_api();
+    return failed;
 }
 
 EXPORT const char *fmi2GetTypesPlatform(void) { return "default"; }
@@ -212,6 +224,7 @@ typedef struct {
     int logging_on;              /* the host's loggingOn / last fmi2SetDebugLogging */
     int unusable;                /* pythonfmu reported fmi2Fatal: its instance must not be called */
     int error_logged;            /* pythonfmu logged an error since the refusal was last read */
+    direct_calls direct;         /* the slave's direct Real get / set (direct_calls.h) */
     char name[256];
 } instance;
 
@@ -328,6 +341,7 @@ EXPORT fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String 
         free(w);
         return NULL;
     }
+    direct_attach(&w->direct, slave_module);
     return w;
 }
 
@@ -343,6 +357,7 @@ EXPORT void fmi2FreeInstance(fmi2Component c) {
         live_or_refuse(w, "fmi2FreeInstance"); /* the message (it is not live) */
         return;
     }
+    direct_detach(&w->direct, w->unusable);
     if (!w->unusable) p_fmi2FreeInstance(w->inner);
     free(w);
 }
@@ -407,4 +422,25 @@ EXPORT fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte b[], s
 #define FORWARD_REFUSABLE(name, params, args, check) FORWARD(name, params, args, check, refusal)
 #define FORWARD_PLAIN(name, params, args, check) FORWARD(name, params, args, check, checked)
 FMI2_REFUSABLE_FUNCTIONS(FORWARD_REFUSABLE)
+
+/* fmi2GetReal / fmi2SetReal: directly when the slave takes the call (direct_calls.h), else as the
+ * other refusable calls; a direct call that logged passes its messages on with the refusal read. */
+#define IS_SET_fmi2GetReal 0
+#define IS_SET_fmi2SetReal 1
+#define FORWARD_DIRECT(name, params, args, check)                                                    \
+    EXPORT fmi2Status name params {                                                                \
+        instance *w = live(c, #name);                                                              \
+        if (!w) return fmi2Error;                                                                  \
+        if (w->unusable) return refuse_unusable(w, #name);                                         \
+        const char *why = check;                                                                   \
+        if (why) return refuse_arguments(w, #name, why);                                           \
+        long done = n ? direct_call(&w->direct, IS_SET_##name ? w->direct.set : w->direct.get,      \
+                                    (const uint32_t *)vr, n, v, n, !IS_SET_##name)                 \
+                      : DIRECT_NOT_DONE;                                                           \
+        if (done == DIRECT_DONE) return fmi2OK;                                                    \
+        if (done == DIRECT_DONE_LOGGED) return read_refusal(w, fmi2OK);                            \
+        c = w->inner;                                                                              \
+        return refusal(w, p_##name args);                                                          \
+    }
+FMI2_DIRECT_FUNCTIONS(FORWARD_DIRECT)
 FMI2_PLAIN_FUNCTIONS(FORWARD_PLAIN)

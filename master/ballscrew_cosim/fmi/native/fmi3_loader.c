@@ -73,6 +73,7 @@
 #define _GNU_SOURCE
 #include "python_embedding.h"
 #include "loader_common.h" /* open_fmi_library(), load_once(), live_*(), token_mismatch(), utf8_prefix() */
+#include "direct_calls.h"  /* direct_attach(), direct_call(): the Float64 gets and sets without pythonfmu3 */
 
 #include <math.h>
 #include <pthread.h>
@@ -270,7 +271,7 @@ static int load_steps(const char *folder) {
     return read_first_line(folder, TOKEN_FILE, model_token, sizeof model_token, token_file,
                            "the FMU's instantiationToken, to check the one given to fmi3InstantiateCoSimulation") ||
            read_variables(folder) || read_resources(folder) || load_python(folder) || resolve_import_api() ||
-           load_pythonfmu3(folder);
+           load_pythonfmu3(folder) || (resolve_direct_api(), 0);
 }
 
 /* ---- instances ---- */
@@ -288,6 +289,7 @@ typedef struct {
     double start_time;  /* fmi3EnterInitializationMode's startTime */
     bool unusable;      /* pythonfmu3 reported fmi3Fatal: its instance must not be called */
     bool error_logged;  /* pythonfmu3 logged an error since the refusal was last read */
+    direct_calls direct; /* the slave's direct Float64 get / set (direct_calls.h) */
 } instance;
 
 static bool category_on(const instance *w, fmi3String category) {
@@ -416,9 +418,27 @@ static int bad_values(const fmi3ValueReference vr[], size_t nvr, const void *val
 #define MISSING(Type, TYPE)                                          \
     ACCESSOR(Get, Type, TYPE, , NOT_IMPLEMENTED(Get##Type))          \
     ACCESSOR(Set, Type, TYPE, const, NOT_IMPLEMENTED(Set##Type))
-GETTER(Float64, FLOAT64) GETTER(Int32, INT32) GETTER(Int64, INT64) GETTER(UInt64, UINT64)
+/* fmi3GetFloat64 / fmi3SetFloat64: directly when the slave takes the call (direct_calls.h), else
+ * through pythonfmu3; a direct call that logged passes its messages on with the refusal read. */
+static fmi3Status get_float64(instance *w, const fmi3ValueReference vr[], size_t nvr, fmi3Float64 values[],
+                              size_t nValues) {
+    long done = direct_call(&w->direct, w->direct.get, vr, nvr, values, nValues, 1);
+    if (done == DIRECT_DONE) return fmi3OK;
+    if (done == DIRECT_DONE_LOGGED) return read_refusal(w, fmi3OK);
+    return refusal(w, p_fmi3GetFloat64(w->inner, vr, nvr, values, nValues));
+}
+static fmi3Status set_float64(instance *w, const fmi3ValueReference vr[], size_t nvr, const fmi3Float64 values[],
+                              size_t nValues) {
+    long done = direct_call(&w->direct, w->direct.set, vr, nvr, values, nValues, 0);
+    if (done == DIRECT_DONE) return fmi3OK;
+    if (done == DIRECT_DONE_LOGGED) return read_refusal(w, fmi3OK);
+    return refusal(w, p_fmi3SetFloat64(w->inner, vr, nvr, values, nValues));
+}
+ACCESSOR(Get, Float64, FLOAT64, , get_float64(w, vr, nvr, values, nValues))
+ACCESSOR(Set, Float64, FLOAT64, const, set_float64(w, vr, nvr, values, nValues))
+GETTER(Int32, INT32) GETTER(Int64, INT64) GETTER(UInt64, UINT64)
 GETTER(Boolean, BOOLEAN) GETTER(String, STRING)
-SETTER(Float64, FLOAT64) SETTER(Int32, INT32) SETTER(Int64, INT64) SETTER(UInt64, UINT64)
+SETTER(Int32, INT32) SETTER(Int64, INT64) SETTER(UInt64, UINT64)
 SETTER(Boolean, BOOLEAN) SETTER(String, STRING)
 MISSING(Float32, FLOAT32) MISSING(Int8, INT8) MISSING(UInt8, UINT8) MISSING(Int16, INT16)
 MISSING(UInt16, UINT16) MISSING(UInt32, UINT32)
@@ -574,6 +594,7 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String name, fmi3String token, fmi3
         free(w);
         return NULL;
     }
+    direct_attach(&w->direct, slave_module);
     return w;
 }
 
@@ -591,6 +612,7 @@ void fmi3FreeInstance(fmi3Instance c) {
         live_or_refuse(w, "fmi3FreeInstance"); /* the message (it is not live) */
         return;
     }
+    direct_detach(&w->direct, w->unusable);
     if (!w->unusable) p_fmi3FreeInstance(w->inner);
     free_categories(w);
     free(w);
