@@ -126,8 +126,10 @@ MECHANICAL_KEPT = ("displacement_m", "preload_force_N", "nut_friction_torque_Nm"
 FMI_METHODS = ("setup_experiment", "enter_initialization_mode", "exit_initialization_mode", "do_step", "terminate",
                "get_real", "set_real", "get_integer", "set_integer", "get_boolean", "set_boolean", "get_string",
                "set_string", "get_float64", "set_float64", "get_int32", "set_int32", "get_int64", "set_int64",
-               "get_uint64", "set_uint64")
-"""The slave methods an FMI call reaches (pythonfmu / pythonfmu3): one call each."""
+               "get_uint64", "set_uint64", "direct_get_real", "direct_set_real")
+"""The slave methods an FMI call reaches: pythonfmu / pythonfmu3's, and the native loader's direct
+Real gets and sets (``ballscrew_slave.rules``), one call each (a direct call the slave declines is
+made again through the library: two, which a valid run never has)."""
 
 
 def _leaf_slave_classes() -> list[type]:

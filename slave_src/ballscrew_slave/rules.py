@@ -5,7 +5,9 @@ loader turns into fmiError), never raised; see :class:`FrontEndRules`.
 from __future__ import annotations
 
 import math
+import os
 import pickle
+import sys
 import threading
 from dataclasses import dataclass
 from typing import ClassVar
@@ -40,6 +42,8 @@ _PENDING_REFUSAL = threading.local()
 """``message``: why the last deserialisation on this thread was refused (see FrontEndRules)."""
 _CREATED = threading.local()
 """``slave``: the front end made last on this thread (:func:`take_created_slave`)."""
+_LIBRARY_PATH_ENTRIES: set[str] = set()
+"""The resources folders the FMI libraries put on ``sys.path`` for the slaves (:func:`take_created_slave`)."""
 DIRECT_NOT_DONE, DIRECT_DONE, DIRECT_DONE_LOGGED = 0, 1, 2
 """What :meth:`FrontEndRules.direct_get_real` / ``direct_set_real`` return: the call was not made (the
 native loader makes it through the FMI library), made, or made with messages logged (the loader
@@ -49,9 +53,25 @@ passes them on with one call through the library)."""
 def take_created_slave():
     """The front end made last on this thread, once (then None): the native loader's handle on the
     slave the FMI library made for the instance being instantiated (the direct calls,
-    ``direct_calls.h`` of :mod:`ballscrew_cosim.fmi.native`). The entry module of every FMU exports it."""
+    ``direct_calls.h`` of :mod:`ballscrew_cosim.fmi.native`), which calls this right after. The
+    entry module of every FMU exports it.
+
+    pythonfmu and pythonfmu3 insert the FMU's resources folder first on ``sys.path`` at every
+    instantiation, there already or not: one entry more per instance, without end in a process that
+    instantiates again and again (a calibration, a test suite), and every failed import walks them
+    all. So the entry just inserted is dropped here when the same folder follows further on, and
+    the folders inserted so that are gone (FMPy and libcosim unpack into temporary folders) leave
+    ``sys.path``; no other entry is touched."""
     slave = getattr(_CREATED, "slave", None)
     _CREATED.slave = None
+    if slave is not None and sys.path and sys.path[0] == getattr(slave, "resources", None):
+        _LIBRARY_PATH_ENTRIES.add(sys.path[0])
+        if sys.path[0] in sys.path[1:]:
+            del sys.path[0]
+        gone = {entry for entry in _LIBRARY_PATH_ENTRIES if not os.path.isdir(entry)}
+        if gone:
+            sys.path[:] = [entry for entry in sys.path if entry not in gone]
+            _LIBRARY_PATH_ENTRIES.difference_update(gone)
     return slave
 
 

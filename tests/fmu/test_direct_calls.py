@@ -156,3 +156,23 @@ def test_no_view_of_the_callers_memory_outlives_a_direct_call(opened, name, vers
     current[:] = np.nan   # the slave copied the values: changing the caller's array changes nothing
     again = np.array(getattr(type(slave), LIBRARY_METHODS[version][0])(slave, inputs.tolist()))
     assert np.all(np.isfinite(again))
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_instantiating_again_and_again_leaves_sys_path_as_it_was(fmus, name):
+    """pythonfmu(3) insert the resources folder first on sys.path at every instantiation; the entry
+    module's take_created_slave (called by the loader right after) drops the repeat, and the
+    folders of instances unpacked into temporary folders once those are gone: ten more instances
+    of each kind, the same sys.path (a leak would add twenty entries)."""
+    import sys
+
+    from ballscrew_cosim.fmi.backend import unpacked_dir
+
+    kept = unpacked_dir(fmus[name])
+    for unzip_dir in (kept, None, kept):   # the kept folder is added once; a removed one leaves at the next
+        FmuInstance(fmus[name], name, unzip_dir).close()
+    before = list(sys.path)
+    for _ in range(10):
+        FmuInstance(fmus[name], name).close()   # unpacked into a temporary folder, removed at close
+        FmuInstance(fmus[name], name, kept).close()
+    assert sys.path == before
