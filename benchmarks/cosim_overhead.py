@@ -128,7 +128,7 @@ FMI_METHODS = ("setup_experiment", "enter_initialization_mode", "exit_initializa
                "set_string", "get_float64", "set_float64", "get_int32", "set_int32", "get_int64", "set_int64",
                "get_uint64", "set_uint64", "direct_get_real", "direct_set_real")
 """The slave methods an FMI call reaches: pythonfmu / pythonfmu3's, and the native loader's direct
-Real gets and sets (``ballscrew_slave.rules``), one call each (a direct call the slave declines is
+Real gets and sets (``ballscrew_slave.native_calls``), one call each (a direct call the slave declines is
 made again through the library: two, which a valid run never has)."""
 
 

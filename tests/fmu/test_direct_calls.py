@@ -1,5 +1,5 @@
-"""The native loader's direct Real gets and sets (``fmi/native/direct_calls.h``, ``rules.direct_get_real``
-/ ``direct_set_real``), through FMPy's slaves of both FMI versions.
+"""The native loader's direct Real gets and sets (``fmi/native/direct_calls.h``,
+``native_calls.DirectRealCalls``), through FMPy's slaves of both FMI versions.
 
 What could prove them wrong, and is checked here against the FMI library's own path (the slave's
 ``get_float64`` / ``get_real`` ... methods, which pythonfmu(3)'s C++ calls):

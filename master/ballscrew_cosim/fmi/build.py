@@ -309,7 +309,7 @@ hold_entry_namespace(globals())  # pythonfmu's findClass releases one reference 
 check_requirements("{name}")
 
 from {vendor}.{slave_module} import {name}  # noqa: E402
-from {vendor}.ballscrew_slave.rules import take_created_slave  # noqa: E402 - for the native loader
+from {vendor}.ballscrew_slave.native_calls import take_created_slave  # noqa: E402 - for the native loader
 
 __all__ = ["{name}", "take_created_slave"]
 ''')
@@ -324,7 +324,7 @@ check_requirements("{name}")
 from pythonfmu3 import Fmi3Slave  # noqa: E402
 
 from {vendor}.{slave_module} import {name} as FrontEndSlave  # noqa: E402
-from {vendor}.ballscrew_slave.rules import take_created_slave  # noqa: E402 - for the native loader
+from {vendor}.ballscrew_slave.native_calls import take_created_slave  # noqa: E402 - for the native loader
 
 
 class {name}(FrontEndSlave, Fmi3Slave):

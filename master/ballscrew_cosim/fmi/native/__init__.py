@@ -18,6 +18,11 @@ import zipfile
 from pathlib import Path
 
 from ballscrew_rig.vocabulary import FmiVersion
+from ballscrew_slave.native_calls import (
+    DIRECT_DONE,
+    DIRECT_DONE_LOGGED,
+    DIRECT_NOT_DONE,
+)
 from ballscrew_slave.rules import (
     REFUSAL_VALUE_REFERENCE,
     REFUSAL_VARIABLE,
@@ -90,6 +95,8 @@ def compile_loader(target: Path, fmi_version: FmiVersion = 2) -> None:
         headers = Path(pythonfmu3.__file__).parent / "pythonfmu-export" / "src" / "fmi"
         defines = [f"-I{headers}", f'-DREFUSAL_VARIABLE="{REFUSAL_VARIABLE}"',
                    f"-DTIME_RELATIVE_TOLERANCE={TIME_RELATIVE_TOLERANCE!r}"]
+    defines += [f"-DDIRECT_NOT_DONE={DIRECT_NOT_DONE}", f"-DDIRECT_DONE={DIRECT_DONE}",
+                f"-DDIRECT_DONE_LOGGED={DIRECT_DONE_LOGGED}"]   # direct_calls.h
     cmd = [compiler, "-shared", "-fPIC", "-O2", "-fvisibility=hidden", f"-I{include}", f"-I{_HERE}", *defines,
            "-o", str(target), str(SOURCES[fmi_version]), "-ldl", "-lpthread", "-lm"]
     proc = subprocess.run(cmd, capture_output=True, text=True, check=False)

@@ -6,7 +6,7 @@
  * makes of each call a Python list of one float per value (and pythonfmu one int per value
  * reference), each with Py_BuildValue: about 0.1 us a value, 80 of the 100 us of the mechanical
  * FMU's inputs in FMI 3.0. The loader passes a valid call to the slave's direct_get_real /
- * direct_set_real (ballscrew_slave.rules) instead, with the host's two arrays as memoryviews
+ * direct_set_real (ballscrew_slave.native_calls) instead, with the host's two arrays as memoryviews
  * (valid for the call only; released after it). Only calls the slave takes: for any other (one it
  * would refuse, or an exception) it returns DIRECT_NOT_DONE with nothing logged and nothing
  * changed, and the loader makes the call through pythonfmu(3) as before, which refuses it with its
@@ -24,9 +24,10 @@
 #include <dlfcn.h>
 #include <stdint.h>
 
-#define DIRECT_NOT_DONE 0    /* ballscrew_slave.rules.DIRECT_NOT_DONE */
-#define DIRECT_DONE 1        /* ... DIRECT_DONE */
-#define DIRECT_DONE_LOGGED 2 /* ... DIRECT_DONE_LOGGED */
+/* What the slave's direct methods return: -D defines from ballscrew_slave.native_calls (compile_loader). */
+#if !defined(DIRECT_NOT_DONE) || !defined(DIRECT_DONE) || !defined(DIRECT_DONE_LOGGED)
+#error "compile with -DDIRECT_NOT_DONE=<n> -DDIRECT_DONE=<n> -DDIRECT_DONE_LOGGED=<n> (ballscrew_slave.native_calls)"
+#endif
 
 typedef struct {
     PyGILState_STATE (*GILStateEnsure)(void);
