@@ -408,39 +408,35 @@ EXPORT fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte b[], s
     return status;
 }
 
-/* The forwarders: unwrap the instance (parameter c is rebound to pythonfmu's instance). */
-#define FORWARD(name, params, args, check, after)                     \
+/* The forwarders: unwrap the instance (parameter c is rebound to pythonfmu's instance); `first`
+ * runs before the call is passed on (it may return). */
+#define FORWARD(name, params, args, check, first, after)              \
     EXPORT fmi2Status name params {                                   \
         instance *w = live(c, #name);                                 \
         if (!w) return fmi2Error;                                     \
         if (w->unusable) return refuse_unusable(w, #name);            \
         const char *why = check;                                      \
         if (why) return refuse_arguments(w, #name, why);              \
+        first                                                         \
         c = w->inner;                                                 \
         return after(w, p_##name args);                               \
     }
-#define FORWARD_REFUSABLE(name, params, args, check) FORWARD(name, params, args, check, refusal)
-#define FORWARD_PLAIN(name, params, args, check) FORWARD(name, params, args, check, checked)
+#define FORWARD_REFUSABLE(name, params, args, check) FORWARD(name, params, args, check, , refusal)
+#define FORWARD_PLAIN(name, params, args, check) FORWARD(name, params, args, check, , checked)
 FMI2_REFUSABLE_FUNCTIONS(FORWARD_REFUSABLE)
 
 /* fmi2GetReal / fmi2SetReal: directly when the slave takes the call (direct_calls.h), else as the
  * other refusable calls; a direct call that logged passes its messages on with the refusal read. */
 #define IS_SET_fmi2GetReal 0
 #define IS_SET_fmi2SetReal 1
-#define FORWARD_DIRECT(name, params, args, check)                                                    \
-    EXPORT fmi2Status name params {                                                                \
-        instance *w = live(c, #name);                                                              \
-        if (!w) return fmi2Error;                                                                  \
-        if (w->unusable) return refuse_unusable(w, #name);                                         \
-        const char *why = check;                                                                   \
-        if (why) return refuse_arguments(w, #name, why);                                           \
+#define DIRECT_FIRST(name)                                                                          \
+    {                                                                                               \
         long done = n ? direct_call(&w->direct, IS_SET_##name ? w->direct.set : w->direct.get,      \
                                     (const uint32_t *)vr, n, v, n, !IS_SET_##name)                 \
                       : DIRECT_NOT_DONE;                                                           \
         if (done == DIRECT_DONE) return fmi2OK;                                                    \
         if (done == DIRECT_DONE_LOGGED) return read_refusal(w, fmi2OK);                            \
-        c = w->inner;                                                                              \
-        return refusal(w, p_##name args);                                                          \
     }
+#define FORWARD_DIRECT(name, params, args, check) FORWARD(name, params, args, check, DIRECT_FIRST(name), refusal)
 FMI2_DIRECT_FUNCTIONS(FORWARD_DIRECT)
 FMI2_PLAIN_FUNCTIONS(FORWARD_PLAIN)
