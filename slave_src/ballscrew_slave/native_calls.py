@@ -67,28 +67,27 @@ class DirectRealCalls:
         :data:`DIRECT_NOT_DONE` with nothing logged, and the loader makes it through the library,
         which refuses it with its message (:meth:`_guarded_get`). The library would build a Python
         list of one float per value and one int per value reference (about 0.1 us each)."""
-        plan = self._direct_plan(vrs, "Get")
-        if plan is None or len(values) != 8 * plan.count:
-            return DIRECT_NOT_DONE
-        logged = len(self.log_queue)
-        try:
-            self.adapter.refresh()
-            plan.read_into(np.frombuffer(values, dtype=np.float64))
-        except Exception:  # noqa: BLE001 - the library's path names it (see FrontEndRules)
-            return DIRECT_NOT_DONE
-        self._refused = 0
-        return DIRECT_DONE_LOGGED if len(self.log_queue) > logged else DIRECT_DONE
+        return self._direct(vrs, values, "Get", self._read_into)
+
+    def _read_into(self, plan: AccessPlan, out: np.ndarray) -> None:
+        self.adapter.refresh()
+        plan.read_into(out)
 
     def direct_set_real(self, vrs, values) -> int:
         """fmi2SetReal / fmi3SetFloat64 from the native loader, as :meth:`direct_get_real` (the values
         are copied before use; :meth:`_guarded_set` for any call not made here)."""
-        plan = self._direct_plan(vrs, "Set")
+        return self._direct(vrs, values, "Set", lambda plan, data: plan.write(data, float))  # write() copies
+
+    def _direct(self, vrs, values, action: str, apply) -> int:
+        """One direct call: ``apply(plan, values as float64)`` for a call the front end takes (what
+        :meth:`direct_get_real` returns)."""
+        plan = self._direct_plan(vrs, action)
         if plan is None or len(values) != 8 * plan.count:
             return DIRECT_NOT_DONE
         logged = len(self.log_queue)
         try:
-            plan.write(np.frombuffer(values, dtype=np.float64), float)  # write() copies an array's values
-        except Exception:  # noqa: BLE001
+            apply(plan, np.frombuffer(values, dtype=np.float64))
+        except Exception:  # noqa: BLE001 - the library's path names it (see FrontEndRules)
             return DIRECT_NOT_DONE
         self._refused = 0
         return DIRECT_DONE_LOGGED if len(self.log_queue) > logged else DIRECT_DONE
